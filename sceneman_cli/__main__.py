@@ -1,0 +1,3 @@
+from sceneman_cli.cli import main
+
+main()

@@ -1,0 +1,93 @@
+"""`sceneman fit`: fit one cylindrical distribution per relation and write them as YAML."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import QUIET_HELP, app, progress, reports_errors, stderr_console
+
+
+@app.command("fit")
+@reports_errors
+def fit_cli(
+    dataset: Path = typer.Argument(..., help="JSONL dataset written by `sceneman ingest`."),
+    output: Path = typer.Option(..., "--output", "-o", help="YAML model file to write ('-' for stdout)."),
+    min_std: float = typer.Option(0.02, help="Floor on the (r, h) standard deviations, in relation units."),
+    kappa_max: float = typer.Option(100.0, help="Cap on the von Mises concentration."),
+    plot: Path | None = typer.Option(None, "--plot", help="Also draw every fitted distribution to this PNG."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Fit the relations present in DATASET (eq. 24-26) and print a table of the parameters."""
+    from sceneman_cli.collection.dataset import dataset_sha256, read_dataset
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.relations.fitting import fit_relations
+    from sceneman_cli.relations.modelfile import provenance_for
+
+    if min_std <= 0 or kappa_max <= 0:
+        raise InputError(f"--min-std and --kappa-max must be > 0 (got {min_std}, {kappa_max})")
+    records = read_dataset(dataset)
+    if not records:
+        raise InputError(f"{dataset}: no demonstrations to fit")
+    provenance = provenance_for(dataset, dataset_sha256(dataset), len(records))
+    relations = {record.relation for record in records}
+    with progress("fitting relations", len(relations), quiet) as advance:
+        models = fit_relations(records, provenance, min_std, kappa_max, on_relation=lambda _: advance())
+    if str(output) == "-":
+        typer.echo(models.to_yaml(), nl=False)
+    else:
+        models.save(output)
+    if plot is not None:
+        from sceneman_cli.plotting import plot_models
+
+        plot_models(models, plot)
+    if not quiet:
+        stderr_console().print(parameter_table(models, f"{len(records)} demonstrations from {dataset}"))
+
+
+def parameter_table(models, title: str):
+    """A rich table of the fitted parameters, one row per relation."""
+    import math
+
+    import numpy as np
+    from rich.table import Table
+
+    from sceneman_cli.relations.catalog import RELATIONS
+
+    table = Table(title=title)
+    columns = [
+        "relation",
+        "type",
+        "n",
+        "mu_r",
+        "mu_h",
+        "sd_r",
+        "sd_h",
+        "rho",
+        "mu_phi deg",
+        "kappa",
+        "regularised",
+    ]
+    for column in columns:
+        table.add_column(column, justify="left" if column in ("relation", "type", "regularised") else "right")
+    for rid, dist in models.distributions.items():
+        sd = np.sqrt(np.diag(dist.cov_rh_))
+        reg = dist.regularisation_
+        flags = [
+            name
+            for name, key in (("cov floor", "covariance_floored"), ("kappa cap", "kappa_capped"))
+            if reg.get(key)
+        ]
+        cells = [dist.mean_rh_[0], dist.mean_rh_[1], sd[0], sd[1]]
+        table.add_row(
+            rid,
+            RELATIONS[rid].type.value,
+            str(dist.n_samples_),
+            *(f"{v:.3f}" for v in cells),
+            f"{dist.cov_rh_[0, 1] / (sd[0] * sd[1]):+.2f}",
+            f"{math.degrees(dist.mu_phi_):.1f}",
+            f"{dist.kappa_:.2f}",
+            ", ".join(flags) or "-",
+        )
+    return table

@@ -1,0 +1,26 @@
+"""`sceneman gen-scenes`: write the tabletop scenes and meshes that demonstrations are recorded on."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors
+
+
+@app.command("gen-scenes")
+@reports_errors
+def gen_scenes_cli(
+    output: Path = typer.Option(..., "--output", "-o", help="Folder to write meshes/ and scenes/ into."),
+    seed: int = typer.Option(0, "--seed", help="Random seed of the layouts."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Generate KIT/YCB-style household objects (boxes, cylinders, meshes) in several table layouts."""
+    from sceneman_cli.collection.assets import write_scenes
+
+    paths = write_scenes(output, seed)
+    info(
+        f"wrote {len(paths)} scenes under {output / 'scenes'} and their meshes under {output / 'meshes'}",
+        quiet,
+    )

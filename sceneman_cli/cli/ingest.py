@@ -1,0 +1,59 @@
+"""`sceneman ingest`: append demonstrations (before/after scene pairs) to a JSONL dataset."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors, warn
+
+
+@app.command("ingest")
+@reports_errors
+def ingest_cli(
+    paths: list[Path] = typer.Argument(
+        ...,
+        help="BEFORE.json AFTER.json (with --relation/--target/--ref), or recorded demonstration folders.",
+    ),
+    output: Path = typer.Option(
+        ..., "--output", "-o", help="JSONL dataset to append to (created if missing)."
+    ),
+    relation: str | None = typer.Option(None, "--relation", "-r", help="Relation the pair demonstrates."),
+    target: str | None = typer.Option(None, "--target", "-t", help="Id of the object that was moved."),
+    refs: list[str] | None = typer.Option(
+        None, "--ref", help="Id of a reference object (repeat for several)."
+    ),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Append demonstrations to a dataset; the dataset is never truncated and duplicates are skipped.
+
+    A demonstration folder holds before.json, one or more after*.json and demo.json naming the relation,
+    target and references; a folder of such folders ingests them all.
+    """
+    from sceneman_cli.collection.dataset import ingest, pairs_from_folders
+    from sceneman_cli.errors import InputError
+
+    folders = [p for p in paths if p.is_dir()]
+    if folders:
+        if len(folders) != len(paths):
+            raise InputError("give either two scene files or only demonstration folders, not both")
+        if relation or target or refs:
+            raise InputError("--relation/--target/--ref are read from demo.json in folder mode; drop them")
+        pairs = pairs_from_folders(folders)
+    else:
+        if len(paths) != 2:
+            raise InputError(f"expected BEFORE.json AFTER.json (got {len(paths)} files)")
+        missing = [
+            flag
+            for flag, value in (("--relation", relation), ("--target", target), ("--ref", refs))
+            if not value
+        ]
+        if missing:
+            raise InputError(f"a scene pair needs {', '.join(missing)}")
+        pairs = [(paths[0], paths[1], relation, target, list(refs))]
+    report = ingest(pairs, output)
+    for note in report.warnings:
+        warn(note, quiet)
+    skipped = f" ({len(report.duplicates)} already present, skipped)" if report.duplicates else ""
+    info(f"appended {len(report.added)} demonstration(s) to {output}{skipped}", quiet)

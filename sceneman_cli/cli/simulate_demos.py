@@ -1,0 +1,40 @@
+"""`sceneman simulate-demos`: record demonstrations of every relation by a simulated person."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import QUIET_HELP, app, info, progress, reports_errors
+
+
+@app.command("simulate-demos")
+@reports_errors
+def simulate_demos_cli(
+    scenes: Path = typer.Option(..., "--scenes", help="Folder of initial scene JSON files."),
+    output: Path = typer.Option(..., "--output", "-o", help="Folder to write demonstration folders into."),
+    seed: int = typer.Option(0, "--seed", help="Random seed; the same seed records the same demonstrations."),
+    scale: int = typer.Option(1, "--scale", help="Record this many times the paper's sample counts."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Perform each relation the way a person would (policies in the README) and record the scenes.
+
+    Writes one folder per initial scene (before.json, after_*.json, demo.json), ready for `sceneman ingest`.
+    The output folder is replaced as a whole, and only if this command made it.
+    """
+    from sceneman_cli.collection.simulator import PAPER_COUNTS, simulate
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.scene import load_scene
+
+    if scale < 1:
+        raise InputError(f"--scale: must be >= 1 (got {scale})")
+    if not scenes.is_dir():
+        raise InputError(f"{scenes}: not a folder of scene files")
+    scene_list = [(p.stem, load_scene(p)) for p in sorted(scenes.glob("*.json"))]
+    if not scene_list:
+        raise InputError(f"{scenes}: no *.json scene files")
+    counts = {relation: n * scale for relation, n in PAPER_COUNTS.items()}
+    with progress("demonstrating", sum(counts.values()), quiet) as advance:
+        folders = simulate(scene_list, output, seed, counts, on_demo=advance)
+    info(f"recorded {sum(counts.values())} demonstrations in {len(folders)} folders under {output}", quiet)

@@ -1,0 +1,1 @@
+"""Collecting demonstrations: the JSONL dataset, recorded demo folders and the simulated demonstrator."""

@@ -1,0 +1,276 @@
+"""Demonstration datasets (JSONL): one before/after pair per line, with the geometry that fitting needs.
+
+A line stores the relation, target and references, both scenes' relevant objects (target and references),
+and the frame geometry (merged reference AABB at t0, the target's bottom-projected centroid at t0 and t1),
+so that ``fit`` needs neither the scene files nor their meshes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from sceneman_cli.errors import InputError
+from sceneman_cli.fileio import append_lines, parse_json, read_text
+from sceneman_cli.relations.catalog import RELATIONS, get_relation
+from sceneman_cli.scene.model import Scene, SceneObject, Vector3, load_scene
+from sceneman_cli.validation import raise_for
+
+DATASET_VERSION = 1
+# A target that moved less than this (m) did not move; other objects moving more than this get a warning.
+MIN_TARGET_MOTION = 1e-3
+OTHER_MOTION_WARNING = 5e-3
+
+
+class FrameGeometry(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    reference_aabb: tuple[Vector3, Vector3]
+    target_bottom_before: Vector3
+    target_bottom_after: Vector3
+
+
+class Demonstration(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    version: Literal[1] = DATASET_VERSION
+    id: str
+    relation: str
+    target: str
+    references: list[str] = Field(min_length=1)
+    geometry: FrameGeometry
+    before: list[SceneObject]
+    after: list[SceneObject]
+    source: dict[str, str]
+
+    @field_validator("relation")
+    @classmethod
+    def _known(cls, value: str) -> str:
+        if value not in RELATIONS:
+            raise ValueError(f"unknown relation {value!r}; known: {', '.join(RELATIONS)}")
+        return value
+
+
+class DemoSpec(BaseModel):
+    """``demo.json`` of a recorded demonstration folder."""
+
+    model_config = ConfigDict(extra="forbid")
+    relation: str
+    target: str = Field(min_length=1)
+    references: list[str] = Field(min_length=1)
+
+
+@dataclass
+class IngestReport:
+    added: list[Demonstration] = field(default_factory=list)
+    duplicates: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+
+def _demo_id(relation: str, target: str, references: list[str], geometry: FrameGeometry) -> str:
+    canonical = json.dumps(
+        {"relation": relation, "target": target, "references": references, "geometry": geometry.model_dump()},
+        sort_keys=True,
+    )
+    return hashlib.sha256(canonical.encode()).hexdigest()[:16]
+
+
+def demonstration_from_scenes(
+    before: Scene,
+    after: Scene,
+    relation: str,
+    target: str,
+    references: list[str],
+    sources: tuple[str, str],
+    dataset_dir: Path,
+) -> tuple[Demonstration, list[str]]:
+    """Check one before/after pair and build its dataset record; returns it with any warnings.
+
+    Mesh paths in the record are relative to ``dataset_dir``, the folder of the dataset file.
+    """
+    from sceneman_cli.relations.frames import RelationFrame
+    from sceneman_cli.scene.geometry import bottom_centroid, reference_aabb
+
+    label = f"{sources[0]} -> {sources[1]}"
+    spec = get_relation(relation)
+    problems = []
+    count_problem = spec.reference_count_problem(len(references))
+    if count_problem:
+        problems.append(f"{label}: {count_problem}")
+    if len(set(references)) != len(references):
+        problems.append(f"{label}: references repeat an object ({', '.join(references)})")
+    if target in references:
+        problems.append(f"{label}: target {target!r} is also a reference")
+    for scene, name in ((before, sources[0]), (after, sources[1])):
+        for oid in [target, *references]:
+            if oid not in scene.ids():
+                problems.append(f"{name}: unknown object id {oid!r}; objects are: {', '.join(scene.ids())}")
+    missing = sorted(set(before.ids()) ^ set(after.ids()))
+    if missing:
+        problems.append(
+            f"{label}: the two scenes must hold the same objects (differ in: {', '.join(missing)})"
+        )
+    if problems:
+        raise InputError(*problems)
+    if not before.get(target).movable:
+        raise InputError(f"{sources[0]}: target {target!r} is not movable (movable: false)")
+
+    moved_by = {
+        oid: float(np.linalg.norm(np.subtract(after.get(oid).position, before.get(oid).position)))
+        for oid in before.ids()
+    }
+    if moved_by[target] < MIN_TARGET_MOTION:
+        raise InputError(f"{label}: target {target!r} did not move ({moved_by[target] * 1000:.2f} mm)")
+    warnings = [
+        f"{label}: {oid!r} also moved by {dist * 100:.1f} cm; only the target's motion is learned"
+        for oid, dist in moved_by.items()
+        if oid != target and dist > OTHER_MOTION_WARNING
+    ]
+
+    box = reference_aabb(before, references)
+    bottom_before = bottom_centroid(before, before.get(target))
+    geometry = FrameGeometry(
+        reference_aabb=box.to_list(),
+        target_bottom_before=bottom_before.tolist(),
+        target_bottom_after=bottom_centroid(after, after.get(target)).tolist(),
+    )
+    try:
+        RelationFrame.build(spec.type, box, bottom_before)
+    except InputError as exc:
+        raise InputError(f"{label}: {exc.problems[0]}") from None
+    relevant = [target, *references]
+    record = Demonstration(
+        id=_demo_id(relation, target, references, geometry),
+        relation=relation,
+        target=target,
+        references=references,
+        geometry=geometry,
+        before=[_rebased(before, before.get(oid), dataset_dir) for oid in relevant],
+        after=[_rebased(after, after.get(oid), dataset_dir) for oid in relevant],
+        source={"before": sources[0], "after": sources[1]},
+    )
+    return record, warnings
+
+
+def _rebased(scene: Scene, obj: SceneObject, base: Path) -> SceneObject:
+    from sceneman_cli.scene.model import MeshGeometry, relative_path
+
+    if not isinstance(obj.geometry, MeshGeometry):
+        return obj
+    copy = obj.model_copy(deep=True)
+    copy.geometry.path = relative_path(scene.mesh_path(obj), base)
+    return copy
+
+
+def demo_folders(folder: Path) -> list[Path]:
+    """A recorded demonstration folder, or a folder of them (sorted by name)."""
+    if (folder / "demo.json").exists():
+        return [folder]
+    found = sorted(p for p in folder.iterdir() if p.is_dir() and (p / "demo.json").exists())
+    if not found:
+        raise InputError(
+            f"{folder}: no demo.json here or in its subfolders (expected before.json, after*.json, demo.json)"
+        )
+    return found
+
+
+def read_demo_folder(folder: Path) -> tuple[DemoSpec, Path, list[Path]]:
+    spec_path = folder / "demo.json"
+    data = parse_json(read_text(spec_path), str(spec_path))
+    try:
+        spec = DemoSpec.model_validate(data)
+    except ValidationError as exc:
+        raise_for(exc, str(spec_path))
+    before = folder / "before.json"
+    if not before.exists():
+        raise InputError(f"{folder}: missing before.json")
+    afters = sorted(folder.glob("after*.json"))
+    if not afters:
+        raise InputError(f"{folder}: no after*.json target scene")
+    return spec, before, afters
+
+
+def read_dataset(path: Path) -> list[Demonstration]:
+    """Read and validate a JSONL dataset; errors name the line."""
+    records = []
+    for number, line in enumerate(read_text(path).splitlines(), start=1):
+        if not line.strip():
+            continue
+        data = parse_json(line, f"{path}:{number}")
+        try:
+            records.append(Demonstration.model_validate(data))
+        except ValidationError as exc:
+            raise_for(exc, f"{path}:{number}")
+    return records
+
+
+def existing_ids(path: Path) -> set[str]:
+    return {record.id for record in read_dataset(path)} if path.exists() else set()
+
+
+def collect_pairs(
+    pairs: Iterable[tuple[Path, Path, str, str, list[str]]], dataset_dir: Path
+) -> tuple[list[Demonstration], list[str]]:
+    """Build records for (before, after, relation, target, references) tuples; all must be valid."""
+    records, warnings, problems = [], [], []
+    loaded: dict[Path, Scene] = {}
+
+    def scene(path: Path) -> Scene:
+        if path not in loaded:
+            loaded[path] = load_scene(path)
+        return loaded[path]
+
+    for before, after, relation, target, references in pairs:
+        try:
+            record, notes = demonstration_from_scenes(
+                scene(before),
+                scene(after),
+                relation,
+                target,
+                references,
+                (str(before), str(after)),
+                dataset_dir,
+            )
+        except InputError as exc:
+            problems.extend(exc.problems)
+            continue
+        records.append(record)
+        warnings.extend(notes)
+    if problems:
+        raise InputError(*problems)
+    return records, warnings
+
+
+def ingest(pairs: Iterable[tuple[Path, Path, str, str, list[str]]], dataset: Path) -> IngestReport:
+    """Validate every pair first, then append the new ones in one write (nothing is appended on error)."""
+    records, warnings = collect_pairs(pairs, dataset.resolve().parent)
+    known = existing_ids(dataset)
+    report = IngestReport(warnings=warnings)
+    for record in records:
+        if record.id in known:
+            report.duplicates.append(f"{record.source['before']} -> {record.source['after']}")
+            continue
+        known.add(record.id)
+        report.added.append(record)
+    append_lines(dataset, [record.model_dump_json() for record in report.added])
+    return report
+
+
+def pairs_from_folders(folders: list[Path]) -> list[tuple[Path, Path, str, str, list[str]]]:
+    pairs = []
+    for root in folders:
+        for folder in demo_folders(root):
+            spec, before, afters = read_demo_folder(folder)
+            pairs.extend(
+                (before, after, spec.relation, spec.target, list(spec.references)) for after in afters
+            )
+    return pairs
+
+
+def dataset_sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()

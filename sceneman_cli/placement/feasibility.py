@@ -1,0 +1,228 @@
+"""Collision and static-stability checks for candidate target positions.
+
+A candidate keeps the target's orientation. It is first *settled*: dropped vertically onto the highest
+surface under its footprint, provided that surface lies within ``settle_tolerance`` of the candidate's
+bottom. It is then stable when its centre of mass lies over the convex hull of the footprint points that
+touch that surface, and collision-free when, released ``clearance`` above the surface, it keeps at least
+``clearance`` from every other object (exact geometry via trimesh's CollisionManager and python-fcl).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+from sceneman_cli.scene.geometry import (
+    aabb_of,
+    centre_of_mass_offset,
+    local_mesh,
+    oriented_vertices,
+    pose_matrix,
+)
+from sceneman_cli.scene.model import Scene
+
+# fcl's distances between meshes are exact to well below this (m).
+DISTANCE_SLACK = 1e-4
+MAX_HULL_PROBES = 8
+
+
+class Verdict(str, Enum):
+    FEASIBLE = "feasible"
+    OFF_FURNITURE = "off_furniture"  # nothing at all under the footprint
+    UNSUPPORTED = "unsupported"  # the surface under it is further than the settle tolerance
+    UNSTABLE = "unstable"  # centre of mass not over the supporting contact area
+    COLLISION = "collision"  # penetrates, or comes closer than the clearance to, another object
+
+
+REJECTIONS = [v for v in Verdict if v is not Verdict.FEASIBLE]
+
+
+@dataclass(frozen=True)
+class FeasibilityParams:
+    clearance: float = 0.005
+    settle_tolerance: float = 0.03
+    contact_tolerance: float = 0.002
+
+
+def _convex_hull_2d(points: np.ndarray) -> np.ndarray | None:
+    """Indices of the 2D convex hull, or None for fewer than 3 non-collinear points."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    if len(points) < 3:
+        return None
+    try:
+        return ConvexHull(points).vertices
+    except QhullError:
+        return None
+
+
+def _inside_hull(point: np.ndarray, polygon: np.ndarray, tolerance: float) -> bool:
+    """Whether ``point`` lies in the convex hull of ``polygon`` (2D), allowing ``tolerance``.
+
+    A point or line contact (fewer than three non-collinear points) never counts: it would tip.
+    """
+    from scipy.spatial import ConvexHull, QhullError
+
+    if len(polygon) < 3:
+        return False
+    try:
+        hull = ConvexHull(polygon)
+    except QhullError:
+        return False
+    return bool(np.all(hull.equations[:, :2] @ point + hull.equations[:, 2] <= tolerance))
+
+
+def footprint_probes(vertices: np.ndarray, band: float) -> np.ndarray:
+    """xy points over the target's underside (relative to its position) used to find what supports it."""
+    z_min = vertices[:, 2].min()
+    bottom = np.unique(np.round(vertices[vertices[:, 2] <= z_min + band][:, :2], 9), axis=0)
+    hull = _convex_hull_2d(bottom)
+    if hull is None:
+        return bottom
+    ring = bottom[hull]
+    if len(ring) < MAX_HULL_PROBES:  # e.g. a box's four corners: add the edge midpoints
+        ring = np.vstack([ring, (ring + np.roll(ring, -1, axis=0)) / 2])
+    if len(ring) > MAX_HULL_PROBES:
+        ring = ring[np.linspace(0, len(ring) - 1, MAX_HULL_PROBES).round().astype(int)]
+    centre = ring.mean(axis=0)
+    outer = centre + 0.98 * (ring - centre)  # just inside the rim, so rays do not graze edges
+    inner = centre + 0.5 * (ring - centre)
+    return np.vstack([centre, outer, inner])
+
+
+_INTERSECTORS: dict[int, tuple[object, object]] = {}
+
+
+def _intersector(mesh):
+    """A ray intersector per (cached, immutable) local mesh, so its spatial index is built once.
+
+    Intel Embree (embreex) is ~30x faster than trimesh's pure-numpy caster; where no embreex wheel exists
+    the numpy one gives the same answers up to Embree's float32 precision (well below a micrometre here).
+    """
+    key = id(mesh)
+    if key not in _INTERSECTORS:
+        try:
+            from trimesh.ray.ray_pyembree import RayMeshIntersector
+        except ImportError:
+            from trimesh.ray.ray_triangle import RayMeshIntersector
+        _INTERSECTORS[key] = (mesh, RayMeshIntersector(mesh))
+    return _INTERSECTORS[key][1]
+
+
+class FeasibilityChecker:
+    """Checks positions of one target object against the rest of a scene (built once, queried often).
+
+    A numpy broad phase on AABBs decides which objects a ray or a collision query can involve at all;
+    only those are ray-cast (in their own frame, against a cached mesh) or added to the collision manager.
+    """
+
+    def __init__(self, scene: Scene, target_id: str, params: FeasibilityParams | None = None):
+        from trimesh.collision import CollisionManager
+
+        self.params = params or FeasibilityParams()
+        target = scene.get(target_id)
+        self.others = [obj for obj in scene.objects if obj.id != target_id]
+        self.meshes = [local_mesh(scene, obj) for obj in self.others]
+        self.poses = [pose_matrix(obj) for obj in self.others]
+        boxes = [aabb_of(scene, obj) for obj in self.others]
+        self.others_lower = np.array([b.lower for b in boxes]).reshape(-1, 3)
+        self.others_upper = np.array([b.upper for b in boxes]).reshape(-1, 3)
+        self.manager = CollisionManager()
+        self.in_manager: set[int] = set()
+
+        self.target_mesh = local_mesh(scene, target)
+        self.rotation = pose_matrix(target)[:3, :3]
+        vertices = oriented_vertices(scene, target)
+        self.target_lower = vertices.min(axis=0)  # AABB relative to the position
+        self.target_upper = vertices.max(axis=0)
+        height = self.target_upper[2] - self.target_lower[2]
+        self.probes = footprint_probes(vertices, band=max(1e-3, 0.02 * height))
+        self.com_offset = centre_of_mass_offset(scene, target)
+        # With the whole footprint in contact (the usual case) stability is a property of the object alone.
+        self.stable_on_full_footprint = _inside_hull(
+            self.com_offset[:2], self.probes, self.params.contact_tolerance / 2
+        )
+
+    def _surface_heights(self, origins: np.ndarray) -> np.ndarray:
+        """Height of the first surface hit by a downward ray from each origin (-inf where none)."""
+        hit_z = np.full(len(origins), -np.inf)
+        for j, mesh in enumerate(self.meshes):
+            lower, upper = self.others_lower[j], self.others_upper[j]
+            rays = np.flatnonzero(
+                np.all((origins[:, :2] >= lower[:2]) & (origins[:, :2] <= upper[:2]), axis=1)
+                & (origins[:, 2] >= lower[2])
+            )
+            if len(rays) == 0:
+                continue
+            pose = self.poses[j]
+            local_origins = (origins[rays] - pose[:3, 3]) @ pose[:3, :3]
+            local_down = np.tile(-pose[2, :3], (len(rays), 1))  # world -z in the object's frame
+            locations, index, _ = _intersector(mesh).intersects_location(
+                local_origins, local_down, multiple_hits=False
+            )
+            if len(index):
+                world_z = locations @ pose[2, :3] + pose[2, 3]
+                np.maximum.at(hit_z, rays[index], world_z)
+        return hit_z
+
+    def settle(self, positions: np.ndarray) -> tuple[list[Verdict | None], np.ndarray]:
+        """Drop each position onto its support; verdicts are None where support and stability hold."""
+        positions = np.atleast_2d(np.asarray(positions, dtype=float))
+        n, n_probes = len(positions), len(self.probes)
+        verdicts: list[Verdict | None] = [Verdict.OFF_FURNITURE] * n
+        settled = positions.copy()
+        tol = self.params.settle_tolerance
+        bottoms = positions[:, 2] + self.target_lower[2]
+        origins = np.empty((n * n_probes, 3))
+        origins[:, :2] = (positions[:, None, :2] + self.probes[None, :, :]).reshape(-1, 2)
+        origins[:, 2] = np.repeat(bottoms + tol, n_probes)
+        hit_z = self._surface_heights(origins).reshape(n, n_probes)
+        for i in range(n):
+            support = hit_z[i].max()
+            if not np.isfinite(support):
+                continue  # OFF_FURNITURE
+            if support < bottoms[i] - tol:
+                verdicts[i] = Verdict.UNSUPPORTED
+                continue
+            settled[i, 2] += support - bottoms[i]
+            touching = hit_z[i] >= support - self.params.contact_tolerance
+            if touching.all():
+                stable = self.stable_on_full_footprint
+            else:
+                stable = _inside_hull(
+                    self.com_offset[:2], self.probes[touching], self.params.contact_tolerance / 2
+                )
+            verdicts[i] = None if stable else Verdict.UNSTABLE
+        return verdicts, settled
+
+    def collides(self, position: np.ndarray) -> bool:
+        """Released ``clearance`` above the settled position, does it come closer than ``clearance``?"""
+        clearance = self.params.clearance
+        lifted = np.asarray(position, dtype=float) + [0.0, 0.0, clearance]
+        # Boxes further apart than this cannot hold geometry closer than it: no exact query needed.
+        reach = max(clearance - DISTANCE_SLACK, 0.0)
+        lower, upper = lifted + self.target_lower - reach, lifted + self.target_upper + reach
+        near = np.flatnonzero(np.all((lower < self.others_upper) & (upper > self.others_lower), axis=1))
+        if len(near) == 0:
+            return False
+        for j in near:
+            if j not in self.in_manager:
+                self.manager.add_object(self.others[j].id, self.meshes[j], self.poses[j])
+                self.in_manager.add(int(j))
+        transform = np.eye(4)
+        transform[:3, :3] = self.rotation
+        transform[:3, 3] = lifted
+        if self.manager.in_collision_single(self.target_mesh, transform):
+            return True
+        return clearance > 0 and self.manager.min_distance_single(self.target_mesh, transform) < reach
+
+    def check(self, positions: np.ndarray) -> tuple[list[Verdict], np.ndarray]:
+        """Full check of several positions; returns verdicts and settled positions."""
+        verdicts, settled = self.settle(positions)
+        final = [
+            v if v is not None else (Verdict.COLLISION if self.collides(settled[i]) else Verdict.FEASIBLE)
+            for i, v in enumerate(verdicts)
+        ]
+        return final, settled

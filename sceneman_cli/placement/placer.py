@@ -1,0 +1,168 @@
+"""Sample, filter and select a placing position (Sec. V-C, eq. 27-30)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sceneman_cli.errors import InputError, JobFailed
+from sceneman_cli.placement.feasibility import REJECTIONS, FeasibilityChecker, FeasibilityParams, Verdict
+from sceneman_cli.relations.catalog import RelationSpec, get_relation
+from sceneman_cli.relations.frames import RelationFrame
+from sceneman_cli.relations.modelfile import RelationModels
+from sceneman_cli.scene.geometry import bottom_centroid, reference_aabb
+from sceneman_cli.scene.model import Scene
+
+BEST_FRACTION = 0.9  # eq. (29): keep hypotheses with pdf >= 0.9 * max feasible pdf
+FIRST_CHUNK = 8  # candidates settled per batch of ray casts; the batch doubles each round
+UNCHECKED = "unchecked"
+
+
+@dataclass
+class Candidates:
+    coordinates: np.ndarray  # (K, 3) sampled (r, phi, h)
+    log_density: np.ndarray  # (K,)
+    positions: np.ndarray  # (K, 3) target positions before settling
+    settled: np.ndarray  # (K, 3) positions after settling (equal to ``positions`` where unchecked)
+    status: np.ndarray  # (K,) Verdict values or "unchecked"
+
+
+@dataclass
+class Placement:
+    relation: str
+    target: str
+    references: list[str]
+    position: np.ndarray
+    orientation: tuple[float, float, float, float]
+    chosen: int
+    candidates: Candidates
+    best: list[int] = field(default_factory=list)
+
+    @property
+    def log_density(self) -> float:
+        return float(self.candidates.log_density[self.chosen])
+
+    def counts(self) -> dict:
+        status = self.candidates.status
+        return {
+            "sampled": int(len(status)),
+            "checked": int(np.sum(status != UNCHECKED)),
+            "feasible": int(np.sum(status == Verdict.FEASIBLE.value)),
+            "best": len(self.best),
+            "rejected": {v.value: int(np.sum(status == v.value)) for v in REJECTIONS},
+        }
+
+    def to_dict(self) -> dict:
+        r, phi, h = (float(v) for v in self.candidates.coordinates[self.chosen])
+        return {
+            "relation": self.relation,
+            "target": self.target,
+            "references": list(self.references),
+            "position": [float(v) for v in self.position],
+            "orientation": [float(v) for v in self.orientation],
+            "density": math.exp(self.log_density),
+            "log_density": self.log_density,
+            "coordinates": {"r": r, "phi": phi, "h": h},
+            "counts": self.counts(),
+        }
+
+
+def validate_request(scene: Scene, relation: str, target: str, references: list[str]) -> RelationSpec:
+    """Check ids, movability and the reference count; raise InputError naming the problem."""
+    spec = get_relation(relation)
+    ids = scene.ids()
+    problems = [
+        f"unknown object id {oid!r}; objects are: {', '.join(ids)}"
+        for oid in [target, *references]
+        if oid not in ids
+    ]
+    if problems:
+        raise InputError(*problems)
+    if not scene.get(target).movable:
+        raise InputError(f"target {target!r} is not movable (movable: false); it can only be a reference")
+    if target in references:
+        raise InputError(f"target {target!r} cannot also be a reference")
+    if len(set(references)) != len(references):
+        raise InputError(f"references repeat an object: {', '.join(references)}")
+    problem = spec.reference_count_problem(len(references))
+    if problem:
+        raise InputError(problem)
+    return spec
+
+
+def place(
+    scene: Scene,
+    relation: str,
+    target: str,
+    references: list[str],
+    models: RelationModels,
+    samples: int = 1000,
+    seed: int | None = 0,
+    params: FeasibilityParams | None = None,
+    check_all: bool = False,
+    model_source: str = "model",
+) -> Placement:
+    """Find a feasible position for ``target`` fulfilling ``relation`` to ``references``.
+
+    Candidates are checked in decreasing density; once the first feasible one fixes the maximum feasible
+    density, checking stops at the first candidate below 0.9 of it. This selects exactly what checking
+    every candidate would (eq. 29-30) with far fewer collision queries; ``check_all`` checks them all
+    anyway (for counts and plots).
+    """
+    if samples < 1:
+        raise InputError(f"--samples: must be >= 1 (got {samples})")
+    spec = validate_request(scene, relation, target, references)
+    distribution = models.get(relation, model_source)
+    target_obj = scene.get(target)
+    current = np.asarray(target_obj.position, dtype=float)
+    bottom_now = bottom_centroid(scene, target_obj)
+    frame = RelationFrame.build(spec.type, reference_aabb(scene, references), bottom_now)
+
+    rng = np.random.default_rng(seed)
+    coordinates = distribution.sample(samples, rng)
+    log_density = distribution.logpdf(coordinates)
+    positions = frame.to_cartesian(coordinates) - (bottom_now - current)  # bottom centroid -> object position
+    status = np.full(samples, UNCHECKED, dtype=object)
+    settled = positions.copy()
+
+    checker = FeasibilityChecker(scene, target, params)
+    order = np.argsort(-log_density, kind="stable")
+    threshold = -np.inf
+    start, size = 0, FIRST_CHUNK
+    while start < samples:
+        chunk = order[start : start + size]
+        start, size = start + size, size * 2
+        if not check_all and log_density[chunk[0]] < threshold:
+            break
+        verdicts, chunk_settled = checker.settle(positions[chunk])
+        settled[chunk] = chunk_settled
+        for index, verdict in zip(chunk, verdicts, strict=True):
+            if not check_all and log_density[index] < threshold:
+                break
+            if verdict is None:
+                verdict = Verdict.COLLISION if checker.collides(settled[index]) else Verdict.FEASIBLE
+            status[index] = verdict.value
+            if verdict is Verdict.FEASIBLE and threshold == -np.inf:
+                threshold = log_density[index] + math.log(BEST_FRACTION)
+
+    candidates = Candidates(coordinates, log_density, positions, settled, status.astype(str))
+    feasible = np.flatnonzero(candidates.status == Verdict.FEASIBLE.value)
+    if len(feasible) == 0:
+        rejected = ", ".join(
+            f"{int(np.sum(candidates.status == v.value))} {v.value.replace('_', ' ')}" for v in REJECTIONS
+        )
+        raise JobFailed(f"no feasible placement among {samples} sampled candidates (rejected: {rejected})")
+    best = feasible[log_density[feasible] >= threshold]
+    chosen = int(best[np.argmin(np.linalg.norm(settled[best] - current, axis=1))])  # eq. (30)
+    return Placement(
+        relation,
+        target,
+        list(references),
+        settled[chosen],
+        target_obj.orientation,
+        chosen,
+        candidates,
+        best.tolist(),
+    )

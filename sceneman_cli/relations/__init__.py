@@ -1,0 +1,1 @@
+"""Relation models: the catalogue of relations, their reference frames and cylindrical distributions."""

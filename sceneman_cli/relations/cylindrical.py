@@ -1,0 +1,134 @@
+"""Cylindrical distribution: joint Gaussian over (r, h) times a von Mises over phi (eq. 10-12, 25-26)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+# Hyperparameters of the small-sample regularisation (coordinates are in reference-size units for static
+# relations and in units of the initial configuration for dynamic ones, so one floor serves all relations).
+DEFAULT_MIN_STD = 0.02
+DEFAULT_KAPPA_MAX = 100.0  # about 5.7 degrees of angular spread: no human repeats a direction more precisely
+
+
+def best_fisher_correction(kappa: float, n: int) -> float:
+    """Best & Fisher (1981) small-sample bias correction of the von Mises concentration MLE.
+
+    The plain MLE overestimates kappa by roughly 1.5-2x with 3-5 samples.
+    """
+    if n < 2:
+        return kappa
+    if kappa < 2.0:
+        return max(kappa - 2.0 / (n * kappa), 0.0) if kappa > 0 else 0.0
+    return (n - 1) ** 3 * kappa / (n**3 + n)
+
+
+class CylindricalDistribution:
+    """p(r, phi, h) = N((r, h); mu_rh, Sigma_rh) * M(phi; mu_phi, kappa_phi).
+
+    scikit-learn style: ``__init__`` stores the regularisation hyperparameters, :meth:`fit` learns the
+    attributes ``mean_rh_``, ``cov_rh_``, ``mu_phi_``, ``kappa_``, ``n_samples_`` and ``regularisation_`` and
+    returns ``self``; :meth:`from_parameters` rebuilds a fitted distribution from stored parameters.
+
+    Regularisation (documented in the YAML under ``regularisation``):
+
+    * covariance floor: eigenvalues of the MLE covariance below ``min_std**2`` are raised to it, so that
+      n <= 2 samples, or samples with identical height, still give a proper density;
+    * kappa: the MLE is bias-corrected (Best & Fisher 1981) and capped at ``kappa_max`` (scipy returns
+      1e16 for identical angles).
+    """
+
+    def __init__(self, min_std: float = DEFAULT_MIN_STD, kappa_max: float = DEFAULT_KAPPA_MAX):
+        self.min_std = min_std
+        self.kappa_max = kappa_max
+
+    @classmethod
+    def from_parameters(
+        cls,
+        mean_rh: Any,
+        cov_rh: Any,
+        mu_phi: float,
+        kappa: float,
+        n_samples: int = 0,
+        regularisation: dict | None = None,
+        **hyperparameters: float,
+    ) -> CylindricalDistribution:
+        dist = cls(**hyperparameters)
+        dist.mean_rh_ = np.asarray(mean_rh, dtype=float).reshape(2)
+        dist.cov_rh_ = np.asarray(cov_rh, dtype=float).reshape(2, 2)
+        dist.mu_phi_ = float(mu_phi)
+        dist.kappa_ = float(kappa)
+        dist.n_samples_ = int(n_samples)
+        dist.regularisation_ = dict(regularisation or {})
+        return dist
+
+    def fit(self, coords: Any) -> CylindricalDistribution:
+        """Maximum-likelihood fit to rows (r, phi, h), regularised for small samples."""
+        import scipy.stats
+
+        coords = np.atleast_2d(np.asarray(coords, dtype=float))
+        if coords.ndim != 2 or coords.shape[1] != 3 or len(coords) == 0:
+            raise ValueError(f"expected an (n, 3) array of (r, phi, h) with n >= 1, got shape {coords.shape}")
+        if not np.all(np.isfinite(coords)):
+            raise ValueError("coordinates must be finite")
+        n = len(coords)
+        rh = coords[:, [0, 2]]
+        mean = rh.mean(axis=0)
+        cov_mle = np.cov(rh, rowvar=False, bias=True) if n > 1 else np.zeros((2, 2))
+        eigenvalues, eigenvectors = np.linalg.eigh(cov_mle)
+        floor = self.min_std**2
+        floored = bool(np.any(eigenvalues < floor))
+        cov = eigenvectors @ np.diag(np.maximum(eigenvalues, floor)) @ eigenvectors.T
+
+        kappa_mle, mu_phi, _ = scipy.stats.vonmises.fit(coords[:, 1], fscale=1)
+        kappa = best_fisher_correction(float(kappa_mle), n)
+        capped = kappa > self.kappa_max
+        self.mean_rh_ = mean
+        self.cov_rh_ = (cov + cov.T) / 2.0
+        self.mu_phi_ = float(np.angle(np.exp(1j * mu_phi)))
+        self.kappa_ = float(min(kappa, self.kappa_max))
+        self.n_samples_ = n
+        self.regularisation_ = {
+            "min_std": float(self.min_std),
+            "kappa_max": float(self.kappa_max),
+            "kappa_mle": float(kappa_mle),
+            "kappa_bias_correction": "best-fisher-1981" if n >= 2 else "none (single sample)",
+            "covariance_floored": floored,
+            "kappa_capped": bool(capped),
+        }
+        return self
+
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "mean_rh_"):
+            raise RuntimeError(
+                "this CylindricalDistribution is not fitted yet; call fit() or from_parameters()"
+            )
+
+    def logpdf(self, coords: Any) -> np.ndarray:
+        """Log density at rows (r, phi, h) (eq. 12)."""
+        import scipy.stats
+
+        self._check_fitted()
+        coords = np.atleast_2d(np.asarray(coords, dtype=float))
+        log_rh = scipy.stats.multivariate_normal(self.mean_rh_, self.cov_rh_).logpdf(coords[:, [0, 2]])
+        log_phi = scipy.stats.vonmises.logpdf(coords[:, 1], self.kappa_, loc=self.mu_phi_)
+        return np.atleast_1d(log_rh + log_phi)
+
+    def pdf(self, coords: Any) -> np.ndarray:
+        return np.exp(self.logpdf(coords))
+
+    def sample(self, n: int, random_state: int | np.random.Generator | None = None) -> np.ndarray:
+        """Draw ``n`` rows (r, phi, h) with a seeded generator (eq. 27).
+
+        r is a distance, so draws with r < 0 are rejected and redrawn (the fitted mean is never negative,
+        so at least half of the draws are kept).
+        """
+        self._check_fitted()
+        rng = np.random.default_rng(random_state)
+        rh = np.empty((0, 2))
+        while len(rh) < n:
+            batch = rng.multivariate_normal(self.mean_rh_, self.cov_rh_, size=max(2 * (n - len(rh)), 16))
+            rh = np.vstack([rh, batch[batch[:, 0] >= 0.0]])
+        phi = rng.vonmises(self.mu_phi_, self.kappa_, size=n)  # kappa = 0 draws uniformly
+        return np.column_stack([rh[:n, 0], phi, rh[:n, 1]])

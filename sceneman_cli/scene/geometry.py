@@ -1,0 +1,145 @@
+"""Object geometry at its pose: meshes for collision checks, exact AABBs, bottom-projected centroids."""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sceneman_cli.errors import InputError
+from sceneman_cli.scene.model import BoxGeometry, CylinderGeometry, Scene, SceneObject
+
+# Cylinders become prisms with this many sides, circumscribing the true cylinder so that collision checks
+# stay conservative.
+CYLINDER_SECTIONS = 32
+
+
+@dataclass(frozen=True)
+class AABB:
+    """Axis-aligned bounding box [min, max] in the world frame (eq. 13)."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @property
+    def size(self) -> np.ndarray:
+        return self.upper - self.lower
+
+    @property
+    def bottom_centroid(self) -> np.ndarray:
+        """Bottom-projected centroid b = ((x- + x+)/2, (y- + y+)/2, z-) (eq. 14)."""
+        centre = (self.lower + self.upper) / 2.0
+        return np.array([centre[0], centre[1], self.lower[2]])
+
+    @staticmethod
+    def union(boxes: list[AABB]) -> AABB:
+        """The AABB enclosing several boxes: the paper's abstract object for |V| > 1 (Sec. IV-C.4)."""
+        return AABB(np.min([b.lower for b in boxes], axis=0), np.max([b.upper for b in boxes], axis=0))
+
+    def to_list(self) -> list[list[float]]:
+        return [[float(v) for v in self.lower], [float(v) for v in self.upper]]
+
+
+def rotation_matrix(quaternion: tuple[float, float, float, float]) -> np.ndarray:
+    """3x3 rotation of a unit quaternion given as [x, y, z, w] (scipy's scalar-last convention)."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_quat(np.asarray(quaternion, dtype=float)).as_matrix()
+
+
+def pose_matrix(obj: SceneObject, position: np.ndarray | None = None) -> np.ndarray:
+    transform = np.eye(4)
+    transform[:3, :3] = rotation_matrix(obj.orientation)
+    transform[:3, 3] = obj.position if position is None else position
+    return transform
+
+
+@functools.lru_cache(maxsize=256)
+def _load_mesh_cached(path: str, mtime_ns: int):
+    import trimesh
+
+    try:
+        mesh = trimesh.load(path, force="mesh", process=True)
+    except Exception as exc:  # trimesh raises many exception types for unreadable files
+        raise InputError(f"mesh file {path} cannot be loaded ({type(exc).__name__}: {exc})") from None
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise InputError(f"mesh file {path} has no triangles")
+    if not np.all(np.isfinite(mesh.vertices)):
+        raise InputError(f"mesh file {path} has non-finite vertices")
+    return mesh
+
+
+def load_mesh_file(path: Path):
+    """Load a mesh file once (cached by path and modification time); errors are InputError."""
+    if not path.exists():
+        raise InputError(f"mesh file not found: {path}")
+    return _load_mesh_cached(str(path), path.stat().st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=1024)
+def _box_mesh(size: tuple[float, float, float]):
+    import trimesh
+
+    return trimesh.creation.box(extents=size)
+
+
+@functools.lru_cache(maxsize=1024)
+def _cylinder_mesh(radius: float, height: float):
+    import trimesh
+
+    circumscribed = radius / np.cos(np.pi / CYLINDER_SECTIONS)
+    return trimesh.creation.cylinder(circumscribed, height, sections=CYLINDER_SECTIONS)
+
+
+def local_mesh(scene: Scene, obj: SceneObject):
+    """The object's geometry as a trimesh in its own frame (centred on its position).
+
+    Meshes are cached and shared (so are their collision and ray-casting structures): never modify one.
+    """
+    geometry = obj.geometry
+    if isinstance(geometry, BoxGeometry):
+        return _box_mesh(tuple(geometry.size))
+    if isinstance(geometry, CylinderGeometry):
+        return _cylinder_mesh(geometry.radius, geometry.height)
+    return load_mesh_file(scene.mesh_path(obj))
+
+
+def oriented_vertices(scene: Scene, obj: SceneObject) -> np.ndarray:
+    """Vertices rotated into the world orientation but not translated (position at the origin)."""
+    return local_mesh(scene, obj).vertices @ rotation_matrix(obj.orientation).T
+
+
+def aabb_of(scene: Scene, obj: SceneObject, position: np.ndarray | None = None) -> AABB:
+    """Exact AABB of the object's geometry at its pose (analytic for boxes and cylinders)."""
+    centre = np.asarray(obj.position if position is None else position, dtype=float)
+    geometry = obj.geometry
+    rot = rotation_matrix(obj.orientation)
+    if isinstance(geometry, BoxGeometry):
+        half = np.abs(rot) @ (np.asarray(geometry.size) / 2.0)
+        return AABB(centre - half, centre + half)
+    if isinstance(geometry, CylinderGeometry):
+        axis = rot[:, 2]
+        half = geometry.height / 2.0 * np.abs(axis) + geometry.radius * np.sqrt(
+            np.clip(1.0 - axis**2, 0.0, 1.0)
+        )
+        return AABB(centre - half, centre + half)
+    vertices = oriented_vertices(scene, obj) + centre
+    return AABB(vertices.min(axis=0), vertices.max(axis=0))
+
+
+def bottom_centroid(scene: Scene, obj: SceneObject, position: np.ndarray | None = None) -> np.ndarray:
+    return aabb_of(scene, obj, position).bottom_centroid
+
+
+def reference_aabb(scene: Scene, reference_ids: list[str]) -> AABB:
+    """The merged AABB of all reference objects (one abstract object, Sec. IV-C.4)."""
+    return AABB.union([aabb_of(scene, scene.get(rid)) for rid in reference_ids])
+
+
+def centre_of_mass_offset(scene: Scene, obj: SceneObject) -> np.ndarray:
+    """Centre of mass relative to the object's position, in world orientation (uniform density)."""
+    mesh = local_mesh(scene, obj)
+    local = mesh.center_mass if mesh.is_watertight and mesh.volume > 0 else mesh.centroid
+    return rotation_matrix(obj.orientation) @ np.asarray(local)

@@ -1,0 +1,202 @@
+"""Scene format version 1 (JSON), validated by pydantic v2 models.
+
+Metres, agent-aligned world frame: +x to the agent's right, +y forward (away from the agent), +z up.
+Orientations are unit quaternions ``[x, y, z, w]``.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PositiveFloat,
+    PrivateAttr,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from sceneman_cli.errors import InputError
+from sceneman_cli.fileio import STDIN, display_name, parse_json, read_text
+from sceneman_cli.validation import raise_for
+
+SCENE_VERSION = 1
+
+_STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+Vector3 = tuple[float, float, float]
+Quaternion = tuple[float, float, float, float]
+
+
+class BoxGeometry(BaseModel):
+    """A box centred on the object's position, edges along the object's axes."""
+
+    model_config = _STRICT
+    type: Literal["box"]
+    size: tuple[PositiveFloat, PositiveFloat, PositiveFloat]
+
+
+class CylinderGeometry(BaseModel):
+    """A cylinder whose axis is the object's z axis, centred on the object's position."""
+
+    model_config = _STRICT
+    type: Literal["cylinder"]
+    radius: PositiveFloat
+    height: PositiveFloat
+
+
+class MeshGeometry(BaseModel):
+    """A mesh file in any format trimesh loads; the path is relative to the scene file."""
+
+    model_config = _STRICT
+    type: Literal["mesh"]
+    path: str = Field(min_length=1)
+
+
+Geometry = Annotated[BoxGeometry | CylinderGeometry | MeshGeometry, Field(discriminator="type")]
+
+
+class SceneObject(BaseModel):
+    model_config = _STRICT
+    id: str = Field(min_length=1, pattern=r"^\S+$")
+    name: str = Field(min_length=1)
+    position: Vector3
+    orientation: Quaternion = (0.0, 0.0, 0.0, 1.0)
+    geometry: Geometry
+    movable: bool = True
+
+    @field_validator("orientation")
+    @classmethod
+    def _unit_quaternion(cls, q: Quaternion) -> Quaternion:
+        norm = math.sqrt(sum(c * c for c in q))
+        if norm < 1e-9:
+            raise ValueError(f"quaternion must be non-zero (got {list(q)})")
+        return tuple(c / norm for c in q)  # type: ignore[return-value]
+
+
+class RelationFact(BaseModel):
+    """A spatial relation that holds in the scene: R_j = (sigma_j, u_j, V_j)."""
+
+    model_config = _STRICT
+    relation: str
+    subject: str
+    references: list[str] = Field(min_length=1)
+
+    @field_validator("relation")
+    @classmethod
+    def _known_relation(cls, value: str) -> str:
+        from sceneman_cli.relations.catalog import RELATIONS
+
+        if value not in RELATIONS:
+            raise ValueError(f"unknown relation {value!r}; known: {', '.join(RELATIONS)}")
+        return value
+
+
+class Scene(BaseModel):
+    model_config = _STRICT
+    version: Literal[1] = SCENE_VERSION
+    objects: list[SceneObject] = Field(min_length=1)
+    relations: list[RelationFact] = Field(default_factory=list)
+
+    # Folder that relative mesh paths are resolved against (the scene file's folder).
+    _base_dir: Path = PrivateAttr(default_factory=Path.cwd)
+
+    @model_validator(mode="after")
+    def _consistent_ids(self) -> Scene:
+        seen: set[str] = set()
+        for obj in self.objects:
+            if obj.id in seen:
+                raise ValueError(f"duplicate object id {obj.id!r}")
+            seen.add(obj.id)
+        for fact in self.relations:
+            for oid in [fact.subject, *fact.references]:
+                if oid not in seen:
+                    raise ValueError(f"relation {fact.relation!r} names unknown object {oid!r}")
+            if fact.subject in fact.references:
+                raise ValueError(f"relation {fact.relation!r}: subject {fact.subject!r} is also a reference")
+        return self
+
+    @property
+    def base_dir(self) -> Path:
+        return self._base_dir
+
+    def with_base_dir(self, base_dir: Path) -> Scene:
+        self._base_dir = base_dir
+        return self
+
+    def get(self, object_id: str) -> SceneObject:
+        for obj in self.objects:
+            if obj.id == object_id:
+                return obj
+        raise KeyError(object_id)
+
+    def ids(self) -> list[str]:
+        return [obj.id for obj in self.objects]
+
+    def mesh_path(self, obj: SceneObject) -> Path:
+        assert isinstance(obj.geometry, MeshGeometry)
+        return (self._base_dir / obj.geometry.path).resolve()
+
+    def moved(self, object_id: str, position: Vector3, base_dir: Path | None = None) -> Scene:
+        """A copy with one object at a new position; mesh paths are rewritten relative to ``base_dir``."""
+        new = self.model_copy(deep=True)
+        rebase = base_dir is not None and base_dir.resolve() != self._base_dir.resolve()
+        for obj in new.objects:
+            if obj.id == object_id:
+                obj.position = tuple(float(c) for c in position)  # type: ignore[assignment]
+            if rebase and isinstance(obj.geometry, MeshGeometry):
+                obj.geometry.path = relative_path(self.mesh_path(obj), base_dir)  # type: ignore[arg-type]
+        new._base_dir = base_dir if base_dir is not None else self._base_dir
+        return new
+
+    def to_json(self) -> str:
+        return self.model_dump_json(indent=2, exclude_defaults=False)
+
+
+def relative_path(path: Path, base: Path) -> str:
+    """``path`` relative to the folder ``base`` (POSIX separators)."""
+    import os
+
+    try:
+        return Path(os.path.relpath(path, base.resolve())).as_posix()
+    except ValueError:  # different drive (Windows)
+        return path.as_posix()
+
+
+def scene_from_data(data: object, source: str, base_dir: Path, check_meshes: bool = True) -> Scene:
+    """Validate parsed JSON as a scene; raise InputError with one line per problem."""
+    try:
+        scene = Scene.model_validate(data)
+    except ValidationError as exc:
+        raise_for(exc, source)
+    scene.with_base_dir(base_dir)
+    if check_meshes:
+        _check_meshes(scene, source)
+    return scene
+
+
+def load_scene(path: str | Path, check_meshes: bool = True) -> Scene:
+    """Load and validate a scene file (``-`` reads stdin; its mesh paths are relative to the cwd)."""
+    source = display_name(path)
+    data = parse_json(read_text(path), source)
+    base_dir = Path.cwd() if str(path) == STDIN else Path(path).resolve().parent
+    return scene_from_data(data, source, base_dir, check_meshes)
+
+
+def _check_meshes(scene: Scene, source: str) -> None:
+    from sceneman_cli.scene.geometry import load_mesh_file
+
+    problems = []
+    for i, obj in enumerate(scene.objects):
+        if isinstance(obj.geometry, MeshGeometry):
+            try:
+                load_mesh_file(scene.mesh_path(obj))
+            except InputError as exc:
+                problems.append(f"{source}: objects[{i}].geometry.path: {exc.problems[0]}")
+    if problems:
+        raise InputError(*problems)

@@ -1,0 +1,87 @@
+"""Shared fixtures: small scenes written to temporary folders, and a CLI runner."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from sceneman_cli.cli import app
+
+REPO = Path(__file__).resolve().parents[1]
+SHIPPED_MODEL = REPO / "datasets" / "relations.yaml"
+SHIPPED_SCENE = REPO / "datasets" / "scenes" / "kitchen_01.json"
+
+TABLE_TOP = 0.72
+
+
+def table() -> dict:
+    return {
+        "id": "table", "name": "table", "position": [0.0, 0.6, 0.70],
+        "geometry": {"type": "box", "size": [1.2, 0.8, 0.04]}, "movable": False,
+    }  # fmt: skip
+
+
+def box(
+    oid: str, x: float, y: float, size=(0.07, 0.065, 0.125), z: float | None = None, name: str | None = None
+) -> dict:
+    z = TABLE_TOP + size[2] / 2 if z is None else z
+    return {"id": oid, "name": name or oid.replace("_", " "), "position": [x, y, z],
+            "geometry": {"type": "box", "size": list(size)}}  # fmt: skip
+
+
+def cylinder(oid: str, x: float, y: float, radius=0.033, height=0.10) -> dict:
+    return {"id": oid, "name": oid.replace("_", " "), "position": [x, y, TABLE_TOP + height / 2],
+            "geometry": {"type": "cylinder", "radius": radius, "height": height}}  # fmt: skip
+
+
+def write_json(path: Path, data) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data, indent=2))
+    return path
+
+
+@pytest.fixture
+def tabletop() -> dict:
+    """A table with two teas, juice and milk, and a soup can."""
+    return {
+        "objects": [
+            table(),
+            box("apple_tea", -0.25, 0.45),
+            box("mint_tea", 0.05, 0.60),
+            box("orange_juice", -0.10, 0.75, size=(0.07, 0.07, 0.20)),
+            box("milk", 0.25, 0.75, size=(0.07, 0.07, 0.195)),
+            cylinder("tomato_soup", 0.30, 0.40),
+        ]
+    }
+
+
+@pytest.fixture
+def scene_file(tmp_path: Path, tabletop: dict) -> Path:
+    return write_json(tmp_path / "scene.json", tabletop)
+
+
+@pytest.fixture
+def mesh_file(tmp_path: Path) -> Path:
+    """A small watertight mesh (a 6 cm cube made by trimesh) saved as OBJ."""
+    import trimesh
+
+    path = tmp_path / "meshes" / "cube.obj"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    trimesh.creation.box(extents=[0.06, 0.06, 0.06]).export(path)
+    return path
+
+
+class Cli:
+    def __init__(self):
+        self.runner = CliRunner()
+
+    def __call__(self, *args: str, input: str | None = None):
+        return self.runner.invoke(app, [str(a) for a in args], input=input, env={"COLUMNS": "140"})
+
+
+@pytest.fixture
+def cli() -> Cli:
+    return Cli()

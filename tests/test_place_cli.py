@@ -1,0 +1,112 @@
+import json
+
+import pytest
+
+from sceneman_cli.scene import load_scene
+
+from .conftest import SHIPPED_MODEL, SHIPPED_SCENE, box, table, write_json
+
+PLACE = ["--relation", "left", "--target", "apple_tea", "--ref", "mint_tea"]
+
+
+def test_place_prints_one_json_object(cli, scene_file):
+    result = cli("place", scene_file, *PLACE, "--samples", "300", "--seed", "3")
+    assert result.exit_code == 0, result.stderr
+    out = json.loads(result.stdout)
+    assert out["relation"] == "left" and out["target"] == "apple_tea" and out["references"] == ["mint_tea"]
+    assert len(out["position"]) == 3 and out["orientation"] == [0.0, 0.0, 0.0, 1.0]
+    counts = out["counts"]
+    assert counts["sampled"] == 300 and counts["feasible"] >= 1 and set(counts["rejected"]) == {
+        "off_furniture", "unsupported", "unstable", "collision"}  # fmt: skip
+    assert out["density"] > 0 and out["seed"] == 3 and out["model"].endswith("relations.yaml")
+    assert out["position"][0] < 0.05 - 0.035  # left of the mint tea
+
+
+def test_emit_scene_chains_through_stdin(cli, scene_file):
+    first = cli("place", scene_file, *PLACE, "--emit", "scene")
+    assert first.exit_code == 0, first.stderr
+    moved = json.loads(first.stdout)
+    on_juice = ["--relation", "on_top", "--target", "milk", "--ref", "orange_juice"]
+    second = cli("place", "-", *on_juice, "--emit", "scene", input=first.stdout)
+    assert second.exit_code == 0, second.stderr
+    final = {o["id"]: o for o in json.loads(second.stdout)["objects"]}
+    assert (
+        final["apple_tea"]["position"]
+        == next(o for o in moved["objects"] if o["id"] == "apple_tea")["position"]
+    )
+    assert final["milk"]["position"][2] == pytest.approx(0.72 + 0.20 + 0.195 / 2)
+
+
+def test_emit_scene_keeps_mesh_paths_valid_from_the_cwd(cli, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    result = cli("place", SHIPPED_SCENE, "-r", "left", "-t", "mug", "--ref", "milk", "--emit", "scene")
+    assert result.exit_code == 0, result.stderr
+    (tmp_path / "new.json").write_text(result.stdout)
+    assert load_scene(tmp_path / "new.json").get("mug")
+
+
+def test_no_feasible_placement_exits_1_with_counts(cli, tmp_path):
+    data = {"objects": [table(), box("apple_tea", -0.3, 0.5), box("wall", 0.55, 0.6, size=(0.1, 0.8, 0.1))]}
+    scene = write_json(tmp_path / "s.json", data)
+    result = cli("place", scene, "-r", "right", "-t", "apple_tea", "--ref", "wall", "--samples", "200")
+    assert result.exit_code == 1
+    assert result.stdout == ""
+    [line] = result.stderr.splitlines()
+    assert line.startswith("sceneman: error: no feasible placement among 200 sampled candidates (rejected: ")
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["-r", "left", "-t", "teapot", "--ref", "mint_tea"], "unknown object id 'teapot'"),
+        (
+            ["-r", "between", "-t", "apple_tea", "--ref", "milk"],
+            "'between' needs exactly 2 reference objects (got 1)",
+        ),
+        (["-r", "left", "-t", "table", "--ref", "milk"], "target 'table' is not movable"),
+        ([*PLACE, "--samples", "0"], "--samples: must be >= 1 (got 0)"),
+        ([*PLACE, "--clearance", "-1"], "--clearance must be >= 0"),
+        ([*PLACE, "--model", "missing.yaml"], "missing.yaml: file not found"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(cli, scene_file, args, message):
+    result = cli("place", scene_file, *args)
+    assert result.exit_code == 2
+    assert message in result.stderr and len(result.stderr.splitlines()) == 1
+    assert "Traceback" not in result.stderr
+
+
+def test_bad_scene_on_stdin(cli):
+    result = cli("place", "-", *PLACE, input='{"objects": [{"id": "a"}]}')
+    assert result.exit_code == 2
+    assert "<stdin>: objects[0].name: is required" in result.stderr
+
+
+def test_model_without_the_relation(cli, tmp_path, scene_file):
+    from sceneman_cli.relations.modelfile import RelationModels
+
+    models = RelationModels.load(SHIPPED_MODEL)
+    models.distributions = {"left": models.distributions["left"]}
+    path = tmp_path / "only_left.yaml"
+    models.save(path)
+    result = cli("place", scene_file, "-r", "behind", "-t", "apple_tea", "--ref", "milk", "--model", path)
+    assert (
+        result.exit_code == 2
+        and "has no model for relation 'behind'; fitted relations: left" in result.stderr
+    )
+
+
+def test_plot_writes_a_png(cli, tmp_path, scene_file):
+    png = tmp_path / "place.png"
+    result = cli("place", scene_file, *PLACE, "--samples", "200", "--plot", png)
+    assert result.exit_code == 0, result.stderr
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert json.loads(result.stdout)["counts"]["checked"] == 200  # a plot shows every candidate
+
+
+def test_validate_command(cli, scene_file, tmp_path):
+    bad = write_json(tmp_path / "bad.json", {"objects": [box("a", 0, 0, size=(0.1, 0.1, 0))]})
+    result = cli("validate", scene_file, bad)
+    assert result.exit_code == 2
+    assert f"{scene_file}: ok (6 objects)" in result.stderr
+    assert "bad.json: objects[0].geometry.size[2]: must be > 0 (got 0)" in result.stderr

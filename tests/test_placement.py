@@ -1,0 +1,155 @@
+import re
+
+import numpy as np
+import pytest
+import trimesh
+
+from sceneman_cli.errors import InputError, JobFailed
+from sceneman_cli.placement.feasibility import FeasibilityChecker, Verdict
+from sceneman_cli.placement.placer import place
+from sceneman_cli.relations.cylindrical import CylindricalDistribution
+from sceneman_cli.relations.modelfile import RelationModels
+from sceneman_cli.scene import load_scene
+from sceneman_cli.scene.geometry import aabb_of, local_mesh, pose_matrix
+
+from .conftest import SHIPPED_MODEL, SHIPPED_SCENE, TABLE_TOP, box, table, write_json
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    return RelationModels.load(SHIPPED_MODEL)
+
+
+def assert_resting_and_free(scene, target_id, position, clearance=0.005):
+    """Independent check with trimesh: no penetration, and the bottom touches something below."""
+    moved = scene.moved(target_id, position)
+    target = moved.get(target_id)
+    manager = trimesh.collision.CollisionManager()
+    for obj in moved.objects:
+        if obj.id != target_id:
+            manager.add_object(obj.id, local_mesh(moved, obj), pose_matrix(obj))
+    lifted = pose_matrix(target)
+    lifted[2, 3] += clearance
+    assert not manager.in_collision_single(local_mesh(moved, target), lifted)
+    assert manager.min_distance_single(local_mesh(moved, target), lifted) == pytest.approx(
+        clearance, abs=2e-4
+    )
+
+
+@pytest.mark.parametrize(
+    "relation, refs, check",
+    [
+        ("left", ["mint_tea"], lambda p, s: p[0] < aabb_of(s, s.get("mint_tea")).lower[0]),
+        ("right", ["mint_tea"], lambda p, s: p[0] > aabb_of(s, s.get("mint_tea")).upper[0]),
+        ("behind", ["mint_tea"], lambda p, s: p[1] > aabb_of(s, s.get("mint_tea")).upper[1]),
+        ("in_front", ["mint_tea"], lambda p, s: p[1] < aabb_of(s, s.get("mint_tea")).lower[1]),
+        ("on_top", ["mint_tea"], lambda p, s: abs(p[2] - (TABLE_TOP + 0.125 + 0.0625)) < 1e-6),
+        ("between", ["orange_juice", "milk"], lambda p, s: -0.065 < p[0] < 0.215 and abs(p[1] - 0.75) < 0.06),
+    ],
+)
+def test_placements_fulfil_the_relation_and_are_feasible(scene_file, shipped, relation, refs, check):
+    scene = load_scene(scene_file)
+    result = place(scene, relation, "apple_tea", refs, shipped, samples=500, seed=1)
+    assert check(result.position, scene), result.position
+    assert result.orientation == scene.get("apple_tea").orientation
+    assert_resting_and_free(scene, "apple_tea", result.position)
+
+
+def test_early_stopping_selects_exactly_what_checking_everything_selects(shipped):
+    scene = load_scene(SHIPPED_SCENE)
+    for relation, refs in [
+        ("left", ["mint_tea"]),
+        ("far_from", ["milk"]),
+        ("among", ["milk", "orange_juice", "rusk"]),
+    ]:
+        for seed in range(3):
+            fast = place(scene, relation, "apple_tea", refs, shipped, samples=400, seed=seed)
+            full = place(scene, relation, "apple_tea", refs, shipped, samples=400, seed=seed, check_all=True)
+            assert fast.chosen == full.chosen and sorted(fast.best) == sorted(full.best)
+            assert fast.counts()["checked"] <= full.counts()["checked"] == 400
+
+
+def test_same_seed_same_result(scene_file, shipped):
+    scene = load_scene(scene_file)
+    a = place(scene, "close_to", "apple_tea", ["milk"], shipped, seed=5)
+    b = place(scene, "close_to", "apple_tea", ["milk"], shipped, seed=5)
+    c = place(scene, "close_to", "apple_tea", ["milk"], shipped, seed=6)
+    assert np.array_equal(a.position, b.position) and not np.array_equal(a.position, c.position)
+
+
+def test_selection_prefers_the_closest_of_the_best(scene_file, shipped):
+    scene = load_scene(scene_file)
+    result = place(scene, "left", "apple_tea", ["mint_tea"], shipped, check_all=True, seed=2)
+    cands = result.candidates
+    feasible = cands.status == Verdict.FEASIBLE.value
+    best_density = cands.log_density[feasible].max()
+    assert cands.log_density[result.chosen] >= best_density + np.log(0.9) - 1e-12
+    distances = np.linalg.norm(cands.settled[result.best] - scene.get("apple_tea").position, axis=1)
+    assert np.linalg.norm(result.position - scene.get("apple_tea").position) == pytest.approx(distances.min())
+
+
+def test_no_feasible_placement_reports_counts(tmp_path, shipped):
+    # The reference fills the table's right edge: nothing fits to its right.
+    data = {"objects": [table(), box("apple_tea", -0.3, 0.5), box("wall", 0.55, 0.6, size=(0.1, 0.8, 0.1))]}
+    scene = load_scene(write_json(tmp_path / "s.json", data))
+    with pytest.raises(
+        JobFailed, match=r"no feasible placement among 300 sampled candidates \(rejected: (\d+) off furniture"
+    ):
+        place(scene, "right", "apple_tea", ["wall"], shipped, samples=300)
+
+
+@pytest.mark.parametrize(
+    "target, refs, relation, message",
+    [
+        ("teapot", ["mint_tea"], "left", "unknown object id 'teapot'; objects are: table, apple_tea"),
+        ("table", ["mint_tea"], "left", "target 'table' is not movable"),
+        ("apple_tea", ["apple_tea"], "left", "cannot also be a reference"),
+        ("apple_tea", ["milk"], "between", "needs exactly 2 reference objects (got 1)"),
+        ("apple_tea", ["milk", "milk"], "among", "references repeat an object"),
+        ("apple_tea", ["milk"], "inside", "unknown relation 'inside'"),
+    ],
+)
+def test_bad_requests(scene_file, shipped, target, refs, relation, message):
+    with pytest.raises(InputError, match=re.escape(message)):
+        place(load_scene(scene_file), relation, target, refs, shipped)
+
+
+def test_feasibility_verdicts(tmp_path):
+    data = {"objects": [table(), box("tea", -0.3, 0.5), box("milk", 0.0, 0.5, size=(0.07, 0.07, 0.2)),
+                        box("plank", 0.3, 0.5, size=(0.3, 0.02, 0.01), z=TABLE_TOP + 0.005)]}  # fmt: skip
+    scene = load_scene(write_json(tmp_path / "s.json", data))
+    checker = FeasibilityChecker(scene, "tea")
+    z = scene.get("tea").position[2]
+    positions = np.array([
+        [-0.3, 0.3, z],  # free table space
+        [-0.3, 0.3, z + 0.02],  # 2 cm too high: settles down
+        [-0.3, 0.3, z + 0.2],  # far above the table: nothing within tolerance
+        [2.0, 0.3, z],  # beyond the table
+        [0.0, 0.5, z],  # inside the milk
+        [0.0, 0.5, z + 0.2],  # on top of the milk
+        [0.62, 0.3, z],  # over the table's edge with its centre of mass
+        [0.0, 0.5 + 0.0675, z],  # touching the milk: closer than the clearance
+        [0.3, 0.5, z + 0.01],  # straddling a thin plank: tilts, centre of mass off its contact line
+    ])  # fmt: skip
+    verdicts, settled = checker.check(positions)
+    assert verdicts == [
+        Verdict.FEASIBLE, Verdict.FEASIBLE, Verdict.UNSUPPORTED, Verdict.OFF_FURNITURE, Verdict.COLLISION,
+        Verdict.FEASIBLE, Verdict.UNSTABLE, Verdict.COLLISION, Verdict.UNSTABLE,
+    ]  # fmt: skip
+    assert settled[1, 2] == pytest.approx(z) and settled[5, 2] == pytest.approx(TABLE_TOP + 0.2 + 0.0625)
+
+
+def test_placement_on_a_mesh_reference(tmp_path, mesh_file):
+    cube = {
+        "id": "cube",
+        "name": "cube",
+        "position": [0.1, 0.5, TABLE_TOP + 0.03],
+        "geometry": {"type": "mesh", "path": "meshes/cube.obj"},
+    }
+    data = {"objects": [table(), box("tea", -0.3, 0.5, size=(0.04, 0.04, 0.05)), cube]}
+    scene = load_scene(write_json(tmp_path / "s.json", data))
+    dist = CylindricalDistribution().fit([[0.1, 0.0, 1.0], [0.2, 1.0, 1.0], [0.1, 2.0, 1.0], [0.15, -2, 1.0]])
+    models = RelationModels({"on_top": dist}, {})
+    result = place(scene, "on_top", "tea", ["cube"], models, seed=0)
+    assert result.position[2] == pytest.approx(TABLE_TOP + 0.06 + 0.025)
+    assert_resting_and_free(scene, "tea", result.position)
