@@ -111,6 +111,27 @@ def _intersector(mesh):
     return _INTERSECTORS[key][1]
 
 
+_FCL_GEOMETRY: dict[int, tuple[object, object]] = {}
+
+
+def _collision_manager():
+    """trimesh's CollisionManager, reusing one fcl geometry per (cached, immutable) mesh.
+
+    The stock manager rebuilds the query mesh's BVH on every ``*_single`` call, which dominated the cost
+    of checking candidates of non-convex meshes (a mug, a bowl).
+    """
+    from trimesh.collision import CollisionManager
+
+    class CachingCollisionManager(CollisionManager):
+        def _get_fcl_obj(self, mesh):
+            key = id(mesh)
+            if key not in _FCL_GEOMETRY:
+                _FCL_GEOMETRY[key] = (mesh, super()._get_fcl_obj(mesh))
+            return _FCL_GEOMETRY[key][1]
+
+    return CachingCollisionManager()
+
+
 class FeasibilityChecker:
     """Checks positions of one target object against the rest of a scene (built once, queried often).
 
@@ -119,8 +140,6 @@ class FeasibilityChecker:
     """
 
     def __init__(self, scene: Scene, target_id: str, params: FeasibilityParams | None = None):
-        from trimesh.collision import CollisionManager
-
         self.params = params or FeasibilityParams()
         target = scene.get(target_id)
         self.others = [obj for obj in scene.objects if obj.id != target_id]
@@ -129,7 +148,7 @@ class FeasibilityChecker:
         boxes = [aabb_of(scene, obj) for obj in self.others]
         self.others_lower = np.array([b.lower for b in boxes]).reshape(-1, 3)
         self.others_upper = np.array([b.upper for b in boxes]).reshape(-1, 3)
-        self.manager = CollisionManager()
+        self.manager = _collision_manager()
         self.in_manager: set[int] = set()
 
         self.target_mesh = local_mesh(scene, target)
@@ -140,10 +159,8 @@ class FeasibilityChecker:
         height = self.target_upper[2] - self.target_lower[2]
         self.probes = footprint_probes(vertices, band=max(1e-3, 0.02 * height))
         self.com_offset = centre_of_mass_offset(scene, target)
-        # With the whole footprint in contact (the usual case) stability is a property of the object alone.
-        self.stable_on_full_footprint = _inside_hull(
-            self.com_offset[:2], self.probes, self.params.contact_tolerance / 2
-        )
+        # Stability depends only on which probes touch the support: memoise it per contact pattern.
+        self._stable_for_contacts: dict[bytes, bool] = {}
 
     def _surface_heights(self, origins: np.ndarray) -> np.ndarray:
         """Height of the first surface hit by a downward ray from each origin (-inf where none)."""
@@ -188,14 +205,17 @@ class FeasibilityChecker:
                 continue
             settled[i, 2] += support - bottoms[i]
             touching = hit_z[i] >= support - self.params.contact_tolerance
-            if touching.all():
-                stable = self.stable_on_full_footprint
-            else:
-                stable = _inside_hull(
-                    self.com_offset[:2], self.probes[touching], self.params.contact_tolerance / 2
-                )
-            verdicts[i] = None if stable else Verdict.UNSTABLE
+            verdicts[i] = None if self._stable(touching) else Verdict.UNSTABLE
         return verdicts, settled
+
+    def _stable(self, touching: np.ndarray) -> bool:
+        key = np.packbits(touching).tobytes()
+        if key not in self._stable_for_contacts:
+            tolerance = self.params.contact_tolerance / 2
+            self._stable_for_contacts[key] = _inside_hull(
+                self.com_offset[:2], self.probes[touching], tolerance
+            )
+        return self._stable_for_contacts[key]
 
     def collides(self, position: np.ndarray) -> bool:
         """Released ``clearance`` above the settled position, does it come closer than ``clearance``?"""
