@@ -43,15 +43,22 @@ def plot_placement(scene, placement, path: Path) -> None:
     from matplotlib.patches import Polygon
 
     from sceneman_cli.placement.feasibility import Verdict
+    from sceneman_cli.relations.catalog import RELATIONS
     from sceneman_cli.scene.geometry import oriented_vertices
 
     plt = _pyplot()
     cands = placement.candidates
-    fig, (top, side) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [1.25, 1]})
+    outlines = [oriented_vertices(scene, obj) + np.asarray(obj.position) for obj in scene.objects]
+    every = np.vstack([*outlines, cands.settled[cands.status != "unchecked"]])
+    low, high = every.min(axis=0) - 0.03, every.max(axis=0) + 0.03
+    span = high - low
+    fig, (top, side) = plt.subplots(
+        2, 1, figsize=(9, 9 * (span[1] + span[2]) / span[0] + 1.2), layout="constrained",
+        gridspec_kw={"height_ratios": [span[1], span[2]]},
+    )  # fmt: skip
     views = ((top, (0, 1), "y (m, away from the agent)"), (side, (0, 2), "z (m)"))
     shift = placement.position - np.asarray(scene.get(placement.target).position)
-    for obj in scene.objects:
-        vertices = oriented_vertices(scene, obj) + np.asarray(obj.position)
+    for obj, vertices in zip(scene.objects, outlines, strict=True):
         role = (
             "target" if obj.id == placement.target
             else "reference" if obj.id in placement.references
@@ -69,6 +76,10 @@ def plot_placement(scene, placement, path: Path) -> None:
                     zorder=1 if role == "furniture" else 2,
                 )
             )
+            if axes == (0, 1) and role != "furniture":
+                ax.annotate(
+                    obj.name, vertices[:, :2].mean(axis=0), fontsize=7, ha="center", va="center", zorder=7
+                )
             if role == "target":
                 ax.add_patch(
                     Polygon(
@@ -83,9 +94,11 @@ def plot_placement(scene, placement, path: Path) -> None:
                     )
                 )
     status = cands.status
-    feasible = status == Verdict.FEASIBLE.value
-    rejected = (~feasible) & (status != "unchecked")
+    rejected = (status != Verdict.FEASIBLE.value) & (status != "unchecked")
     density = np.exp(cands.log_density - cands.log_density.max())
+    # densest last, so that they are drawn on top
+    feasible = np.flatnonzero(status == Verdict.FEASIBLE.value)
+    feasible = feasible[np.argsort(density[feasible])]
     for ax, axes, ylabel in views:
         ax.scatter(
             cands.settled[rejected, axes[0]],
@@ -107,21 +120,23 @@ def plot_placement(scene, placement, path: Path) -> None:
             vmax=1,
             s=12,
             zorder=4,
-            label=f"feasible ({int(feasible.sum())})",
+            label=f"feasible ({len(feasible)})",
         )
         ax.scatter(
             *placement.position[list(axes)], marker="*", s=260, c="red", ec="black", zorder=6, label="chosen"
         )
-        ax.set_xlabel("x (m, agent's right)")
         ax.set_ylabel(ylabel)
         ax.set_aspect("equal")
-        ax.autoscale_view()
+        ax.set_xlim(low[0], high[0])
+        ax.set_ylim(low[axes[1]], high[axes[1]])
+    side.set_xlabel("x (m, to the agent's right)")
     top.set_title("top view")
-    side.set_title("side view (from the agent)")
+    side.set_title("side view, from the agent")
     top.legend(loc="upper left", fontsize=8, framealpha=0.8)
-    fig.colorbar(points, ax=[top, side], shrink=0.8, label="density / max density")
-    refs = ", ".join(placement.references)
-    fig.suptitle(f"{placement.relation}: move {placement.target} relative to {refs}")
+    fig.colorbar(points, ax=[top, side], shrink=0.6, label="density / max density")
+    refs = " and ".join(scene.get(r).name for r in placement.references)
+    phrase = RELATIONS[placement.relation].phrase
+    fig.suptitle(f"put the {scene.get(placement.target).name} {phrase} the {refs}  ({placement.relation})")
     _save(fig, path)
     plt.close(fig)
 
@@ -150,7 +165,7 @@ def plot_models(models, path: Path, samples: int = 400, seed: int = 0) -> None:
             ax.scatter([1.0], [0.0], marker="o", s=50, c="#2ca02c", ec="black", zorder=3)
         ax.set_title(f"{rid} ({RELATIONS[rid].type.value}, n={dist.n_samples_})", fontsize=9)
         ax.set_aspect("equal")
-        lim = max(1.6, float(np.percentile(np.abs(points[:, :2]), 98)) * 1.1)
+        lim = max(1.6, float(np.abs(points[:, :2]).max()) * 1.05)
         ax.set_xlim(-lim, lim)
         ax.set_ylim(-lim, lim)
         ax.axhline(0, color="#bbbbbb", lw=0.5)

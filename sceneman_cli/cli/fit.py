@@ -19,7 +19,10 @@ def fit_cli(
     plot: Path | None = typer.Option(None, "--plot", help="Also draw every fitted distribution to this PNG."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
-    """Fit the relations present in DATASET (eq. 24-26) and print a table of the parameters."""
+    """Fit one cylindrical distribution per relation in DATASET and write them as YAML.
+
+    Implements eq. 24-26 of the paper with small-sample regularisation; prints a table of the parameters.
+    """
     from sceneman_cli.collection.dataset import dataset_sha256, read_dataset
     from sceneman_cli.errors import InputError
     from sceneman_cli.relations.fitting import fit_relations

@@ -16,7 +16,10 @@ def gen_scenes_cli(
     seed: int = typer.Option(0, "--seed", help="Random seed of the layouts."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
-    """Generate KIT/YCB-style household objects (boxes, cylinders, meshes) in several table layouts."""
+    """Write tabletop scenes of household objects (boxes, cylinders, meshes).
+
+    KIT/YCB-style objects in several table layouts, generated from the seed.
+    """
     from sceneman_cli.collection.assets import write_scenes
 
     paths = write_scenes(output, seed)

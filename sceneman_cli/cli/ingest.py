@@ -26,10 +26,11 @@ def ingest_cli(
     ),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
-    """Append demonstrations to a dataset; the dataset is never truncated and duplicates are skipped.
+    """Append demonstrations (before/after scene pairs) to a JSONL dataset.
 
-    A demonstration folder holds before.json, one or more after*.json and demo.json naming the relation,
-    target and references; a folder of such folders ingests them all.
+    The dataset is never truncated and demonstrations already in it are skipped. A demonstration
+    folder holds before.json, one or more after*.json and demo.json naming the relation, target and
+    references; a folder of such folders ingests them all.
     """
     from sceneman_cli.collection.dataset import ingest, pairs_from_folders
     from sceneman_cli.errors import InputError

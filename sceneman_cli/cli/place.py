@@ -37,9 +37,10 @@ def place_cli(
         None, "--plot", help="Draw top and side views with the candidates to this PNG."
     ),
 ) -> None:
-    """Sample candidates from the relation's model, discard infeasible ones and pick the best (Sec. V-C).
+    """Find a collision-free, stable position for the target that fulfils the relation.
 
-    Exit status 1 when no candidate is feasible, 2 for bad input.
+    Samples candidates from the relation's model, discards infeasible ones and picks the best (Sec. V-C of
+    the paper). Exit status 1 when no candidate is feasible, 2 for bad input.
     """
     import json
 

@@ -18,10 +18,11 @@ def simulate_demos_cli(
     scale: int = typer.Option(1, "--scale", help="Record this many times the paper's sample counts."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
-    """Perform each relation the way a person would (policies in the README) and record the scenes.
+    """Record demonstrations of every relation by a simulated person.
 
-    Writes one folder per initial scene (before.json, after_*.json, demo.json), ready for `sceneman ingest`.
-    The output folder is replaced as a whole, and only if this command made it.
+    The policies (in the README) perform each relation as a person would. Writes one folder per
+    initial scene (before.json, after_*.json, demo.json), ready for `sceneman ingest`. The output
+    folder is replaced as a whole, and only if this command made it.
     """
     from sceneman_cli.collection.simulator import PAPER_COUNTS, simulate
     from sceneman_cli.errors import InputError

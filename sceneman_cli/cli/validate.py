@@ -13,7 +13,10 @@ def validate_cli(
     scenes: list[str] = typer.Argument(..., metavar="SCENE...", help="Scene JSON files ('-' for stdin)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
-    """Report every problem of every scene, one line each; exit status 2 if any scene is invalid."""
+    """Check scene files and report every problem, one line each.
+
+    Exit status 2 if any scene is invalid.
+    """
     from sceneman_cli.errors import InputError
     from sceneman_cli.scene import load_scene
 

@@ -58,6 +58,13 @@ RELATIONS: dict[str, RelationSpec] = {
 }
 
 
+def known_relation_id(value: str) -> str:
+    """Validator for relation ids in files (scenes, datasets, demo folders)."""
+    if value not in RELATIONS:
+        raise ValueError(f"unknown relation {value!r}; known: {', '.join(RELATIONS)}")
+    return value
+
+
 def get_relation(relation_id: str) -> RelationSpec:
     try:
         return RELATIONS[relation_id]

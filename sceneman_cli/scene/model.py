@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 from pydantic import (
+    AfterValidator,
     BaseModel,
     ConfigDict,
     Field,
@@ -23,6 +24,7 @@ from pydantic import (
 
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import STDIN, display_name, parse_json, read_text
+from sceneman_cli.relations.catalog import known_relation_id
 from sceneman_cli.validation import raise_for
 
 SCENE_VERSION = 1
@@ -31,6 +33,7 @@ _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 Vector3 = tuple[float, float, float]
 Quaternion = tuple[float, float, float, float]
+RelationId = Annotated[str, AfterValidator(known_relation_id)]
 
 
 class BoxGeometry(BaseModel):
@@ -83,18 +86,9 @@ class RelationFact(BaseModel):
     """A spatial relation that holds in the scene: R_j = (sigma_j, u_j, V_j)."""
 
     model_config = _STRICT
-    relation: str
+    relation: RelationId
     subject: str
     references: list[str] = Field(min_length=1)
-
-    @field_validator("relation")
-    @classmethod
-    def _known_relation(cls, value: str) -> str:
-        from sceneman_cli.relations.catalog import RELATIONS
-
-        if value not in RELATIONS:
-            raise ValueError(f"unknown relation {value!r}; known: {', '.join(RELATIONS)}")
-        return value
 
 
 class Scene(BaseModel):
