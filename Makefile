@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 SEED ?= 0
 
-.PHONY: demo test lint models schemas bench clean
+.PHONY: demo test lint models relation-models ner-model schemas bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/sceneman place datasets/scenes/kitchen_01.json --relation left --target apple_tea --ref mint_tea \
+	$(BIN)/sceneman place datasets/scenes/kitchen_01.json "Put the apple tea to the left of the mint tea" \
 		--seed $(SEED) --plot demo.png
 	@echo "plot of the candidates and the chosen position: demo.png" >&2
 
@@ -25,8 +25,10 @@ test: lint
 	$(BIN)/python -m pytest -q
 
 # Regenerates every shipped artifact from the seed: meshes, tabletop scenes, simulated demonstrations,
-# the JSONL dataset and the default relation model.
-models: $(STAMP)
+# the JSONL dataset, the default relation model, the NER training commands and the NER model.
+models: relation-models ner-model
+
+relation-models: $(STAMP)
 	$(BIN)/sceneman gen-scenes -o datasets --seed $(SEED) --quiet
 	$(BIN)/sceneman simulate-demos --scenes datasets/scenes -o datasets/demos --seed $(SEED) --quiet
 	rm -f datasets/demos.jsonl.new
@@ -34,12 +36,19 @@ models: $(STAMP)
 	mv datasets/demos.jsonl.new datasets/demos.jsonl
 	$(BIN)/sceneman fit datasets/demos.jsonl -o datasets/relations.yaml --quiet
 
+ner-model: $(STAMP)
+	$(BIN)/sceneman gen-commands -n 6000 --seed 1 --split train -o datasets/commands/train.jsonl --quiet
+	$(BIN)/sceneman gen-commands -n 800 --seed 2 --split dev -o datasets/commands/dev.jsonl --quiet
+	$(BIN)/sceneman train-ner datasets/commands/train.jsonl --dev datasets/commands/dev.jsonl -o datasets/ner \
+		--seed 0 --quiet
+
 schemas: $(STAMP)
 	$(BIN)/python -m sceneman_cli.scene.schema > schemas/scene.schema.json.new
 	mv schemas/scene.schema.json.new schemas/scene.schema.json
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_core.py
+	$(BIN)/python benchmarks/bench_language.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis

@@ -74,6 +74,43 @@ def mesh_file(tmp_path: Path) -> Path:
     return path
 
 
+def template_frames(sentences: list[str]) -> list:
+    """Regexes that match whatever a sentence template can produce (any text in its slots)."""
+    import re
+
+    frames = []
+    for sentence in sentences:
+        pattern = re.escape(sentence)
+        for slot in ("target", "rel", "refs"):
+            pattern = pattern.replace(re.escape("{" + slot + "}"), ".+")
+        frames.append(re.compile(pattern, re.IGNORECASE))
+    return frames
+
+
+def template_producing(templates, case) -> str | None:
+    """The sentence template that produces ``case.command`` from its gold phrases, if any.
+
+    Compared without case, punctuation and determiners, and with the templates' fillers allowed.
+    """
+    import re
+
+    def norm(text: str) -> str:
+        return re.sub(r"\s+", " ", re.sub(r"[.,!?:]", "", text.lower())).strip()
+
+    det = r"(?:(?:the|a|my|that|this) )?"
+    target = det + re.escape(case.phrases.TRG.lower())
+    refs = r" (?:and )?".join(det + re.escape(r.lower()) for r in case.phrases.REF)
+    before = "(?:" + "|".join(re.escape(norm(f)) + " " for f in templates.fillers["before"]) + ")?"
+    after = "(?:" + "|".join(" " + re.escape(norm(f)) for f in templates.fillers["after"]) + ")?"
+    for sentence in templates.sentences_for("all"):
+        pattern = re.escape(norm(sentence))
+        pattern = pattern.replace(re.escape("{target}"), target).replace(re.escape("{refs}"), refs)
+        pattern = pattern.replace(re.escape("{rel}"), re.escape(case.phrases.REL.lower()))
+        if re.fullmatch(before + pattern + after, norm(case.command)):
+            return sentence
+    return None
+
+
 class Cli:
     def __init__(self):
         self.runner = CliRunner()

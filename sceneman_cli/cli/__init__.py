@@ -1,6 +1,17 @@
 """Command-line interface: one module per subcommand, registered on the shared typer app."""
 
-from sceneman_cli.cli import fit, gen_scenes, ingest, place, simulate_demos, validate  # noqa: F401  (registers)
+from sceneman_cli.cli import (  # noqa: F401  (importing a module registers its command)
+    eval_language,
+    fit,
+    gen_commands,
+    gen_scenes,
+    ingest,
+    parse,
+    place,
+    simulate_demos,
+    train_ner,
+    validate,
+)
 from sceneman_cli.cli._app import app
 
 

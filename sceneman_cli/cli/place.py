@@ -18,36 +18,42 @@ class Emit(str, Enum):
 @app.command("place")
 @reports_errors
 def place_cli(
-    scene_path: str = typer.Argument(..., metavar="SCENE", help="Scene JSON file, or '-' for stdin."),
-    relation: str = typer.Option(..., "--relation", "-r", help="Relation id, e.g. left, on_top, between."),
-    target: str = typer.Option(..., "--target", "-t", help="Id of the object to move."),
-    refs: list[str] = typer.Option(..., "--ref", help="Id of a reference object (repeat for several)."),
+    scene_path: str | None = typer.Argument(None, metavar="SCENE", help="Scene JSON file, or '-' for stdin."),
+    command: str | None = typer.Argument(
+        None, metavar="[COMMAND]", help='e.g. "put the tea next to the milk".'
+    ),
+    relation: str | None = typer.Option(None, "--relation", "-r", help="Relation id, e.g. left, on_top."),
+    target: str | None = typer.Option(None, "--target", "-t", help="Id of the object to move."),
+    refs: list[str] | None = typer.Option(
+        None, "--ref", help="Id of a reference object (repeat for several)."
+    ),
+    batch: Path | None = typer.Option(None, "--batch", help='JSONL of {"scene", "command"} queries.'),
     model: Path | None = typer.Option(None, "--model", "-m", help="Relation models YAML [default: shipped]."),
+    ner: Path | None = typer.Option(None, "--ner", help="NER model folder [default: shipped]."),
     samples: int = typer.Option(1000, "--samples", "-k", help="Number of candidates to sample."),
     seed: int = typer.Option(0, "--seed", help="Random seed; the same seed gives the same placement."),
     clearance: float = typer.Option(0.005, help="Minimum free distance to every other object (m)."),
     settle_tolerance: float = typer.Option(
-        0.03, help="How far a candidate may be dropped or raised onto a surface (m)."
+        0.03, help="How far a candidate may drop or rise onto a surface (m)."
     ),
-    check_all: bool = typer.Option(
-        False, "--check-all", help="Check every candidate (full counts), not only the best."
-    ),
+    check_all: bool = typer.Option(False, "--check-all", help="Check every candidate (full counts)."),
     emit: Emit = typer.Option(Emit.placement, "--emit", help="Print the placement, or the whole new scene."),
     plot: Path | None = typer.Option(
-        None, "--plot", help="Draw top and side views with the candidates to this PNG."
+        None, "--plot", help="Draw top and side views with the candidates to a PNG."
     ),
 ) -> None:
     """Find a collision-free, stable position for the target that fulfils the relation.
 
-    Samples candidates from the relation's model, discards infeasible ones and picks the best (Sec. V-C of
-    the paper). Exit status 1 when no candidate is feasible, 2 for bad input.
+    Give a COMMAND in words, or --relation/--target/--ref. Samples candidates from the relation's
+    model, discards infeasible ones and picks the best (Sec. V-C of the paper). With --batch, answers
+    one JSON line per query. Exit status 1 when no candidate is feasible, 2 for bad input.
     """
     import json
 
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import pretty_json
     from sceneman_cli.placement.feasibility import FeasibilityParams
-    from sceneman_cli.placement.placer import place
+    from sceneman_cli.placement.requests import PlaceOptions, place_request, run_batch
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
     from sceneman_cli.scene import load_scene
 
@@ -55,15 +61,46 @@ def place_cli(
         raise InputError(
             f"--clearance must be >= 0 and --settle-tolerance > 0 (got {clearance}, {settle_tolerance})"
         )
-    scene = load_scene(scene_path)
+    if samples < 1:
+        raise InputError(f"--samples: must be >= 1 (got {samples})")
+    structured = relation is not None or target is not None or bool(refs)
+    if batch is not None and (scene_path or structured or plot or emit is Emit.scene):
+        raise InputError(
+            "--batch takes its scenes and commands from the file; drop SCENE, COMMAND and options"
+        )
+    if batch is None:
+        if scene_path is None:
+            raise InputError("give a SCENE (or --batch FILE)")
+        if command is not None and structured:
+            raise InputError("give either a COMMAND or --relation/--target/--ref, not both")
+        if command is None:
+            missing = [
+                f for f, v in (("--relation", relation), ("--target", target), ("--ref", refs)) if not v
+            ]
+            if missing:
+                raise InputError(f"give a COMMAND, or {', '.join(missing)}")
     model_path = model or default_model_path()
     if model is None and not model_path.exists():
         raise InputError(f"no default model at {model_path}; run `make models` or pass --model")
     models = RelationModels.load(model_path)
     params = FeasibilityParams(clearance=clearance, settle_tolerance=settle_tolerance)
-    result = place(
-        scene, relation, target, list(refs), models, samples=samples, seed=seed, params=params,
-        check_all=check_all or plot is not None, model_source=str(model_path),
+    options = PlaceOptions(samples, seed, params, check_all or plot is not None)
+
+    def parser():
+        from sceneman_cli.language.pipeline import CommandParser
+
+        return CommandParser(ner, seed=seed)
+
+    if batch is not None:
+        worst = 0
+        for status, output in run_batch(batch, models, options, parser, str(model_path)):
+            worst = max(worst, int(status))
+            typer.echo(json.dumps(output))
+        raise typer.Exit(worst)
+    scene = load_scene(scene_path)
+    result, output = place_request(
+        scene, models, options, relation, target, refs, command=command,
+        parser=parser() if command is not None else None, model_source=str(model_path),
     )  # fmt: skip
     if plot is not None:
         from sceneman_cli.plotting import plot_placement
@@ -71,8 +108,7 @@ def place_cli(
         plot_placement(scene, result, plot)
         info(f"wrote {plot}")
     if emit is Emit.scene:
-        new_scene = scene.moved(target, result.position, base_dir=Path.cwd())
+        new_scene = scene.moved(result.target, result.position, base_dir=Path.cwd())
         typer.echo(pretty_json(new_scene.model_dump(mode="json")), nl=False)
     else:
-        output = {**result.to_dict(), "model": str(model_path), "seed": seed, "scene": scene_path}
-        typer.echo(json.dumps(output, indent=2))
+        typer.echo(json.dumps({**output, "scene": scene_path}, indent=2))

@@ -1,0 +1,45 @@
+"""`sceneman eval-language`: entity F1 and grounding accuracy on hand-written commands."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import QUIET_HELP, app, reports_errors, stderr_console
+
+
+@app.command("eval-language")
+@reports_errors
+def eval_language_cli(
+    cases: Path = typer.Argument(
+        ..., help="JSONL cases: scene, command, expected relation/target/references/phrases."
+    ),
+    ner: Path | None = typer.Option(None, "--ner", help="NER model folder [default: shipped]."),
+    seed: int = typer.Option(0, "--seed", help="Seed that picks among equally good groundings."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Score the NER (entity P/R/F1 per label) and the grounding (accuracy) on hand-written cases.
+
+    Prints the report as JSON on stdout (with every failure) and a table on stderr.
+    """
+    import json
+
+    from sceneman_cli.language.evaluation import evaluate, read_cases
+    from sceneman_cli.language.pipeline import CommandParser
+
+    report = evaluate(read_cases(cases), CommandParser(ner, seed=seed), cases).to_dict()
+    typer.echo(json.dumps(report, indent=2))
+    if not quiet:
+        from rich.table import Table
+
+        table = Table(title=f"{report['cases']} hand-written commands ({cases})")
+        for column in ["measure", "precision", "recall", "F1 / accuracy"]:
+            table.add_column(column, justify="left" if column == "measure" else "right")
+        for label, s in report["entity_f1"].items():
+            table.add_row(
+                f"entities {label}", f"{100 * s['p']:.1f}", f"{100 * s['r']:.1f}", f"{100 * s['f']:.1f}"
+            )
+        for key, value in report["grounding_accuracy"].items():
+            table.add_row(f"grounding {key}", "", "", f"{100 * value:.1f}")
+        stderr_console().print(table)

@@ -1,0 +1,78 @@
+"""`sceneman gen-commands`: labelled training sentences for the NER model, from the templates."""
+
+from __future__ import annotations
+
+from enum import Enum
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors, warn
+
+
+class Split(str, Enum):
+    train = "train"
+    dev = "dev"
+    all = "all"
+
+
+class Format(str, Enum):
+    jsonl = "jsonl"
+    spacy = "spacy"
+
+
+@app.command("gen-commands")
+@reports_errors
+def gen_commands_cli(
+    count: int = typer.Option(..., "-n", "--count", help="Number of commands to write."),
+    output: Path = typer.Option(..., "--output", "-o", help="Output file ('-' for stdout with jsonl)."),
+    seed: int = typer.Option(0, "--seed", help="Random seed; the same seed writes the same commands."),
+    split: Split = typer.Option(Split.train, "--split", help="Templates and object names to draw from."),
+    objects: Path | None = typer.Option(None, "--objects", help="Use only the object names of this scene."),
+    output_format: Format = typer.Option(Format.jsonl, "--format", help="jsonl lines or a spaCy DocBin."),
+    templates: Path | None = typer.Option(None, "--templates", help="Template folder [default: shipped]."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Write labelled commands: text with REL, TRG and REF character spans.
+
+    Train and dev draw on disjoint sentence templates and object names, so a dev score measures
+    generalisation. Spans are checked against spaCy's tokenizer; misaligned commands are dropped and
+    counted on stderr.
+    """
+    import json
+
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.fileio import write_atomic
+    from sceneman_cli.language.generate import generate_commands, iter_docs
+    from sceneman_cli.language.templates import load_templates
+
+    if count < 1:
+        raise InputError(f"-n: must be >= 1 (got {count})")
+    names = None
+    if objects is not None:
+        from sceneman_cli.scene import load_scene
+
+        names = sorted({obj.name for obj in load_scene(objects).objects if obj.movable})
+    report = generate_commands(load_templates(templates), count, seed, split.value, names)
+    if report.misaligned:
+        warn(f"dropped {len(report.misaligned)} command(s) whose spans do not fall on token boundaries, "
+             f"e.g. {report.misaligned[0]}", quiet)  # fmt: skip
+    if output_format is Format.spacy:
+        import spacy
+        from spacy.tokens import DocBin
+
+        if str(output) == "-":
+            raise InputError("--format spacy writes a binary file; give -o FILE.spacy")
+        nlp = spacy.blank("en")
+        data = DocBin(docs=iter_docs(nlp, report.commands)).to_bytes()
+        tmp = output.with_name(f".{output.name}.tmp")
+        output.parent.mkdir(parents=True, exist_ok=True)
+        tmp.write_bytes(data)
+        tmp.replace(output)
+    else:
+        text = "".join(json.dumps(c.to_dict()) + "\n" for c in report.commands)
+        if str(output) == "-":
+            typer.echo(text, nl=False)
+        else:
+            write_atomic(output, text)
+    info(f"wrote {len(report.commands)} commands ({split.value} split) to {output}", quiet)

@@ -1,0 +1,66 @@
+"""`sceneman train-ner`: train the spaCy NER model that finds REL, TRG and REF phrases."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import QUIET_HELP, app, reports_errors, stderr_console
+
+
+@app.command("train-ner")
+@reports_errors
+def train_ner_cli(
+    train: Path = typer.Argument(..., help="Training commands (JSONL from `sceneman gen-commands`)."),
+    dev: Path = typer.Option(..., "--dev", help="Dev commands, from held-out templates and names."),
+    output: Path = typer.Option(..., "--output", "-o", help="Model folder to write (loads with spacy.load)."),
+    seed: int = typer.Option(0, "--seed", help="Random seed; the same seed trains the same model."),
+    max_epochs: int = typer.Option(30, "--max-epochs", help="Upper bound on training epochs."),
+    patience: int = typer.Option(
+        3, "--patience", help="Stop after this many epochs without a better dev F1."
+    ),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Train a blank-English tok2vec + ner pipeline with early stopping on the dev F1.
+
+    Shows a progress bar per epoch on a terminal and ends with a per-label precision/recall/F1 table.
+    """
+    import sys
+
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.language.ner import read_commands, train_ner
+
+    if max_epochs < 1 or patience < 1:
+        raise InputError(f"--max-epochs and --patience must be >= 1 (got {max_epochs}, {patience})")
+    train_set, dev_set = read_commands(train), read_commands(dev)
+    console = stderr_console()
+    live = not quiet and sys.stderr.isatty()
+
+    def report(epoch) -> None:
+        if not quiet:
+            console.print(f"epoch {epoch.epoch:>3}  loss {epoch.loss:10.2f}  dev F1 {100 * epoch.f1:6.2f}  "
+                          f"{epoch.seconds:5.1f} s")  # fmt: skip
+
+    if live:
+        from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+        with Progress(SpinnerColumn(), TextColumn("training NER"), TimeElapsedColumn(), console=console,
+                      transient=True) as bar:  # fmt: skip
+            bar.add_task("train", total=None)
+            result = train_ner(train_set, dev_set, output, seed, max_epochs, patience, on_epoch=report)
+    else:
+        result = train_ner(train_set, dev_set, output, seed, max_epochs, patience, on_epoch=report)
+    if not quiet:
+        from rich.table import Table
+
+        table = Table(title=f"dev scores of the best epoch ({result.best_epoch}), saved to {output}")
+        for column in ["label", "precision", "recall", "F1"]:
+            table.add_column(column, justify="left" if column == "label" else "right")
+        for label, s in sorted(result.per_label.items()):
+            table.add_row(label, f"{100 * s['p']:.2f}", f"{100 * s['r']:.2f}", f"{100 * s['f']:.2f}")
+        s = result.scores
+        table.add_row(
+            "all", f"{100 * s['ents_p']:.2f}", f"{100 * s['ents_r']:.2f}", f"{100 * s['ents_f']:.2f}"
+        )
+        console.print(table)

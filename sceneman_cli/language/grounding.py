@@ -1,0 +1,311 @@
+"""Ground command phrases in the scene's objects and the known relations (Sec. IV-B, eq. 5).
+
+Each phrase is compared with each object name (and each relation phrase) by their longest common
+substring, case-insensitively; matches shorter than three characters are discarded and hypotheses are
+ranked by match length. A phrase equal to a name or known relation phrase is kept even when shorter than
+three characters, so that "on" and "by" ground, and wins ties. Ties are ambiguity: one candidate is
+picked with the seeded generator as in the paper, and all tied candidates are reported.
+
+One refinement of the paper's matching: a common substring counts only when it is made of whole words
+(a plural ending aside) in both strings. "juice" still finds "orange juice", "the tea" both teas and
+"teas" a tea, but a "teapot" is no tea, and fragments such as "head" in "ahead" / "headphones" or "for"
+in "forward" / "fork" no longer ground a phrase the NER misread.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sceneman_cli.errors import InputError
+from sceneman_cli.language.ner import Entity
+from sceneman_cli.relations.catalog import RELATIONS
+from sceneman_cli.scene.model import Scene
+
+MIN_MATCH = 3
+LEADING_DETERMINERS = re.compile(r"^(?:(?:the|a|an|this|that|these|those|my|your|our|some)\s+)+")
+# A relation phrase ends with its preposition: "on the" is "on" followed by the next noun phrase.
+TRAILING_DETERMINERS = re.compile(r"(?:\s+(?:the|a|an|this|that|these|those|my|your|our|some))+$")
+
+
+def normalise(phrase: str) -> str:
+    """Lower case, no surrounding punctuation, single spaces, no leading determiner."""
+    text = re.sub(r"\s+", " ", phrase.lower()).strip(" \t.,;:!?\"'")
+    return LEADING_DETERMINERS.sub("", text)
+
+
+def _word_starts(text: str) -> list[int]:
+    return [i for i, ch in enumerate(text) if ch.isalnum() and (i == 0 or not text[i - 1].isalnum())]
+
+
+def _ends_word(text: str, end: int) -> bool:
+    """Whether a word ends at ``end``, allowing a plural ending ("tea" in "teas", "box" in "boxes")."""
+    return re.match(r"(?:e?s)?(?![a-z0-9])", text[end:]) is not None
+
+
+def normalise_relation(phrase: str) -> str:
+    return TRAILING_DETERMINERS.sub("", normalise(phrase))
+
+
+def longest_common_substring(a: str, b: str) -> str:
+    """The longest substring of both ``a`` and ``b`` made of whole words (a plural ending aside) in each."""
+    best = ""
+    for i in _word_starts(a):
+        for j in _word_starts(b):
+            size = len(os.path.commonprefix([a[i:], b[j:]]))
+            while size > len(best) and not (_ends_word(a, i + size) and _ends_word(b, j + size)):
+                size -= 1
+            if size > len(best):
+                best = a[i : i + size]
+    return best
+
+
+@dataclass
+class Hypothesis:
+    id: str
+    score: int
+    matched: str
+    exact: bool = False
+
+    def to_dict(self) -> dict:
+        return {"id": self.id, "score": self.score, "matched": self.matched}
+
+
+def rank(phrase: str, candidates: list[tuple[str, str]], normaliser=normalise) -> list[Hypothesis]:
+    """Hypotheses for ``phrase`` among (id, name) pairs, best first; one per id, matches >= 3 chars."""
+    query = normaliser(phrase)
+    best: dict[str, Hypothesis] = {}
+    for cid, name in candidates:
+        name = name.lower()
+        exact = query == name
+        common = name if exact else longest_common_substring(query, name).strip()
+        if not exact and len(common) < MIN_MATCH:
+            continue
+        hypothesis = Hypothesis(cid, len(common), common, exact)
+        current = best.get(cid)
+        if current is None or (hypothesis.score, hypothesis.exact) > (current.score, current.exact):
+            best[cid] = hypothesis
+    return sorted(best.values(), key=lambda h: (-h.score, not h.exact))
+
+
+def tied_best(hypotheses: list[Hypothesis]) -> list[Hypothesis]:
+    if not hypotheses:
+        return []
+    top = (hypotheses[0].score, hypotheses[0].exact)
+    return [h for h in hypotheses if (h.score, h.exact) == top]
+
+
+@dataclass
+class Grounding:
+    relation: Hypothesis | None
+    target: Hypothesis
+    references: list[Hypothesis]
+    ambiguous: dict[str, list[str]] = field(default_factory=dict)  # phrase key -> all tied candidate ids
+    dropped: list[str] = field(default_factory=list)  # reference phrases that only named a chosen object
+
+    def to_dict(self) -> dict:
+        return {
+            "relation": self.relation.to_dict(),
+            "target": self.target.to_dict(),
+            "references": [r.to_dict() for r in self.references],
+            "dropped": self.dropped,
+        }
+
+
+class Grounder:
+    """Grounds phrases against relation phrases and, given a scene, its objects."""
+
+    def __init__(self, relation_phrases: list[tuple[str, str]], seed: int | None = 0):
+        self.relation_phrases = relation_phrases
+        self.rng = np.random.default_rng(seed)
+
+    def relation(self, phrase: str) -> tuple[Hypothesis, list[str]]:
+        hypotheses = tied_best(rank(phrase, self.relation_phrases, normalise_relation))
+        if not hypotheses:
+            raise InputError(f"unknown relation {phrase!r}; known relations: {', '.join(RELATIONS)}")
+        return self._pick(hypotheses)
+
+    def _pick(self, tied: list[Hypothesis]) -> tuple[Hypothesis, list[str]]:
+        chosen = tied[int(self.rng.integers(len(tied)))] if len(tied) > 1 else tied[0]
+        return chosen, [h.id for h in tied] if len(tied) > 1 else []
+
+    def objects(self, scene: Scene, target: str, references: list[str]) -> Grounding:
+        """Ground the target and reference phrases to distinct objects.
+
+        Phrases with a unique best match are resolved first, so "put the tea next to the mint tea" takes
+        the mint tea as reference and leaves the apple tea as the only tea the target can be.
+        """
+        names = [(obj.id, obj.name) for obj in scene.objects]
+        listing = ", ".join(f"{obj.name} ({obj.id})" for obj in scene.objects)
+        phrases = [("target", target), *((f"references[{i}]", p) for i, p in enumerate(references))]
+        ranked = {}
+        for key, phrase in phrases:
+            ranked[key] = rank(phrase, names)
+            if not ranked[key]:
+                raise InputError(f"no object matches {normalise(phrase) or phrase!r}; objects are: {listing}")
+        order = sorted(phrases, key=lambda kp: len(tied_best(ranked[kp[0]])))
+        chosen: dict[str, Hypothesis] = {}
+        ambiguous: dict[str, list[str]] = {}
+        dropped: list[str] = []
+        for key, phrase in order:
+            free = [h for h in ranked[key] if h.id not in {c.id for c in chosen.values()}]
+            if not free:
+                remaining = len([k for k in ranked if k.startswith("references")])
+                if key.startswith("references") and remaining > 1:
+                    del ranked[key]  # a fragment of another phrase (e.g. "guitar" of "guitar pick tin")
+                    dropped.append(phrase)
+                    continue
+                taken = ", ".join(h.id for h in tied_best(ranked[key]))
+                raise InputError(
+                    f"{normalise(phrase)!r} can only be {taken}, which another phrase already names"
+                )
+            chosen[key], tied = self._pick(tied_best(free))
+            if tied:
+                ambiguous[key] = tied
+        target_hypothesis = chosen["target"]
+        if not scene.get(target_hypothesis.id).movable:
+            raise InputError(f"target {target_hypothesis.id!r} ({normalise(target)!r}) is not movable")
+        kept = [chosen[key] for key, _ in phrases[1:] if key in chosen]
+        return Grounding(None, target_hypothesis, kept, ambiguous, dropped)
+
+
+@dataclass
+class Phrases:
+    """The phrases of one command, with where each came from."""
+
+    relation: str | None
+    target: str | None
+    references: list[str]
+    fallback: list[str] = field(default_factory=list)  # which phrases came from the whole command
+    ignored: list[str] = field(default_factory=list)  # NER object phrases that matched no object
+
+    def to_dict(self) -> dict:
+        return {"relation": self.relation, "target": self.target, "references": self.references}
+
+
+def _whole_words(phrase: str) -> re.Pattern:
+    return re.compile(r"(?<![a-z0-9])" + re.escape(phrase) + r"(?![a-z0-9])")
+
+
+def _best_grounded(
+    entities: list[Entity], candidates: list[tuple[str, str]], normaliser=normalise
+) -> tuple[Entity | None, Hypothesis | None]:
+    """The entity whose best hypothesis is strongest; entities that ground to nothing are passed over."""
+    scored = [(tied_best(rank(e.text, candidates, normaliser)), e) for e in entities]
+    scored = [(h[0], e) for h, e in scored if h]
+    best = max(scored, key=lambda he: (he[0].score, he[0].exact), default=(None, None))
+    return best[1], best[0]
+
+
+def merge_fragments(command: str, entities: list[Entity]) -> list[Entity]:
+    """Join object entities the NER split apart ("spool of" + "twine"): only whitespace or "of" between.
+
+    The merged entity keeps the first part's label.
+    """
+    merged: list[Entity] = []
+    for entity in sorted(entities, key=lambda e: e.start):
+        last = merged[-1] if merged else None
+        if (
+            last is not None
+            and {last.label, entity.label} <= {"TRG", "REF"}
+            and re.fullmatch(r"\s*(?:of\s+)?", command[last.end : entity.start], re.IGNORECASE)
+        ):
+            merged[-1] = Entity(last.label, command[last.start : entity.end], last.start, entity.end)
+        else:
+            merged.append(entity)
+    return merged
+
+
+def phrases_from(
+    command: str,
+    entities: list[Entity],
+    relation_phrases: list[tuple[str, str]],
+    objects: list[tuple[str, str]] | None = None,
+) -> Phrases:
+    """REL/TRG/REF phrases from the NER entities, with the whole command as fallback.
+
+    With the scene's (id, name) pairs, an entity that grounds to nothing is passed over (the NER marks
+    stray words of unfamiliar phrasings), and of several TRG entities the best-grounded one is used.
+    Fallback, where no usable entity is left: the longest known relation phrase in the command (as whole
+    words) is the relation; a REF entity before it, or else the words before it, the target; the words
+    after it (split at "and" and commas) the references. Where the fallback finds nothing either, the
+    NER's own phrase is kept so that the error names it ("no object matches 'teapot'").
+    """
+    entities = merge_fragments(command, entities)
+    by_label = {label: [e for e in entities if e.label == label] for label in ("REL", "TRG", "REF")}
+    relation, relation_match = _best_grounded(by_label["REL"], relation_phrases, normalise_relation)
+    if objects is None:
+        target = by_label["TRG"][0] if by_label["TRG"] else None
+        references = by_label["REF"]
+    else:
+        target = _best_grounded(by_label["TRG"], objects)[0]
+        references = [e for e in by_label["REF"] if rank(e.text, objects)]
+    phrases = Phrases(
+        relation.text if relation else None, target.text if target else None, [e.text for e in references]
+    )
+    span = None
+    if relation is not None:  # where the matched relation words are, e.g. "between" in "harmonica between"
+        offset = max(relation.text.lower().find(relation_match.matched), 0)
+        span = (relation.start + offset, relation.start + offset + len(relation_match.matched))
+    if relation is None:
+        lowered = command.lower()
+        found = [(m.start(), m.end()) for _, p in relation_phrases for m in _whole_words(p).finditer(lowered)]
+        if found:
+            span = max(found, key=lambda f: (f[1] - f[0], -f[0]))
+            phrases.relation = command[span[0] : span[1]]
+            phrases.fallback.append("relation")
+    if span is None:
+        return phrases
+    grounds = (lambda text: True) if objects is None else (lambda text: bool(rank(text, objects)))
+    if phrases.target is None:
+        before = [e for e in references if e.end <= span[0]]
+        if before and len(references) > len(before):  # the NER took the target for a reference
+            phrases.target = before[0].text
+            phrases.references = [e.text for e in references if e is not before[0]]
+        elif grounds(command[: span[0]].strip(" ,")):
+            phrases.target = command[: span[0]].strip(" ,")
+        if phrases.target is not None:
+            phrases.fallback.append("target")
+        elif by_label["TRG"]:
+            phrases.target = by_label["TRG"][0].text  # the NER's phrase matches nothing: say so
+    if not phrases.references:
+        after = command[span[1] :].strip(" ,.!?")
+        parts = [p for p in re.split(r"\s*(?:,\s*and\s+|,\s*|\s+and\s+)\s*", after) if p.strip()]
+        grounded = [p for p in parts if grounds(p)]
+        if grounded:
+            phrases.references = grounded
+            phrases.fallback.append("references")
+        else:  # nothing to fall back on: keep what the NER (or the words) said, to say what failed
+            phrases.references = [e.text for e in by_label["REF"]] or parts
+    phrases.ignored = [
+        e.text for e in entities if e.label != "REL" and e.text not in [phrases.target, *phrases.references]
+    ]
+    return phrases
+
+
+def ground_command(
+    command: str, entities: list[Entity], scene: Scene, grounder: Grounder
+) -> tuple[Phrases, Grounding]:
+    """Phrases and their grounding for one command in one scene; InputError names what is missing."""
+    if not command.strip():
+        raise InputError("empty command")
+    objects = [(obj.id, obj.name) for obj in scene.objects]
+    phrases = phrases_from(command, entities, grounder.relation_phrases, objects)
+    if phrases.relation is None:
+        raise InputError(f"no relation phrase in {command!r}; known relations: {', '.join(RELATIONS)}")
+    if phrases.target is None:
+        raise InputError(f"no target object in {command!r}")
+    if not phrases.references:
+        raise InputError(f"no reference object in {command!r}")
+    relation, tied_relations = grounder.relation(phrases.relation)
+    grounding = grounder.objects(scene, phrases.target, phrases.references)
+    grounding.relation = relation
+    problem = RELATIONS[relation.id].reference_count_problem(len(grounding.references))
+    if problem:
+        raise InputError(f"{problem}: {command!r}")
+    if tied_relations:
+        grounding.ambiguous["relation"] = tied_relations
+    return phrases, grounding

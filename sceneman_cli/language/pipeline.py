@@ -1,0 +1,63 @@
+"""Command -> phrases -> grounded relation, target and references: what `parse` and `place` run."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from sceneman_cli.errors import InputError
+from sceneman_cli.language.grounding import Grounder, Grounding, Phrases, ground_command, phrases_from
+from sceneman_cli.language.ner import Entity, extract_entities, load_ner
+from sceneman_cli.language.templates import load_templates
+from sceneman_cli.scene.model import Scene
+
+
+@dataclass
+class ParsedCommand:
+    command: str
+    entities: list[Entity]
+    phrases: Phrases
+    grounding: Grounding | None = None
+    relation_only: dict | None = None  # relation grounding when no scene is given
+
+    def to_dict(self) -> dict:
+        out = {
+            "command": self.command,
+            "entities": [e.to_dict() for e in self.entities],
+            "phrases": self.phrases.to_dict(),
+            "fallback": self.phrases.fallback,
+            "ignored": self.phrases.ignored,
+        }
+        if self.grounding is not None:
+            out["grounding"] = self.grounding.to_dict()
+            out["ambiguous"] = self.grounding.ambiguous
+        elif self.relation_only is not None:
+            out["grounding"] = {"relation": self.relation_only}
+        return out
+
+
+class CommandParser:
+    """Loads the NER model and the relation phrases once; parses and grounds many commands."""
+
+    def __init__(self, ner_path: Path | None = None, templates_dir: Path | None = None, seed: int | None = 0):
+        self.nlp = load_ner(ner_path)
+        self.grounder = Grounder(load_templates(templates_dir).phrase_table(), seed)
+
+    def entities(self, commands: list[str]) -> list[list[Entity]]:
+        return extract_entities(self.nlp, commands)
+
+    def parse(
+        self, command: str, scene: Scene | None = None, entities: list[Entity] | None = None
+    ) -> ParsedCommand:
+        if not command.strip():
+            raise InputError("empty command")
+        entities = self.entities([command])[0] if entities is None else entities
+        if scene is not None:
+            phrases, grounding = ground_command(command, entities, scene, self.grounder)
+            return ParsedCommand(command, entities, phrases, grounding)
+        phrases = phrases_from(command, entities, self.grounder.relation_phrases)
+        relation = None
+        if phrases.relation is not None:
+            hypothesis, tied = self.grounder.relation(phrases.relation)
+            relation = {**hypothesis.to_dict(), "ambiguous": tied}
+        return ParsedCommand(command, entities, phrases, relation_only=relation)

@@ -1,0 +1,419 @@
+# Object vocabulary for generated commands: far more names than any scene holds, so that the NER model
+# learns where a target or reference stands in a sentence rather than a list of names. Names are split
+# into train and dev by a stable hash (one in five goes to dev), so dev commands name unseen objects.
+names:
+  kit_ycb:  # after the KIT and YCB object databases used in the paper
+    - apple tea
+    - mint tea
+    - peppermint tea
+    - fruit tea
+    - orange juice
+    - apple juice
+    - milk
+    - rusk
+    - potato starch
+    - coffee filters
+    - cracker box
+    - sugar box
+    - pudding box
+    - gelatin box
+    - sponge
+    - tomato soup can
+    - tuna fish can
+    - coffee can
+    - chips can
+    - mustard bottle
+    - bleach cleanser
+    - master chef can
+    - spam can
+    - windex bottle
+    - foam brick
+    - softball
+    - tennis ball
+    - racquetball
+    - baseball
+    - golf ball
+    - rubiks cube
+    - wood block
+    - lego duplo
+    - toy airplane
+    - power drill
+    - padlock
+    - marker
+    - scissors
+    - spatula
+    - skillet
+    - pitcher base
+    - mini soccer ball
+    - dice
+    - strawberry
+    - banana
+    - lemon
+    - peach
+    - pear
+    - orange
+    - plum
+    - apple
+    - nut
+    - bolt
+    - clamp
+    - chain
+  kitchen:
+    - mug
+    - cup
+    - coffee mug
+    - tea cup
+    - bowl
+    - cereal bowl
+    - salad bowl
+    - plate
+    - dinner plate
+    - saucer
+    - wine glass
+    - wine-glass
+    - water glass
+    - glass
+    - jug
+    - pitcher
+    - teapot
+    - kettle
+    - frying pan
+    - saucepan
+    - pot
+    - lid
+    - ladle
+    - whisk
+    - wooden spoon
+    - spoon
+    - fork
+    - knife
+    - butter knife
+    - bread knife
+    - cutting board
+    - chopping board
+    - colander
+    - sieve
+    - grater
+    - peeler
+    - can opener
+    - bottle opener
+    - corkscrew
+    - rolling pin
+    - measuring cup
+    - oven mitt
+    - tea towel
+    - dish soap
+    - salt shaker
+    - pepper grinder
+    - pepper mill
+    - sugar bowl
+    - butter dish
+    - honey jar
+    - jam jar
+    - peanut butter
+    - olive oil
+    - vinegar bottle
+    - ketchup
+    - soy sauce
+    - cereal box
+    - pasta box
+    - rice bag
+    - flour bag
+    - bread
+    - baguette
+    - toaster
+    - blender
+    - coffee maker
+    - espresso cup
+    - thermos
+    - water bottle
+    - soda can
+    - beer bottle
+    - juice box
+    - yogurt cup
+    - egg carton
+    - cheese
+    - chocolate bar
+    - cookie jar
+    - biscuit tin
+    - lunch box
+    - tupperware
+    - food container
+    - napkin holder
+    - paper towel roll
+    - aluminium foil
+    - cling film
+    - tray
+    - baking tray
+    - muffin tin
+    - placemat
+    - coaster
+    - vase
+    - fruit bowl
+    - egg cup
+    - milk carton
+    - cream jug
+    - tea box
+    - coffee beans
+    - spice jar
+    - garlic
+    - onion
+    - potato
+    - carrot
+    - tomato
+    - cucumber
+    - avocado
+    - pineapple
+    - watermelon
+    - grapes
+    - kiwi
+    - mango
+    - lime
+  household:
+    - remote control
+    - tv remote
+    - alarm clock
+    - clock
+    - lamp
+    - desk lamp
+    - candle
+    - candle holder
+    - picture frame
+    - photo frame
+    - flower pot
+    - plant
+    - cactus
+    - book
+    - magazine
+    - newspaper
+    - notebook
+    - diary
+    - phone
+    - mobile phone
+    - smartphone
+    - tablet
+    - laptop
+    - headphones
+    - earbuds
+    - speaker
+    - charger
+    - power bank
+    - wallet
+    - purse
+    - keys
+    - key ring
+    - sunglasses
+    - glasses case
+    - watch
+    - bracelet
+    - necklace
+    - ring box
+    - perfume bottle
+    - lotion
+    - shampoo
+    - conditioner
+    - toothbrush
+    - toothpaste
+    - soap dispenser
+    - bar of soap
+    - hair brush
+    - comb
+    - hand cream
+    - tissue box
+    - towel
+    - t-shirt
+    - sock
+    - hat
+    - cap
+    - scarf
+    - glove
+    - slipper
+    - shoe
+    - umbrella
+    - basket
+    - laundry basket
+    - toy car
+    - teddy bear
+    - doll
+    - puzzle box
+    - board game
+    - deck of cards
+    - chess board
+    - piggy bank
+    - jewellery box
+    - storage box
+    - shoebox
+    - cushion
+    - pillow
+    - blanket
+    - trash can
+    - bin
+    - dustpan
+    - spray bottle
+    - detergent
+    - fabric softener
+    - light bulb
+    - battery
+    - extension cord
+    - fan
+    - air freshener
+    - pill bottle
+    - first aid kit
+    - thermometer
+  office:
+    - stapler
+    - hole punch
+    - tape dispenser
+    - scotch tape
+    - pen
+    - pencil
+    - ballpoint pen
+    - highlighter
+    - felt pen
+    - eraser
+    - pencil sharpener
+    - ruler
+    - 6-inch ruler
+    - paper clips
+    - binder clips
+    - sticky notes
+    - post-it notes
+    - notepad
+    - envelope
+    - folder
+    - binder
+    - clipboard
+    - calculator
+    - keyboard
+    - computer mouse
+    - mouse pad
+    - monitor
+    - webcam
+    - usb stick
+    - hard drive
+    - printer paper
+    - ink cartridge
+    - business cards
+    - name badge
+    - pen holder
+    - desk organizer
+    - letter tray
+    - file box
+    - paperweight
+    - glue stick
+    - correction fluid
+    - rubber stamp
+    - ink pad
+    - index cards
+    - whiteboard marker
+    - paper cutter
+    - label maker
+  workshop:
+    - hammer
+    - screwdriver
+    - phillips screwdriver
+    - wrench
+    - spanner
+    - adjustable wrench
+    - pliers
+    - needle-nose pliers
+    - wire cutter
+    - tape measure
+    - spirit level
+    - utility knife
+    - box cutter
+    - hacksaw
+    - saw
+    - chisel
+    - file
+    - sandpaper
+    - paintbrush
+    - paint can
+    - paint roller
+    - drill
+    - cordless drill
+    - drill bit case
+    - allen keys
+    - socket set
+    - toolbox
+    - tool case
+    - nail box
+    - screw box
+    - wood glue
+    - super glue
+    - duct tape
+    - electrical tape
+    - zip ties
+    - soldering iron
+    - multimeter
+    - flashlight
+    - torch
+    - headlamp
+    - work gloves
+    - safety goggles
+    - ear defenders
+    - c-clamp
+    - vise grip
+    - oil can
+    - grease gun
+    - caulk gun
+    - brush
+    - bucket
+    - crowbar
+    - mallet
+    - staple gun
+    - glue gun
+    - cable reel
+    - sanding block
+    - stud finder
+  containers_and_compounds:  # "X of Y" and three-word names, so long names stay one entity
+    - bag of chips
+    - box of tissues
+    - jar of pickles
+    - bottle of water
+    - can of beans
+    - roll of tape
+    - pack of gum
+    - packet of crisps
+    - bunch of bananas
+    - pair of scissors
+    - pair of gloves
+    - ball of string
+    - cup of coffee
+    - glass of water
+    - tin of paint
+    - tube of glue
+    - set of keys
+    - stack of papers
+    - box of matches
+    - bowl of fruit
+    - carton of eggs
+    - loaf of bread
+    - bar of chocolate
+    - roll of paper towels
+    - box of crayons
+    - tea light holder
+    - hot water bottle
+    - toilet paper roll
+    - ice cream scoop
+    - hand sanitizer bottle
+    - nail polish bottle
+    - paper towel holder
+    - bike repair kit
+    - dish drying rack
+    - fire extinguisher
+    - garden hose nozzle
+    - coffee bean bag
+    - baby food jar
+    - sewing machine oil
+    - wireless phone charger
+    - usb charging cable
+    - travel coffee mug
+    - stainless steel bottle
+    - cast iron pan
+    - silicone baking mat
+modifiers:  # adjective kinds in English order (size before state before colour before material)
+  size: [small, large, big, little, tiny, tall, short, long, huge]
+  state: [empty, full, open, closed, old, new, dirty, clean, broken, used]
+  colour: [red, blue, green, yellow, black, white, grey, orange, purple, pink, brown, silver, golden, dark blue, light green]
+  material: [wooden, plastic, metal, glass, ceramic, paper, cardboard, steel, rubber, leather]
