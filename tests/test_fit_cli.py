@@ -80,3 +80,8 @@ def test_fit_errors(cli, tmp_path, dataset):
     existing.write_text("precious\n")
     assert cli("fit", broken, "-o", existing).exit_code == 2
     assert existing.read_text() == "precious\n"
+
+
+def test_fit_rejects_non_positive_hyperparameters(cli, tmp_path, dataset):
+    result = cli("fit", dataset, "-o", tmp_path / "r.yaml", "--min-std", "0")
+    assert result.exit_code == 2 and "--min-std and --kappa-max must be > 0 (got 0.0, 100.0)" in result.stderr

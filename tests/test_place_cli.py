@@ -110,3 +110,17 @@ def test_validate_command(cli, scene_file, tmp_path):
     assert result.exit_code == 2
     assert f"{scene_file}: ok (6 objects)" in result.stderr
     assert "bad.json: objects[0].geometry.size[2]: must be > 0 (got 0)" in result.stderr
+
+
+def test_scene_or_batch_is_required(cli, scene_file, tmp_path):
+    assert "give a SCENE (or --batch FILE)" in cli("place", *PLACE).stderr
+    batch = tmp_path / "q.jsonl"
+    batch.write_text("")
+    result = cli("place", scene_file, "--batch", batch)
+    assert result.exit_code == 2 and "--batch takes its scenes and commands from the file" in result.stderr
+    batch.write_text('{"scene": "scene.json"}\nnot json\n')
+    result = cli("place", "--batch", batch)
+    lines = [json.loads(line) for line in result.stdout.splitlines()]
+    assert result.exit_code == 2 and [line["status"] for line in lines] == [2, 2]
+    assert 'needs "command" or relation, target, references' in lines[0]["error"]
+    assert "invalid JSON" in lines[1]["error"]

@@ -66,3 +66,15 @@ def test_shipped_demonstrations_have_the_paper_counts():
     assert found == PAPER_COUNTS
     specs = [json.loads(p.read_text()) for p in (REPO / "datasets" / "demos").glob("*/demo.json")]
     assert {len(s["references"]) for s in specs if s["relation"] == "among"} == {2, 3}
+
+
+def test_simulate_and_gen_scenes_cli(cli, tmp_path):
+    assert cli("gen-scenes", "-o", tmp_path / "assets", "--seed", "3", "-q").exit_code == 0
+    scenes = sorted((tmp_path / "assets" / "scenes").glob("*.json"))
+    assert len(scenes) == 6 and all(load_scene(p) for p in scenes)
+    result = cli("simulate-demos", "--scenes", tmp_path / "nowhere", "-o", tmp_path / "demos")
+    assert result.exit_code == 2 and "not a folder of scene files" in result.stderr
+    result = cli(
+        "simulate-demos", "--scenes", tmp_path / "assets" / "scenes", "-o", tmp_path / "d", "--scale", "0"
+    )
+    assert result.exit_code == 2 and "--scale: must be >= 1 (got 0)" in result.stderr

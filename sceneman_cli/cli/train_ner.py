@@ -24,7 +24,8 @@ def train_ner_cli(
 ) -> None:
     """Train a blank-English tok2vec + ner pipeline with early stopping on the dev F1.
 
-    Shows a progress bar per epoch on a terminal and ends with a per-label precision/recall/F1 table.
+    Shows a progress bar over each epoch on a terminal, a line per epoch (loss, dev F1, time), and ends
+    with a per-label precision/recall/F1 table of the best epoch.
     """
     import sys
 
@@ -43,12 +44,18 @@ def train_ner_cli(
                           f"{epoch.seconds:5.1f} s")  # fmt: skip
 
     if live:
-        from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-        with Progress(SpinnerColumn(), TextColumn("training NER"), TimeElapsedColumn(), console=console,
-                      transient=True) as bar:  # fmt: skip
-            bar.add_task("train", total=None)
-            result = train_ner(train_set, dev_set, output, seed, max_epochs, patience, on_epoch=report)
+        columns = [TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn()]
+        with Progress(*columns, console=console, transient=True) as bar:
+            task = bar.add_task("epoch 1", total=len(train_set))
+
+            def advance(epoch: int, done: int) -> None:
+                bar.update(task, completed=done, description=f"epoch {epoch}")
+
+            result = train_ner(
+                train_set, dev_set, output, seed, max_epochs, patience, on_epoch=report, on_batch=advance
+            )
     else:
         result = train_ner(train_set, dev_set, output, seed, max_epochs, patience, on_epoch=report)
     if not quiet:

@@ -85,10 +85,12 @@ def train_ner(
     patience: int = 3,
     dropout: float = 0.2,
     on_epoch: Callable[[EpochScore], None] | None = None,
+    on_batch: Callable[[int, int], None] | None = None,
 ) -> TrainingResult:
     """Train a blank-English tok2vec + ner pipeline; keep the epoch with the best dev F1.
 
-    Stops after ``patience`` epochs without improvement. Deterministic for a seed (spaCy's
+    Stops after ``patience`` epochs without improvement. ``on_batch(epoch, examples_done)`` and
+    ``on_epoch(score)`` report progress. Deterministic for a seed (spaCy's
     ``fix_random_seed`` and a seeded shuffle). The model is written to a sibling folder first and then
     moved into place, so an interrupted run never leaves a half-written model at ``output``.
     """
@@ -112,8 +114,12 @@ def train_ner(
         start = time.perf_counter()
         shuffler.shuffle(train_examples)
         losses: dict[str, float] = {}
+        done = 0
         for batch in minibatch(train_examples, size=compounding(8.0, 64.0, 1.001)):
             nlp.update(batch, drop=dropout, sgd=optimizer, losses=losses)
+            done += len(batch)
+            if on_batch:
+                on_batch(epoch, done)
         scores = nlp.evaluate(dev_examples)
         score = EpochScore(
             epoch, float(losses.get("ner", 0.0)), float(scores["ents_f"] or 0.0), time.perf_counter() - start
