@@ -102,9 +102,12 @@ train:
   - I want to see {target} {rel} {refs}
   - put {target}, {rel} {refs}
   - place {target} down {rel} {refs} for me
-fillers:  # said around a command; they carry no entity
-  before: ["okay, ", "ok ", "alright, ", "so ", "um, ", "right, ", "well, ", "oh, and ", "next, "]
-  after: [" please", " thanks", ", thank you", " for me", " when you can", " right away", " quickly", ", okay"]
+fillers:  # said around a command; they carry no entity, though some name things that are not objects here
+  before: ["okay, ", "ok ", "alright, ", "so ", "um, ", "right, ", "well, ", "oh, and ", "next, ",
+           "after lunch, ", "when you have a minute, ", "for the party, ", "while I cook, "]
+  after: [" please", " thanks", ", thank you", " for me", " when you can", " right away", " quickly", ", okay",
+          ", it keeps rolling away", " before the guests arrive", ", the table looks messy", ", my hands are full",
+          " so the cat leaves it alone", ", it looks nicer there", " like yesterday", " for the photo shoot"]
 dev:
   - go ahead and put {target} {rel} {refs}
   - now move {target} {rel} {refs}

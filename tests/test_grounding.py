@@ -128,3 +128,18 @@ def test_stray_entities_are_passed_over(kitchen, phrases):
         "the spool of twine", [Entity("TRG", "spool of", 4, 12), Entity("REF", "twine", 13, 18)]
     )
     assert [(e.label, e.text) for e in merged] == [("TRG", "spool of twine")]
+
+
+def test_reference_fragments_of_the_target_are_dropped(kitchen, phrases):
+    command = "put the mint tea next to the milk"
+    entities = [
+        Entity("TRG", "mint tea", 8, 16),
+        Entity("REF", "mint", 8, 12),  # overlapping fragment, as a confused NER might produce
+        Entity("REL", "next to", 17, 24),
+        Entity("REF", "milk", 29, 33),
+    ]
+    _, grounding = ground_command(command, entities, kitchen, Grounder(phrases))
+    assert grounding.target.id == "mint_tea" and [r.id for r in grounding.references] == ["milk"]
+    assert grounding.dropped == ["mint"]
+    with pytest.raises(InputError, match="'mint' can only be mint_tea, which another phrase already names"):
+        ground_command(command, entities[:3], kitchen, Grounder(phrases))

@@ -20,6 +20,7 @@ def train_ner_cli(
     patience: int = typer.Option(
         3, "--patience", help="Stop after this many epochs without a better dev F1."
     ),
+    dropout: float = typer.Option(0.2, "--dropout", help="Dropout rate during training."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
     """Train a blank-English tok2vec + ner pipeline with early stopping on the dev F1.
@@ -34,6 +35,8 @@ def train_ner_cli(
 
     if max_epochs < 1 or patience < 1:
         raise InputError(f"--max-epochs and --patience must be >= 1 (got {max_epochs}, {patience})")
+    if not 0 <= dropout < 1:
+        raise InputError(f"--dropout: must be in [0, 1) (got {dropout})")
     train_set, dev_set = read_commands(train), read_commands(dev)
     console = stderr_console()
     live = not quiet and sys.stderr.isatty()
@@ -54,10 +57,18 @@ def train_ner_cli(
                 bar.update(task, completed=done, description=f"epoch {epoch}")
 
             result = train_ner(
-                train_set, dev_set, output, seed, max_epochs, patience, on_epoch=report, on_batch=advance
+                train_set,
+                dev_set,
+                output,
+                seed,
+                max_epochs,
+                patience,
+                dropout,
+                on_epoch=report,
+                on_batch=advance,
             )
     else:
-        result = train_ner(train_set, dev_set, output, seed, max_epochs, patience, on_epoch=report)
+        result = train_ner(train_set, dev_set, output, seed, max_epochs, patience, dropout, on_epoch=report)
     if not quiet:
         from rich.table import Table
 

@@ -210,6 +210,7 @@ def merge_fragments(command: str, entities: list[Entity]) -> list[Entity]:
         last = merged[-1] if merged else None
         if (
             last is not None
+            and entity.start >= last.end
             and {last.label, entity.label} <= {"TRG", "REF"}
             and re.fullmatch(r"\s*(?:of\s+)?", command[last.end : entity.start], re.IGNORECASE)
         ):

@@ -108,7 +108,8 @@ def local_mesh(scene: Scene, obj: SceneObject):
 
 def oriented_vertices(scene: Scene, obj: SceneObject) -> np.ndarray:
     """Vertices rotated into the world orientation but not translated (position at the origin)."""
-    return local_mesh(scene, obj).vertices @ rotation_matrix(obj.orientation).T
+    # a plain array: trimesh's change-tracking array type makes every later operation slower
+    return np.asarray(local_mesh(scene, obj).vertices).view(np.ndarray) @ rotation_matrix(obj.orientation).T
 
 
 def aabb_of(scene: Scene, obj: SceneObject, position: np.ndarray | None = None) -> AABB:
