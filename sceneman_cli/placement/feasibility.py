@@ -234,9 +234,10 @@ class FeasibilityChecker:
         transform = np.eye(4)
         transform[:3, :3] = self.rotation
         transform[:3, 3] = lifted
-        if self.manager.in_collision_single(self.target_mesh, transform):
-            return True
-        return clearance > 0 and self.manager.min_distance_single(self.target_mesh, transform) < reach
+        if reach == 0:
+            return self.manager.in_collision_single(self.target_mesh, transform)
+        # fcl reports penetration as a distance <= 0, so one distance query also covers collision
+        return self.manager.min_distance_single(self.target_mesh, transform) < reach
 
     def check(self, positions: np.ndarray) -> tuple[list[Verdict], np.ndarray]:
         """Full check of several positions; returns verdicts and settled positions."""
