@@ -3,7 +3,7 @@ schema_version: 1
 kind: sceneman.relations
 provenance:
   dataset: datasets/demos.jsonl
-  sha256: 2d48427b97648b5ec134a3119d179799f4c3c0b44c877b25e38a99e972bede59
+  sha256: bad5be0c92e69b96420e1c65fbc8e8a94e44abe189b5243fa6d6aae7d504232f
   demonstrations: 121
   sceneman: 0.1.0
 relations:

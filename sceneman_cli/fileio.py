@@ -42,6 +42,20 @@ def parse_json(text: str, source: str) -> Any:
         raise InputError(
             f"{source}: invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}"
         ) from None
+    except RecursionError:
+        raise InputError(f"{source}: JSON nested too deeply") from None
+
+
+def check_output_path(path: str | Path, inputs: tuple[str | Path, ...] = ()) -> None:
+    """An output must not be a folder nor one of the command's inputs (that would destroy the input)."""
+    if str(path) == STDIN:
+        return
+    target = Path(path)
+    if target.is_dir():
+        raise InputError(f"{target}: is a directory, expected a file to write")
+    for source in inputs:
+        if str(source) != STDIN and target.exists() and Path(source).exists() and target.samefile(source):
+            raise InputError(f"{target}: is also an input of this command; write the output elsewhere")
 
 
 def write_atomic(path: str | Path, text: str) -> None:
@@ -49,18 +63,21 @@ def write_atomic(path: str | Path, text: str) -> None:
 
     A reader never sees a half-written file and an interrupted write leaves the old file intact.
     """
+    write_atomic_bytes(path, text.encode("utf-8"))
+
+
+def write_atomic_bytes(path: str | Path, data: bytes) -> None:
+    """Binary version of :func:`write_atomic`."""
     target = Path(path)
+    check_output_path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
-            handle.write(text)
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
             handle.flush()
             os.fsync(handle.fileno())
-        if target.exists():
-            os.chmod(tmp, target.stat().st_mode & 0o777)
-        else:
-            os.chmod(tmp, 0o644)
+        os.chmod(tmp, target.stat().st_mode & 0o777 if target.exists() else 0o644)
         os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -72,6 +89,7 @@ def append_lines(path: str | Path, lines: list[str]) -> None:
     if not lines:
         return
     target = Path(path)
+    check_output_path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     payload = "".join(line.rstrip("\n") + "\n" for line in lines)
     with open(target, "a+b") as handle:

@@ -21,11 +21,11 @@ def _pyplot():
 def _save(fig, path: Path) -> None:
     import io
 
+    from sceneman_cli.fileio import write_atomic_bytes
+
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=130, bbox_inches="tight")
-    tmp = Path(path).with_name(f".{Path(path).name}.tmp")
-    tmp.write_bytes(buffer.getvalue())
-    tmp.replace(path)
+    write_atomic_bytes(path, buffer.getvalue())
 
 
 def _outline(vertices: np.ndarray, axes: tuple[int, int]) -> np.ndarray:

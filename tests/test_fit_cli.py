@@ -85,3 +85,14 @@ def test_fit_errors(cli, tmp_path, dataset):
 def test_fit_rejects_non_positive_hyperparameters(cli, tmp_path, dataset):
     result = cli("fit", dataset, "-o", tmp_path / "r.yaml", "--min-std", "0")
     assert result.exit_code == 2 and "--min-std and --kappa-max must be > 0 (got 0.0, 100.0)" in result.stderr
+
+
+def test_fit_never_overwrites_its_input_or_a_folder(cli, tmp_path, dataset):
+    before = dataset.read_bytes()
+    result = cli("fit", dataset, "-o", dataset)
+    assert result.exit_code == 2 and "is also an input of this command" in result.stderr
+    assert dataset.read_bytes() == before
+    result = cli("fit", dataset, "-o", tmp_path)
+    assert result.exit_code == 2 and "is a directory, expected a file to write" in result.stderr
+    result = cli("fit", dataset, "-o", tmp_path / "r.yaml", "--kappa-max", "nan")
+    assert result.exit_code == 2

@@ -143,3 +143,30 @@ def test_reference_fragments_of_the_target_are_dropped(kitchen, phrases):
     assert grounding.dropped == ["mint"]
     with pytest.raises(InputError, match="'mint' can only be mint_tea, which another phrase already names"):
         ground_command(command, entities[:3], kitchen, Grounder(phrases))
+
+
+def test_furniture_does_not_win_a_tie_for_the_target(tmp_path, phrases):
+    objects = [
+        dict(table(), name="wooden table"),
+        box("crate", 0.2, 0.5, name="wooden crate"),
+        box("mug", -0.2, 0.5),
+    ]
+    scene = load_scene(write_json(tmp_path / "s.json", {"objects": objects}))
+    command = "put the wooden thing next to the mug"
+    for seed in range(6):
+        entities = ents(command, TRG="wooden thing", REL="next to", REF="mug")
+        _, grounding = ground_command(command, entities, scene, Grounder(phrases, seed))
+        assert grounding.target.id == "crate" and "target" not in grounding.ambiguous
+
+
+def test_a_phrase_never_falls_back_to_a_weaker_match(kitchen, phrases):
+    command = "put the apple tea left of the apple tea"
+    entities = [
+        Entity("TRG", "apple tea", 8, 17),
+        Entity("REL", "left of", 18, 25),
+        Entity("REF", "apple tea", 30, 39),
+    ]
+    with pytest.raises(
+        InputError, match="'apple tea' can only be apple_tea, which another phrase already names"
+    ):
+        ground_command(command, entities, kitchen, Grounder(phrases))

@@ -179,3 +179,33 @@ def test_mesh_paths_in_records_are_relative_to_the_dataset(cli, tmp_path, mesh_f
     [record] = read_dataset(dataset)
     assert record.before[0].geometry.path == "../meshes/cube.obj"
     assert load_scene(before).get("cube")
+
+
+def test_reference_order_does_not_make_a_new_demonstration(cli, tmp_path, tabletop):
+    before = write_json(tmp_path / "b.json", tabletop)
+    after = write_json(tmp_path / "a.json", moved(tabletop, "apple_tea", 0.3, 0.3))
+    dataset = tmp_path / "d.jsonl"
+    args = ["-r", "between", "-t", "apple_tea", "-o", dataset]
+    assert cli("ingest", before, after, *args, "--ref", "orange_juice", "--ref", "milk").exit_code == 0
+    again = cli("ingest", before, after, *args, "--ref", "milk", "--ref", "orange_juice")
+    assert "1 already present, skipped" in again.stderr and len(read_dataset(dataset)) == 1
+
+
+def test_flat_references_and_scene_outputs_are_refused(cli, tmp_path, tabletop):
+    import trimesh
+
+    mesh_dir = tmp_path / "meshes"
+    mesh_dir.mkdir()
+    trimesh.Trimesh([[0, 0, 0], [0.2, 0, 0], [0, 0.2, 0]], [[0, 1, 2]]).export(mesh_dir / "mat.obj")
+    data = json.loads(json.dumps(tabletop))
+    data["objects"].append({"id": "mat", "name": "mat", "position": [0.3, 0.9, 0.72], "movable": False,
+                            "geometry": {"type": "mesh", "path": "meshes/mat.obj"}})  # fmt: skip
+    before = write_json(tmp_path / "b.json", data)
+    after = write_json(tmp_path / "a.json", moved(data, "apple_tea", 0.4, 0.3))
+    result = cli(
+        "ingest", before, after, "-r", "left", "-t", "apple_tea", "--ref", "mat", "-o", tmp_path / "d.jsonl"
+    )
+    assert result.exit_code == 2 and "bounding box has no extent along z" in result.stderr
+    result = cli("ingest", before, after, "-r", "left", "-t", "apple_tea", "--ref", "milk", "-o", before)
+    assert result.exit_code == 2 and "is also an input of this command" in result.stderr
+    assert json.loads(before.read_text()) == data

@@ -125,3 +125,13 @@ def test_hand_written_evaluation_meets_the_target(cli, path):
     report = json.loads(result.stdout)
     assert report["grounding_accuracy"]["all"] >= 0.95, report["failures"]
     assert report["entity_f1"]["all"]["f"] >= 0.75
+
+
+def test_batch_ties_depend_on_the_seed_not_on_the_line(cli, tmp_path):
+    scene = tmp_path / "scene.json"
+    scene.write_text(SHIPPED_SCENE.read_text().replace("../meshes/", f"{REPO}/datasets/meshes/"))
+    batch = tmp_path / "q.jsonl"
+    batch.write_text('{"scene": "scene.json", "command": "put the tea next to the sponge"}\n' * 6)
+    targets = {json.loads(line)["target"] for line in cli("place", "--batch", batch).stdout.splitlines()}
+    alone = json.loads(cli("place", scene, "put the tea next to the sponge").stdout)["target"]
+    assert targets == {alone}

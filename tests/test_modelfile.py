@@ -89,3 +89,17 @@ def test_missing_relation_lists_fitted_ones():
         InputError, match="has no model for relation 'among'; fitted relations: left, closer_to"
     ):
         models().get("among", "m.yaml")
+
+
+def test_model_files_that_would_hang_or_break_sampling_are_refused(tmp_path):
+    document = models().to_document()
+    document["relations"]["left"]["mu_rh"] = [-5.0, 0.0]
+    path = tmp_path / "m.yaml"
+    path.write_text(yaml.safe_dump(document))
+    with pytest.raises(InputError, match=r"relations.left.mu_rh: mean radius must be >= 0 \(got -5.0\)"):
+        RelationModels.load(path)
+    document = models().to_document()
+    document["relations"]["left"]["sigma_rh"] = [[1.0, 0.0], [0.0, 1e-17]]
+    path.write_text(yaml.safe_dump(document))
+    with pytest.raises(InputError, match="relations.left.sigma_rh: must be positive definite"):
+        RelationModels.load(path)

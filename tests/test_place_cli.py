@@ -118,9 +118,28 @@ def test_scene_or_batch_is_required(cli, scene_file, tmp_path):
     batch.write_text("")
     result = cli("place", scene_file, "--batch", batch)
     assert result.exit_code == 2 and "--batch takes its scenes and commands from the file" in result.stderr
-    batch.write_text('{"scene": "scene.json"}\nnot json\n')
+    ok = {"scene": "scene.json", "relation": "left", "target": "apple_tea", "references": ["mint_tea"]}
+    bad_lines = [
+        '{"scene": "scene.json"}',
+        "not json",
+        json.dumps({**ok, "references": "mint_tea"}),
+        json.dumps({**ok, "seed": -1}),
+        json.dumps({**ok, "seed": "x"}),
+        '{"scene": "scene.json", "command": null}',
+        json.dumps(ok),
+    ]
+    batch.write_text("\n".join(bad_lines) + "\n")
     result = cli("place", "--batch", batch)
     lines = [json.loads(line) for line in result.stdout.splitlines()]
-    assert result.exit_code == 2 and [line["status"] for line in lines] == [2, 2]
-    assert 'needs "command" or relation, target, references' in lines[0]["error"]
+    assert result.exit_code == 2 and [line.get("status", 0) for line in lines] == [2, 2, 2, 2, 2, 2, 0]
+    assert 'needs "command", or "relation", "target" and "references"' in lines[0]["error"]
     assert "invalid JSON" in lines[1]["error"]
+    assert "q.jsonl:3: references: input should be a valid list" in lines[2]["error"]
+    assert "q.jsonl:4: seed: must be >= 0 (got -1)" in lines[3]["error"]
+    assert lines[6]["target"] == "apple_tea"  # bad lines do not stop the batch
+
+
+@pytest.mark.parametrize("option", [["--clearance", "nan"], ["--settle-tolerance", "inf"], ["--seed", "-1"]])
+def test_non_finite_or_negative_options_are_refused(cli, scene_file, option):
+    result = cli("place", scene_file, *PLACE, *option)
+    assert result.exit_code == 2 and "Traceback" not in result.stderr

@@ -124,3 +124,36 @@ def test_mesh_aabb_uses_vertices_at_pose(tmp_path, mesh_file):
     }
     scene = load_scene(write_json(tmp_path / "s.json", {"objects": [obj]}))
     assert aabb_of(scene, scene.get("m")).lower == pytest.approx([0.07, 0.17, 0.27])
+
+
+def test_degenerate_primitives_and_all_consistency_problems_are_reported(tmp_path):
+    tiny = {
+        "id": "c",
+        "name": "speck",
+        "position": [0, 0.5, 0.75],
+        "geometry": {"type": "cylinder", "radius": 1e-6, "height": 0.1},
+    }
+    assert (
+        "objects[0].geometry.radius: must be at least 0.0001 m (got 1e-06)"
+        in problems(tmp_path, {"objects": [tiny]})[0]
+    )
+    data = {
+        "objects": [box("a", 0, 0.5), box("a", 0.2, 0.5), box("b", 0.4, 0.5), box("b", 0.6, 0.5)],
+        "relations": [{"relation": "left", "subject": "a", "references": ["zz"]}],
+    }
+    lines = problems(tmp_path, data)
+    assert [line.split(": ", 1)[1] for line in lines] == [
+        "objects[1].id: duplicate object id 'a'",
+        "objects[3].id: duplicate object id 'b'",
+        "relations[0]: relation 'left' names unknown object 'zz'",
+    ]
+
+
+def test_pathological_json_is_a_clean_error(tmp_path):
+    path = tmp_path / "deep.json"
+    path.write_text("[" * 100000 + "]" * 100000)
+    with pytest.raises(InputError, match="deep.json: JSON nested too deeply"):
+        load_scene(path)
+    path.write_text("[1, 2]")
+    with pytest.raises(InputError, match=r"\(top level\): input should be a valid dictionary"):
+        load_scene(path)

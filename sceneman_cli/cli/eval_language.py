@@ -16,7 +16,7 @@ def eval_language_cli(
         ..., help="JSONL cases: scene, command, expected relation/target/references/phrases."
     ),
     ner: Path | None = typer.Option(None, "--ner", help="NER model folder [default: shipped]."),
-    seed: int = typer.Option(0, "--seed", help="Seed that picks among equally good groundings."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed that picks among equally good groundings."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
     """Score the NER (entity P/R/F1 per label) and the grounding (accuracy) on hand-written cases.

@@ -23,13 +23,17 @@ def fit_cli(
 
     Implements eq. 24-26 of the paper with small-sample regularisation; prints a table of the parameters.
     """
+    import math
+
     from sceneman_cli.collection.dataset import dataset_sha256, read_dataset
     from sceneman_cli.errors import InputError
+    from sceneman_cli.fileio import check_output_path
     from sceneman_cli.relations.fitting import fit_relations
     from sceneman_cli.relations.modelfile import provenance_for
 
-    if min_std <= 0 or kappa_max <= 0:
+    if not all(math.isfinite(v) and v > 0 for v in (min_std, kappa_max)):
         raise InputError(f"--min-std and --kappa-max must be > 0 (got {min_std}, {kappa_max})")
+    check_output_path(output, (dataset,))
     records = read_dataset(dataset)
     if not records:
         raise InputError(f"{dataset}: no demonstrations to fit")

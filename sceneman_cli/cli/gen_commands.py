@@ -26,7 +26,7 @@ class Format(str, Enum):
 def gen_commands_cli(
     count: int = typer.Option(..., "-n", "--count", help="Number of commands to write."),
     output: Path = typer.Option(..., "--output", "-o", help="Output file ('-' for stdout with jsonl)."),
-    seed: int = typer.Option(0, "--seed", help="Random seed; the same seed writes the same commands."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Random seed; the same seed writes the same commands."),
     split: Split = typer.Option(Split.train, "--split", help="Templates and object names to draw from."),
     objects: Path | None = typer.Option(None, "--objects", help="Use only the object names of this scene."),
     output_format: Format = typer.Option(Format.jsonl, "--format", help="jsonl lines or a spaCy DocBin."),
@@ -42,12 +42,13 @@ def gen_commands_cli(
     import json
 
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import write_atomic
+    from sceneman_cli.fileio import check_output_path, write_atomic, write_atomic_bytes
     from sceneman_cli.language.generate import generate_commands, iter_docs
     from sceneman_cli.language.templates import load_templates
 
     if count < 1:
         raise InputError(f"-n: must be >= 1 (got {count})")
+    check_output_path(output, (objects,) if objects else ())
     names = None
     if objects is not None:
         from sceneman_cli.scene import load_scene
@@ -64,11 +65,7 @@ def gen_commands_cli(
         if str(output) == "-":
             raise InputError("--format spacy writes a binary file; give -o FILE.spacy")
         nlp = spacy.blank("en")
-        data = DocBin(docs=iter_docs(nlp, report.commands)).to_bytes()
-        tmp = output.with_name(f".{output.name}.tmp")
-        output.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_bytes(data)
-        tmp.replace(output)
+        write_atomic_bytes(output, DocBin(docs=iter_docs(nlp, report.commands)).to_bytes())
     else:
         text = "".join(json.dumps(c.to_dict()) + "\n" for c in report.commands)
         if str(output) == "-":

@@ -13,7 +13,7 @@ from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors
 @reports_errors
 def gen_scenes_cli(
     output: Path = typer.Option(..., "--output", "-o", help="Folder to write meshes/ and scenes/ into."),
-    seed: int = typer.Option(0, "--seed", help="Random seed of the layouts."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Random seed of the layouts."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
     """Write tabletop scenes of household objects (boxes, cylinders, meshes).

@@ -34,6 +34,7 @@ def ingest_cli(
     """
     from sceneman_cli.collection.dataset import ingest, pairs_from_folders
     from sceneman_cli.errors import InputError
+    from sceneman_cli.fileio import check_output_path
 
     folders = [p for p in paths if p.is_dir()]
     if folders:
@@ -53,6 +54,7 @@ def ingest_cli(
         if missing:
             raise InputError(f"a scene pair needs {', '.join(missing)}")
         pairs = [(paths[0], paths[1], relation, target, list(refs))]
+    check_output_path(output, tuple(p for pair in pairs for p in pair[:2]))
     report = ingest(pairs, output)
     for note in report.warnings:
         warn(note, quiet)

@@ -15,7 +15,7 @@ def parse_cli(
     command: str = typer.Argument(..., help='A command, e.g. "put the apple tea next to the milk".'),
     scene: Path | None = typer.Option(None, "--scene", help="Ground the object phrases in this scene."),
     ner: Path | None = typer.Option(None, "--ner", help="NER model folder [default: shipped]."),
-    seed: int = typer.Option(0, "--seed", help="Seed that picks among equally good groundings."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed that picks among equally good groundings."),
 ) -> None:
     """Extract the relation, target and reference phrases of a command and ground them.
 

@@ -31,7 +31,7 @@ def place_cli(
     model: Path | None = typer.Option(None, "--model", "-m", help="Relation models YAML [default: shipped]."),
     ner: Path | None = typer.Option(None, "--ner", help="NER model folder [default: shipped]."),
     samples: int = typer.Option(1000, "--samples", "-k", help="Number of candidates to sample."),
-    seed: int = typer.Option(0, "--seed", help="Random seed; the same seed gives the same placement."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Random seed; the same seed gives the same placement."),
     clearance: float = typer.Option(0.005, help="Minimum free distance to every other object (m)."),
     settle_tolerance: float = typer.Option(
         0.03, help="How far a candidate may drop or rise onto a surface (m)."
@@ -49,6 +49,7 @@ def place_cli(
     one JSON line per query. Exit status 1 when no candidate is feasible, 2 for bad input.
     """
     import json
+    import math
 
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import pretty_json
@@ -57,7 +58,12 @@ def place_cli(
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
     from sceneman_cli.scene import load_scene
 
-    if clearance < 0 or settle_tolerance <= 0:
+    if not (
+        math.isfinite(clearance)
+        and clearance >= 0
+        and math.isfinite(settle_tolerance)
+        and settle_tolerance > 0
+    ):
         raise InputError(
             f"--clearance must be >= 0 and --settle-tolerance > 0 (got {clearance}, {settle_tolerance})"
         )

@@ -14,7 +14,9 @@ from sceneman_cli.cli._app import QUIET_HELP, app, info, progress, reports_error
 def simulate_demos_cli(
     scenes: Path = typer.Option(..., "--scenes", help="Folder of initial scene JSON files."),
     output: Path = typer.Option(..., "--output", "-o", help="Folder to write demonstration folders into."),
-    seed: int = typer.Option(0, "--seed", help="Random seed; the same seed records the same demonstrations."),
+    seed: int = typer.Option(
+        0, "--seed", min=0, help="Random seed; the same seed records the same demonstrations."
+    ),
     scale: int = typer.Option(1, "--scale", help="Record this many times the paper's sample counts."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:

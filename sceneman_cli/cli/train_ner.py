@@ -15,7 +15,7 @@ def train_ner_cli(
     train: Path = typer.Argument(..., help="Training commands (JSONL from `sceneman gen-commands`)."),
     dev: Path = typer.Option(..., "--dev", help="Dev commands, from held-out templates and names."),
     output: Path = typer.Option(..., "--output", "-o", help="Model folder to write (loads with spacy.load)."),
-    seed: int = typer.Option(0, "--seed", help="Random seed; the same seed trains the same model."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Random seed; the same seed trains the same model."),
     max_epochs: int = typer.Option(30, "--max-epochs", help="Upper bound on training epochs."),
     patience: int = typer.Option(
         3, "--patience", help="Stop after this many epochs without a better dev F1."

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import append_lines, parse_json, read_text
@@ -35,6 +35,13 @@ class FrameGeometry(BaseModel):
     target_bottom_before: Vector3
     target_bottom_after: Vector3
 
+    @field_validator("reference_aabb")
+    @classmethod
+    def _ordered(cls, box):
+        if not all(low < high for low, high in zip(*box, strict=True)):
+            raise ValueError(f"needs lower < upper on every axis (got {[list(c) for c in box]})")
+        return box
+
 
 class Demonstration(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
@@ -47,6 +54,13 @@ class Demonstration(BaseModel):
     before: list[SceneObject]
     after: list[SceneObject]
     source: dict[str, str]
+
+    @model_validator(mode="after")
+    def _reference_count(self) -> Demonstration:
+        problem = RELATIONS[self.relation].reference_count_problem(len(self.references))
+        if problem:
+            raise ValueError(problem)
+        return self
 
     @field_validator("relation")
     @classmethod
@@ -73,8 +87,14 @@ class IngestReport:
 
 
 def _demo_id(relation: str, target: str, references: list[str], geometry: FrameGeometry) -> str:
+    # the references form one merged box, so their order does not make another demonstration
     canonical = json.dumps(
-        {"relation": relation, "target": target, "references": references, "geometry": geometry.model_dump()},
+        {
+            "relation": relation,
+            "target": target,
+            "references": sorted(references),
+            "geometry": geometry.model_dump(),
+        },
         sort_keys=True,
     )
     return hashlib.sha256(canonical.encode()).hexdigest()[:16]
@@ -134,15 +154,18 @@ def demonstration_from_scenes(
 
     box = reference_aabb(before, references)
     bottom_before = bottom_centroid(before, before.get(target))
+    bottom_after = bottom_centroid(after, after.get(target))
+    try:
+        frame = RelationFrame.build(spec.type, box, bottom_before)
+    except InputError as exc:
+        raise InputError(f"{label}: {exc.problems[0]}") from None
+    if not np.all(np.isfinite(frame.to_cylindrical(bottom_after))):
+        raise InputError(f"{label}: the target's position has no finite coordinates in the relation's frame")
     geometry = FrameGeometry(
         reference_aabb=box.to_list(),
         target_bottom_before=bottom_before.tolist(),
-        target_bottom_after=bottom_centroid(after, after.get(target)).tolist(),
+        target_bottom_after=bottom_after.tolist(),
     )
-    try:
-        RelationFrame.build(spec.type, box, bottom_before)
-    except InputError as exc:
-        raise InputError(f"{label}: {exc.problems[0]}") from None
     relevant = [target, *references]
     record = Demonstration(
         id=_demo_id(relation, target, references, geometry),

@@ -136,38 +136,45 @@ class Grounder:
         """Ground the target and reference phrases to distinct objects.
 
         Phrases with a unique best match are resolved first, so "put the tea next to the mint tea" takes
-        the mint tea as reference and leaves the apple tea as the only tea the target can be.
+        the mint tea as reference and leaves the apple tea as the only tea the target can be. A phrase
+        never falls back to a weaker match because its best one is taken: that is an error, except for
+        a reference that merely repeats a chosen object (an NER fragment), which is dropped. The target
+        is chosen among movable objects when any matches as well as furniture does.
         """
         names = [(obj.id, obj.name) for obj in scene.objects]
         listing = ", ".join(f"{obj.name} ({obj.id})" for obj in scene.objects)
         phrases = [("target", target), *((f"references[{i}]", p) for i, p in enumerate(references))]
         ranked = {}
         for key, phrase in phrases:
-            ranked[key] = rank(phrase, names)
+            ranked[key] = tied_best(rank(phrase, names))
             if not ranked[key]:
                 raise InputError(f"no object matches {normalise(phrase) or phrase!r}; objects are: {listing}")
-        order = sorted(phrases, key=lambda kp: len(tied_best(ranked[kp[0]])))
+        movable = [h for h in ranked["target"] if scene.get(h.id).movable]
+        if movable:
+            ranked["target"] = movable
+        else:
+            raise InputError(f"target {ranked['target'][0].id!r} ({normalise(target)!r}) is not movable")
+        order = sorted(phrases, key=lambda kp: len(ranked[kp[0]]))
         chosen: dict[str, Hypothesis] = {}
         ambiguous: dict[str, list[str]] = {}
         dropped: list[str] = []
         for key, phrase in order:
-            free = [h for h in ranked[key] if h.id not in {c.id for c in chosen.values()}]
+            taken = {c.id for c in chosen.values()}
+            free = [h for h in ranked[key] if h.id not in taken]
             if not free:
                 remaining = len([k for k in ranked if k.startswith("references")])
                 if key.startswith("references") and remaining > 1:
                     del ranked[key]  # a fragment of another phrase (e.g. "guitar" of "guitar pick tin")
                     dropped.append(phrase)
                     continue
-                taken = ", ".join(h.id for h in tied_best(ranked[key]))
+                names_taken = ", ".join(h.id for h in ranked[key])
                 raise InputError(
-                    f"{normalise(phrase)!r} can only be {taken}, which another phrase already names"
+                    f"{normalise(phrase)!r} can only be {names_taken}, which another phrase already names"
                 )
-            chosen[key], tied = self._pick(tied_best(free))
+            chosen[key], tied = self._pick(free)
             if tied:
                 ambiguous[key] = tied
         target_hypothesis = chosen["target"]
-        if not scene.get(target_hypothesis.id).movable:
-            raise InputError(f"target {target_hypothesis.id!r} ({normalise(target)!r}) is not movable")
         kept = [chosen[key] for key, _ in phrases[1:] if key in chosen]
         return Grounding(None, target_hypothesis, kept, ambiguous, dropped)
 

@@ -39,25 +39,35 @@ class ParsedCommand:
 class CommandParser:
     """Loads the NER model and the relation phrases once; parses and grounds many commands."""
 
-    def __init__(self, ner_path: Path | None = None, templates_dir: Path | None = None, seed: int | None = 0):
+    def __init__(self, ner_path: Path | None = None, templates_dir: Path | None = None, seed: int = 0):
         self.nlp = load_ner(ner_path)
-        self.grounder = Grounder(load_templates(templates_dir).phrase_table(), seed)
+        self.relation_phrases = load_templates(templates_dir).phrase_table()
+        self.seed = seed
 
     def entities(self, commands: list[str]) -> list[list[Entity]]:
         return extract_entities(self.nlp, commands)
 
     def parse(
-        self, command: str, scene: Scene | None = None, entities: list[Entity] | None = None
+        self,
+        command: str,
+        scene: Scene | None = None,
+        entities: list[Entity] | None = None,
+        seed: int | None = None,
     ) -> ParsedCommand:
+        """Phrases of ``command`` and, with a scene, their grounding; ``seed`` picks among ties.
+
+        Each call seeds its own generator, so a command grounds the same way wherever it stands in a batch.
+        """
         if not command.strip():
             raise InputError("empty command")
+        grounder = Grounder(self.relation_phrases, self.seed if seed is None else seed)
         entities = self.entities([command])[0] if entities is None else entities
         if scene is not None:
-            phrases, grounding = ground_command(command, entities, scene, self.grounder)
+            phrases, grounding = ground_command(command, entities, scene, grounder)
             return ParsedCommand(command, entities, phrases, grounding)
-        phrases = phrases_from(command, entities, self.grounder.relation_phrases)
+        phrases = phrases_from(command, entities, self.relation_phrases)
         relation = None
         if phrases.relation is not None:
-            hypothesis, tied = self.grounder.relation(phrases.relation)
+            hypothesis, tied = grounder.relation(phrases.relation)
             relation = {**hypothesis.to_dict(), "ambiguous": tied}
         return ParsedCommand(command, entities, phrases, relation_only=relation)

@@ -15,7 +15,6 @@ from enum import Enum
 import numpy as np
 
 from sceneman_cli.scene.geometry import (
-    aabb_of,
     centre_of_mass_offset,
     local_mesh,
     oriented_vertices,
@@ -145,9 +144,13 @@ class FeasibilityChecker:
         self.others = [obj for obj in scene.objects if obj.id != target_id]
         self.meshes = [local_mesh(scene, obj) for obj in self.others]
         self.poses = [pose_matrix(obj) for obj in self.others]
-        boxes = [aabb_of(scene, obj) for obj in self.others]
-        self.others_lower = np.array([b.lower for b in boxes]).reshape(-1, 3)
-        self.others_upper = np.array([b.upper for b in boxes]).reshape(-1, 3)
+        # Boxes of the collision meshes themselves (a cylinder's prism pokes out of the true cylinder).
+        corners = [
+            np.asarray(m.vertices).view(np.ndarray) @ p[:3, :3].T + p[:3, 3]
+            for m, p in zip(self.meshes, self.poses, strict=True)
+        ]
+        self.others_lower = np.array([c.min(axis=0) for c in corners]).reshape(-1, 3)
+        self.others_upper = np.array([c.max(axis=0) for c in corners]).reshape(-1, 3)
         self.manager = _collision_manager()
         self.in_manager: set[int] = set()
 

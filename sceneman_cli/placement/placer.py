@@ -113,6 +113,8 @@ def place(
     """
     if samples < 1:
         raise InputError(f"--samples: must be >= 1 (got {samples})")
+    if seed is not None and seed < 0:
+        raise InputError(f"seed: must be >= 0 (got {seed})")
     spec = validate_request(scene, relation, target, references)
     distribution = models.get(relation, model_source)
     target_obj = scene.get(target)

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from sceneman_cli.errors import ExitStatus, InputError, SceneManError
 from sceneman_cli.placement.feasibility import FeasibilityParams
@@ -40,7 +41,7 @@ def place_request(
     """
     extra: dict = {}
     if command is not None:
-        parsed = parser.parse(command, scene)
+        parsed = parser.parse(command, scene, seed=options.seed)
         grounding = parsed.grounding
         relation, target = grounding.relation.id, grounding.target.id
         references = [r.id for r in grounding.references]
@@ -52,6 +53,27 @@ def place_request(
     return result, {**result.to_dict(), **extra, "model": model_source, "seed": options.seed}
 
 
+class BatchQuery(BaseModel):
+    """One line of a ``--batch`` file: a scene and either a command or a structured request."""
+
+    model_config = ConfigDict(extra="forbid")
+    scene: str = Field(min_length=1)
+    command: str | None = None
+    relation: str | None = None
+    target: str | None = None
+    references: list[str] | None = None
+    seed: int | None = Field(default=None, ge=0)
+
+    @model_validator(mode="after")
+    def _one_form(self) -> BatchQuery:
+        structured = [self.relation, self.target, self.references]
+        if self.command is None and any(v is None for v in structured):
+            raise ValueError('needs "command", or "relation", "target" and "references"')
+        if self.command is not None and any(v is not None for v in structured):
+            raise ValueError('give either "command" or "relation"/"target"/"references", not both')
+        return self
+
+
 def run_batch(
     path: Path,
     models: RelationModels,
@@ -59,51 +81,38 @@ def run_batch(
     parser_factory: Callable[[], object],
     model_source: str,
 ) -> Iterator[tuple[int, dict]]:
-    """Answer ``{"scene", "command"}`` lines (or structured ``relation``/``target``/``references``).
+    """Answer the lines of a JSONL file of :class:`BatchQuery`, one output per line.
 
     Yields (exit status, output) per line; a failed line yields ``{"line", "error", "status"}`` and the
     batch goes on. Scene paths are relative to the batch file; each scene and the NER model load once.
+    A line's ``seed`` (default: the command line's) fixes its placement and its grounding ties alike.
     """
-    from sceneman_cli.fileio import read_text
+    from sceneman_cli.fileio import parse_json, read_text
     from sceneman_cli.scene import load_scene
+    from sceneman_cli.validation import problems_from
 
     scenes: dict[Path, Scene] = {}
     parser = None
     for number, line in enumerate(read_text(path).splitlines(), start=1):
         if not line.strip():
             continue
+        source = f"{path}:{number}"
         try:
             try:
-                query = json.loads(line)
-            except json.JSONDecodeError as exc:
-                raise InputError(f"{path}:{number}: invalid JSON: {exc.msg}") from None
-            if not isinstance(query, dict) or "scene" not in query:
-                raise InputError(f'{path}:{number}: expected {{"scene": ..., "command": ...}}')
-            scene_path = (path.parent / str(query["scene"])).resolve()
+                query = BatchQuery.model_validate(parse_json(line, source))
+            except ValidationError as exc:
+                raise InputError(*problems_from(exc, source)) from None
+            scene_path = (path.parent / query.scene).resolve()
             if scene_path not in scenes:
                 scenes[scene_path] = load_scene(scene_path)
-            line_options = PlaceOptions(options.samples, int(query.get("seed", options.seed)), options.params,
-                                        options.check_all)  # fmt: skip
-            if "command" in query:
-                if parser is None:
-                    parser = parser_factory()
-                command = str(query["command"])
-                _, output = place_request(
-                    scenes[scene_path],
-                    models,
-                    line_options,
-                    command=command,
-                    parser=parser,
-                    model_source=model_source,
-                )
-            else:
-                missing = [k for k in ("relation", "target", "references") if k not in query]
-                if missing:
-                    raise InputError(f'{path}:{number}: needs "command" or {", ".join(missing)}')
-                _, output = place_request(
-                    scenes[scene_path], models, line_options, query["relation"], query["target"],
-                    list(query["references"]), model_source=model_source,
-                )  # fmt: skip
+            seed = options.seed if query.seed is None else query.seed
+            line_options = PlaceOptions(options.samples, seed, options.params, options.check_all)
+            if query.command is not None and parser is None:
+                parser = parser_factory()
+            _, output = place_request(
+                scenes[scene_path], models, line_options, query.relation, query.target, query.references,
+                command=query.command, parser=parser, model_source=model_source,
+            )  # fmt: skip
             yield ExitStatus.OK, {"line": number, **output}
         except SceneManError as exc:
             yield exc.status, {"line": number, "error": "; ".join(exc.problems), "status": int(exc.status)}

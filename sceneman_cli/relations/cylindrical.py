@@ -125,6 +125,8 @@ class CylindricalDistribution:
         so at least half of the draws are kept).
         """
         self._check_fitted()
+        if self.mean_rh_[0] < 0:
+            raise ValueError(f"mean radius must be >= 0 (got {self.mean_rh_[0]})")
         rng = np.random.default_rng(random_state)
         rh = np.empty((0, 2))
         while len(rh) < n:

@@ -28,17 +28,19 @@ def fit_relations(
     on_relation: Callable[[str], None] | None = None,
 ) -> RelationModels:
     """Group demonstrations by relation and fit each group; ``on_relation`` reports progress."""
+    from sceneman_cli.errors import InputError
+
     grouped: dict[str, list[np.ndarray]] = {}
     for record in records:
-        geometry = record.geometry
-        grouped.setdefault(record.relation, []).append(
-            demonstration_coordinates(
-                record.relation,
-                geometry.reference_aabb,
-                geometry.target_bottom_before,
-                geometry.target_bottom_after,
+        g = record.geometry
+        try:
+            coords = demonstration_coordinates(
+                record.relation, g.reference_aabb, g.target_bottom_before, g.target_bottom_after
             )
-        )
+        except InputError as exc:
+            where = record.source.get("after", record.id)
+            raise InputError(f"demonstration {record.id} ({where}): {exc.problems[0]}") from None
+        grouped.setdefault(record.relation, []).append(coords)
     distributions = {}
     for relation in [rid for rid in RELATIONS if rid in grouped]:
         distributions[relation] = CylindricalDistribution(min_std=min_std, kappa_max=kappa_max).fit(

@@ -50,6 +50,9 @@ class RelationFrame:
     @classmethod
     def build(cls, relation_type: RelationType, references: AABB, target_before: np.ndarray) -> RelationFrame:
         origin = references.bottom_centroid
+        flat = [axis for axis, extent in zip("xyz", references.size, strict=True) if not extent > 1e-9]
+        if flat:
+            raise InputError(f"the references' bounding box has no extent along {', '.join(flat)}")
         initial = None
         if relation_type is RelationType.DYNAMIC:
             initial = cylindrical(np.asarray(target_before, dtype=float) - origin)[0]

@@ -39,13 +39,22 @@ class RelationEntry(BaseModel):
     kappa_phi: float = Field(ge=0)
     regularisation: Regularisation
 
+    @field_validator("mu_rh")
+    @classmethod
+    def _radius_is_a_distance(cls, mu):
+        if mu[0] < 0:
+            raise ValueError(f"mean radius must be >= 0 (got {mu[0]})")
+        return mu
+
     @field_validator("sigma_rh")
     @classmethod
     def _positive_definite(cls, sigma):
         matrix = np.asarray(sigma, dtype=float)
         if not np.allclose(matrix, matrix.T, rtol=1e-9, atol=1e-12):
             raise ValueError(f"must be symmetric (got {matrix.tolist()})")
-        if np.any(np.linalg.eigvalsh(matrix) <= 0):
+        eigenvalues = np.linalg.eigvalsh(matrix)
+        # numerically positive definite: what scipy's multivariate normal accepts
+        if eigenvalues.min() <= 1e-10 * max(1.0, abs(eigenvalues.max())):
             raise ValueError(f"must be positive definite (got {matrix.tolist()})")
         return sigma
 

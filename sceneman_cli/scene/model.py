@@ -19,7 +19,6 @@ from pydantic import (
     PrivateAttr,
     ValidationError,
     field_validator,
-    model_validator,
 )
 
 from sceneman_cli.errors import InputError
@@ -31,6 +30,17 @@ SCENE_VERSION = 1
 
 _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
+# Smaller primitives degenerate into meshes without faces, which the collision library cannot handle.
+MIN_SIZE = 1e-4
+
+
+def _not_degenerate(value: float) -> float:
+    if value < MIN_SIZE:
+        raise ValueError(f"must be at least {MIN_SIZE} m (got {value})")
+    return value
+
+
+Size = Annotated[PositiveFloat, AfterValidator(_not_degenerate)]
 Vector3 = tuple[float, float, float]
 Quaternion = tuple[float, float, float, float]
 RelationId = Annotated[str, AfterValidator(known_relation_id)]
@@ -41,7 +51,7 @@ class BoxGeometry(BaseModel):
 
     model_config = _STRICT
     type: Literal["box"]
-    size: tuple[PositiveFloat, PositiveFloat, PositiveFloat]
+    size: tuple[Size, Size, Size]
 
 
 class CylinderGeometry(BaseModel):
@@ -49,8 +59,8 @@ class CylinderGeometry(BaseModel):
 
     model_config = _STRICT
     type: Literal["cylinder"]
-    radius: PositiveFloat
-    height: PositiveFloat
+    radius: Size
+    height: Size
 
 
 class MeshGeometry(BaseModel):
@@ -100,20 +110,20 @@ class Scene(BaseModel):
     # Folder that relative mesh paths are resolved against (the scene file's folder).
     _base_dir: Path = PrivateAttr(default_factory=Path.cwd)
 
-    @model_validator(mode="after")
-    def _consistent_ids(self) -> Scene:
-        seen: set[str] = set()
-        for obj in self.objects:
+    def problems(self) -> list[str]:
+        """Consistency problems the field validators cannot see, as ``location: message`` lines."""
+        found, seen = [], set()
+        for i, obj in enumerate(self.objects):
             if obj.id in seen:
-                raise ValueError(f"duplicate object id {obj.id!r}")
+                found.append(f"objects[{i}].id: duplicate object id {obj.id!r}")
             seen.add(obj.id)
-        for fact in self.relations:
+        for i, fact in enumerate(self.relations):
             for oid in [fact.subject, *fact.references]:
                 if oid not in seen:
-                    raise ValueError(f"relation {fact.relation!r} names unknown object {oid!r}")
+                    found.append(f"relations[{i}]: relation {fact.relation!r} names unknown object {oid!r}")
             if fact.subject in fact.references:
-                raise ValueError(f"relation {fact.relation!r}: subject {fact.subject!r} is also a reference")
-        return self
+                found.append(f"relations[{i}]: subject {fact.subject!r} is also a reference")
+        return found
 
     @property
     def base_dir(self) -> Path:
@@ -163,14 +173,20 @@ def relative_path(path: Path, base: Path) -> str:
 
 
 def scene_from_data(data: object, source: str, base_dir: Path, check_meshes: bool = True) -> Scene:
-    """Validate parsed JSON as a scene; raise InputError with one line per problem."""
+    """Validate parsed JSON as a scene; raise InputError with one line per problem.
+
+    Field problems come first; ids, relations and mesh files are checked once the fields are valid.
+    """
     try:
         scene = Scene.model_validate(data)
     except ValidationError as exc:
         raise_for(exc, source)
     scene.with_base_dir(base_dir)
+    problems = [f"{source}: {problem}" for problem in scene.problems()]
     if check_meshes:
-        _check_meshes(scene, source)
+        problems += _mesh_problems(scene, source)
+    if problems:
+        raise InputError(*problems)
     return scene
 
 
@@ -182,7 +198,7 @@ def load_scene(path: str | Path, check_meshes: bool = True) -> Scene:
     return scene_from_data(data, source, base_dir, check_meshes)
 
 
-def _check_meshes(scene: Scene, source: str) -> None:
+def _mesh_problems(scene: Scene, source: str) -> list[str]:
     from sceneman_cli.scene.geometry import load_mesh_file
 
     problems = []
@@ -192,5 +208,4 @@ def _check_meshes(scene: Scene, source: str) -> None:
                 load_mesh_file(scene.mesh_path(obj))
             except InputError as exc:
                 problems.append(f"{source}: objects[{i}].geometry.path: {exc.problems[0]}")
-    if problems:
-        raise InputError(*problems)
+    return problems
