@@ -143,3 +143,10 @@ def test_scene_or_batch_is_required(cli, scene_file, tmp_path):
 def test_non_finite_or_negative_options_are_refused(cli, scene_file, option):
     result = cli("place", scene_file, *PLACE, *option)
     assert result.exit_code == 2 and "Traceback" not in result.stderr
+
+
+def test_plot_never_overwrites_the_scene(cli, scene_file):
+    before = scene_file.read_text()
+    result = cli("place", scene_file, *PLACE, "--plot", scene_file)
+    assert result.exit_code == 2 and "is also an input of this command" in result.stderr
+    assert scene_file.read_text() == before

@@ -52,7 +52,7 @@ def place_cli(
     import math
 
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import pretty_json
+    from sceneman_cli.fileio import check_output_path, pretty_json
     from sceneman_cli.placement.feasibility import FeasibilityParams
     from sceneman_cli.placement.requests import PlaceOptions, place_request, run_batch
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
@@ -103,6 +103,8 @@ def place_cli(
             worst = max(worst, int(status))
             typer.echo(json.dumps(output))
         raise typer.Exit(worst)
+    if plot is not None:
+        check_output_path(plot, (scene_path,))
     scene = load_scene(scene_path)
     result, output = place_request(
         scene, models, options, relation, target, refs, command=command,
