@@ -29,7 +29,7 @@ test: lint
 models: relation-models ner-model
 
 relation-models: $(STAMP)
-	$(BIN)/sceneman gen-scenes -o datasets --seed $(SEED) --quiet
+	$(BIN)/sceneman gen-scenes -o datasets --seed $(SEED) --force --quiet
 	$(BIN)/sceneman simulate-demos --scenes datasets/scenes -o datasets/demos --seed $(SEED) --quiet
 	rm -f datasets/demos.jsonl.new
 	$(BIN)/sceneman ingest datasets/demos -o datasets/demos.jsonl.new --quiet

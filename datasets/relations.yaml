@@ -3,7 +3,7 @@ schema_version: 1
 kind: sceneman.relations
 provenance:
   dataset: datasets/demos.jsonl
-  sha256: bad5be0c92e69b96420e1c65fbc8e8a94e44abe189b5243fa6d6aae7d504232f
+  sha256: c5837c8f53dbe0b4c32e42cba4ff830fb389b2d48ff0b90e00841b9089057744
   demonstrations: 121
   sceneman: 0.1.0
 relations:
@@ -41,19 +41,19 @@ relations:
     mu_rh: [4.222529988447557, -1.121437398611272e-15]
     sigma_rh: [[2.274164942161788, 6.658851175906686e-16], [6.658851175906686e-16, 0.0004]]
     mu_phi: -1.6310751995825115
-    kappa_phi: 29.33626013359617
+    kappa_phi: 29.336260133597307
     regularisation:
       min_std: 0.02
       kappa_max: 100.0
-      kappa_mle: 42.28546870819135
+      kappa_mle: 42.285468708192994
       kappa_bias_correction: best-fisher-1981
       covariance_floored: true
       kappa_capped: false
   behind:
     type: static
     samples: 9
-    mu_rh: [4.090621759069682, 1.2335811384723965e-16]
-    sigma_rh: [[1.3540796830580266, -6.951785138471761e-17], [-6.951785138471761e-17, 0.0004]]
+    mu_rh: [4.090621759069684, 1.2335811384723965e-16]
+    sigma_rh: [[1.354079683058025, -6.951785138471744e-17], [-6.951785138471744e-17, 0.0004]]
     mu_phi: 1.5962465648066697
     kappa_phi: 85.48852469871014
     regularisation:
@@ -80,23 +80,23 @@ relations:
   close_to:
     type: static
     samples: 3
-    mu_rh: [3.042414782428643, 0.0]
-    sigma_rh: [[0.03539638266899298, 0.0], [0.0, 0.0004]]
+    mu_rh: [3.0424147824286423, 0.0]
+    sigma_rh: [[0.035396382668992615, 0.0], [0.0, 0.0004]]
     mu_phi: -3.043851401285103
     kappa_phi: 0.0
     regularisation:
       min_std: 0.02
       kappa_max: 100.0
-      kappa_mle: 0.37488075514385705
+      kappa_mle: 0.3748807551438573
       kappa_bias_correction: best-fisher-1981
       covariance_floored: true
       kappa_capped: false
   far_from:
     type: static
     samples: 6
-    mu_rh: [9.871422049974873, 0.0]
-    sigma_rh: [[9.74008615964975, 0.0], [0.0, 0.0004]]
-    mu_phi: 1.1904898060623257
+    mu_rh: [9.87142204997487, 0.0]
+    sigma_rh: [[9.740086159649742, 0.0], [0.0, 0.0004]]
+    mu_phi: 1.1904898060623248
     kappa_phi: 0.6436060114821908
     regularisation:
       min_std: 0.02
@@ -109,7 +109,7 @@ relations:
     type: static
     samples: 10
     mu_rh: [0.2494435004745302, 0.0]
-    sigma_rh: [[0.010836403863963211, 0.0], [0.0, 0.0004]]
+    sigma_rh: [[0.010836403863963213, 0.0], [0.0, 0.0004]]
     mu_phi: -0.3765580703315105
     kappa_phi: 0.0
     regularisation:
@@ -122,8 +122,8 @@ relations:
   among:
     type: static
     samples: 8
-    mu_rh: [0.3255407396638285, 3.7848512203130303e-16]
-    sigma_rh: [[0.039045120399578366, -3.809139445029296e-17], [-3.809139445029296e-17, 0.0004]]
+    mu_rh: [0.32554073966382846, 3.7848512203130303e-16]
+    sigma_rh: [[0.03904512039957836, -3.8091394450292966e-17], [-3.8091394450292966e-17, 0.0004]]
     mu_phi: -3.0758803426215255
     kappa_phi: 0.0008177066119331999
     regularisation:
@@ -137,7 +137,7 @@ relations:
     type: dynamic
     samples: 19
     mu_rh: [0.6033406409137599, 0.0]
-    sigma_rh: [[0.006937030875279618, 0.0], [0.0, 0.0004]]
+    sigma_rh: [[0.006937030875279619, 0.0], [0.0, 0.0004]]
     mu_phi: 0.08948338477697958
     kappa_phi: 28.88892891030041
     regularisation:

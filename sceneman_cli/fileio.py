@@ -44,6 +44,28 @@ def parse_json(text: str, source: str) -> Any:
         ) from None
     except RecursionError:
         raise InputError(f"{source}: JSON nested too deeply") from None
+    except ValueError as exc:  # e.g. integers beyond Python's digit limit
+        raise InputError(f"{source}: invalid JSON: {exc}") from None
+
+
+def load_yaml(path: str | Path) -> Any:
+    """Safe-load a YAML file; aliases are refused (nested ones can expand to gigabytes)."""
+    import yaml
+
+    class NoAliasLoader(yaml.SafeLoader):
+        def compose_node(self, parent, index):
+            if self.check_event(yaml.AliasEvent):
+                mark = self.peek_event().start_mark
+                raise yaml.composer.ComposerError(None, None, "aliases are not allowed", mark)
+            return super().compose_node(parent, index)
+
+    source = display_name(path)
+    try:
+        return yaml.load(read_text(path), Loader=NoAliasLoader)  # noqa: S506 (a SafeLoader subclass)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1} column {mark.column + 1}" if mark else ""
+        raise InputError(f"{source}: invalid YAML{where}: {getattr(exc, 'problem', None) or exc}") from None
 
 
 def check_output_path(path: str | Path, inputs: tuple[str | Path, ...] = ()) -> None:
@@ -66,12 +88,25 @@ def write_atomic(path: str | Path, text: str) -> None:
     write_atomic_bytes(path, text.encode("utf-8"))
 
 
-def write_atomic_bytes(path: str | Path, data: bytes) -> None:
-    """Binary version of :func:`write_atomic`."""
+def check_png_path(path: str | Path, inputs: tuple[str | Path, ...] = ()) -> None:
+    """A picture goes to a ``.png`` file that is new or already a PNG, so no other file is overwritten."""
     target = Path(path)
+    check_output_path(target, inputs)
+    if target.suffix.lower() != ".png":
+        raise InputError(f"{target}: a picture is written as PNG; give a file name ending in .png")
+    if target.exists() and target.read_bytes()[:8] != b"\x89PNG\r\n\x1a\n":
+        raise InputError(f"{target}: exists and is not a PNG; refusing to overwrite it")
+
+
+def write_atomic_bytes(path: str | Path, data: bytes) -> None:
+    """Binary version of :func:`write_atomic`; writing through a symlink replaces the file it points to."""
+    target = Path(os.path.realpath(path))
     check_output_path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    except OSError as exc:
+        raise InputError(f"{target}: cannot write ({exc.strerror or exc})") from None
     try:
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
@@ -88,7 +123,7 @@ def append_lines(path: str | Path, lines: list[str]) -> None:
     """Append whole lines in one write; never truncates, and repairs a missing final newline first."""
     if not lines:
         return
-    target = Path(path)
+    target = Path(os.path.realpath(path))
     check_output_path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     payload = "".join(line.rstrip("\n") + "\n" for line in lines)

@@ -1,3 +1,5 @@
+import copy
+
 import numpy as np
 import pytest
 import yaml
@@ -58,7 +60,7 @@ def test_unknown_schema_version_is_refused(tmp_path):
         ),
         (lambda d: d["relations"]["left"].update(type="dynamic"), "relations.left.type: must be 'static'"),
         (
-            lambda d: d["relations"].update(inside=d["relations"]["left"]),
+            lambda d: d["relations"].update(inside=copy.deepcopy(d["relations"]["left"])),
             "relations.inside: unknown relation",
         ),
         (lambda d: d["relations"]["left"].pop("kappa_phi"), "relations.left.kappa_phi: is required"),
@@ -102,4 +104,13 @@ def test_model_files_that_would_hang_or_break_sampling_are_refused(tmp_path):
     document["relations"]["left"]["sigma_rh"] = [[1.0, 0.0], [0.0, 1e-17]]
     path.write_text(yaml.safe_dump(document))
     with pytest.raises(InputError, match="relations.left.sigma_rh: must be positive definite"):
+        RelationModels.load(path)
+
+
+def test_yaml_aliases_are_refused(tmp_path):
+    path = tmp_path / "bomb.yaml"
+    path.write_text("a: &a [1, 2]\nb: [*a, *a]\n")
+    with pytest.raises(
+        InputError, match="bomb.yaml: invalid YAML at line 2 column 5: aliases are not allowed"
+    ):
         RelationModels.load(path)

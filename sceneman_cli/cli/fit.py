@@ -27,13 +27,21 @@ def fit_cli(
 
     from sceneman_cli.collection.dataset import dataset_sha256, read_dataset
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path
+    from sceneman_cli.fileio import check_output_path, check_png_path
     from sceneman_cli.relations.fitting import fit_relations
     from sceneman_cli.relations.modelfile import provenance_for
 
     if not all(math.isfinite(v) and v > 0 for v in (min_std, kappa_max)):
         raise InputError(f"--min-std and --kappa-max must be > 0 (got {min_std}, {kappa_max})")
+    if str(dataset) == "-":
+        raise InputError("DATASET must be a file: the model's provenance records its content hash")
+    if min_std < 1e-4:
+        raise InputError(
+            f"--min-std: must be >= 0.0001 (got {min_std}); smaller floors leave covariances singular"
+        )
     check_output_path(output, (dataset,))
+    if plot is not None:
+        check_png_path(plot, (dataset, output))
     records = read_dataset(dataset)
     if not records:
         raise InputError(f"{dataset}: no demonstrations to fit")

@@ -44,16 +44,24 @@ def gen_commands_cli(
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_output_path, write_atomic, write_atomic_bytes
     from sceneman_cli.language.generate import generate_commands, iter_docs
-    from sceneman_cli.language.templates import load_templates
+    from sceneman_cli.language.templates import default_templates_dir, load_templates
 
     if count < 1:
         raise InputError(f"-n: must be >= 1 (got {count})")
-    check_output_path(output, (objects,) if objects else ())
+    template_files = [
+        (templates or default_templates_dir()) / n
+        for n in ("relations.yaml", "commands.yaml", "objects.yaml")
+    ]
+    check_output_path(output, (*([objects] if objects else []), *template_files))
     names = None
     if objects is not None:
         from sceneman_cli.scene import load_scene
 
         names = sorted({obj.name for obj in load_scene(objects).objects if obj.movable})
+        if len(names) < 4:
+            raise InputError(
+                f"{objects}: needs at least 4 movable objects to draw commands from (has {len(names)})"
+            )
     report = generate_commands(load_templates(templates), count, seed, split.value, names)
     if report.misaligned:
         warn(f"dropped {len(report.misaligned)} command(s) whose spans do not fall on token boundaries, "

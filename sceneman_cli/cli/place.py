@@ -9,6 +9,8 @@ import typer
 
 from sceneman_cli.cli._app import app, info, reports_errors
 
+MAX_SAMPLES = 1_000_000
+
 
 class Emit(str, Enum):
     placement = "placement"
@@ -52,7 +54,7 @@ def place_cli(
     import math
 
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path, pretty_json
+    from sceneman_cli.fileio import check_png_path, pretty_json
     from sceneman_cli.placement.feasibility import FeasibilityParams
     from sceneman_cli.placement.requests import PlaceOptions, place_request, run_batch
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
@@ -67,8 +69,8 @@ def place_cli(
         raise InputError(
             f"--clearance must be >= 0 and --settle-tolerance > 0 (got {clearance}, {settle_tolerance})"
         )
-    if samples < 1:
-        raise InputError(f"--samples: must be >= 1 (got {samples})")
+    if not 1 <= samples <= MAX_SAMPLES:
+        raise InputError(f"--samples: must be from 1 to {MAX_SAMPLES} (got {samples})")
     structured = relation is not None or target is not None or bool(refs)
     if batch is not None and (scene_path or structured or plot or emit is Emit.scene):
         raise InputError(
@@ -103,9 +105,10 @@ def place_cli(
             worst = max(worst, int(status))
             typer.echo(json.dumps(output))
         raise typer.Exit(worst)
-    if plot is not None:
-        check_output_path(plot, (scene_path,))
     scene = load_scene(scene_path)
+    if plot is not None:
+        meshes = [scene.mesh_path(o) for o in scene.objects if o.geometry.type == "mesh"]
+        check_png_path(plot, (scene_path, model_path, *meshes))
     result, output = place_request(
         scene, models, options, relation, target, refs, command=command,
         parser=parser() if command is not None else None, model_source=str(model_path),

@@ -132,18 +132,15 @@ MESH_BUILDERS: dict[str, Callable] = {
 }
 
 
-def write_meshes(folder: Path) -> list[Path]:
-    """Write the catalogue's meshes as OBJ files, centred on their bounding box like the primitives."""
-    written = []
+def mesh_files(folder: Path) -> dict[Path, str]:
+    """The catalogue's meshes as OBJ text, centred on their bounding box like the primitives."""
+    files = {}
     for oid, build in MESH_BUILDERS.items():
         mesh = build()
         mesh.apply_translation(-(mesh.bounds[0] + mesh.bounds[1]) / 2.0)
-        path = folder / "meshes" / f"{oid}.obj"
-        write_atomic(
-            path, mesh.export(file_type="obj", digits=6, include_normals=False, include_texture=False)
-        )
-        written.append(path)
-    return written
+        text = mesh.export(file_type="obj", digits=6, include_normals=False, include_texture=False)
+        files[folder / "meshes" / f"{oid}.obj"] = text
+    return files
 
 
 def _yaw_quaternion(yaw: float) -> list[float]:
@@ -216,15 +213,30 @@ def random_layout(
     return scene_from_data({"version": 1, "objects": objects}, "layout", scene_dir)
 
 
-def write_scenes(folder: Path, seed: int) -> list[Path]:
-    """Write the meshes and one scene file per layout under ``folder``; returns the scene paths."""
-    write_meshes(folder)
+def write_scenes(folder: Path, seed: int, force: bool = False) -> list[Path]:
+    """Write the meshes and one scene file per layout under ``folder``; returns the scene paths.
+
+    Existing files with other contents are only replaced with ``force`` (they may be edited scenes).
+    """
+    from sceneman_cli.errors import InputError
+
+    files = mesh_files(folder)
+    for path, text in files.items():  # the layouts load the meshes, so they must exist first
+        if force or not path.exists():
+            write_atomic(path, text)
     rng = np.random.default_rng(seed)
-    paths = []
+    scene_paths = []
     for name, object_ids in LAYOUTS.items():
         scene_dir = folder / "scenes"
         scene = random_layout(object_ids, rng, scene_dir, mesh_prefix="../")
         path = scene_dir / f"{name}.json"
-        write_atomic(path, pretty_json(scene.model_dump(mode="json")))
-        paths.append(path)
-    return paths
+        files[path] = pretty_json(scene.model_dump(mode="json"))
+        scene_paths.append(path)
+    changed = [p for p, text in files.items() if p.exists() and p.read_text(encoding="utf-8") != text]
+    if changed and not force:
+        raise InputError(
+            f"{changed[0]}: exists with other contents ({len(changed)} file(s) would change); pass --force"
+        )
+    for path, text in files.items():
+        write_atomic(path, text)
+    return scene_paths

@@ -44,6 +44,7 @@ PAPER_COUNTS = {
 }  # fmt: skip
 MARKER = ".sceneman-demos"  # marks a folder this command made and may replace
 PROPOSALS_PER_SCENE = 200
+TASK_ATTEMPTS = 5000  # drawn tasks per relation before the scenes are declared unfit for it
 DIRECTIONS = {"left": np.pi, "right": 0.0, "in_front": -np.pi / 2, "behind": np.pi / 2}
 ON_TOP_MAX_FOOTPRINT = 0.8  # target footprint must be smaller than this share of the reference top
 
@@ -122,6 +123,8 @@ class Demonstrator:
 def _eligible_task(scene: Scene, relation: str, count: int, rng: np.random.Generator) -> Task | None:
     """A random target and ``count`` references that make sense for the relation (or None)."""
     movable = [o.id for o in scene.objects if o.movable]
+    if len(movable) < count + 1:
+        return None
     chosen = [str(x) for x in rng.choice(movable, size=count + 1, replace=False)]
     target, references = chosen[0], chosen[1:]
     if relation == "among":  # people say "among" of a group: the first reference and its nearest neighbours
@@ -189,12 +192,32 @@ def simulate(
     (staging / MARKER).write_text(
         "made by `sceneman simulate-demos`; the whole folder is replaced on rerun\n"
     )
+    try:
+        folders = _record(scenes, staging, out, seed, counts, on_demo)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    if out.exists():
+        shutil.rmtree(out)
+    staging.rename(out)
+    return folders
+
+
+def _record(scenes, staging: Path, out: Path, seed: int, counts: dict[str, int], on_demo) -> list[Path]:
+    from sceneman_cli.errors import JobFailed
+
     rng = np.random.default_rng(seed)
     demonstrator = Demonstrator(rng)
     folders, number = [], 0
     for relation, wanted in counts.items():
-        done = 0
+        done, attempts = 0, 0
         while done < wanted:
+            attempts += 1
+            if attempts > TASK_ATTEMPTS:
+                raise JobFailed(
+                    f"could not demonstrate {relation!r} on these scenes ({done} of {wanted} after "
+                    f"{TASK_ATTEMPTS} attempts): no suitable target and references"
+                )
             name, scene = scenes[int(rng.integers(len(scenes)))]
             # "among" alternates between two and three references, as in the paper's Table I
             count = 2 + len(folders) % 2 if relation == "among" else RELATIONS[relation].min_references
@@ -217,9 +240,6 @@ def simulate(
             if on_demo:
                 for _ in afters:
                     on_demo()
-    if out.exists():
-        shutil.rmtree(out)
-    staging.rename(out)
     return folders
 
 

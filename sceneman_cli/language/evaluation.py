@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
@@ -17,9 +18,9 @@ from sceneman_cli.validation import raise_for
 
 class GoldPhrases(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    REL: str
-    TRG: str
-    REF: list[str] = Field(min_length=1)
+    REL: str = Field(min_length=1)
+    TRG: str = Field(min_length=1)
+    REF: list[Annotated[str, Field(min_length=1)]] = Field(min_length=1)
 
 
 class Case(BaseModel):
@@ -119,7 +120,10 @@ def evaluate(cases: list[Case], parser, cases_path: Path) -> EvaluationReport:
             report.entities[label].fn += len(g - p)
         path = (cases_path.parent / case.scene).resolve()
         if path not in scenes:
-            scenes[path] = load_scene(path)
+            try:
+                scenes[path] = load_scene(path)
+            except InputError as exc:
+                raise InputError(f"{cases_path}: case {case.command!r}: {exc.problems[0]}") from None
         try:
             grounding = parser.parse(case.command, scenes[path], entities).grounding
             got = {"relation": grounding.relation.id, "target": grounding.target.id,

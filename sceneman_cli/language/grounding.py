@@ -46,8 +46,21 @@ def _ends_word(text: str, end: int) -> bool:
     return re.match(r"(?:e?s)?(?![a-z0-9])", text[end:]) is not None
 
 
-def normalise_relation(phrase: str) -> str:
-    return TRAILING_DETERMINERS.sub("", normalise(phrase))
+def relation_normaliser(relation_phrases: list[tuple[str, str]]):
+    """Normalise a relation phrase: drop trailing words that no relation phrase uses, then determiners.
+
+    The NER sometimes runs a relation into the next noun phrase ("on the table"); a relation phrase is
+    made of relation words only, so what follows them is not part of it.
+    """
+    vocabulary = {word for _, phrase in relation_phrases for word in phrase.split()}
+
+    def normaliser(phrase: str) -> str:
+        words = normalise(phrase).split()
+        while len(words) > 1 and words[-1] not in vocabulary:
+            words.pop()
+        return TRAILING_DETERMINERS.sub("", " ".join(words))
+
+    return normaliser
 
 
 def longest_common_substring(a: str, b: str) -> str:
@@ -123,7 +136,9 @@ class Grounder:
         self.rng = np.random.default_rng(seed)
 
     def relation(self, phrase: str) -> tuple[Hypothesis, list[str]]:
-        hypotheses = tied_best(rank(phrase, self.relation_phrases, normalise_relation))
+        hypotheses = tied_best(
+            rank(phrase, self.relation_phrases, relation_normaliser(self.relation_phrases))
+        )
         if not hypotheses:
             raise InputError(f"unknown relation {phrase!r}; known relations: {', '.join(RELATIONS)}")
         return self._pick(hypotheses)
@@ -244,7 +259,9 @@ def phrases_from(
     """
     entities = merge_fragments(command, entities)
     by_label = {label: [e for e in entities if e.label == label] for label in ("REL", "TRG", "REF")}
-    relation, relation_match = _best_grounded(by_label["REL"], relation_phrases, normalise_relation)
+    relation, relation_match = _best_grounded(
+        by_label["REL"], relation_phrases, relation_normaliser(relation_phrases)
+    )
     if objects is None:
         target = by_label["TRG"][0] if by_label["TRG"] else None
         references = by_label["REF"]

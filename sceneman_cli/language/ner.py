@@ -55,6 +55,10 @@ def read_commands(path: Path) -> list[tuple[str, list[tuple[int, int, str]]]]:
                 raise InputError(
                     f"{path}:{number}: bad entity [{s}, {e}, {label!r}] (labels: {', '.join(LABELS)})"
                 )
+        ordered = sorted(entities)
+        for first, second in zip(ordered, ordered[1:], strict=False):
+            if second[0] < first[1]:
+                raise InputError(f"{path}:{number}: entities {list(first)} and {list(second)} overlap")
         examples.append((text, entities))
     if not examples:
         raise InputError(f"{path}: no commands")

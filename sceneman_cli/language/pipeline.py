@@ -36,6 +36,23 @@ class ParsedCommand:
         return out
 
 
+MAX_COMMAND_LENGTH = 1000
+
+
+def check_command(command: str) -> None:
+    """A command is non-empty, printable text of reasonable length (spoken commands are short)."""
+    if not command.strip():
+        raise InputError("empty command")
+    if len(command) > MAX_COMMAND_LENGTH:
+        raise InputError(f"command too long ({len(command)} characters; at most {MAX_COMMAND_LENGTH})")
+    try:
+        command.encode("utf-8")
+    except UnicodeEncodeError:
+        raise InputError(
+            f"command is not valid text (undecodable bytes): {command.encode('utf-8', 'replace')!r}"
+        ) from None
+
+
 class CommandParser:
     """Loads the NER model and the relation phrases once; parses and grounds many commands."""
 
@@ -58,8 +75,7 @@ class CommandParser:
 
         Each call seeds its own generator, so a command grounds the same way wherever it stands in a batch.
         """
-        if not command.strip():
-            raise InputError("empty command")
+        check_command(command)
         grounder = Grounder(self.relation_phrases, self.seed if seed is None else seed)
         entities = self.entities([command])[0] if entities is None else entities
         if scene is not None:

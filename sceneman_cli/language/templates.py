@@ -5,10 +5,22 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated
+
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    RootModel,
+    StringConstraints,
+    ValidationError,
+)
 
 from sceneman_cli.errors import InputError
-from sceneman_cli.fileio import read_text
 from sceneman_cli.relations.catalog import RELATIONS
+from sceneman_cli.scene.model import RelationId
+from sceneman_cli.validation import raise_for
 
 SPLITS = ("train", "dev")
 SLOTS = ("{target}", "{rel}", "{refs}")
@@ -46,48 +58,69 @@ class Templates:
         return [(rid, phrase) for rid, phrases in self.relation_phrases.items() for phrase in phrases]
 
 
-def _load_yaml(path: Path):
-    import yaml
+Phrase = Annotated[str, StringConstraints(strip_whitespace=True, min_length=1)]
+
+
+def _has_slots(sentence: str) -> str:
+    missing = [slot for slot in SLOTS if slot not in sentence]
+    if missing:
+        raise ValueError(f"missing {', '.join(missing)}")
+    return sentence
+
+
+Sentence = Annotated[Phrase, AfterValidator(_has_slots)]
+
+
+class _RelationsFile(RootModel[dict[RelationId, list[Phrase]]]):
+    pass
+
+
+class _Fillers(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    before: list[str] = Field(default_factory=list)
+    after: list[str] = Field(default_factory=list)
+
+
+class _CommandsFile(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    train: list[Sentence] = Field(min_length=1)
+    dev: list[Sentence] = Field(min_length=1)
+    fillers: _Fillers = Field(default_factory=_Fillers)
+
+
+class _ObjectsFile(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    names: dict[str, list[Phrase]] = Field(min_length=1)
+    modifiers: dict[str, list[Phrase]] = Field(min_length=1)
+
+
+def _validated(model, path: Path):
+    from sceneman_cli.fileio import load_yaml
 
     try:
-        return yaml.safe_load(read_text(path))
-    except yaml.YAMLError as exc:
-        raise InputError(f"{path}: invalid YAML: {exc}") from None
+        return model.model_validate(load_yaml(path))
+    except ValidationError as exc:
+        raise_for(exc, str(path))
 
 
 def load_templates(folder: Path | None = None) -> Templates:
     """Load and check the three template files; errors name the file and entry."""
     folder = folder or default_templates_dir()
-    relations = _load_yaml(folder / "relations.yaml")
-    commands = _load_yaml(folder / "commands.yaml")
-    objects = _load_yaml(folder / "objects.yaml")
-    problems = []
-    if not isinstance(relations, dict):
-        raise InputError(f"{folder / 'relations.yaml'}: expected a mapping of relation id to phrases")
-    for rid in RELATIONS:
-        phrases = relations.get(rid)
-        if not phrases or not all(isinstance(p, str) and p.strip() for p in phrases):
-            problems.append(f"{folder / 'relations.yaml'}: {rid}: needs a list of phrases")
-    problems += [
-        f"{folder / 'relations.yaml'}: {rid}: unknown relation" for rid in relations if rid not in RELATIONS
-    ]
-    for split in SPLITS:
-        for i, sentence in enumerate((commands or {}).get(split) or []):
-            missing = [slot for slot in SLOTS if slot not in sentence]
-            if missing:
-                problems.append(f"{folder / 'commands.yaml'}: {split}[{i}]: missing {', '.join(missing)}")
-        if not (commands or {}).get(split):
-            problems.append(f"{folder / 'commands.yaml'}: {split}: needs sentence templates")
-    names = [n for group in (objects or {}).get("names", {}).values() for n in group]
+    relations = _validated(_RelationsFile, folder / "relations.yaml").root
+    commands = _validated(_CommandsFile, folder / "commands.yaml")
+    objects = _validated(_ObjectsFile, folder / "objects.yaml")
+    missing = [rid for rid in RELATIONS if rid not in relations]
+    if missing:
+        raise InputError(f"{folder / 'relations.yaml'}: no phrases for {', '.join(missing)}")
+    names = [n for group in objects.names.values() for n in group]
     if len(names) != len(set(names)):
-        problems.append(f"{folder / 'objects.yaml'}: names repeat")
-    if problems:
-        raise InputError(*problems)
-    modifiers = {kind: list(words) for kind, words in objects.get("modifiers", {}).items()}
+        raise InputError(f"{folder / 'objects.yaml'}: names repeat")
+    if any(not words for words in objects.modifiers.values()):
+        raise InputError(f"{folder / 'objects.yaml'}: every modifier kind needs words")
     return Templates(
-        {rid: [p.strip().lower() for p in relations[rid]] for rid in RELATIONS},
-        {split: list(commands[split]) for split in SPLITS},
-        {where: list((commands.get("fillers") or {}).get(where) or []) for where in ("before", "after")},
+        {rid: [p.lower() for p in relations[rid]] for rid in RELATIONS},
+        {"train": commands.train, "dev": commands.dev},
+        {"before": commands.fillers.before, "after": commands.fillers.after},
         names,
-        modifiers,
+        objects.modifiers,
     )

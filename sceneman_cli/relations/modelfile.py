@@ -10,7 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from sceneman_cli import __version__
 from sceneman_cli.errors import InputError
-from sceneman_cli.fileio import display_name, read_text, write_atomic
+from sceneman_cli.fileio import display_name, write_atomic
 from sceneman_cli.relations.catalog import RELATIONS, RelationType
 from sceneman_cli.relations.cylindrical import CylindricalDistribution
 from sceneman_cli.validation import raise_for
@@ -174,15 +174,10 @@ class RelationModels:
 
     @classmethod
     def load(cls, path: str | Path) -> RelationModels:
-        import yaml
+        from sceneman_cli.fileio import load_yaml
 
         source = display_name(path)
-        try:
-            document = yaml.safe_load(read_text(path))
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            where = f" at line {mark.line + 1} column {mark.column + 1}" if mark else ""
-            raise InputError(f"{source}: invalid YAML{where}: {getattr(exc, 'problem', exc)}") from None
+        document = load_yaml(path)
         if not isinstance(document, dict):
             raise InputError(
                 f"{source}: expected a YAML mapping with schema_version, kind, provenance, relations"

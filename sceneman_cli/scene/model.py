@@ -32,16 +32,29 @@ _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 # Smaller primitives degenerate into meshes without faces, which the collision library cannot handle.
 MIN_SIZE = 1e-4
+MAX_SIZE = 1e3  # a kilometre: anything larger is a unit mistake
+MAX_COORDINATE = 1e4
 
 
 def _not_degenerate(value: float) -> float:
     if value < MIN_SIZE:
         raise ValueError(f"must be at least {MIN_SIZE} m (got {value})")
+    if value > MAX_SIZE:
+        raise ValueError(f"must be at most {MAX_SIZE:g} m (got {value})")
     return value
 
 
+def _in_workspace(value: float) -> float:
+    if abs(value) > MAX_COORDINATE:
+        raise ValueError(f"must be within ±{MAX_COORDINATE:g} m (got {value})")
+    return value
+
+
+Coordinate = Annotated[float, AfterValidator(_in_workspace)]
+
+
 Size = Annotated[PositiveFloat, AfterValidator(_not_degenerate)]
-Vector3 = tuple[float, float, float]
+Vector3 = tuple[Coordinate, Coordinate, Coordinate]
 Quaternion = tuple[float, float, float, float]
 RelationId = Annotated[str, AfterValidator(known_relation_id)]
 
@@ -68,7 +81,7 @@ class MeshGeometry(BaseModel):
 
     model_config = _STRICT
     type: Literal["mesh"]
-    path: str = Field(min_length=1)
+    path: str = Field(min_length=1, pattern=r"^[^\x00]+$")
 
 
 Geometry = Annotated[BoxGeometry | CylinderGeometry | MeshGeometry, Field(discriminator="type")]
@@ -86,10 +99,12 @@ class SceneObject(BaseModel):
     @field_validator("orientation")
     @classmethod
     def _unit_quaternion(cls, q: Quaternion) -> Quaternion:
-        norm = math.sqrt(sum(c * c for c in q))
-        if norm < 1e-9:
+        largest = max(abs(c) for c in q)
+        if largest < 1e-9:
             raise ValueError(f"quaternion must be non-zero (got {list(q)})")
-        return tuple(c / norm for c in q)  # type: ignore[return-value]
+        scaled = [c / largest for c in q]  # scaling first keeps huge components from overflowing
+        norm = math.sqrt(sum(c * c for c in scaled))
+        return tuple(c / norm for c in scaled)  # type: ignore[return-value]
 
 
 class RelationFact(BaseModel):
