@@ -97,10 +97,13 @@ def stderr_console():
 
 
 @contextmanager
-def progress(description: str, total: int | None, quiet: bool) -> Iterator[Callable[[], None]]:
-    """A rich progress bar on stderr when it is a terminal; silent when quiet or piped."""
+def progress(description: str, total: int | None, quiet: bool) -> Iterator[Callable[..., None]]:
+    """A rich progress bar on stderr when it is a terminal; silent when quiet or piped.
+
+    Yields ``step(advance=1, **fields)``; fields such as ``completed`` or ``description`` update the bar.
+    """
     if quiet or not sys.stderr.isatty():
-        yield lambda: None
+        yield lambda advance=1, **fields: None
         return
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -113,4 +116,4 @@ def progress(description: str, total: int | None, quiet: bool) -> Iterator[Calla
         transient=True,
     ) as bar:
         task = bar.add_task(description, total=total)
-        yield lambda: bar.advance(task)
+        yield lambda advance=1, **fields: bar.update(task, advance=advance, **fields)

@@ -9,8 +9,6 @@ import typer
 
 from sceneman_cli.cli._app import app, info, reports_errors
 
-MAX_SAMPLES = 1_000_000
-
 
 class Emit(str, Enum):
     placement = "placement"
@@ -56,6 +54,7 @@ def place_cli(
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_png_path, pretty_json
     from sceneman_cli.placement.feasibility import FeasibilityParams
+    from sceneman_cli.placement.placer import check_samples
     from sceneman_cli.placement.requests import PlaceOptions, place_request, run_batch
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
     from sceneman_cli.scene import load_scene
@@ -69,8 +68,7 @@ def place_cli(
         raise InputError(
             f"--clearance must be >= 0 and --settle-tolerance > 0 (got {clearance}, {settle_tolerance})"
         )
-    if not 1 <= samples <= MAX_SAMPLES:
-        raise InputError(f"--samples: must be from 1 to {MAX_SAMPLES} (got {samples})")
+    check_samples(samples)  # before any loading, so that a batch fails at once
     structured = relation is not None or target is not None or bool(refs)
     if batch is not None and (scene_path or structured or plot or emit is Emit.scene):
         raise InputError(

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, reports_errors, stderr_console
+from sceneman_cli.cli._app import QUIET_HELP, app, progress, reports_errors, stderr_console
 
 
 @app.command("train-ner")
@@ -28,8 +28,6 @@ def train_ner_cli(
     Shows a progress bar over each epoch on a terminal, a line per epoch (loss, dev F1, time), and ends
     with a per-label precision/recall/F1 table of the best epoch.
     """
-    import sys
-
     from sceneman_cli.errors import InputError
     from sceneman_cli.language.ner import read_commands, train_ner
 
@@ -39,36 +37,17 @@ def train_ner_cli(
         raise InputError(f"--dropout: must be in [0, 1) (got {dropout})")
     train_set, dev_set = read_commands(train), read_commands(dev)
     console = stderr_console()
-    live = not quiet and sys.stderr.isatty()
 
     def report(epoch) -> None:
         if not quiet:
             console.print(f"epoch {epoch.epoch:>3}  loss {epoch.loss:10.2f}  dev F1 {100 * epoch.f1:6.2f}  "
                           f"{epoch.seconds:5.1f} s")  # fmt: skip
 
-    if live:
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-        columns = [TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn()]
-        with Progress(*columns, console=console, transient=True) as bar:
-            task = bar.add_task("epoch 1", total=len(train_set))
-
-            def advance(epoch: int, done: int) -> None:
-                bar.update(task, completed=done, description=f"epoch {epoch}")
-
-            result = train_ner(
-                train_set,
-                dev_set,
-                output,
-                seed,
-                max_epochs,
-                patience,
-                dropout,
-                on_epoch=report,
-                on_batch=advance,
-            )
-    else:
-        result = train_ner(train_set, dev_set, output, seed, max_epochs, patience, dropout, on_epoch=report)
+    with progress("epoch 1", len(train_set), quiet) as step:
+        result = train_ner(
+            train_set, dev_set, output, seed, max_epochs, patience, dropout, on_epoch=report,
+            on_batch=lambda epoch, done: step(0, completed=done, description=f"epoch {epoch}"),
+        )  # fmt: skip
     if not quiet:
         from rich.table import Table
 

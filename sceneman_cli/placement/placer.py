@@ -18,6 +18,12 @@ from sceneman_cli.scene.model import Scene
 BEST_FRACTION = 0.9  # eq. (29): keep hypotheses with pdf >= 0.9 * max feasible pdf
 FIRST_CHUNK = 8  # candidates settled per batch of ray casts; the batch doubles each round
 UNCHECKED = "unchecked"
+MAX_SAMPLES = 1_000_000
+
+
+def check_samples(samples: int) -> None:
+    if not 1 <= samples <= MAX_SAMPLES:
+        raise InputError(f"--samples: must be from 1 to {MAX_SAMPLES} (got {samples})")
 
 
 @dataclass
@@ -111,8 +117,7 @@ def place(
     every candidate would (eq. 29-30) with far fewer collision queries; ``check_all`` checks them all
     anyway (for counts and plots).
     """
-    if samples < 1:
-        raise InputError(f"--samples: must be >= 1 (got {samples})")
+    check_samples(samples)
     if seed is not None and seed < 0:
         raise InputError(f"seed: must be >= 0 (got {seed})")
     spec = validate_request(scene, relation, target, references)
