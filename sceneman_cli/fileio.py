@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 import sys
 import tempfile
 from pathlib import Path
@@ -13,26 +14,65 @@ from sceneman_cli.errors import InputError
 
 STDIN = "-"
 
+# Input size caps: a scene or model file is kilobytes to a few megabytes; datasets and batches of many
+# lines stay far below the larger cap. Anything bigger is refused before it is read.
+MAX_INPUT_BYTES = 256 * 2**20
+MAX_SCENE_BYTES = 32 * 2**20
+
 
 def display_name(path: str | Path) -> str:
     return "<stdin>" if str(path) == STDIN else str(path)
 
 
-def read_text(path: str | Path) -> str:
-    """Read a UTF-8 text file, or standard input for ``-``."""
+def _kind(mode: int) -> str:
+    for test, name in ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
+                       (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket")):  # fmt: skip
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def read_text(path: str | Path, max_bytes: int = MAX_INPUT_BYTES) -> str:
+    """Read a UTF-8 text file, or standard input for ``-``, of at most ``max_bytes``.
+
+    Only regular files are read: a FIFO or a device such as ``/dev/zero`` would block or never end.
+    """
     if str(path) == STDIN:
-        return sys.stdin.read()
+        data = sys.stdin.buffer.read(max_bytes + 1) if hasattr(sys.stdin, "buffer") else None
+        if data is None:  # a text-only stream (e.g. a test runner's)
+            text = sys.stdin.read(max_bytes + 1)
+            data = text.encode("utf-8", "surrogateescape")
+        if len(data) > max_bytes:
+            raise InputError(f"<stdin>: more than {max_bytes // 2**20} MiB of input; at most that is read")
+        return _decoded(data, "<stdin>")
     p = Path(path)
-    if not p.exists():
-        raise InputError(f"{p}: file not found")
-    if p.is_dir():
-        raise InputError(f"{p}: is a directory, expected a file")
     try:
-        return p.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{p}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+        info = os.stat(p)
+    except FileNotFoundError:
+        raise InputError(f"{p}: file not found") from None
+    except OSError as exc:  # e.g. a symlink loop
+        raise InputError(f"{p}: cannot read ({exc.strerror or exc})") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise InputError(f"{p}: is a directory, expected a file")
+    if not stat.S_ISREG(info.st_mode):
+        raise InputError(f"{p}: is {_kind(info.st_mode)}, expected a regular file")
+    if info.st_size > max_bytes:
+        raise InputError(f"{p}: {info.st_size / 2**20:.0f} MiB is more than the {max_bytes // 2**20} MiB cap")
+    try:
+        with open(p, "rb") as handle:
+            data = handle.read(max_bytes + 1)
     except OSError as exc:
         raise InputError(f"{p}: cannot read ({exc.strerror})") from None
+    if len(data) > max_bytes:
+        raise InputError(f"{p}: more than the {max_bytes // 2**20} MiB cap")
+    return _decoded(data, str(p))
+
+
+def _decoded(data: bytes, source: str) -> str:
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{source}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
 
 
 def parse_json(text: str, source: str) -> Any:
@@ -60,8 +100,11 @@ def load_yaml(path: str | Path) -> Any:
             return super().compose_node(parent, index)
 
     source = display_name(path)
+    text = read_text(path, MAX_SCENE_BYTES)
     try:
-        return yaml.load(read_text(path), Loader=NoAliasLoader)  # noqa: S506 (a SafeLoader subclass)
+        return yaml.load(text, Loader=NoAliasLoader)  # noqa: S506 (a SafeLoader subclass)
+    except RecursionError:
+        raise InputError(f"{source}: YAML nested too deeply") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1} column {mark.column + 1}" if mark else ""
@@ -69,15 +112,39 @@ def load_yaml(path: str | Path) -> Any:
 
 
 def check_output_path(path: str | Path, inputs: tuple[str | Path, ...] = ()) -> None:
-    """An output must not be a folder nor one of the command's inputs (that would destroy the input)."""
+    """Refuse an output that would destroy something: a folder, a device/FIFO, or an input of the command.
+
+    Also checks that the output's folder can be written, so that a bad path fails before any work.
+    """
     if str(path) == STDIN:
         return
     target = Path(path)
+    resolved = os.path.realpath(target)
     if target.is_dir():
         raise InputError(f"{target}: is a directory, expected a file to write")
+    try:
+        mode = os.stat(resolved).st_mode
+    except FileNotFoundError:
+        mode = None
+    except OSError as exc:
+        raise InputError(f"{target}: cannot write ({exc.strerror or exc})") from None
+    if mode is not None and not stat.S_ISREG(mode):
+        raise InputError(f"{target}: is {_kind(mode)}; refusing to replace it with a regular file")
     for source in inputs:
-        if str(source) != STDIN and target.exists() and Path(source).exists() and target.samefile(source):
+        if str(source) == STDIN:
+            continue
+        same = os.path.realpath(source) == resolved or (
+            mode is not None and Path(source).exists() and os.path.samefile(resolved, source)
+        )
+        if same:
             raise InputError(f"{target}: is also an input of this command; write the output elsewhere")
+    folder = Path(resolved).parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not folder.is_dir():
+        raise InputError(f"{target}: cannot write ({folder} is not a folder)")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError(f"{target}: cannot write (no permission in {folder})")
 
 
 def write_atomic(path: str | Path, text: str) -> None:

@@ -104,7 +104,7 @@ def test_gen_commands_cli_jsonl_docbin_and_scene_objects(cli, tmp_path):
 
 
 def test_gen_commands_errors(cli, tmp_path):
-    assert "must be >= 1" in cli("gen-commands", "-n", "0", "-o", tmp_path / "x.jsonl").stderr
+    assert "must be from 1" in cli("gen-commands", "-n", "0", "-o", tmp_path / "x.jsonl").stderr
     bad = tmp_path / "templates"
     bad.mkdir()
     for name in ("relations.yaml", "objects.yaml"):

@@ -65,7 +65,7 @@ def test_no_feasible_placement_exits_1_with_counts(cli, tmp_path):
         ),
         (["-r", "left", "-t", "table", "--ref", "milk"], "target 'table' is not movable"),
         ([*PLACE, "--samples", "0"], "--samples: must be from 1 to 1000000 (got 0)"),
-        ([*PLACE, "--clearance", "-1"], "--clearance must be >= 0"),
+        ([*PLACE, "--clearance", "-1"], "--clearance: must be >= 0"),
         ([*PLACE, "--model", "missing.yaml"], "missing.yaml: file not found"),
     ],
 )

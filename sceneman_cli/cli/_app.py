@@ -13,16 +13,70 @@ import typer
 
 from sceneman_cli import __version__
 
+_ID_OPTIONS = {"relation", "target", "refs", "ref"}
+
+
+def conventional_metavars(command) -> None:
+    """Give every option of ``command`` (and its subcommands) a plain metavar: INT, FLOAT, PATH, ID…
+
+    typer's defaults read `<int range>`, `<list[str]>` and `<str>` in help and usage lines.
+    """
+    for sub in getattr(command, "commands", {}).values():
+        conventional_metavars(sub)
+    for param in command.params:
+        if param.param_type_name == "argument":
+            _plain_argument(param)
+            continue
+        if getattr(param, "is_flag", False) or param.metavar:
+            continue
+        kind = param.type_descriptor
+        if param.name in _ID_OPTIONS:
+            param.metavar = "ID"
+        elif kind.is_choice:
+            param.metavar = "[" + "|".join(str(getattr(c, "value", c)) for c in kind.choices) + "]"
+        elif kind.is_path:
+            param.metavar = "PATH"
+        else:
+            element = kind.annotation
+            if kind.is_list:
+                element = (getattr(element, "__args__", None) or (str,))[0]
+            names = {int: "INT", float: "FLOAT", str: "TEXT"}
+            param.metavar = names.get(element, getattr(element, "__name__", "VALUE").upper())
+
+
+def _plain_argument(param) -> None:
+    """Usage shows ``SCENE``, ``[COMMAND]``, ``SCENE...`` (typer's own: ``{SCENE}``, ``<str>``)."""
+    name = param.metavar or param.name.upper()
+    usage = (name if param.required else f"[{name}]") + ("..." if param.nargs != 1 else "")
+    param._usage_display_name = lambda: usage
+    param._rich_display_name = lambda: name + ("..." if param.nargs != 1 else "")
+    param.display_type_rich = lambda ctx: None
+
+
+class SceneManGroup(typer.core.TyperGroup):
+    """The command group, with conventional metavars on every subcommand's options."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        conventional_metavars(self)
+
+
+CONTEXT = {"help_option_names": ["-h", "--help"]}
+
 app = typer.Typer(
     name="sceneman",
     help="Turn placing commands into collision-free, stable positions learned from demonstrations.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,  # --install-completion / --show-completion; completion code loads only when used
     pretty_exceptions_enable=False,
     rich_markup_mode=None,
+    context_settings=CONTEXT,
+    cls=SceneManGroup,
 )
 
 QUIET_HELP = "Print nothing but results (no progress, tables or warnings)."
+STRICT_HELP = "Treat an ambiguous grounding (two objects match equally well) as a failure (exit 1)."
+JSON_HELP = "Print the report as one JSON object on stdout instead of a table on stderr."
 
 
 def _version(value: bool) -> None:
@@ -40,18 +94,46 @@ def _main(
     """sceneman: semantic scene manipulation from spatial relations learned from demonstrations."""
 
 
+def printable(text: str) -> str:
+    """``text`` with control and formatting characters escaped, so a message stays one honest line.
+
+    Object names and paths come from files: a raw newline would forge a second error line, an ANSI
+    escape or a bidirectional override would rewrite the terminal.
+    """
+
+    def shown(ch: str) -> str:
+        if ch.isprintable():
+            return ch
+        code = ord(ch)
+        return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
+
+    return "".join(shown(ch) for ch in str(text))
+
+
 def error_line(text: str) -> None:
-    sys.stderr.write(f"sceneman: error: {text}\n")
+    sys.stderr.write(f"sceneman: error: {printable(text)}\n")
 
 
 def warn(text: str, quiet: bool = False) -> None:
     if not quiet:
-        sys.stderr.write(f"sceneman: warning: {text}\n")
+        sys.stderr.write(f"sceneman: warning: {printable(text)}\n")
 
 
 def info(text: str, quiet: bool = False) -> None:
     if not quiet:
-        sys.stderr.write(f"{text}\n")
+        sys.stderr.write(f"{printable(text)}\n")
+
+
+def report_ambiguity(output: dict, strict: bool = False, quiet: bool = False) -> None:
+    """One line on stderr per ambiguous grounding; with ``strict`` they are a failure (exit 1)."""
+    from sceneman_cli.errors import JobFailed
+    from sceneman_cli.language.ambiguity import ambiguities
+
+    found = ambiguities(output)
+    if strict and found:
+        raise JobFailed(*(f"{a.describe()} (--strict: name it more precisely)" for a in found))
+    for ambiguity in found:
+        warn(ambiguity.describe(), quiet)
 
 
 def reports_errors(command: Callable[..., Any]) -> Callable[..., Any]:

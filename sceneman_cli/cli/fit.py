@@ -6,46 +6,67 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, progress, reports_errors, stderr_console
+from sceneman_cli.cli._app import JSON_HELP, QUIET_HELP, app, progress, reports_errors, stderr_console
 
 
 @app.command("fit")
 @reports_errors
 def fit_cli(
-    dataset: Path = typer.Argument(..., help="JSONL dataset written by `sceneman ingest`."),
+    dataset: Path = typer.Argument(..., help="JSONL dataset written by `sceneman ingest` ('-' for stdin)."),
     output: Path = typer.Option(..., "--output", "-o", help="YAML model file to write ('-' for stdout)."),
     min_std: float = typer.Option(0.02, help="Floor on the (r, h) standard deviations, in relation units."),
     kappa_max: float = typer.Option(100.0, help="Cap on the von Mises concentration."),
-    plot: Path | None = typer.Option(None, "--plot", help="Also draw every fitted distribution to this PNG."),
+    plot: Path | None = typer.Option(
+        None, "--plot", metavar="PNG", help="Also draw every fitted distribution to this PNG."
+    ),
+    json_report: bool = typer.Option(False, "--json", help=JSON_HELP),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
     """Fit one cylindrical distribution per relation in DATASET and write them as YAML.
 
-    Implements eq. 24-26 of the paper with small-sample regularisation; prints a table of the parameters.
-    """
-    import math
+    Implements eq. 24-26 of the paper with small-sample regularisation; prints a table of the parameters
+    (or, with --json, the fitted parameters as JSON on stdout).
 
-    from sceneman_cli.collection.dataset import dataset_sha256, read_dataset
+    \b
+    Example:
+      sceneman fit examples/demos.jsonl -o relations.yaml --plot relations.png
+    """
+    import hashlib
+    import json
+    import math
+    import os
+
+    from sceneman_cli.collection.dataset import parse_dataset
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path, check_png_path
+    from sceneman_cli.fileio import check_output_path, check_png_path, display_name, read_text
+    from sceneman_cli.relations.cylindrical import MAX_KAPPA, MAX_MIN_STD
     from sceneman_cli.relations.fitting import fit_relations
     from sceneman_cli.relations.modelfile import provenance_for
 
     if not all(math.isfinite(v) and v > 0 for v in (min_std, kappa_max)):
         raise InputError(f"--min-std and --kappa-max must be > 0 (got {min_std}, {kappa_max})")
-    if str(dataset) == "-":
-        raise InputError("DATASET must be a file: the model's provenance records its content hash")
+    if kappa_max > MAX_KAPPA or min_std > MAX_MIN_STD:
+        raise InputError(
+            f"--kappa-max must be <= {MAX_KAPPA:g} and --min-std <= {MAX_MIN_STD:g} "
+            f"(got {kappa_max}, {min_std})"
+        )
     if min_std < 1e-4:
         raise InputError(
             f"--min-std: must be >= 0.0001 (got {min_std}); smaller floors leave covariances singular"
         )
+    if json_report and str(output) == "-":
+        raise InputError("--json prints the report on stdout; write the model to a file with -o FILE")
     check_output_path(output, (dataset,))
     if plot is not None:
+        if str(output) != "-" and os.path.realpath(plot) == os.path.realpath(output):
+            raise InputError(f"{plot}: --plot and --output name the same file")
         check_png_path(plot, (dataset, output))
-    records = read_dataset(dataset)
+    text = read_text(dataset)  # read once: the provenance hash is of exactly what was fitted
+    records = parse_dataset(text, display_name(dataset))
     if not records:
-        raise InputError(f"{dataset}: no demonstrations to fit")
-    provenance = provenance_for(dataset, dataset_sha256(dataset), len(records))
+        raise InputError(f"{display_name(dataset)}: no demonstrations to fit")
+    sha256 = hashlib.sha256(text.encode("utf-8")).hexdigest()
+    provenance = provenance_for(dataset, sha256, len(records))
     relations = {record.relation for record in records}
     with progress("fitting relations", len(relations), quiet) as advance:
         models = fit_relations(records, provenance, min_std, kappa_max, on_relation=lambda _: advance())
@@ -57,8 +78,13 @@ def fit_cli(
         from sceneman_cli.plotting import plot_models
 
         plot_models(models, plot)
-    if not quiet:
-        stderr_console().print(parameter_table(models, f"{len(records)} demonstrations from {dataset}"))
+    if json_report:
+        document = models.to_document()
+        report = {"output": str(output), "plot": str(plot) if plot else None, **document}
+        typer.echo(json.dumps(report, indent=2))
+    elif not quiet:
+        source = display_name(dataset)
+        stderr_console().print(parameter_table(models, f"{len(records)} demonstrations from {source}"))
 
 
 def parameter_table(models, title: str):

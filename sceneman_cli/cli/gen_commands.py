@@ -9,6 +9,8 @@ import typer
 
 from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors, warn
 
+MAX_COMMANDS = 1_000_000  # 6,000 train the shipped model; a million take minutes and ~200 MB
+
 
 class Split(str, Enum):
     train = "train"
@@ -46,8 +48,8 @@ def gen_commands_cli(
     from sceneman_cli.language.generate import generate_commands, iter_docs
     from sceneman_cli.language.templates import default_templates_dir, load_templates
 
-    if count < 1:
-        raise InputError(f"-n: must be >= 1 (got {count})")
+    if not 1 <= count <= MAX_COMMANDS:
+        raise InputError(f"-n: must be from 1 to {MAX_COMMANDS:,} (got {count})")
     template_files = [
         (templates or default_templates_dir()) / n
         for n in ("relations.yaml", "commands.yaml", "objects.yaml")

@@ -6,27 +6,48 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import app, reports_errors
+from sceneman_cli.cli._app import STRICT_HELP, app, report_ambiguity, reports_errors
 
 
 @app.command("parse")
 @reports_errors
 def parse_cli(
-    command: str = typer.Argument(..., help='A command, e.g. "put the apple tea next to the milk".'),
+    command: str = typer.Argument(
+        ..., metavar="COMMAND", help='A command, e.g. "put the apple tea next to the milk".'
+    ),
     scene: Path | None = typer.Option(None, "--scene", help="Ground the object phrases in this scene."),
     ner: Path | None = typer.Option(None, "--ner", help="NER model folder [default: shipped]."),
     seed: int = typer.Option(0, "--seed", min=0, help="Seed that picks among equally good groundings."),
+    strict: bool = typer.Option(False, "--strict", help=STRICT_HELP),
 ) -> None:
     """Extract the relation, target and reference phrases of a command and ground them.
 
     Prints the NER entities, the phrases (and which came from the whole-command fallback), the grounded
-    ids with their match scores, and any ambiguity (all tied candidates).
+    ids with their match scores, and any ambiguity (all tied candidates; one line on stderr each).
+    Exit status 1 when no relation, target or reference is found (or, with a scene, grounded),
+    2 for unreadable input.
+
+    \b
+    Example:
+      sceneman parse "put the tea left of the milk" --scene examples/scene.json
     """
     import json
 
-    from sceneman_cli.language.pipeline import CommandParser
+    from sceneman_cli.errors import InputError, JobFailed
+    from sceneman_cli.language.pipeline import CommandParser, check_command
     from sceneman_cli.scene import load_scene
 
+    check_command(command)
     loaded = load_scene(scene) if scene is not None else None
-    parsed = CommandParser(ner, seed=seed).parse(command, loaded)
-    typer.echo(json.dumps(parsed.to_dict(), indent=2))
+    parser = CommandParser(ner, seed=seed)
+    try:  # the inputs are readable; what fails now is finding or grounding the phrases
+        parsed = parser.parse(command, loaded)
+    except InputError as exc:
+        raise JobFailed(*exc.problems) from None
+    output = parsed.to_dict()
+    missing = [role for role in ("relation", "target") if not parsed.phrases.to_dict()[role]]
+    missing += [] if parsed.phrases.references else ["reference"]
+    report_ambiguity(output, strict)
+    typer.echo(json.dumps(output, indent=2))
+    if missing:
+        raise JobFailed(f"no {' and no '.join(missing)} phrase found in {command!r}")

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import app, info, reports_errors
+from sceneman_cli.cli._app import STRICT_HELP, app, info, report_ambiguity, reports_errors
 
 
 class Emit(str, Enum):
@@ -20,7 +20,7 @@ class Emit(str, Enum):
 def place_cli(
     scene_path: str | None = typer.Argument(None, metavar="SCENE", help="Scene JSON file, or '-' for stdin."),
     command: str | None = typer.Argument(
-        None, metavar="[COMMAND]", help='e.g. "put the tea next to the milk".'
+        None, metavar="COMMAND", help='e.g. "put the tea next to the milk".'
     ),
     relation: str | None = typer.Option(None, "--relation", "-r", help="Relation id, e.g. left, on_top."),
     target: str | None = typer.Option(None, "--target", "-t", help="Id of the object to move."),
@@ -39,8 +39,9 @@ def place_cli(
     check_all: bool = typer.Option(False, "--check-all", help="Check every candidate (full counts)."),
     emit: Emit = typer.Option(Emit.placement, "--emit", help="Print the placement, or the whole new scene."),
     plot: Path | None = typer.Option(
-        None, "--plot", help="Draw top and side views with the candidates to a PNG."
+        None, "--plot", metavar="PNG", help="Draw top and side views with the candidates to a PNG."
     ),
+    strict: bool = typer.Option(False, "--strict", help=STRICT_HELP),
 ) -> None:
     """Find a collision-free, stable position for the target that fulfils the relation.
 
@@ -49,7 +50,6 @@ def place_cli(
     one JSON line per query. Exit status 1 when no candidate is feasible, 2 for bad input.
     """
     import json
-    import math
 
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_png_path, pretty_json
@@ -59,15 +59,7 @@ def place_cli(
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
     from sceneman_cli.scene import load_scene
 
-    if not (
-        math.isfinite(clearance)
-        and clearance >= 0
-        and math.isfinite(settle_tolerance)
-        and settle_tolerance > 0
-    ):
-        raise InputError(
-            f"--clearance must be >= 0 and --settle-tolerance > 0 (got {clearance}, {settle_tolerance})"
-        )
+    params = FeasibilityParams(clearance=clearance, settle_tolerance=settle_tolerance)
     check_samples(samples)  # before any loading, so that a batch fails at once
     structured = relation is not None or target is not None or bool(refs)
     if batch is not None and (scene_path or structured or plot or emit is Emit.scene):
@@ -89,7 +81,6 @@ def place_cli(
     if model is None and not model_path.exists():
         raise InputError(f"no default model at {model_path}; run `make models` or pass --model")
     models = RelationModels.load(model_path)
-    params = FeasibilityParams(clearance=clearance, settle_tolerance=settle_tolerance)
     options = PlaceOptions(samples, seed, params, check_all or plot is not None)
 
     def parser():
@@ -98,8 +89,15 @@ def place_cli(
         return CommandParser(ner, seed=seed)
 
     if batch is not None:
+        from sceneman_cli.errors import JobFailed
+
         worst = 0
         for status, output in run_batch(batch, models, options, parser, str(model_path)):
+            try:
+                report_ambiguity(output, strict)
+            except JobFailed as exc:
+                status, output = exc.status, {"line": output["line"], "error": "; ".join(exc.problems),
+                                              "status": int(exc.status)}  # fmt: skip
             worst = max(worst, int(status))
             typer.echo(json.dumps(output))
         raise typer.Exit(worst)
@@ -111,6 +109,7 @@ def place_cli(
         scene, models, options, relation, target, refs, command=command,
         parser=parser() if command is not None else None, model_source=str(model_path),
     )  # fmt: skip
+    report_ambiguity(output, strict)
     if plot is not None:
         from sceneman_cli.plotting import plot_placement
 

@@ -10,7 +10,7 @@ from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors
 @app.command("validate")
 @reports_errors
 def validate_cli(
-    scenes: list[str] = typer.Argument(..., metavar="SCENE...", help="Scene JSON files ('-' for stdin)."),
+    scenes: list[str] = typer.Argument(..., metavar="SCENE", help="Scene JSON files ('-' for stdin)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
     """Check scene files and report every problem, one line each.

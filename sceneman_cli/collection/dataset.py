@@ -27,6 +27,10 @@ DATASET_VERSION = 1
 # A target that moved less than this (m) did not move; other objects moving more than this get a warning.
 MIN_TARGET_MOTION = 1e-3
 OTHER_MOTION_WARNING = 5e-3
+# A person rearranging a table moves an object centimetres to a metre or two; a longer move is warned
+# about and one beyond MAX_TARGET_MOTION (a typo such as 9999 for 0.9999) is refused.
+FAR_MOTION_WARNING = 2.0
+MAX_TARGET_MOTION = 10.0
 
 
 class FrameGeometry(BaseModel):
@@ -146,11 +150,20 @@ def demonstration_from_scenes(
     }
     if moved_by[target] < MIN_TARGET_MOTION:
         raise InputError(f"{label}: target {target!r} did not move ({moved_by[target] * 1000:.2f} mm)")
+    if moved_by[target] > MAX_TARGET_MOTION:
+        raise InputError(
+            f"{label}: target {target!r} moved {moved_by[target]:.1f} m; a demonstration moves it at most "
+            f"{MAX_TARGET_MOTION:g} m (check the after scene's position)"
+        )
     warnings = [
         f"{label}: {oid!r} also moved by {dist * 100:.1f} cm; only the target's motion is learned"
         for oid, dist in moved_by.items()
         if oid != target and dist > OTHER_MOTION_WARNING
     ]
+    if moved_by[target] > FAR_MOTION_WARNING:
+        warnings.append(
+            f"{label}: target {target!r} moved {moved_by[target]:.1f} m, unusually far for a demonstration"
+        )
 
     box = reference_aabb(before, references)
     bottom_before = bottom_centroid(before, before.get(target))
@@ -218,17 +231,24 @@ def read_demo_folder(folder: Path) -> tuple[DemoSpec, Path, list[Path]]:
     return spec, before, afters
 
 
-def read_dataset(path: Path) -> list[Demonstration]:
-    """Read and validate a JSONL dataset; errors name the line."""
+def read_dataset(path: str | Path) -> list[Demonstration]:
+    """Read and validate a JSONL dataset (``-`` reads stdin); errors name the line."""
+    from sceneman_cli.fileio import display_name
+
+    return parse_dataset(read_text(path), display_name(path))
+
+
+def parse_dataset(text: str, source: str) -> list[Demonstration]:
+    """Validate the lines of a JSONL dataset; errors are ``source:line: field: problem``."""
     records = []
-    for number, line in enumerate(read_text(path).splitlines(), start=1):
+    for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
             continue
-        data = parse_json(line, f"{path}:{number}")
+        data = parse_json(line, f"{source}:{number}")
         try:
             records.append(Demonstration.model_validate(data))
         except ValidationError as exc:
-            raise_for(exc, f"{path}:{number}")
+            raise_for(exc, f"{source}:{number}")
     return records
 
 

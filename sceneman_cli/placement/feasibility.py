@@ -38,11 +38,32 @@ class Verdict(str, Enum):
 REJECTIONS = [v for v in Verdict if v is not Verdict.FEASIBLE]
 
 
+# A clearance or settle distance beyond a metre is no longer a tolerance: with --clearance 1e300 the
+# broad phase overflowed and collision checking silently stopped.
+MAX_TOLERANCE = 1.0
+
+
 @dataclass(frozen=True)
 class FeasibilityParams:
     clearance: float = 0.005
     settle_tolerance: float = 0.03
     contact_tolerance: float = 0.002
+
+    def __post_init__(self) -> None:
+        import math
+
+        from sceneman_cli.errors import InputError
+
+        for name, zero_allowed in (
+            ("clearance", True),
+            ("settle_tolerance", False),
+            ("contact_tolerance", True),
+        ):
+            value = getattr(self, name)
+            positive = value >= 0 if zero_allowed else value > 0
+            if not (math.isfinite(value) and positive and value <= MAX_TOLERANCE):
+                rule = f"{'>=' if zero_allowed else '>'} 0 and <= {MAX_TOLERANCE:g} m"
+                raise InputError(f"--{name.replace('_', '-')}: must be {rule} (got {value})")
 
 
 def _convex_hull_2d(points: np.ndarray) -> np.ndarray | None:

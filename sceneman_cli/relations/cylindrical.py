@@ -10,6 +10,10 @@ import numpy as np
 # relations and in units of the initial configuration for dynamic ones, so one floor serves all relations).
 DEFAULT_MIN_STD = 0.02
 DEFAULT_KAPPA_MAX = 100.0  # about 5.7 degrees of angular spread: no human repeats a direction more precisely
+# Upper bounds on those hyperparameters (and on a stored kappa): 10^4 is a spread of 0.6 degrees, and a
+# floor of 100 relation units is wider than any scene.
+MAX_KAPPA = 1e4
+MAX_MIN_STD = 100.0
 
 
 def best_fisher_correction(kappa: float, n: int) -> float:

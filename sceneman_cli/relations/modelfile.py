@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Literal
 
@@ -12,17 +13,24 @@ from sceneman_cli import __version__
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import display_name, write_atomic
 from sceneman_cli.relations.catalog import RELATIONS, RelationType
-from sceneman_cli.relations.cylindrical import CylindricalDistribution
+from sceneman_cli.relations.cylindrical import MAX_KAPPA, MAX_MIN_STD, CylindricalDistribution
 from sceneman_cli.validation import raise_for
 
 SCHEMA_VERSION = 1
 MODEL_KIND = "sceneman.relations"
 
+# Sane ranges for a model's numbers (relation units are reference sizes or initial distances, so a mean
+# beyond 10^4 or a spread beyond 10^4 is a broken file, not a relation). Without them a file with
+# kappa_phi: 1e300 or min_std: .inf loaded and gave densities of 1e150.
+MAX_MEAN = 1e4
+MAX_VARIANCE = 1e8
+MAX_SAMPLES = 10**9
+
 
 class Regularisation(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-    min_std: float = Field(gt=0)
-    kappa_max: float = Field(gt=0)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    min_std: float = Field(gt=0, le=MAX_MIN_STD)
+    kappa_max: float = Field(gt=0, le=MAX_KAPPA)
     kappa_mle: float = Field(ge=0)
     kappa_bias_correction: str
     covariance_floored: bool
@@ -32,11 +40,11 @@ class Regularisation(BaseModel):
 class RelationEntry(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     type: RelationType
-    samples: int = Field(ge=1)
+    samples: int = Field(ge=1, le=MAX_SAMPLES)
     mu_rh: tuple[float, float]
     sigma_rh: tuple[tuple[float, float], tuple[float, float]]
-    mu_phi: float
-    kappa_phi: float = Field(ge=0)
+    mu_phi: float = Field(ge=-2 * math.pi, le=2 * math.pi)
+    kappa_phi: float = Field(ge=0, le=MAX_KAPPA)
     regularisation: Regularisation
 
     @field_validator("mu_rh")
@@ -44,12 +52,16 @@ class RelationEntry(BaseModel):
     def _radius_is_a_distance(cls, mu):
         if mu[0] < 0:
             raise ValueError(f"mean radius must be >= 0 (got {mu[0]})")
+        if max(abs(v) for v in mu) > MAX_MEAN:
+            raise ValueError(f"means must be within ±{MAX_MEAN:g} (got {list(mu)})")
         return mu
 
     @field_validator("sigma_rh")
     @classmethod
     def _positive_definite(cls, sigma):
         matrix = np.asarray(sigma, dtype=float)
+        if np.abs(matrix).max() > MAX_VARIANCE:
+            raise ValueError(f"entries must be within ±{MAX_VARIANCE:g} (got {matrix.tolist()})")
         if not np.allclose(matrix, matrix.T, rtol=1e-9, atol=1e-12):
             raise ValueError(f"must be symmetric (got {matrix.tolist()})")
         eigenvalues = np.linalg.eigvalsh(matrix)
@@ -190,9 +202,9 @@ def default_model_path() -> Path:
     return Path(__file__).resolve().parents[2] / "datasets" / "relations.yaml"
 
 
-def provenance_for(dataset: Path, sha256: str, demonstrations: int) -> dict:
+def provenance_for(dataset: str | Path, sha256: str, demonstrations: int) -> dict:
     return {
-        "dataset": dataset.as_posix(),
+        "dataset": Path(dataset).as_posix() if str(dataset) != "-" else "<stdin>",
         "sha256": sha256,
         "demonstrations": demonstrations,
         "sceneman": __version__,

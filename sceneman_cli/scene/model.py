@@ -7,6 +7,7 @@ Orientations are unit quaternions ``[x, y, z, w]``.
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -22,7 +23,7 @@ from pydantic import (
 )
 
 from sceneman_cli.errors import InputError
-from sceneman_cli.fileio import STDIN, display_name, parse_json, read_text
+from sceneman_cli.fileio import MAX_SCENE_BYTES, STDIN, display_name, parse_json, read_text
 from sceneman_cli.relations.catalog import known_relation_id
 from sceneman_cli.validation import raise_for
 
@@ -34,6 +35,11 @@ _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 MIN_SIZE = 1e-4
 MAX_SIZE = 1e3  # a kilometre: anything larger is a unit mistake
 MAX_COORDINATE = 1e4
+# Names are matched against command phrases word by word; a sentence-length cap keeps that linear in
+# practice (a 100 KB name took 12 s). Scenes of more objects than this are beyond what placement is
+# built for (the collision checks grow with the number of objects).
+MAX_NAME_LENGTH = 200
+MAX_OBJECTS = 2000
 
 
 def _not_degenerate(value: float) -> float:
@@ -89,8 +95,8 @@ Geometry = Annotated[BoxGeometry | CylinderGeometry | MeshGeometry, Field(discri
 
 class SceneObject(BaseModel):
     model_config = _STRICT
-    id: str = Field(min_length=1, pattern=r"^\S+$")
-    name: str = Field(min_length=1)
+    id: str = Field(min_length=1, max_length=MAX_NAME_LENGTH, pattern=r"^\S+$")
+    name: str = Field(min_length=1, max_length=MAX_NAME_LENGTH)
     position: Vector3
     orientation: Quaternion = (0.0, 0.0, 0.0, 1.0)
     geometry: Geometry
@@ -119,7 +125,7 @@ class RelationFact(BaseModel):
 class Scene(BaseModel):
     model_config = _STRICT
     version: Literal[1] = SCENE_VERSION
-    objects: list[SceneObject] = Field(min_length=1)
+    objects: list[SceneObject] = Field(min_length=1, max_length=MAX_OBJECTS)
     relations: list[RelationFact] = Field(default_factory=list)
 
     # Folder that relative mesh paths are resolved against (the scene file's folder).
@@ -159,10 +165,12 @@ class Scene(BaseModel):
 
     def mesh_path(self, obj: SceneObject) -> Path:
         assert isinstance(obj.geometry, MeshGeometry)
-        return (self._base_dir / obj.geometry.path).resolve()
+        # realpath, not resolve(): a symlink loop must become "not found", not a RuntimeError
+        return Path(os.path.realpath(self._base_dir / obj.geometry.path))
 
-    def moved(self, object_id: str, position: Vector3, base_dir: Path | None = None) -> Scene:
+    def moved(self, object_id: str, position: Vector3, base_dir: str | Path | None = None) -> Scene:
         """A copy with one object at a new position; mesh paths are rewritten relative to ``base_dir``."""
+        base_dir = Path(base_dir) if base_dir is not None else None
         new = self.model_copy(deep=True)
         rebase = base_dir is not None and base_dir.resolve() != self._base_dir.resolve()
         for obj in new.objects:
@@ -179,8 +187,6 @@ class Scene(BaseModel):
 
 def relative_path(path: Path, base: Path) -> str:
     """``path`` relative to the folder ``base`` (POSIX separators)."""
-    import os
-
     try:
         return Path(os.path.relpath(path, base.resolve())).as_posix()
     except ValueError:  # different drive (Windows)
@@ -208,7 +214,7 @@ def scene_from_data(data: object, source: str, base_dir: Path, check_meshes: boo
 def load_scene(path: str | Path, check_meshes: bool = True) -> Scene:
     """Load and validate a scene file (``-`` reads stdin; its mesh paths are relative to the cwd)."""
     source = display_name(path)
-    data = parse_json(read_text(path), source)
+    data = parse_json(read_text(path, MAX_SCENE_BYTES), source)
     base_dir = Path.cwd() if str(path) == STDIN else Path(path).resolve().parent
     return scene_from_data(data, source, base_dir, check_meshes)
 

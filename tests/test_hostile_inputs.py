@@ -1,0 +1,190 @@
+"""The last hostile inputs of the fuzz campaign: each once hung, crashed, leaked or destroyed something."""
+
+import json
+import os
+import stat
+
+import pytest
+import yaml
+
+from .conftest import REPO, SHIPPED_MODEL, box, table, write_json
+
+DATASET = REPO / "datasets" / "demos.jsonl"
+STRUCTURED = ["-r", "left", "-t", "apple_tea", "--ref", "mint_tea", "--samples", "50"]
+
+
+def one_error_line(result, status: int = 2) -> str:
+    assert result.exit_code == status, (result.stdout, result.stderr)
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("sceneman: error: "), result.stderr
+    assert "internal error" not in lines[0] and "Traceback" not in result.stderr
+    return lines[0]
+
+
+def character_device() -> str:
+    """A character device to aim outputs at (on a shared machine /dev/null itself may have been clobbered)."""
+    for path in ("/dev/null", "/dev/zero", "/dev/full"):
+        if os.path.exists(path) and stat.S_ISCHR(os.stat(path).st_mode):
+            return path
+    pytest.skip("no character device found")
+
+
+def test_outputs_never_replace_devices_or_fifos(cli, tmp_path):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    assert "is a FIFO" in one_error_line(cli("fit", DATASET, "-o", fifo, "-q"))
+    device = character_device()
+    assert "is a character device" in one_error_line(cli("gen-commands", "-n", "5", "-o", device))
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode) and stat.S_ISCHR(os.stat(device).st_mode)
+
+
+@pytest.mark.parametrize("source", ["/dev/zero", "/dev/urandom", "fifo"])
+def test_scene_inputs_must_be_regular_files(cli, tmp_path, source):
+    if source == "fifo":
+        source = tmp_path / "scene.fifo"
+        os.mkfifo(source)  # reading it would block forever: nobody writes
+    assert "expected a regular file" in one_error_line(cli("validate", source))
+
+
+def test_a_bad_batch_line_does_not_stop_the_later_ones(cli, tmp_path, tabletop):
+    os.mkfifo(tmp_path / "hang.json")
+    write_json(tmp_path / "scene.json", tabletop)
+    query = {"relation": "left", "target": "apple_tea", "references": ["mint_tea"]}
+    batch = tmp_path / "queries.jsonl"
+    lines = [
+        {"scene": "/dev/zero", **query},
+        {"scene": "hang.json", **query},
+        {"scene": "scene.json", **query},
+    ]
+    batch.write_text("".join(json.dumps(line) + "\n" for line in lines))
+    result = cli("place", "--batch", batch, "--samples", "50")
+    out = [json.loads(line) for line in result.stdout.splitlines()]
+    assert result.exit_code == 2 and [o.get("status", 0) for o in out] == [2, 2, 0]
+    assert (
+        "regular file" in out[0]["error"] and "a FIFO" in out[1]["error"] and out[2]["target"] == "apple_tea"
+    )
+
+
+def test_oversized_inputs_are_refused_before_reading(cli, tmp_path):
+    from sceneman_cli.fileio import MAX_SCENE_BYTES
+
+    big = tmp_path / "big.json"
+    with open(big, "wb") as handle:
+        handle.truncate(MAX_SCENE_BYTES + 1)  # sparse: costs no disk
+    assert "MiB cap" in one_error_line(cli("validate", big))
+
+
+@pytest.mark.parametrize(
+    "option, value", [("--clearance", "1e300"), ("--settle-tolerance", "1e308"), ("--clearance", "-1")]
+)
+def test_numeric_options_are_bounded(cli, scene_file, option, value):
+    line = one_error_line(cli("place", scene_file, *STRUCTURED, option, value))
+    assert option in line and "<= 1 m" in line
+
+
+@pytest.mark.parametrize(
+    "field, value, message",
+    [
+        ("kappa_phi", 1e300, "kappa_phi: input should be less than or equal to 10000"),
+        ("samples", 1e100, "samples"),
+        ("regularisation.min_std", float("inf"), "min_std"),
+        ("mu_rh", [1e9, 0.0], "means must be within"),
+    ],
+)
+def test_model_parameters_are_bounded(cli, tmp_path, scene_file, field, value, message):
+    document = yaml.safe_load(SHIPPED_MODEL.read_text())
+    entry = document["relations"]["left"]
+    *parents, leaf = field.split(".")
+    for key in parents:
+        entry = entry[key]
+    entry[leaf] = value
+    model = tmp_path / "model.yaml"
+    model.write_text(yaml.safe_dump(document))
+    line = one_error_line(cli("place", scene_file, *STRUCTURED, "--model", model))
+    assert message in line.lower() and "relations.left" in line
+
+
+def test_deeply_nested_yaml_and_symlink_loops_are_bad_input(cli, tmp_path, scene_file):
+    model = tmp_path / "nested.yaml"
+    model.write_text("a: " + "[" * 2000 + "]" * 2000 + "\n")
+    assert "nested too deeply" in one_error_line(cli("place", scene_file, *STRUCTURED, "--model", model))
+    os.symlink("loop_b.obj", tmp_path / "loop_a.obj")
+    os.symlink("loop_a.obj", tmp_path / "loop_b.obj")
+    data = {"objects": [table(), {**box("mug", 0, 0.5), "geometry": {"type": "mesh", "path": "loop_a.obj"}}]}
+    assert "not found" in one_error_line(cli("validate", write_json(tmp_path / "s.json", data)))
+
+
+def test_control_characters_are_escaped_in_error_lines(cli, tmp_path):
+    forged = "tea\x1b[2J\nsceneman: error: forged\u202e"
+    data = {"objects": [table(), box("apple_tea", 0, 0.5, name=forged), box("milk", 0.2, 0.5)]}
+    scene = write_json(tmp_path / "s.json", data)
+    line = one_error_line(cli("place", scene, "-r", "left", "-t", "nothing", "--ref", "milk"))
+    assert "\x1b" not in line and "\u202e" not in line
+    result = cli("place", scene, "-r", "left", "-t", "apple_tea\x1b[31m", "--ref", "milk")
+    assert "\\x1b[31m" in one_error_line(result)
+
+
+def test_caps_on_counts_names_objects_and_meshes(cli, tmp_path, mesh_file):
+    assert "-n: must be from 1 to 1,000,000" in one_error_line(
+        cli("gen-commands", "-n", "10000000", "-o", "-")
+    )
+    long_name = {"objects": [table(), box("mug", 0, 0.5, name="mug " * 25_000)]}
+    assert "at most 200 characters" in one_error_line(
+        cli("validate", write_json(tmp_path / "n.json", long_name))
+    )
+    crowd = {"objects": [box(f"o{i}", 0, 0) for i in range(2001)]}
+    assert "at most 2000 items" in one_error_line(cli("validate", write_json(tmp_path / "c.json", crowd)))
+
+    import trimesh
+
+    far = tmp_path / "far.obj"
+    trimesh.creation.box(extents=[0.06, 0.06, 0.06]).apply_translation([5000, 0, 0]).export(far)
+    big = tmp_path / "big.stl"
+    with open(big, "wb") as handle:
+        handle.truncate(65 * 2**20)
+    for mesh, message in ((far, "beyond 1000 m"), (big, "at most 64 MiB")):
+        data = {"objects": [table(), {**box("m", 0, 0.5), "geometry": {"type": "mesh", "path": str(mesh)}}]}
+        assert message in one_error_line(cli("validate", write_json(tmp_path / "m.json", data)))
+
+
+def test_mesh_face_count_is_capped(tmp_path, mesh_file, monkeypatch):
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.scene import geometry
+
+    monkeypatch.setattr(geometry, "MAX_MESH_FACES", 11)  # the cube has 12
+    geometry._load_mesh_cached.cache_clear()
+    with pytest.raises(InputError, match="12 faces; at most 11"):
+        geometry.load_mesh_file(mesh_file)
+    geometry._load_mesh_cached.cache_clear()
+
+
+def test_ingest_refuses_implausible_moves(cli, tmp_path, tabletop):
+    before = write_json(tmp_path / "before.json", tabletop)
+    moved = json.loads(json.dumps(tabletop))
+    moved["objects"][1]["position"] = [9999, -9999, 9999]
+    after = write_json(tmp_path / "after.json", moved)
+    dataset = tmp_path / "demos.jsonl"
+    result = cli("ingest", before, after, "-r", "left", "-t", "apple_tea", "--ref", "mint_tea", "-o", dataset)
+    assert "moved 17318.7 m" in one_error_line(result) and not dataset.exists()
+
+
+def test_outputs_are_checked_before_the_work(cli, tmp_path):
+    picture = tmp_path / "p.png"
+    assert "--plot and --output name the same file" in one_error_line(
+        cli("fit", DATASET, "-o", picture, "--plot", picture)
+    )
+    blocker = tmp_path / "file.txt"
+    blocker.write_text("x")
+    line = one_error_line(cli("fit", DATASET, "-o", tmp_path / "m.yaml", "--plot", blocker / "p.png", "-q"))
+    assert "cannot write" in line and not (tmp_path / "m.yaml").exists()
+
+
+def test_place_on_the_largest_scene_finishes(cli, tmp_path):
+    """2,000 objects (the cap) on a large table: `among` answers (it once ran past 120 s at 20,000)."""
+    objects = [{**table(), "geometry": {"type": "box", "size": [20.0, 20.0, 0.04]}}]
+    objects += [box(f"o{i}", -9 + (i % 45) * 0.4, -9 + (i // 45) * 0.4) for i in range(1999)]
+    scene = write_json(tmp_path / "crowd.json", {"objects": objects})
+    result = cli(
+        "place", scene, "-r", "among", "-t", "o0", "--ref", "o500", "--ref", "o501", "--samples", "50"
+    )
+    assert result.exit_code in (0, 1) and "internal" not in result.stderr
