@@ -97,23 +97,38 @@ def fit(dataset: str | Path, min_std: float = 0.02, kappa_max: float = 100.0) ->
     return fit_relations(records, provenance, min_std, kappa_max)
 
 
+def _parser(ner: str | Path | None = None, templates: str | Path | None = None):
+    """The command parser for these folders, built once per set of known relations."""
+    from sceneman_cli.relations.catalog import RELATIONS
+
+    known = tuple(sorted((rid, spec) for rid, spec in RELATIONS.items() if spec.user_defined))
+    return _cached_parser(
+        None if ner is None else str(ner), None if templates is None else str(templates), known
+    )
+
+
 @functools.lru_cache(maxsize=4)
-def _parser(ner: str | None):
+def _cached_parser(ner: str | None, templates: str | None, known_relations: tuple):
     from sceneman_cli.language.pipeline import CommandParser
 
-    return CommandParser(Path(ner) if ner is not None else None)
+    return CommandParser(Path(ner) if ner else None, Path(templates) if templates else None)
 
 
 def parse(
-    command: str, scene: Scene | str | Path | None = None, ner: str | Path | None = None, seed: int = 0
+    command: str,
+    scene: Scene | str | Path | None = None,
+    ner: str | Path | None = None,
+    seed: int = 0,
+    templates: str | Path | None = None,
 ) -> dict:
     """The phrases of ``command`` and, given a scene, their grounding (what ``sceneman parse`` prints).
 
-    The NER model (``ner``: a folder, default the shipped one) is loaded once and reused.
+    The NER model (``ner``: a folder, default the shipped one) is loaded once and reused; ``templates``
+    is a template folder whose relation phrases ground the relation (default the shipped one).
     """
     if scene is not None and not _is_scene(scene):
         scene = load_scene(scene)
-    return _parser(None if ner is None else str(ner)).parse(command, scene, seed=seed).to_dict()
+    return _parser(ner, templates).parse(command, scene, seed=seed).to_dict()
 
 
 def _is_scene(value: Any) -> bool:
@@ -187,6 +202,7 @@ def place(
     clearance: float = 0.005,
     settle_tolerance: float = 0.03,
     ner: str | Path | None = None,
+    templates: str | Path | None = None,
     strict: bool = False,
 ) -> PlacementResult:
     """A collision-free, stable position for a target fulfilling a relation (Sec. V-C of the paper).
@@ -213,7 +229,7 @@ def place(
         models = load_models(models)
     params = FeasibilityParams(clearance=clearance, settle_tolerance=settle_tolerance)
     options = PlaceOptions(samples, seed, params)
-    parser = _parser(None if ner is None else str(ner)) if command is not None else None
+    parser = _parser(ner, templates) if command is not None else None
     if strict and command is not None:
         from sceneman_cli.language.ambiguity import ambiguities
 

@@ -37,14 +37,20 @@ def read_text(path: str | Path, max_bytes: int = MAX_INPUT_BYTES) -> str:
 
     Only regular files are read: a FIFO or a device such as ``/dev/zero`` would block or never end.
     """
+    return _decoded(read_bytes(path, max_bytes), display_name(path))
+
+
+def read_bytes(path: str | Path, max_bytes: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of a regular file, or of standard input for ``-``, refusing more than ``max_bytes``."""
     if str(path) == STDIN:
-        data = sys.stdin.buffer.read(max_bytes + 1) if hasattr(sys.stdin, "buffer") else None
-        if data is None:  # a text-only stream (e.g. a test runner's)
-            text = sys.stdin.read(max_bytes + 1)
-            data = text.encode("utf-8", "surrogateescape")
+        stream = getattr(sys.stdin, "buffer", None)
+        if stream is None:  # a text-only stream (e.g. a test runner's)
+            data = sys.stdin.read(max_bytes + 1).encode("utf-8", "surrogateescape")
+        else:
+            data = stream.read(max_bytes + 1)
         if len(data) > max_bytes:
             raise InputError(f"<stdin>: more than {max_bytes // 2**20} MiB of input; at most that is read")
-        return _decoded(data, "<stdin>")
+        return data
     p = Path(path)
     try:
         info = os.stat(p)
@@ -65,7 +71,7 @@ def read_text(path: str | Path, max_bytes: int = MAX_INPUT_BYTES) -> str:
         raise InputError(f"{p}: cannot read ({exc.strerror})") from None
     if len(data) > max_bytes:
         raise InputError(f"{p}: more than the {max_bytes // 2**20} MiB cap")
-    return _decoded(data, str(p))
+    return data
 
 
 def _decoded(data: bytes, source: str) -> str:

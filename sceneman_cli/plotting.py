@@ -141,8 +141,14 @@ def plot_placement(scene, placement, path: Path) -> None:
     plt.close(fig)
 
 
-def plot_models(models, path: Path, samples: int = 400, seed: int = 0) -> None:
-    """One panel per relation: samples in the relation's (x, y) frame, coloured by height h."""
+def plot_models(
+    models, path: Path, samples: int = 400, seed: int = 0, demonstrations: dict | None = None
+) -> None:
+    """One panel per relation: samples in the relation's (x, y) frame, coloured by height h.
+
+    ``demonstrations`` maps relation ids to (n, 3) arrays of demonstrated (r, phi, h), drawn as crosses;
+    each panel's axes are scaled to what it shows.
+    """
     from matplotlib.patches import Rectangle
 
     from sceneman_cli.relations.catalog import RELATIONS, RelationType
@@ -158,6 +164,14 @@ def plot_models(models, path: Path, samples: int = 400, seed: int = 0) -> None:
         dist = models.distributions[rid]
         points = cartesian(dist.sample(samples, rng))
         sc = ax.scatter(points[:, 0], points[:, 1], c=points[:, 2], cmap="coolwarm", s=6, vmin=-0.5, vmax=1.5)
+        shown = points
+        demos = (demonstrations or {}).get(rid)
+        if demos is not None and len(demos):
+            demo_points = cartesian(np.asarray(demos))
+            ax.scatter(demo_points[:, 0], demo_points[:, 1], marker="x", s=28, c="black", lw=1.2, zorder=5,
+                       label=f"{len(demo_points)} demonstrations")  # fmt: skip
+            ax.legend(loc="lower right", fontsize=7, framealpha=0.8)
+            shown = np.vstack([points, demo_points])
         if RELATIONS[rid].type is RelationType.STATIC:
             ax.add_patch(Rectangle((-1, -1), 2, 2, fc="#e6b400", alpha=0.5, ec="black", lw=0.6))
         else:
@@ -165,7 +179,7 @@ def plot_models(models, path: Path, samples: int = 400, seed: int = 0) -> None:
             ax.scatter([1.0], [0.0], marker="o", s=50, c="#2ca02c", ec="black", zorder=3)
         ax.set_title(f"{rid} ({RELATIONS[rid].type.value}, n={dist.n_samples_})", fontsize=9)
         ax.set_aspect("equal")
-        lim = max(1.6, float(np.abs(points[:, :2]).max()) * 1.05)
+        lim = max(1.6, float(np.abs(shown[:, :2]).max()) * 1.05)
         ax.set_xlim(-lim, lim)
         ax.set_ylim(-lim, lim)
         ax.axhline(0, color="#bbbbbb", lw=0.5)

@@ -1,6 +1,7 @@
 """Command-line interface: one module per subcommand, registered on the shared typer app."""
 
 from sceneman_cli.cli import (  # noqa: F401  (importing a module registers its command)
+    demos_info,
     eval_language,
     fit,
     gen_commands,
@@ -8,6 +9,7 @@ from sceneman_cli.cli import (  # noqa: F401  (importing a module registers its 
     ingest,
     parse,
     place,
+    show,
     simulate_demos,
     train_ner,
     validate,

@@ -178,14 +178,33 @@ def stderr_console():
     return Console(stderr=True, width=None if sys.stderr.isatty() else 140)
 
 
+class _Step:
+    """Advances a progress bar; ``print`` writes a line above it through the bar's own console."""
+
+    def __init__(self, bar=None, task=None, quiet: bool = False):
+        self.bar, self.task, self.quiet = bar, task, quiet
+
+    def __call__(self, advance: float = 1, **fields: Any) -> None:
+        if self.bar is not None:
+            self.bar.update(self.task, advance=advance, **fields)
+
+    def print(self, *objects: Any) -> None:
+        if self.quiet:
+            return
+        console = self.bar.console if self.bar is not None else stderr_console()
+        console.print(*objects)
+
+
 @contextmanager
-def progress(description: str, total: int | None, quiet: bool) -> Iterator[Callable[..., None]]:
+def progress(description: str, total: int | None, quiet: bool) -> Iterator[_Step]:
     """A rich progress bar on stderr when it is a terminal; silent when quiet or piped.
 
-    Yields ``step(advance=1, **fields)``; fields such as ``completed`` or ``description`` update the bar.
+    Yields ``step(advance=1, **fields)``; fields such as ``completed`` or ``description`` update the bar,
+    and ``step.print(...)`` prints a line (e.g. an epoch's scores) above the bar: one console, one live
+    display.
     """
     if quiet or not sys.stderr.isatty():
-        yield lambda advance=1, **fields: None
+        yield _Step(quiet=quiet)
         return
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -197,5 +216,4 @@ def progress(description: str, total: int | None, quiet: bool) -> Iterator[Calla
         console=stderr_console(),
         transient=True,
     ) as bar:
-        task = bar.add_task(description, total=total)
-        yield lambda advance=1, **fields: bar.update(task, advance=advance, **fields)
+        yield _Step(bar, bar.add_task(description, total=total))

@@ -22,6 +22,10 @@ def eval_language_cli(
     """Score the NER (entity P/R/F1 per label) and the grounding (accuracy) on hand-written cases.
 
     Prints the report as JSON on stdout (with every failure) and a table on stderr.
+
+    \b
+    Example:
+      sceneman eval-language datasets/language_eval/cases.jsonl
     """
     import json
 

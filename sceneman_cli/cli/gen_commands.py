@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors, warn
+from sceneman_cli.cli._app import QUIET_HELP, app, info, progress, reports_errors, warn
 
 MAX_COMMANDS = 1_000_000  # 6,000 train the shipped model; a million take minutes and ~200 MB
 
@@ -40,6 +40,10 @@ def gen_commands_cli(
     Train and dev draw on disjoint sentence templates and object names, so a dev score measures
     generalisation. Spans are checked against spaCy's tokenizer; misaligned commands are dropped and
     counted on stderr.
+
+    \b
+    Example:
+      sceneman gen-commands -n 6000 --seed 1 --split train -o train.jsonl
     """
     import json
 
@@ -64,7 +68,10 @@ def gen_commands_cli(
             raise InputError(
                 f"{objects}: needs at least 4 movable objects to draw commands from (has {len(names)})"
             )
-    report = generate_commands(load_templates(templates), count, seed, split.value, names)
+    with progress("generating commands", count, quiet) as step:
+        report = generate_commands(
+            load_templates(templates), count, seed, split.value, names, on_command=step
+        )
     if report.misaligned:
         warn(f"dropped {len(report.misaligned)} command(s) whose spans do not fall on token boundaries, "
              f"e.g. {report.misaligned[0]}", quiet)  # fmt: skip
@@ -82,4 +89,5 @@ def gen_commands_cli(
             typer.echo(text, nl=False)
         else:
             write_atomic(output, text)
-    info(f"wrote {len(report.commands)} commands ({split.value} split) to {output}", quiet)
+    where = "" if str(output) == "-" else f" to {output}"
+    info(f"wrote {len(report.commands)} commands ({split.value} split){where}", quiet)

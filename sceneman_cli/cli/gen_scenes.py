@@ -20,6 +20,10 @@ def gen_scenes_cli(
     """Write tabletop scenes of household objects (boxes, cylinders, meshes).
 
     KIT/YCB-style objects in several table layouts, generated from the seed.
+
+    \b
+    Example:
+      sceneman gen-scenes -o my_datasets --seed 0
     """
     from sceneman_cli.collection.assets import write_scenes
 

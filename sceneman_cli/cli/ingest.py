@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors, warn
+from sceneman_cli.cli._app import JSON_HELP, QUIET_HELP, app, info, reports_errors, warn
 
 
 @app.command("ingest")
@@ -24,17 +24,40 @@ def ingest_cli(
     refs: list[str] | None = typer.Option(
         None, "--ref", help="Id of a reference object (repeat for several)."
     ),
+    new_relation: str | None = typer.Option(
+        None,
+        "--new-relation",
+        metavar="ID:TYPE:REFS",
+        help="Declare a relation of your own, e.g. diagonal_to:static:1 (REFS: N, N-M or N+).",
+    ),
+    phrases: list[str] | None = typer.Option(
+        None, "--phrase", metavar="TEXT", help="How people say the new relation (repeat for several)."
+    ),
+    json_report: bool = typer.Option(False, "--json", help=JSON_HELP),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
     """Append demonstrations (before/after scene pairs) to a JSONL dataset.
 
     The dataset is never truncated and demonstrations already in it are skipped. A demonstration
     folder holds before.json, one or more after*.json and demo.json naming the relation, target and
-    references; a folder of such folders ingests them all.
+    references; a folder of such folders ingests them all. With --json, prints {"output", "added",
+    "duplicates", "warnings"} on stdout. --new-relation declares a relation of your own in the dataset
+    (static or dynamic, with its number of references); `fit` learns it and `place` uses it, and
+    commands ground it by its --phrase texts (or phrases added to a --templates folder).
+
+    \b
+    Example:
+      sceneman ingest examples/before.json examples/after.json -r left -t apple_tea --ref mint_tea \\
+          -o demos.jsonl
     """
     from sceneman_cli.collection.dataset import ingest, pairs_from_folders
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_output_path
+    from sceneman_cli.relations.catalog import parse_declaration
+
+    if phrases and new_relation is None:
+        raise InputError("--phrase names how to say a new relation; give --new-relation too")
+    declared = [parse_declaration(new_relation, phrases or [])] if new_relation else []
 
     folders = [p for p in paths if p.is_dir()]
     if folders:
@@ -55,7 +78,15 @@ def ingest_cli(
             raise InputError(f"a scene pair needs {', '.join(missing)}")
         pairs = [(paths[0], paths[1], relation, target, list(refs))]
     check_output_path(output, tuple(p for pair in pairs for p in pair[:2]))
-    report = ingest(pairs, output)
+    report = ingest(pairs, output, declared)
+    if json_report:
+        import json
+
+        added = [{"id": r.id, "relation": r.relation, "target": r.target, **r.source} for r in report.added]
+        document = {"output": str(output), "added": added, "duplicates": report.duplicates,
+                    "warnings": report.warnings}  # fmt: skip
+        typer.echo(json.dumps(document, indent=2))
+        return
     for note in report.warnings:
         warn(note, quiet)
     skipped = f" ({len(report.duplicates)} already present, skipped)" if report.duplicates else ""

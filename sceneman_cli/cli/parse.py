@@ -17,6 +17,12 @@ def parse_cli(
     ),
     scene: Path | None = typer.Option(None, "--scene", help="Ground the object phrases in this scene."),
     ner: Path | None = typer.Option(None, "--ner", help="NER model folder [default: shipped]."),
+    templates: Path | None = typer.Option(
+        None, "--templates", help="Template folder whose relation phrases ground commands [default: shipped]."
+    ),
+    model: Path | None = typer.Option(
+        None, "--model", "-m", help="Relation models YAML, to know the user-defined relations it declares."
+    ),
     seed: int = typer.Option(0, "--seed", min=0, help="Seed that picks among equally good groundings."),
     strict: bool = typer.Option(False, "--strict", help=STRICT_HELP),
 ) -> None:
@@ -39,7 +45,11 @@ def parse_cli(
 
     check_command(command)
     loaded = load_scene(scene) if scene is not None else None
-    parser = CommandParser(ner, seed=seed)
+    if model is not None:
+        from sceneman_cli.relations.modelfile import RelationModels
+
+        RelationModels.load(model)  # registers its user-defined relations
+    parser = CommandParser(ner, templates, seed=seed)
     try:  # the inputs are readable; what fails now is finding or grounding the phrases
         parsed = parser.parse(command, loaded)
     except InputError as exc:

@@ -30,6 +30,9 @@ def place_cli(
     batch: Path | None = typer.Option(None, "--batch", help='JSONL of {"scene", "command"} queries.'),
     model: Path | None = typer.Option(None, "--model", "-m", help="Relation models YAML [default: shipped]."),
     ner: Path | None = typer.Option(None, "--ner", help="NER model folder [default: shipped]."),
+    templates: Path | None = typer.Option(
+        None, "--templates", help="Template folder whose relation phrases ground commands [default: shipped]."
+    ),
     samples: int = typer.Option(1000, "--samples", "-k", help="Number of candidates to sample."),
     seed: int = typer.Option(0, "--seed", min=0, help="Random seed; the same seed gives the same placement."),
     clearance: float = typer.Option(0.005, help="Minimum free distance to every other object (m)."),
@@ -47,7 +50,14 @@ def place_cli(
 
     Give a COMMAND in words, or --relation/--target/--ref. Samples candidates from the relation's
     model, discards infeasible ones and picks the best (Sec. V-C of the paper). With --batch, answers
-    one JSON line per query. Exit status 1 when no candidate is feasible, 2 for bad input.
+    one JSON line per query. An ambiguous grounding is named on stderr (--strict: exit 1). Exit
+    status 1 when no candidate is feasible, 2 for bad input.
+
+    \b
+    Examples:
+      sceneman place examples/scene.json "put the apple tea left of the mint tea"
+      sceneman place examples/scene.json -r between -t apple_tea --ref milk --ref orange_juice
+      sceneman place --batch examples/queries.jsonl
     """
     import json
 
@@ -86,7 +96,7 @@ def place_cli(
     def parser():
         from sceneman_cli.language.pipeline import CommandParser
 
-        return CommandParser(ner, seed=seed)
+        return CommandParser(ner, templates, seed=seed)
 
     if batch is not None:
         from sceneman_cli.errors import JobFailed

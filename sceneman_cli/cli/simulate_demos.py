@@ -25,6 +25,10 @@ def simulate_demos_cli(
     The policies (in the README) perform each relation as a person would. Writes one folder per
     initial scene (before.json, after_*.json, demo.json), ready for `sceneman ingest`. The output
     folder is replaced as a whole, and only if this command made it.
+
+    \b
+    Example:
+      sceneman simulate-demos --scenes datasets/scenes -o my_demos --seed 0
     """
     from sceneman_cli.collection.simulator import PAPER_COUNTS, simulate
     from sceneman_cli.errors import InputError

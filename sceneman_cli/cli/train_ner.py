@@ -26,7 +26,12 @@ def train_ner_cli(
     """Train a blank-English tok2vec + ner pipeline with early stopping on the dev F1.
 
     Shows a progress bar over each epoch on a terminal, a line per epoch (loss, dev F1, time), and ends
-    with a per-label precision/recall/F1 table of the best epoch.
+    with a per-label precision/recall/F1 table of the best epoch. TRAIN and --dev are JSONL or
+    `.spacy` DocBin files from `sceneman gen-commands`.
+
+    \b
+    Example:
+      sceneman train-ner train.jsonl --dev dev.jsonl -o my_ner
     """
     from sceneman_cli.errors import InputError
     from sceneman_cli.language.ner import read_commands, train_ner
@@ -36,14 +41,12 @@ def train_ner_cli(
     if not 0 <= dropout < 1:
         raise InputError(f"--dropout: must be in [0, 1) (got {dropout})")
     train_set, dev_set = read_commands(train), read_commands(dev)
-    console = stderr_console()
-
-    def report(epoch) -> None:
-        if not quiet:
-            console.print(f"epoch {epoch.epoch:>3}  loss {epoch.loss:10.2f}  dev F1 {100 * epoch.f1:6.2f}  "
-                          f"{epoch.seconds:5.1f} s")  # fmt: skip
-
     with progress("epoch 1", len(train_set), quiet) as step:
+
+        def report(epoch) -> None:
+            step.print(f"epoch {epoch.epoch:>3}  loss {epoch.loss:10.2f}  dev F1 {100 * epoch.f1:6.2f}  "
+                       f"{epoch.seconds:5.1f} s")  # fmt: skip
+
         result = train_ner(
             train_set, dev_set, output, seed, max_epochs, patience, dropout, on_epoch=report,
             on_batch=lambda epoch, done: step(0, completed=done, description=f"epoch {epoch}"),
@@ -60,4 +63,4 @@ def train_ner_cli(
         table.add_row(
             "all", f"{100 * s['ents_p']:.2f}", f"{100 * s['ents_r']:.2f}", f"{100 * s['ents_f']:.2f}"
         )
-        console.print(table)
+        stderr_console().print(table)

@@ -4,29 +4,42 @@ from __future__ import annotations
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors
+from sceneman_cli.cli._app import JSON_HELP, QUIET_HELP, app, info, reports_errors
 
 
 @app.command("validate")
 @reports_errors
 def validate_cli(
     scenes: list[str] = typer.Argument(..., metavar="SCENE", help="Scene JSON files ('-' for stdin)."),
+    json_report: bool = typer.Option(False, "--json", help=JSON_HELP),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
     """Check scene files and report every problem, one line each.
 
-    Exit status 2 if any scene is invalid.
+    Exit status 2 if any scene is invalid. With --json, prints {"scenes": [{"path", "ok", "objects",
+    "problems"}], "valid", "invalid"} on stdout as well.
+
+    \b
+    Example:
+      sceneman validate examples/scene.json examples/before.json examples/after.json
     """
+    import json
+
     from sceneman_cli.errors import InputError
     from sceneman_cli.scene import load_scene
 
-    problems = []
+    problems, report = [], []
     for path in scenes:
         try:
             scene = load_scene(path)
         except InputError as exc:
             problems.extend(exc.problems)
+            report.append({"path": path, "ok": False, "objects": None, "problems": exc.problems})
             continue
-        info(f"{path}: ok ({len(scene.objects)} objects)", quiet)
+        report.append({"path": path, "ok": True, "objects": len(scene.objects), "problems": []})
+        info(f"{path}: ok ({len(scene.objects)} objects)", quiet or json_report)
+    if json_report:
+        valid = sum(entry["ok"] for entry in report)
+        typer.echo(json.dumps({"scenes": report, "valid": valid, "invalid": len(report) - valid}, indent=2))
     if problems:
         raise InputError(*problems)

@@ -74,6 +74,28 @@ class Demonstration(BaseModel):
         return value
 
 
+class RelationDeclaration(BaseModel):
+    """A dataset line declaring a user-defined relation; it must come before the relation's demonstrations."""
+
+    model_config = ConfigDict(extra="forbid")
+    version: Literal[1] = DATASET_VERSION
+    declare: Literal["relation"]
+    id: str
+    type: str
+    min_references: int = Field(default=1, ge=1, le=100)
+    max_references: int | None = Field(default=None, ge=1, le=100)
+    phrases: list[str] = Field(default_factory=list, max_length=50)
+
+    @classmethod
+    def of(cls, spec) -> RelationDeclaration:
+        return cls(declare="relation", **spec.declaration())
+
+    def register(self):
+        from sceneman_cli.relations.catalog import declare_relation
+
+        return declare_relation(self.id, self.type, self.min_references, self.max_references, self.phrases)
+
+
 class DemoSpec(BaseModel):
     """``demo.json`` of a recorded demonstration folder."""
 
@@ -238,22 +260,39 @@ def read_dataset(path: str | Path) -> list[Demonstration]:
     return parse_dataset(read_text(path), display_name(path))
 
 
-def parse_dataset(text: str, source: str) -> list[Demonstration]:
-    """Validate the lines of a JSONL dataset; errors are ``source:line: field: problem``."""
+def parse_dataset(text: str, source: str, declared: list | None = None) -> list[Demonstration]:
+    """Validate the lines of a JSONL dataset; errors are ``source:line: field: problem``.
+
+    Relation declarations register their relation (see :mod:`sceneman_cli.relations.catalog`) and, when
+    ``declared`` is given, are appended to it.
+    """
     records = []
     for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
             continue
-        data = parse_json(line, f"{source}:{number}")
+        where = f"{source}:{number}"
+        data = parse_json(line, where)
         try:
+            if isinstance(data, dict) and "declare" in data:
+                declaration = RelationDeclaration.model_validate(data)
+                try:
+                    spec = declaration.register()
+                except InputError as exc:
+                    raise InputError(f"{where}: {exc.problems[0]}") from None
+                if declared is not None:
+                    declared.append(spec)
+                continue
             records.append(Demonstration.model_validate(data))
         except ValidationError as exc:
-            raise_for(exc, f"{source}:{number}")
+            raise_for(exc, where)
     return records
 
 
-def existing_ids(path: Path) -> set[str]:
-    return {record.id for record in read_dataset(path)} if path.exists() else set()
+def existing_ids(path: Path, declared: list | None = None) -> set[str]:
+    """Ids of the demonstrations already in ``path`` (registering the relations it declares)."""
+    if not path.exists():
+        return set()
+    return {record.id for record in parse_dataset(read_text(path), str(path), declared)}
 
 
 def collect_pairs(
@@ -289,10 +328,22 @@ def collect_pairs(
     return records, warnings
 
 
-def ingest(pairs: Iterable[tuple[Path, Path, str, str, list[str]]], dataset: Path) -> IngestReport:
-    """Validate every pair first, then append the new ones in one write (nothing is appended on error)."""
+def ingest(
+    pairs: Iterable[tuple[Path, Path, str, str, list[str]]], dataset: Path, new_relations: Iterable = ()
+) -> IngestReport:
+    """Validate every pair first, then append the new ones in one write (nothing is appended on error).
+
+    ``new_relations`` (user-defined :class:`RelationSpec`, already declared) are written as declaration
+    lines ahead of the demonstrations unless the dataset declares them already.
+    """
+    declared: list = []
+    known = existing_ids(dataset, declared)  # first: the dataset's own declarations register its relations
     records, warnings = collect_pairs(pairs, dataset.resolve().parent)
-    known = existing_ids(dataset)
+    declarations = [
+        RelationDeclaration.of(spec).model_dump_json()
+        for spec in new_relations
+        if spec.id not in {d.id for d in declared}
+    ]
     report = IngestReport(warnings=warnings)
     for record in records:
         if record.id in known:
@@ -300,7 +351,8 @@ def ingest(pairs: Iterable[tuple[Path, Path, str, str, list[str]]], dataset: Pat
             continue
         known.add(record.id)
         report.added.append(record)
-    append_lines(dataset, [record.model_dump_json() for record in report.added])
+    if report.added or declarations:
+        append_lines(dataset, declarations + [record.model_dump_json() for record in report.added])
     return report
 
 

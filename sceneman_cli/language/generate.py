@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import random
 import re
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 from sceneman_cli.language.templates import Templates
@@ -148,9 +148,17 @@ def misaligned_spans(nlp, command: Command) -> list[str]:
 
 
 def generate_commands(
-    templates: Templates, count: int, seed: int, split: str = "train", objects: list[str] | None = None
+    templates: Templates,
+    count: int,
+    seed: int,
+    split: str = "train",
+    objects: list[str] | None = None,
+    on_command: Callable[[], None] | None = None,
 ) -> GenerationReport:
-    """``count`` token-aligned commands; misaligned ones are dropped and reported."""
+    """``count`` token-aligned commands; misaligned ones are dropped and reported.
+
+    ``on_command()`` is called after each kept command (progress).
+    """
     import spacy
 
     nlp = spacy.blank("en")
@@ -169,6 +177,8 @@ def generate_commands(
             report.misaligned.append(f"{command.text!r}: {', '.join(map(repr, bad))}")
             continue
         report.commands.append(command)
+        if on_command:
+            on_command()
     return report
 
 

@@ -37,8 +37,19 @@ class TrainingResult:
     scores: dict[str, float] = field(default_factory=dict)
 
 
+ZLIB_HEADERS = (b"\x78\x01", b"\x78\x5e", b"\x78\x9c", b"\x78\xda")  # a DocBin is zlib-compressed msgpack
+
+
 def read_commands(path: Path) -> list[tuple[str, list[tuple[int, int, str]]]]:
-    """(text, entities) pairs of a JSONL file written by ``gen-commands``; errors name the line."""
+    """(text, entities) pairs of a file written by ``gen-commands``: JSONL, or a ``.spacy`` DocBin.
+
+    Errors name the line (JSONL) or the document (DocBin).
+    """
+    from sceneman_cli.fileio import read_bytes
+
+    data = read_bytes(path)
+    if str(path).endswith(".spacy") or data[:2] in ZLIB_HEADERS:
+        return _docbin_commands(data, path)
     examples = []
     for number, line in enumerate(read_text(path).splitlines(), start=1):
         if not line.strip():
@@ -60,6 +71,28 @@ def read_commands(path: Path) -> list[tuple[str, list[tuple[int, int, str]]]]:
             if second[0] < first[1]:
                 raise InputError(f"{path}:{number}: entities {list(first)} and {list(second)} overlap")
         examples.append((text, entities))
+    if not examples:
+        raise InputError(f"{path}: no commands")
+    return examples
+
+
+def _docbin_commands(data: bytes, path: Path) -> list[tuple[str, list[tuple[int, int, str]]]]:
+    import spacy
+    from spacy.tokens import DocBin
+
+    try:
+        docs = list(DocBin().from_bytes(data).get_docs(spacy.blank("en").vocab))
+    except Exception as exc:  # zlib, msgpack and spaCy each raise their own types for a broken file
+        raise InputError(f"{path}: not a spaCy DocBin ({type(exc).__name__}: {exc})") from None
+    examples = []
+    for number, doc in enumerate(docs, start=1):
+        entities = [(ent.start_char, ent.end_char, ent.label_) for ent in doc.ents]
+        unknown = sorted({label for _, _, label in entities} - set(LABELS))
+        if unknown:
+            raise InputError(
+                f"{path}: document {number}: unknown labels {unknown} (labels: {', '.join(LABELS)})"
+            )
+        examples.append((doc.text, entities))
     if not examples:
         raise InputError(f"{path}: no commands")
     return examples
@@ -138,10 +171,60 @@ def train_ner(
         elif epoch - result.best_epoch >= patience:
             break
     nlp.from_bytes(best_bytes)
-    nlp.meta["name"] = "sceneman_ner"
-    nlp.meta["description"] = "REL/TRG/REF entities of placing commands (sceneman)"
+    _record_training(nlp, result, optimizer, seed, dropout, max_epochs, patience, len(train_examples))
     _save_model(nlp, output, result, seed)
     return result
+
+
+def _record_training(nlp, result, optimizer, seed, dropout, max_epochs, patience, train_size) -> None:
+    """Make the folder a normal spaCy pipeline: meta.json and config.cfg say how it was really trained.
+
+    Only metadata: the weights are those of the best epoch, unchanged.
+    """
+    from sceneman_cli import __version__
+
+    meta = nlp.meta
+    meta.update(
+        name="sceneman_ner",
+        version=__version__,
+        description="REL/TRG/REF entities of placing commands (sceneman)",
+        author="sceneman",
+        license="MIT",
+        sources=[
+            {
+                "name": "sceneman command templates (templates/ via `sceneman gen-commands`)",
+                "url": "",
+                "license": "MIT",
+                "author": "sceneman",
+            }
+        ],  # fmt: skip
+        performance={**result.scores, "ents_per_type": result.per_label},
+        labels={"ner": list(LABELS)},
+    )
+    training = nlp.config["training"]
+    training.update(
+        seed=seed, dropout=dropout, max_epochs=max_epochs, max_steps=0, accumulate_gradient=1,
+        # early stopping here counts epochs without a better dev F1, not spaCy's steps: see [sceneman]
+        patience=0, eval_frequency=0,
+    )  # fmt: skip
+    training["batcher"] = {
+        "@batchers": "spacy.batch_by_sequence.v1",
+        "size": {"@schedules": "compounding.v1", "start": 8.0, "stop": 64.0, "compound": 1.001, "t": 0.0},
+        "get_length": None,
+    }
+    training["optimizer"] = {
+        "@optimizers": "Adam.v1", "learn_rate": float(optimizer.learn_rate), "beta1": float(optimizer.b1),
+        "beta2": float(optimizer.b2), "eps": float(optimizer.eps), "L2": float(optimizer.L2),
+        "grad_clip": float(optimizer.grad_clip), "L2_is_weight_decay": bool(optimizer.L2_is_weight_decay),
+        "use_averages": bool(optimizer.averages is not None),
+    }  # fmt: skip
+    nlp.config["sceneman"] = {
+        "trainer": "sceneman_cli.language.ner.train_ner",
+        "patience_epochs": patience,
+        "best_epoch": result.best_epoch,
+        "epochs_run": len(result.history),
+        "train_examples": train_size,
+    }
 
 
 def _save_model(nlp, output: Path, result: TrainingResult, seed: int) -> None:

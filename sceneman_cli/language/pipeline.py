@@ -60,6 +60,25 @@ class CommandParser:
         self.nlp = load_ner(ner_path)
         self.relation_phrases = load_templates(templates_dir).phrase_table()
         self.seed = seed
+        self._add_user_relation_phrases()
+
+    def _add_user_relation_phrases(self) -> None:
+        """Mark the phrases of user-defined relations as REL with spaCy's entity ruler.
+
+        The NER never saw them in training and splits them ("apple tea diagonally" + "behind"); the ruler
+        runs after it and overwrites what overlaps, as spaCy's own pipelines combine rules with a model.
+        Retraining the NER on commands generated with the new phrases makes this unnecessary.
+        """
+        from sceneman_cli.relations.catalog import BUILTIN
+
+        phrases = sorted({phrase for rid, phrase in self.relation_phrases if rid not in BUILTIN})
+        if not phrases:
+            return
+        ruler = self.nlp.add_pipe(
+            "entity_ruler", name="user_relations", last=True,
+            config={"overwrite_ents": True, "phrase_matcher_attr": "LOWER"},
+        )  # fmt: skip
+        ruler.add_patterns([{"label": "REL", "pattern": phrase} for phrase in phrases])
 
     def entities(self, commands: list[str]) -> list[list[Entity]]:
         return extract_entities(self.nlp, commands)

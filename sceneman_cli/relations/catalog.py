@@ -1,7 +1,13 @@
-"""The twelve spatial relations of the paper's Table I, with their type and allowed reference counts."""
+"""The spatial relations: the twelve of the paper's Table I, and any the user declares.
+
+A user-defined relation (an id, static or dynamic, and its reference arity) is declared in a dataset
+(``sceneman ingest --new-relation``) and carried into the model file by ``fit``; loading either registers
+it here, after which it is learned, placed and grounded like the built-in ones.
+"""
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from enum import Enum
 
@@ -21,6 +27,18 @@ class RelationSpec:
     phrase: str
     min_references: int = 1
     max_references: int | None = None
+    phrases: tuple[str, ...] = ()  # further ways to say it (user-defined relations; built-ins use templates/)
+    user_defined: bool = False
+
+    def declaration(self) -> dict:
+        """What a dataset line or a model file records to declare this relation again elsewhere."""
+        return {
+            "id": self.id,
+            "type": self.type.value,
+            "min_references": self.min_references,
+            "max_references": self.max_references,
+            "phrases": [self.phrase, *self.phrases],
+        }
 
     def reference_count_problem(self, count: int) -> str | None:
         """A message when ``count`` references do not fit this relation, else None."""
@@ -56,6 +74,70 @@ RELATIONS: dict[str, RelationSpec] = {
         RelationSpec("other_side", _D, "on the other side of"),
     ]
 }
+
+
+BUILTIN = frozenset(RELATIONS)
+USER_ID = re.compile(r"^[a-z][a-z0-9_]{0,39}$")
+
+
+def declare_relation(
+    relation_id: str,
+    relation_type: str | RelationType,
+    min_references: int = 1,
+    max_references: int | None = None,
+    phrases: list[str] | tuple[str, ...] = (),
+) -> RelationSpec:
+    """Register a user-defined relation (idempotent for the same declaration); InputError on a conflict."""
+    if relation_id in BUILTIN:
+        raise InputError(f"relation {relation_id!r} is built in; a new relation needs a new id")
+    if not USER_ID.match(relation_id):
+        raise InputError(
+            f"relation id {relation_id!r}: use 1-40 lower-case letters, digits and _ (a letter first)"
+        )
+    try:
+        kind = RelationType(relation_type)
+    except ValueError:
+        raise InputError(
+            f"relation {relation_id!r}: type must be static or dynamic (got {relation_type!r})"
+        ) from None
+    if min_references < 1 or (max_references is not None and max_references < min_references):
+        raise InputError(
+            f"relation {relation_id!r}: needs 1 <= min_references <= max_references "
+            f"(got {min_references}, {max_references})"
+        )
+    said = [" ".join(p.lower().split()) for p in phrases if p.strip()] or [relation_id.replace("_", " ")]
+    spec = RelationSpec(relation_id, kind, said[0], min_references, max_references, tuple(said[1:]), True)
+    known = RELATIONS.get(relation_id)
+    if known is not None and known != spec:
+        raise InputError(
+            f"relation {relation_id!r} is declared twice differently: "
+            f"{known.declaration()} and {spec.declaration()}"
+        )
+    RELATIONS[relation_id] = spec
+    return spec
+
+
+def parse_declaration(text: str, phrases: list[str] | tuple[str, ...] = ()) -> RelationSpec:
+    """Declare a relation from ``ID:TYPE:REFERENCES``, e.g. ``diagonal_to:static:1`` or ``amid:static:2+``.
+
+    REFERENCES is a count (``1``), a range (``1-3``) or a minimum (``2+``).
+    """
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise InputError(f"--new-relation {text!r}: expected ID:TYPE:REFERENCES, e.g. diagonal_to:static:1")
+    relation_id, kind, arity = parts
+    match = re.fullmatch(r"(\d+)(?:(\+)|-(\d+))?", arity)
+    if not match:
+        raise InputError(f"--new-relation {text!r}: REFERENCES must be N, N-M or N+ (got {arity!r})")
+    low = int(match.group(1))
+    high = None if match.group(2) else int(match.group(3) or low)
+    return declare_relation(relation_id, kind, low, high, phrases)
+
+
+def forget_user_relations() -> None:
+    """Drop every user-defined relation (for tests and long-lived processes that switch datasets)."""
+    for rid in [rid for rid in RELATIONS if rid not in BUILTIN]:
+        del RELATIONS[rid]
 
 
 def known_relation_id(value: str) -> str:

@@ -12,7 +12,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from sceneman_cli import __version__
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import display_name, write_atomic
-from sceneman_cli.relations.catalog import RELATIONS, RelationType
+from sceneman_cli.relations.catalog import BUILTIN, RELATIONS, RelationType
 from sceneman_cli.relations.cylindrical import MAX_KAPPA, MAX_MIN_STD, CylindricalDistribution
 from sceneman_cli.validation import raise_for
 
@@ -37,9 +37,19 @@ class Regularisation(BaseModel):
     kappa_capped: bool
 
 
+class UserDefined(BaseModel):
+    """How a user-defined relation was declared (absent for the twelve built-in relations)."""
+
+    model_config = ConfigDict(extra="forbid")
+    min_references: int = Field(ge=1, le=100)
+    max_references: int | None = Field(default=None, ge=1, le=100)
+    phrases: list[str] = Field(default_factory=list, max_length=50)
+
+
 class RelationEntry(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     type: RelationType
+    user_defined: UserDefined | None = None
     samples: int = Field(ge=1, le=MAX_SAMPLES)
     mu_rh: tuple[float, float]
     sigma_rh: tuple[tuple[float, float], tuple[float, float]]
@@ -96,6 +106,10 @@ class RelationModelFile(BaseModel):
     @model_validator(mode="after")
     def _known_relations(self) -> RelationModelFile:
         for rid, entry in self.relations.items():
+            if entry.user_defined is not None:
+                if rid in BUILTIN:
+                    raise ValueError(f"relations.{rid}: is built in, it cannot be user_defined")
+                continue  # registered by RelationModels.from_document
             if rid not in RELATIONS:
                 raise ValueError(f"relations.{rid}: unknown relation; known: {', '.join(RELATIONS)}")
             if entry.type is not RELATIONS[rid].type:
@@ -127,8 +141,14 @@ class RelationModels:
         relations = {}
         for rid in sorted(self.distributions, key=list(RELATIONS).index):
             dist = self.distributions[rid]
-            relations[rid] = {
-                "type": RELATIONS[rid].type.value,
+            spec = RELATIONS[rid]
+            relations[rid] = {"type": spec.type.value}
+            if spec.user_defined:
+                declared = spec.declaration()
+                relations[rid]["user_defined"] = {
+                    k: declared[k] for k in ("min_references", "max_references", "phrases")
+                }
+            relations[rid] |= {
                 "samples": int(dist.n_samples_),
                 "mu_rh": [float(v) for v in dist.mean_rh_],
                 "sigma_rh": [[float(v) for v in row] for row in dist.cov_rh_],
@@ -169,6 +189,15 @@ class RelationModels:
             parsed = RelationModelFile.model_validate(document)
         except ValidationError as exc:
             raise_for(exc, source)
+        from sceneman_cli.relations.catalog import declare_relation
+
+        for rid, entry in parsed.relations.items():
+            if entry.user_defined is not None:
+                u = entry.user_defined
+                try:
+                    declare_relation(rid, entry.type, u.min_references, u.max_references, u.phrases)
+                except InputError as exc:
+                    raise InputError(f"{source}: relations.{rid}: {exc.problems[0]}") from None
         distributions = {
             rid: CylindricalDistribution.from_parameters(
                 entry.mu_rh,
