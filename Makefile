@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 SEED ?= 0
 
-.PHONY: demo test lint models relation-models ner-model schemas bench clean
+.PHONY: demo test lint models relation-models ner-model schemas bench clean fuzz examples
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -49,6 +49,18 @@ schemas: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_core.py
 	$(BIN)/python benchmarks/bench_language.py
+
+# A larger property-based campaign than the suite's (new random inputs each run; prints how many it tried).
+fuzz: $(STAMP)
+	SCENEMAN_FUZZ_SCALE=20 $(BIN)/python -m pytest -q -s tests/test_fuzz.py
+
+# The small dataset in examples/, ingested from the example scenes and recording folder.
+examples: $(STAMP)
+	rm -f examples/demos.jsonl.new
+	$(BIN)/sceneman ingest examples/before.json examples/after.json -r left -t apple_tea --ref mint_tea \
+		-o examples/demos.jsonl.new --quiet
+	$(BIN)/sceneman ingest examples/recordings -o examples/demos.jsonl.new --quiet
+	mv examples/demos.jsonl.new examples/demos.jsonl
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis

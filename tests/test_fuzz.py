@@ -4,12 +4,13 @@ Every input, however broken, must give exit status 0, 1 or 2 with no traceback a
 The inputs are valid files with one to three fields replaced by hostile values (huge, non-finite or
 negative numbers, wrong types, control characters, empty or very long strings), so that they get past
 JSON/YAML parsing and reach the validation and the algorithms. The number of inputs tried is printed
-at the end of the module (run with ``-s`` to see it).
+at the end of the module (run with ``-s`` to see it); ``make fuzz`` runs a 20 times larger campaign.
 """
 
 from __future__ import annotations
 
 import json
+import os
 from collections import Counter
 
 import pytest
@@ -22,7 +23,13 @@ from sceneman_cli.errors import SceneManError
 from .conftest import REPO, SHIPPED_MODEL, Cli, box, cylinder, table
 
 TRIED: Counter = Counter()
-FAST = settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck), database=None)
+# CI tries a fixed set (derandomized, ~20 s); `make fuzz` multiplies the counts by SCENEMAN_FUZZ_SCALE and
+# draws new inputs each run.
+SCALE = int(os.environ.get("SCENEMAN_FUZZ_SCALE", "1"))
+FAST = settings(
+    max_examples=30 * SCALE, deadline=None, suppress_health_check=list(HealthCheck), database=None,
+    derandomize=SCALE == 1,
+)  # fmt: skip
 
 hostile_numbers = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),
@@ -98,7 +105,7 @@ def write(tmp_path_factory, name: str, text: str):
     return path
 
 
-@settings(FAST, max_examples=30)
+@settings(FAST, max_examples=25 * SCALE)
 @given(changes=mutations)
 def test_fuzz_scenes(tmp_path_factory, changes):
     scene = base_scene()
@@ -155,7 +162,7 @@ query = st.fixed_dictionaries(
 )
 
 
-@settings(FAST, max_examples=25)
+@settings(FAST, max_examples=20 * SCALE)
 @given(lines=st.lists(st.one_of(query, hostile_values), min_size=1, max_size=4))
 def test_fuzz_batches(tmp_path_factory, lines):
     batch = write(tmp_path_factory, "queries.jsonl", "".join(json.dumps(line) + "\n" for line in lines))
@@ -195,7 +202,7 @@ words = st.sampled_from(
 )
 
 
-@settings(FAST, max_examples=100)
+@settings(FAST, max_examples=80 * SCALE)
 @given(command=st.one_of(st.text(max_size=80), st.lists(words, max_size=14).map(" ".join)))
 def test_fuzz_commands(parser, command):
     """Any text parses, or fails with an expected error (SceneManError), with or without a scene."""

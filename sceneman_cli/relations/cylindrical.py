@@ -33,7 +33,8 @@ class CylindricalDistribution:
 
     scikit-learn style: ``__init__`` stores the regularisation hyperparameters, :meth:`fit` learns the
     attributes ``mean_rh_``, ``cov_rh_``, ``mu_phi_``, ``kappa_``, ``n_samples_`` and ``regularisation_`` and
-    returns ``self``; :meth:`from_parameters` rebuilds a fitted distribution from stored parameters.
+    returns ``self``; :meth:`get_params` / :meth:`set_params` / :meth:`score` (mean log density) behave as
+    in scikit-learn; :meth:`from_parameters` rebuilds a fitted distribution from stored parameters.
 
     Regularisation (documented in the YAML under ``regularisation``):
 
@@ -46,6 +47,35 @@ class CylindricalDistribution:
     def __init__(self, min_std: float = DEFAULT_MIN_STD, kappa_max: float = DEFAULT_KAPPA_MAX):
         self.min_std = min_std
         self.kappa_max = kappa_max
+
+    _PARAMETERS = ("min_std", "kappa_max")
+
+    def get_params(self, deep: bool = True) -> dict[str, float]:
+        """The hyperparameters, as scikit-learn's ``BaseEstimator.get_params`` (``deep`` is accepted for
+        compatibility: there are no nested estimators)."""
+        return {name: getattr(self, name) for name in self._PARAMETERS}
+
+    def set_params(self, **params: float) -> CylindricalDistribution:
+        """Set hyperparameters by name and return ``self``; unknown names raise ValueError.
+
+        As in scikit-learn, this does not refit: call :meth:`fit` again for the new values to take effect.
+        """
+        for name, value in params.items():
+            if name not in self._PARAMETERS:
+                raise ValueError(
+                    f"invalid parameter {name!r} for CylindricalDistribution; "
+                    f"valid: {', '.join(self._PARAMETERS)}"
+                )
+            setattr(self, name, value)
+        return self
+
+    def score(self, coords: Any, y: Any = None) -> float:
+        """Mean log density of rows (r, phi, h), as scikit-learn's density estimators' ``score``."""
+        return float(np.mean(self.logpdf(coords)))
+
+    def __repr__(self) -> str:
+        params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        return f"CylindricalDistribution({params})"
 
     @classmethod
     def from_parameters(
@@ -67,8 +97,11 @@ class CylindricalDistribution:
         dist.regularisation_ = dict(regularisation or {})
         return dist
 
-    def fit(self, coords: Any) -> CylindricalDistribution:
-        """Maximum-likelihood fit to rows (r, phi, h), regularised for small samples."""
+    def fit(self, coords: Any, y: Any = None) -> CylindricalDistribution:
+        """Maximum-likelihood fit to rows (r, phi, h), regularised for small samples; returns ``self``.
+
+        ``y`` is ignored (scikit-learn's signature for unsupervised estimators).
+        """
         import scipy.stats
 
         coords = np.atleast_2d(np.asarray(coords, dtype=float))

@@ -1,0 +1,69 @@
+"""Every example of the README's "Using it" block and its Python API block runs, from a copy of examples/.
+
+The commands run in-process (typer's runner; a pipe feeds one command's stdout to the next) in a
+temporary folder holding a copy of ``examples/`` and a link to ``datasets/``, so nothing is written
+into the repository. Two lines are scaled down, and only in size, to keep the suite fast: the training
+set of ``gen-commands -n 6000`` / ``-n 800`` is generated with 200 / 60 commands and ``train-ner`` runs
+one epoch; everything else runs exactly as written.
+"""
+
+from __future__ import annotations
+
+import re
+import shlex
+import shutil
+
+import pytest
+
+from sceneman_cli.relations.catalog import forget_user_relations
+
+from .conftest import REPO, Cli
+
+README = (REPO / "README.md").read_text()
+SCALED = {"-n 6000": "-n 200", "-n 800": "-n 60"}
+
+
+def block(after_heading: str, language: str) -> str:
+    section = README.split(after_heading, 1)[1]
+    return section.split(f"```{language}\n", 1)[1].split("```", 1)[0]
+
+
+def commands(text: str) -> list[str]:
+    joined = re.sub(r"\\\n\s*", " ", text)
+    lines = [line.split(" #", 1)[0].strip() for line in joined.splitlines()]
+    return [line for line in lines if line.startswith("sceneman ")]
+
+
+@pytest.fixture
+def workdir(tmp_path, monkeypatch):
+    shutil.copytree(REPO / "examples", tmp_path / "examples")
+    (tmp_path / "datasets").symlink_to(REPO / "datasets")
+    monkeypatch.chdir(tmp_path)
+    forget_user_relations()
+    yield tmp_path
+    forget_user_relations()
+
+
+def test_the_usage_block_runs_as_written(workdir):
+    cli = Cli()
+    lines = commands(block("## Using it", "sh"))
+    assert len(lines) >= 20
+    for line in lines:
+        for big, small in SCALED.items():
+            line = line.replace(big, small)
+        if line.startswith("sceneman train-ner"):
+            line += " --max-epochs 1"
+        stdin = None
+        for part in line.split(" | "):
+            result = cli(*shlex.split(part)[1:], input=stdin)
+            assert result.exit_code == 0, (part, result.stderr)
+            stdin = result.stdout
+    for output in ("between.png", "relations.png", "learned.png", "relations.yaml", "mine.yaml", "my_ner"):
+        assert (workdir / output).exists(), output
+
+
+def test_the_python_api_block_runs(workdir):
+    code = block("## Python API", "python")
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102  (the README's own example)
+    assert namespace["result"].position.shape == (3,) and (workdir / "relations.yaml").exists()
