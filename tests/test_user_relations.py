@@ -39,6 +39,12 @@ def scene(tea_xy) -> dict:
     }
 
 
+def ingest(cli, before, after, dataset, relation: str, *options: str):
+    return cli(
+        "ingest", before, after, "-r", relation, "-t", "apple_tea", "--ref", "milk", "-o", dataset, *options
+    )
+
+
 @pytest.fixture
 def demos(cli, tmp_path):
     """Three demonstrations of a new relation: behind and to the right of the milk, diagonally."""
@@ -46,20 +52,7 @@ def demos(cli, tmp_path):
     dataset = tmp_path / "demos.jsonl"
     for i, (dx, dy) in enumerate([(0.11, 0.12), (0.13, 0.10), (0.12, 0.13)]):
         after = write_json(tmp_path / f"after{i}.json", scene((dx, 0.55 + dy)))
-        result = cli(
-            "ingest",
-            before,
-            after,
-            "-r",
-            "diagonal_to",
-            "-t",
-            "apple_tea",
-            "--ref",
-            "milk",
-            "-o",
-            dataset,
-            *NEW,
-        )
+        result = ingest(cli, before, after, dataset, "diagonal_to", *NEW)
         assert result.exit_code == 0, result.stderr
     return before, dataset
 
@@ -74,23 +67,9 @@ def test_declared_once_in_the_dataset_and_checked(cli, demos, tmp_path):
     forget_user_relations()
     after = write_json(tmp_path / "again.json", scene((0.2, 0.7)))
     other = ["--new-relation", "diagonal_to:static:2+"]
-    result = cli(
-        "ingest",
-        before,
-        after,
-        "-r",
-        "diagonal_to",
-        "-t",
-        "apple_tea",
-        "--ref",
-        "milk",
-        "-o",
-        dataset,
-        *other,
-    )
+    result = ingest(cli, before, after, dataset, "diagonal_to", *other)
     assert result.exit_code == 2 and "declared twice differently" in result.stderr
-    result = cli("ingest", before, after, "-r", "left", "-t", "apple_tea", "--ref", "milk", "-o", dataset,
-                 "--new-relation", "left:static:1")  # fmt: skip
+    result = ingest(cli, before, after, dataset, "left", "--new-relation", "left:static:1")
     assert result.exit_code == 2 and "is built in" in result.stderr
     assert len(dataset.read_text().splitlines()) == 4  # nothing appended on error
     forget_user_relations()
@@ -148,6 +127,5 @@ def test_grounded_by_its_phrases_and_by_template_phrases(cli, demos, tmp_path):
 )  # fmt: skip
 def test_bad_declarations(cli, tmp_path, tabletop, spec, message):
     before = write_json(tmp_path / "b.json", tabletop)
-    result = cli("ingest", before, before, "-r", "diag", "-t", "apple_tea", "--ref", "milk",
-                 "-o", tmp_path / "d.jsonl", "--new-relation", spec)  # fmt: skip
+    result = ingest(cli, before, before, tmp_path / "d.jsonl", "diag", "--new-relation", spec)
     assert result.exit_code == 2 and message in result.stderr, result.stderr
