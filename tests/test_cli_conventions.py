@@ -109,6 +109,10 @@ def test_ambiguity_is_one_line_and_strict_refuses(cli, tmp_path):
         for line in cli("place", "--batch", batch, "--strict", "-k", "50").stdout.splitlines()
     ]
     assert out["status"] == 1 and "ambiguous" in out["error"]
+    relaxed = cli("place", "--batch", batch, "-k", "50")
+    assert relaxed.exit_code == 0 and relaxed.stderr.startswith(
+        f"sceneman: warning: {batch}:1: 'tea' (target)"
+    )
 
 
 def test_gen_commands_to_stdout_says_no_file(cli):

@@ -124,16 +124,19 @@ def info(text: str, quiet: bool = False) -> None:
         sys.stderr.write(f"{printable(text)}\n")
 
 
-def report_ambiguity(output: dict, strict: bool = False, quiet: bool = False) -> None:
-    """One line on stderr per ambiguous grounding; with ``strict`` they are a failure (exit 1)."""
+def report_ambiguity(output: dict, strict: bool = False, where: str = "") -> None:
+    """One line on stderr per ambiguous grounding; with ``strict`` they are a failure (exit 1).
+
+    ``where`` (e.g. ``queries.jsonl:3: ``) prefixes each line.
+    """
     from sceneman_cli.errors import JobFailed
     from sceneman_cli.language.ambiguity import ambiguities
 
     found = ambiguities(output)
     if strict and found:
-        raise JobFailed(*(f"{a.describe()} (--strict: name it more precisely)" for a in found))
+        raise JobFailed(*(f"{where}{a.describe()} (--strict: name it more precisely)" for a in found))
     for ambiguity in found:
-        warn(ambiguity.describe(), quiet)
+        warn(f"{where}{ambiguity.describe()}")
 
 
 def reports_errors(command: Callable[..., Any]) -> Callable[..., Any]:

@@ -104,7 +104,7 @@ def place_cli(
         worst = 0
         for status, output in run_batch(batch, models, options, parser, str(model_path)):
             try:
-                report_ambiguity(output, strict)
+                report_ambiguity(output, strict, where=f"{batch}:{output['line']}: ")
             except JobFailed as exc:
                 status, output = exc.status, {"line": output["line"], "error": "; ".join(exc.problems),
                                               "status": int(exc.status)}  # fmt: skip
