@@ -82,6 +82,19 @@ def test_numeric_options_are_bounded(cli, scene_file, option, value):
     assert option in line and "<= 1 m" in line
 
 
+def test_counts_that_would_run_for_ever_are_bounded(cli, tmp_path):
+    line = one_error_line(
+        cli("simulate-demos", "--scenes", tmp_path, "-o", tmp_path / "d", "--scale", "10000000")
+    )
+    assert "--scale: must be from 1 to 1000" in line
+    train = tmp_path / "t.jsonl"
+    train.write_text('{"text": "put the mug on the box", "entities": []}\n')
+    line = one_error_line(
+        cli("train-ner", train, "--dev", train, "-o", tmp_path / "m", "--max-epochs", "1000000")
+    )
+    assert "must be from 1 to 1000" in line
+
+
 @pytest.mark.parametrize(
     "field, value, message",
     [

@@ -77,4 +77,4 @@ def test_simulate_and_gen_scenes_cli(cli, tmp_path):
     result = cli(
         "simulate-demos", "--scenes", tmp_path / "assets" / "scenes", "-o", tmp_path / "d", "--scale", "0"
     )
-    assert result.exit_code == 2 and "--scale: must be >= 1 (got 0)" in result.stderr
+    assert result.exit_code == 2 and "--scale: must be from 1 to 1000 (got 0)" in result.stderr

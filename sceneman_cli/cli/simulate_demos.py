@@ -34,8 +34,8 @@ def simulate_demos_cli(
     from sceneman_cli.errors import InputError
     from sceneman_cli.scene import load_scene
 
-    if scale < 1:
-        raise InputError(f"--scale: must be >= 1 (got {scale})")
+    if not 1 <= scale <= 1000:  # 1000 x the paper's 131 demonstrations: hours of simulation already
+        raise InputError(f"--scale: must be from 1 to 1000 (got {scale})")
     if not scenes.is_dir():
         raise InputError(f"{scenes}: not a folder of scene files")
     scene_list = [(p.stem, load_scene(p)) for p in sorted(scenes.glob("*.json"))]

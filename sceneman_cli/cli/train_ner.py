@@ -36,8 +36,8 @@ def train_ner_cli(
     from sceneman_cli.errors import InputError
     from sceneman_cli.language.ner import read_commands, train_ner
 
-    if max_epochs < 1 or patience < 1:
-        raise InputError(f"--max-epochs and --patience must be >= 1 (got {max_epochs}, {patience})")
+    if not (1 <= max_epochs <= 1000 and 1 <= patience <= 1000):
+        raise InputError(f"--max-epochs and --patience must be from 1 to 1000 (got {max_epochs}, {patience})")
     if not 0 <= dropout < 1:
         raise InputError(f"--dropout: must be in [0, 1) (got {dropout})")
     train_set, dev_set = read_commands(train), read_commands(dev)
