@@ -46,7 +46,7 @@ def conventional_metavars(command) -> None:
 
 def _plain_argument(param) -> None:
     """Usage shows ``SCENE``, ``[COMMAND]``, ``SCENE...`` (typer's own: ``{SCENE}``, ``<str>``)."""
-    name = param.metavar or param.name.upper()
+    name = (param.metavar or param.name.upper()).strip("[]{}").rstrip(".")  # "[COMMAND]", "SCENE..." too
     usage = (name if param.required else f"[{name}]") + ("..." if param.nargs != 1 else "")
     param._usage_display_name = lambda: usage
     param._rich_display_name = lambda: name + ("..." if param.nargs != 1 else "")
