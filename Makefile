@@ -30,7 +30,7 @@ models: relation-models ner-model
 
 relation-models: $(STAMP)
 	$(BIN)/sceneman gen-scenes -o datasets --seed $(SEED) --force --quiet
-	$(BIN)/sceneman simulate-demos --scenes datasets/scenes -o datasets/demos --seed $(SEED) --quiet
+	$(BIN)/sceneman simulate-demos --scenes datasets/scenes -o datasets/demos --seed $(SEED) --scale 3 --quiet
 	rm -f datasets/demos.jsonl.new
 	$(BIN)/sceneman ingest datasets/demos -o datasets/demos.jsonl.new --quiet
 	mv datasets/demos.jsonl.new datasets/demos.jsonl

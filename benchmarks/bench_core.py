@@ -47,13 +47,15 @@ def wall(cmd: list[str], repeat: int = 5) -> float:
 def bench_request(scene, models, relation: str, target: str, refs: list[str]) -> tuple[float, ...]:
     """(place s, candidates checked, place --check-all s, floor s) for one request."""
     from sceneman_cli.placement.placer import place
-    from sceneman_cli.relations.catalog import RELATIONS
     from sceneman_cli.relations.frames import RelationFrame
-    from sceneman_cli.scene.geometry import bottom_centroid, reference_aabb
+    from sceneman_cli.scene.geometry import aabb_of, bottom_centroid, reference_aabb
 
     dist = models.get(relation)
     target_bottom = bottom_centroid(scene, scene.get(target))
-    frame = RelationFrame.build(RELATIONS[relation].type, reference_aabb(scene, refs), target_bottom)
+    target_box = aabb_of(scene, scene.get(target))
+    frame = RelationFrame.build(
+        models.frame(relation), reference_aabb(scene, refs), target_bottom, target_box.size
+    )
 
     def floor(seed: int) -> None:
         coords = dist.sample(1000, np.random.default_rng(seed))

@@ -145,8 +145,7 @@ def plot_models(models, path: Path, samples: int = 400, seed: int = 0) -> None:
     """One panel per relation: samples in the relation's (x, y) frame, coloured by height h."""
     from matplotlib.patches import Rectangle
 
-    from sceneman_cli.relations.catalog import RELATIONS, RelationType
-    from sceneman_cli.relations.frames import cartesian
+    from sceneman_cli.relations.frames import FrameKind, cartesian
 
     plt = _pyplot()
     relations = list(models.distributions)
@@ -158,14 +157,20 @@ def plot_models(models, path: Path, samples: int = 400, seed: int = 0) -> None:
         dist = models.distributions[rid]
         points = cartesian(dist.sample(samples, rng))
         sc = ax.scatter(points[:, 0], points[:, 1], c=points[:, 2], cmap="coolwarm", s=6, vmin=-0.5, vmax=1.5)
-        if RELATIONS[rid].type is RelationType.STATIC:
+        frame = models.frame(rid)
+        if frame is FrameKind.REFERENCE:
             ax.add_patch(Rectangle((-1, -1), 2, 2, fc="#e6b400", alpha=0.5, ec="black", lw=0.6))
+        elif frame is FrameKind.SIZE_AWARE:  # r = 1: the two objects touch
+            ax.add_patch(plt.Circle((0, 0), 1.0, fc="#e6b400", alpha=0.5, ec="black", lw=0.6))
+        elif frame is FrameKind.METRIC:
+            ax.add_patch(Rectangle((-0.05, -0.05), 0.1, 0.1, fc="#e6b400", alpha=0.5, ec="black", lw=0.6))
         else:
             ax.add_patch(Rectangle((-0.08, -0.08), 0.16, 0.16, fc="#e6b400", ec="black", lw=0.6))
             ax.scatter([1.0], [0.0], marker="o", s=50, c="#2ca02c", ec="black", zorder=3)
-        ax.set_title(f"{rid} ({RELATIONS[rid].type.value}, n={dist.n_samples_})", fontsize=9)
+        ax.set_title(f"{rid} ({frame.value}, n={dist.n_samples_})", fontsize=9)
         ax.set_aspect("equal")
-        lim = max(1.6, float(np.abs(points[:, :2]).max()) * 1.05)
+        floor = 0.2 if frame is FrameKind.METRIC else 1.6
+        lim = max(floor, float(np.abs(points[:, :2]).max()) * 1.05)
         ax.set_xlim(-lim, lim)
         ax.set_ylim(-lim, lim)
         ax.axhline(0, color="#bbbbbb", lw=0.5)
@@ -174,8 +179,9 @@ def plot_models(models, path: Path, samples: int = 400, seed: int = 0) -> None:
         ax.axis("off")
     fig.colorbar(sc, ax=axes, shrink=0.6, label="h (relation units)")
     fig.suptitle(
-        "fitted relations: samples in the reference frame (static: reference box = yellow square; "
-        "dynamic: initial target = green dot)",
+        "fitted relations: samples in each relation's frame (reference: reference box = yellow square; "
+        "size-aware: touching = yellow disc; metric: metres, a 10 cm square; dynamic: initial target = "
+        "green dot)",
         fontsize=10,
     )
     _save(fig, path)

@@ -34,15 +34,16 @@ def dataset(cli, tmp_path, tabletop):
 
 def test_fit_writes_validated_yaml_with_provenance(cli, tmp_path, dataset):
     out = tmp_path / "relations.yaml"
-    result = cli("fit", dataset, "-o", out)
+    result = cli("fit", dataset, "-o", out, "--frame", "reference")  # the paper's frame
     assert result.exit_code == 0, result.stderr
     assert "left" in result.stderr and "kappa" in result.stderr  # the rich table
     document = yaml.safe_load(out.read_text())
-    assert document["schema_version"] == 1
+    assert document["schema_version"] == 2
     assert document["provenance"]["sha256"] == hashlib.sha256(dataset.read_bytes()).hexdigest()
     assert document["provenance"]["demonstrations"] == 8
     left = document["relations"]["left"]
     assert left["type"] == "static" and left["samples"] == 5
+    assert left["frame"] == "reference" and left["frame_selection"]["method"] == "override"
     assert left["mu_rh"][0] == pytest.approx(0.13 / 0.035, abs=0.4)  # centres 13 cm apart, in half widths
     assert abs(abs(left["mu_phi"]) - np.pi) < 0.3
     assert left["regularisation"]["covariance_floored"] is True  # every demo rests on the table: h = 0

@@ -42,11 +42,11 @@ def test_yaml_round_trips_exactly(tmp_path):
 
 def test_unknown_schema_version_is_refused(tmp_path):
     document = models().to_document()
-    document["schema_version"] = 2
+    document["schema_version"] = 3
     path = tmp_path / "m.yaml"
     path.write_text(yaml.safe_dump(document))
     with pytest.raises(
-        InputError, match=r"m.yaml: schema_version: unsupported schema version 2 \(this sceneman reads 1\)"
+        InputError, match=r"m.yaml: schema_version: unsupported schema version 3 \(this sceneman reads 1, 2\)"
     ):
         RelationModels.load(path)
 

@@ -76,7 +76,7 @@ def test_writing_through_a_symlink_updates_its_target(cli, tmp_path):
     link = tmp_path / "link.yaml"
     os.symlink(real, link)
     assert cli("fit", REPO / "datasets" / "demos.jsonl", "-o", link, "-q").exit_code == 0
-    assert link.is_symlink() and "schema_version: 1" in real.read_text()
+    assert link.is_symlink() and "schema_version: 2" in real.read_text()
 
 
 def test_gen_scenes_keeps_edited_scenes_without_force(cli, tmp_path):

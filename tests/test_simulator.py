@@ -20,7 +20,7 @@ def shipped_scenes():
 def test_simulated_demonstrations_are_feasible_and_counted(tmp_path, shipped_scenes):
     counts = {"left": 3, "on_top": 3, "between": 2, "among": 2, "other_side": 3}
     out = tmp_path / "demos"
-    folders = simulate(shipped_scenes, out, seed=4, counts=counts)
+    folders = simulate(shipped_scenes, out, seed=4, counts=counts, recording_noise=False)
     pairs = pairs_from_folders([out])
     assert sorted(relation for _, _, relation, _, _ in pairs) == sorted(
         r for r, n in counts.items() for _ in range(n)
@@ -58,12 +58,12 @@ def test_simulation_is_reproducible_and_replaces_only_its_own_folder(tmp_path, s
     assert (foreign / "notes.txt").read_text() == "keep me"
 
 
-def test_shipped_demonstrations_have_the_paper_counts():
+def test_shipped_demonstrations_have_three_times_the_paper_counts():
     pairs = pairs_from_folders([REPO / "datasets" / "demos"])
     found = {}
     for _, _, relation, _, _ in pairs:
         found[relation] = found.get(relation, 0) + 1
-    assert found == PAPER_COUNTS
+    assert found == {relation: 3 * n for relation, n in PAPER_COUNTS.items()}  # `make relation-models`
     specs = [json.loads(p.read_text()) for p in (REPO / "datasets" / "demos").glob("*/demo.json")]
     assert {len(s["references"]) for s in specs if s["relation"] == "among"} == {2, 3}
 

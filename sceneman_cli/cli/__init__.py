@@ -2,6 +2,7 @@
 
 from sceneman_cli.cli import (  # noqa: F401  (importing a module registers its command)
     eval_language,
+    eval_placement,
     fit,
     gen_commands,
     gen_scenes,

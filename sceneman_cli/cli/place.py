@@ -36,6 +36,10 @@ def place_cli(
     settle_tolerance: float = typer.Option(
         0.03, help="How far a candidate may drop or rise onto a surface (m)."
     ),
+    stability_margin: float = typer.Option(
+        0.01, help="How far inside the support the centre of mass must lie (m; at most 1/4 of the footprint)."
+    ),
+    min_support: float = typer.Option(0.6, help="Share of the footprint that must rest on the support."),
     check_all: bool = typer.Option(False, "--check-all", help="Check every candidate (full counts)."),
     emit: Emit = typer.Option(Emit.placement, "--emit", help="Print the placement, or the whole new scene."),
     plot: Path | None = typer.Option(
@@ -68,6 +72,11 @@ def place_cli(
         raise InputError(
             f"--clearance must be >= 0 and --settle-tolerance > 0 (got {clearance}, {settle_tolerance})"
         )
+    if not (math.isfinite(stability_margin) and stability_margin >= 0 and 0 <= min_support <= 1):
+        raise InputError(
+            "--stability-margin must be >= 0 and --min-support in [0, 1] "
+            f"(got {stability_margin}, {min_support})"
+        )
     check_samples(samples)  # before any loading, so that a batch fails at once
     structured = relation is not None or target is not None or bool(refs)
     if batch is not None and (scene_path or structured or plot or emit is Emit.scene):
@@ -89,7 +98,12 @@ def place_cli(
     if model is None and not model_path.exists():
         raise InputError(f"no default model at {model_path}; run `make models` or pass --model")
     models = RelationModels.load(model_path)
-    params = FeasibilityParams(clearance=clearance, settle_tolerance=settle_tolerance)
+    params = FeasibilityParams(
+        clearance=clearance,
+        settle_tolerance=settle_tolerance,
+        stability_margin=stability_margin,
+        min_support=min_support,
+    )
     options = PlaceOptions(samples, seed, params, check_all or plot is not None)
 
     def parser():

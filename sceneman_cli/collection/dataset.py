@@ -1,8 +1,8 @@
 """Demonstration datasets (JSONL): one before/after pair per line, with the geometry that fitting needs.
 
 A line stores the relation, target and references, both scenes' relevant objects (target and references),
-and the frame geometry (merged reference AABB at t0, the target's bottom-projected centroid at t0 and t1),
-so that ``fit`` needs neither the scene files nor their meshes.
+and the frame geometry (merged reference AABB at t0, the target's bottom-projected centroid at t0 and t1
+and its size), so that ``fit`` needs neither the scene files nor their meshes.
 """
 
 from __future__ import annotations
@@ -34,6 +34,15 @@ class FrameGeometry(BaseModel):
     reference_aabb: tuple[Vector3, Vector3]
     target_bottom_before: Vector3
     target_bottom_after: Vector3
+    # the target's AABB extents at t0 (for the size-aware frame); absent in datasets ingested before it
+    target_size: Vector3 | None = None
+
+    @field_validator("target_size")
+    @classmethod
+    def _positive(cls, size):
+        if size is not None and not all(v > 0 for v in size):
+            raise ValueError(f"must be > 0 on every axis (got {list(size)})")
+        return size
 
     @field_validator("reference_aabb")
     @classmethod
@@ -93,7 +102,7 @@ def _demo_id(relation: str, target: str, references: list[str], geometry: FrameG
             "relation": relation,
             "target": target,
             "references": sorted(references),
-            "geometry": geometry.model_dump(),
+            "geometry": geometry.model_dump(exclude_none=True),  # older records keep their ids
         },
         sort_keys=True,
     )
@@ -114,7 +123,7 @@ def demonstration_from_scenes(
     Mesh paths in the record are relative to ``dataset_dir``, the folder of the dataset file.
     """
     from sceneman_cli.relations.frames import RelationFrame
-    from sceneman_cli.scene.geometry import bottom_centroid, reference_aabb
+    from sceneman_cli.scene.geometry import aabb_of, bottom_centroid, reference_aabb
 
     label = f"{sources[0]} -> {sources[1]}"
     spec = get_relation(relation)
@@ -165,6 +174,7 @@ def demonstration_from_scenes(
         reference_aabb=box.to_list(),
         target_bottom_before=bottom_before.tolist(),
         target_bottom_after=bottom_after.tolist(),
+        target_size=aabb_of(before, before.get(target)).size.tolist(),
     )
     relevant = [target, *references]
     record = Demonstration(

@@ -1,24 +1,31 @@
 """A simulated human demonstrator: performs each relation on the shipped scenes and records the result.
 
-The paper's recordings are not public, so the demonstrations are simulated. The policy of each relation
-mimics what a person does when told e.g. "put the apple tea left of the mint tea": it thinks in metric
-gaps and rough directions, varies them from one demonstration to the next, never knocks anything over and
-always sets the object down on a surface. Every proposal goes through the same settle/collision/stability
-checks as ``place``; a proposal that fails them is discarded and redrawn.
+The paper's recordings are not public, so the demonstrations are simulated. The person it models does not
+place objects exactly: they think in gaps that grow with both objects' sizes, aim roughly, say "far" of
+whatever free table there is, sometimes read a relation loosely, and are recorded by a camera with a few
+millimetres of pose noise. Every proposal goes through the same settle/collision/stability checks as
+``place`` (never knocking anything over, always resting on a surface); one that fails them is redrawn.
 
 Policies (angles about +z from +x = the agent's right; phi0 and r0 are the target's initial azimuth and
-horizontal distance from the references' bottom centroid):
+horizontal distance from the references' bottom centroid; "touching distance" is the centre distance at
+which the two boxes touch along the direction; LN(0, s) is a log-normal factor with median 1):
 
-* left / right / in_front / behind: direction 180 / 0 / -90 / 90 deg + N(0, 10 deg); the gap between the
-  two bounding boxes along that direction ~ N(6 cm, 2 cm), clipped to [1.5, 15] cm; on the table.
-* on_top: centre over the reference's top + N(0, 10 % of its half size); resting on the top.
-* close_to: any direction; gap ~ N(2.5 cm, 1 cm), clipped to [0.8, 5] cm.
-* far_from: any direction; 35-60 cm from the reference.
-* between: the midpoint of the two references + N(0, 1 cm) along and N(0, 1.5 cm) across their line.
-* among (2-3 references): the centroid of the references' centres + N(0, 2 cm) per axis.
-* closer_to: r = r0 * U(0.45, 0.75), phi = phi0 + N(0, 15 deg).
-* further_from: r = r0 * U(1.3, 1.8), phi = phi0 + N(0, 15 deg).
-* other_side: r = r0 * N(1, 0.12), phi = phi0 + 180 deg + N(0, 12 deg).
+* left / right / in_front / behind: direction 180 / 0 / -90 / 90 deg + N(0, 12 deg) (within 25 deg); one
+  in ten is read loosely (25-40 deg to either side, "left, a bit in front"); gap between the boxes
+  = 1 cm + 0.3 x touching distance x LN(0, 0.35), at most 15 cm: a big dish is set further from a fork
+  than a tea box from another;
+* on_top: centre over the reference's top + N(0, 10 % of its half size); resting on the top;
+* close_to: any direction; gap = 0.5 cm + 0.12 x touching distance x LN(0, 0.35), at most 6 cm;
+* far_from: the direction with the most free table of twelve tried (+ N(0, 15 deg)), and 60-95 % of the
+  free table that way (at least 35 cm from the reference): "far" is a share of the table, not a multiple
+  of the reference's size;
+* between: along the line of the two references at a share N(0.5, 0.06) of the way, N(0, 1.5 cm) across;
+* among (2-3 references): the references' centroid + N(0, 20 % of their spread) per axis;
+* closer_to: r = r0 * U(0.45, 0.75), phi = phi0 + N(0, 15 deg);
+* further_from: r = r0 * U(1.3, 1.8), phi = phi0 + N(0, 15 deg);
+* other_side: r = r0 * N(1, 0.12), phi = phi0 + 180 deg + N(0, 12 deg);
+* recording: the settled position + N(0, 2 mm) horizontally and N(0, 4 mm) vertically (pose estimation
+  of a camera, like the paper's stereo recordings, which gave on_top mu_h = 0.939, not 1).
 """
 
 from __future__ import annotations
@@ -46,7 +53,10 @@ MARKER = ".sceneman-demos"  # marks a folder this command made and may replace
 PROPOSALS_PER_SCENE = 200
 TASK_ATTEMPTS = 5000  # drawn tasks per relation before the scenes are declared unfit for it
 DIRECTIONS = {"left": np.pi, "right": 0.0, "in_front": -np.pi / 2, "behind": np.pi / 2}
-ON_TOP_MAX_FOOTPRINT = 0.8  # target footprint must be smaller than this share of the reference top
+ON_TOP_MAX_FOOTPRINT = 0.9  # target footprint must be smaller than this share of the reference top
+LOOSE_SHARE = 0.1  # directional demonstrations read loosely ("left, a bit in front")
+RECORDING_NOISE_XY, RECORDING_NOISE_Z = 0.002, 0.004  # camera pose noise (m, one standard deviation)
+FAR_MIN = 0.35  # m: nobody calls nearer than this "far"
 
 
 @dataclass
@@ -67,11 +77,35 @@ def _unit(angle: float) -> np.ndarray:
     return np.array([np.cos(angle), np.sin(angle)])
 
 
+def _support_box(scene: Scene, level: float) -> AABB | None:
+    """The furniture whose top is at ``level`` (the table the references stand on)."""
+    boxes = [aabb_of(scene, o) for o in scene.objects if not o.movable]
+    boxes = [b for b in boxes if abs(b.upper[2] - level) < 0.01]
+    return max(boxes, key=lambda b: float(np.prod(b.size[:2])), default=None)
+
+
+def _free_distance(table: AABB, start: np.ndarray, direction: np.ndarray, margin: float) -> float:
+    """How far one can go from ``start`` along ``direction`` and stay ``margin`` inside the table."""
+    lower, upper = table.lower[:2] + margin, table.upper[:2] - margin
+    with np.errstate(divide="ignore", invalid="ignore"):
+        steps = np.where(direction > 1e-9, (upper - start) / direction, np.inf)
+        steps = np.minimum(steps, np.where(direction < -1e-9, (lower - start) / direction, np.inf))
+    return float(max(np.min(steps), 0.0))
+
+
 class Demonstrator:
     """Proposes target positions for a task on a scene, as a person would (see the module docstring)."""
 
-    def __init__(self, rng: np.random.Generator):
+    def __init__(self, rng: np.random.Generator, recording_noise: bool = True):
         self.rng = rng
+        self.recording_noise = recording_noise
+
+    def _gap(
+        self, refs: AABB, target_box: AABB, direction: np.ndarray, base: float, share: float, cap: float
+    ):
+        touching = _extent_along(refs, direction) + _extent_along(target_box, direction)
+        gap = min(base + share * touching * self.rng.lognormal(0.0, 0.35), cap)
+        return touching + gap
 
     def propose(self, scene: Scene, task: Task) -> np.ndarray:
         """An xy position for the target's bottom centroid and the height of the surface it goes on."""
@@ -84,31 +118,41 @@ class Demonstrator:
         r0, phi0 = np.linalg.norm(start - centre), np.arctan2(*(start - centre)[::-1])
         relation = task.relation
         if relation in DIRECTIONS:
-            direction = _unit(DIRECTIONS[relation] + rng.normal(0, np.deg2rad(10)))
-            gap = np.clip(rng.normal(0.06, 0.02), 0.015, 0.15)
-            distance = _extent_along(refs, direction) + _extent_along(target_box, direction) + gap
+            # aim errors are bounded: a proposal that fails the checks is redrawn, and an unbounded error
+            # would let a crowded side select the tail ("left" 70 degrees off)
+            angle = DIRECTIONS[relation] + np.deg2rad(np.clip(rng.normal(0, 12), -25, 25))
+            if rng.random() < LOOSE_SHARE:
+                angle = DIRECTIONS[relation] + rng.choice([-1, 1]) * np.deg2rad(rng.uniform(25, 40))
+            direction = _unit(angle)
+            distance = self._gap(refs, target_box, direction, 0.01, 0.3, 0.15)
             return np.array([*(centre + distance * direction), table_top])
         if relation == "on_top":
             xy = centre + rng.normal(0, 0.1, 2) * refs.size[:2] / 2
             return np.array([*xy, refs.upper[2]])
         if relation == "close_to":
             direction = _unit(rng.uniform(-np.pi, np.pi))
-            gap = np.clip(rng.normal(0.025, 0.01), 0.008, 0.05)
-            distance = _extent_along(refs, direction) + _extent_along(target_box, direction) + gap
+            distance = self._gap(refs, target_box, direction, 0.005, 0.12, 0.06)
             return np.array([*(centre + distance * direction), table_top])
         if relation == "far_from":
-            return np.array(
-                [*(centre + rng.uniform(0.35, 0.6) * _unit(rng.uniform(-np.pi, np.pi))), table_top]
-            )
+            table = _support_box(scene, table_top)
+            margin = float(max(target_box.size[:2])) / 2 + 0.02
+            angles = rng.uniform(-np.pi, np.pi) + np.linspace(0, 2 * np.pi, 12, endpoint=False)
+            free = [_free_distance(table, centre, _unit(a), margin) if table else 0.6 for a in angles]
+            angle = angles[int(np.argmax(free))] + rng.normal(0, np.deg2rad(15))
+            room = _free_distance(table, centre, _unit(angle), margin) if table else 0.6
+            distance = max(FAR_MIN, rng.uniform(0.6, 0.95) * room)
+            return np.array([*(centre + distance * _unit(angle)), table_top])
         if relation == "between":
             a, b = (aabb_of(scene, scene.get(r)).bottom_centroid[:2] for r in task.references)
             along = (b - a) / np.linalg.norm(b - a)
             across = np.array([-along[1], along[0]])
-            xy = (a + b) / 2 + rng.normal(0, 0.01) * along + rng.normal(0, 0.015) * across
+            xy = a + rng.normal(0.5, 0.06) * (b - a) + rng.normal(0, 0.015) * across
             return np.array([*xy, table_top])
         if relation == "among":
-            centres = [aabb_of(scene, scene.get(r)).bottom_centroid[:2] for r in task.references]
-            return np.array([*(np.mean(centres, axis=0) + rng.normal(0, 0.02, 2)), table_top])
+            centres = np.array([aabb_of(scene, scene.get(r)).bottom_centroid[:2] for r in task.references])
+            middle = centres.mean(axis=0)
+            spread = float(np.max(np.linalg.norm(centres - middle, axis=1)))
+            return np.array([*(middle + rng.normal(0, 0.2 * spread, 2)), table_top])
         if relation == "closer_to":
             r, phi = r0 * rng.uniform(0.45, 0.75), phi0 + rng.normal(0, np.deg2rad(15))
         elif relation == "further_from":
@@ -119,8 +163,15 @@ class Demonstrator:
             raise ValueError(f"no demonstrator policy for {relation!r}")
         return np.array([*(centre + r * _unit(phi)), table_top])
 
+    def recorded(self, position: np.ndarray) -> np.ndarray:
+        """The position as the camera records it (exact without ``recording_noise``)."""
+        if not self.recording_noise:
+            return np.asarray(position, dtype=float)
+        noise = self.rng.normal(0, [RECORDING_NOISE_XY, RECORDING_NOISE_XY, RECORDING_NOISE_Z])
+        return np.asarray(position, dtype=float) + noise
 
-def _eligible_task(scene: Scene, relation: str, count: int, rng: np.random.Generator) -> Task | None:
+
+def eligible_task(scene: Scene, relation: str, count: int, rng: np.random.Generator) -> Task | None:
     """A random target and ``count`` references that make sense for the relation (or None)."""
     movable = [o.id for o in scene.objects if o.movable]
     if len(movable) < count + 1:
@@ -140,7 +191,7 @@ def _eligible_task(scene: Scene, relation: str, count: int, rng: np.random.Gener
     if relation == "on_top":
         ref = scene.get(references[0])
         flat = ref.geometry.type in ("box", "cylinder")
-        fits = np.all(target_box.size[:2] <= ON_TOP_MAX_FOOTPRINT * refs.size[:2] * 1.6)
+        fits = np.all(target_box.size[:2] <= ON_TOP_MAX_FOOTPRINT * refs.size[:2])
         tall_enough = target_box.size[2] <= 0.2
         if not (flat and fits and tall_enough):
             return None
@@ -169,7 +220,7 @@ def demonstrate(
         position = np.array([x, y, surface]) - offset
         verdicts, settled = checker.check(position[None, :])
         if verdicts[0] is Verdict.FEASIBLE and np.linalg.norm(settled[0] - target.position) > 0.01:
-            return settled[0]
+            return demonstrator.recorded(settled[0])
     return None
 
 
@@ -179,6 +230,7 @@ def simulate(
     seed: int,
     counts: dict[str, int] | None = None,
     on_demo: Callable[[], None] | None = None,
+    recording_noise: bool = True,
 ) -> list[Path]:
     """Record simulated demonstrations as folders under ``out`` (replaced atomically); returns them."""
     if not scenes:
@@ -193,7 +245,7 @@ def simulate(
         "made by `sceneman simulate-demos`; the whole folder is replaced on rerun\n"
     )
     try:
-        folders = _record(scenes, staging, out, seed, counts, on_demo)
+        folders = _record(scenes, staging, out, seed, counts, on_demo, recording_noise)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
@@ -203,11 +255,13 @@ def simulate(
     return folders
 
 
-def _record(scenes, staging: Path, out: Path, seed: int, counts: dict[str, int], on_demo) -> list[Path]:
+def _record(
+    scenes, staging: Path, out: Path, seed: int, counts: dict[str, int], on_demo, recording_noise: bool
+) -> list[Path]:
     from sceneman_cli.errors import JobFailed
 
     rng = np.random.default_rng(seed)
-    demonstrator = Demonstrator(rng)
+    demonstrator = Demonstrator(rng, recording_noise)
     folders, number = [], 0
     for relation, wanted in counts.items():
         done, attempts = 0, 0
@@ -221,7 +275,7 @@ def _record(scenes, staging: Path, out: Path, seed: int, counts: dict[str, int],
             name, scene = scenes[int(rng.integers(len(scenes)))]
             # "among" alternates between two and three references, as in the paper's Table I
             count = 2 + len(folders) % 2 if relation == "among" else RELATIONS[relation].min_references
-            task = _eligible_task(scene, relation, count, rng)
+            task = eligible_task(scene, relation, count, rng)
             if task is None:
                 continue
             checker = FeasibilityChecker(scene, task.target)

@@ -2,9 +2,16 @@
 
 A candidate keeps the target's orientation. It is first *settled*: dropped vertically onto the highest
 surface under its footprint, provided that surface lies within ``settle_tolerance`` of the candidate's
-bottom. It is then stable when its centre of mass lies over the convex hull of the footprint points that
-touch that surface, and collision-free when, released ``clearance`` above the surface, it keeps at least
-``clearance`` from every other object (exact geometry via trimesh's CollisionManager and python-fcl).
+bottom. It is then stable when
+
+* its centre of mass lies inside the convex hull of the footprint points that touch that surface by at
+  least the stability margin: ``stability_margin`` (1 cm), but never more than a quarter of the
+  footprint's smallest width (a 2 cm wide object needs 5 mm), so that small objects can stand at all;
+* and that hull covers at least ``min_support`` (60 %) of the footprint's area: a sponge half over the
+  table edge with its centre of mass just inside is rejected as ``unstable``, as a person would;
+
+and collision-free when, released ``clearance`` above the surface, it keeps at least ``clearance`` from
+every other object (exact geometry via trimesh's CollisionManager and python-fcl).
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ from sceneman_cli.scene.model import Scene
 # fcl's distances between meshes are exact to well below this (m).
 DISTANCE_SLACK = 1e-4
 MAX_HULL_PROBES = 8
+PROBE_RINGS = (0.98, 0.8, 0.6, 0.4, 0.2)
 
 
 class Verdict(str, Enum):
@@ -43,6 +51,12 @@ class FeasibilityParams:
     clearance: float = 0.005
     settle_tolerance: float = 0.03
     contact_tolerance: float = 0.002
+    stability_margin: float = 0.01
+    min_support: float = 0.6
+
+    def margin_for(self, footprint_width: float) -> float:
+        """The centre-of-mass margin for a footprint this wide: the set margin, at most a quarter of it."""
+        return min(self.stability_margin, footprint_width / 4.0)
 
 
 def _convex_hull_2d(points: np.ndarray) -> np.ndarray | None:
@@ -57,20 +71,31 @@ def _convex_hull_2d(points: np.ndarray) -> np.ndarray | None:
         return None
 
 
-def _inside_hull(point: np.ndarray, polygon: np.ndarray, tolerance: float) -> bool:
-    """Whether ``point`` lies in the convex hull of ``polygon`` (2D), allowing ``tolerance``.
-
-    A point or line contact (fewer than three non-collinear points) never counts: it would tip.
-    """
+def _hull(polygon: np.ndarray):
+    """The 2D convex hull of ``polygon``, or None for a point or line contact (it would tip)."""
     from scipy.spatial import ConvexHull, QhullError
 
     if len(polygon) < 3:
-        return False
+        return None
     try:
-        hull = ConvexHull(polygon)
+        return ConvexHull(polygon)
     except QhullError:
+        return None
+
+
+def _inside_hull(point: np.ndarray, polygon: np.ndarray, margin: float) -> bool:
+    """Whether ``point`` lies in the convex hull of ``polygon`` (2D) at least ``margin`` from its edges."""
+    hull = _hull(polygon)
+    if hull is None:
         return False
-    return bool(np.all(hull.equations[:, :2] @ point + hull.equations[:, 2] <= tolerance))
+    return bool(np.all(hull.equations[:, :2] @ point + hull.equations[:, 2] <= -margin))
+
+
+def _width(points: np.ndarray) -> float:
+    """Smallest width of a 2D point set over a few directions (enough for a margin)."""
+    angles = np.linspace(0, np.pi, 12, endpoint=False)
+    projections = points @ np.column_stack([np.cos(angles), np.sin(angles)]).T
+    return float(np.min(projections.max(axis=0) - projections.min(axis=0)))
 
 
 def footprint_probes(vertices: np.ndarray, band: float) -> np.ndarray:
@@ -86,9 +111,10 @@ def footprint_probes(vertices: np.ndarray, band: float) -> np.ndarray:
     if len(ring) > MAX_HULL_PROBES:
         ring = ring[np.linspace(0, len(ring) - 1, MAX_HULL_PROBES).round().astype(int)]
     centre = ring.mean(axis=0)
-    outer = centre + 0.98 * (ring - centre)  # just inside the rim, so rays do not graze edges
-    inner = centre + 0.5 * (ring - centre)
-    return np.vstack([centre, outer, inner])
+    # the outer ring just inside the rim, so rays do not graze edges; inner rings so that the supported
+    # share of the footprint shrinks gradually as the target slides over an edge
+    rings = [centre + share * (ring - centre) for share in PROBE_RINGS]
+    return np.vstack([centre, *rings])
 
 
 _INTERSECTORS: dict[int, tuple[object, object]] = {}
@@ -162,6 +188,9 @@ class FeasibilityChecker:
         height = self.target_upper[2] - self.target_lower[2]
         self.probes = footprint_probes(vertices, band=max(1e-3, 0.02 * height))
         self.com_offset = centre_of_mass_offset(scene, target)
+        full = _hull(self.probes)
+        self.footprint_area = full.volume if full is not None else 0.0  # a 2D hull's "volume" is its area
+        self.margin = self.params.margin_for(_width(self.probes)) if len(self.probes) else 0.0
         # Stability depends only on which probes touch the support: memoise it per contact pattern.
         self._stable_for_contacts: dict[bytes, bool] = {}
 
@@ -214,11 +243,17 @@ class FeasibilityChecker:
     def _stable(self, touching: np.ndarray) -> bool:
         key = np.packbits(touching).tobytes()
         if key not in self._stable_for_contacts:
-            tolerance = self.params.contact_tolerance / 2
-            self._stable_for_contacts[key] = _inside_hull(
-                self.com_offset[:2], self.probes[touching], tolerance
+            self._stable_for_contacts[key] = self._supported_share(touching) >= self.params.min_support and (
+                _inside_hull(self.com_offset[:2], self.probes[touching], self.margin)
             )
         return self._stable_for_contacts[key]
+
+    def _supported_share(self, touching: np.ndarray) -> float:
+        """Area of the hull of the touching footprint points over that of all of them."""
+        hull = _hull(self.probes[touching])
+        if hull is None or self.footprint_area <= 0:
+            return 0.0
+        return float(hull.volume / self.footprint_area)
 
     def collides(self, position: np.ndarray) -> bool:
         """Released ``clearance`` above the settled position, does it come closer than ``clearance``?"""

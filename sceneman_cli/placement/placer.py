@@ -12,7 +12,7 @@ from sceneman_cli.placement.feasibility import REJECTIONS, FeasibilityChecker, F
 from sceneman_cli.relations.catalog import RelationSpec, get_relation
 from sceneman_cli.relations.frames import RelationFrame
 from sceneman_cli.relations.modelfile import RelationModels
-from sceneman_cli.scene.geometry import bottom_centroid, reference_aabb
+from sceneman_cli.scene.geometry import aabb_of, reference_aabb
 from sceneman_cli.scene.model import Scene
 
 BEST_FRACTION = 0.9  # eq. (29): keep hypotheses with pdf >= 0.9 * max feasible pdf
@@ -120,12 +120,15 @@ def place(
     check_samples(samples)
     if seed is not None and seed < 0:
         raise InputError(f"seed: must be >= 0 (got {seed})")
-    spec = validate_request(scene, relation, target, references)
+    validate_request(scene, relation, target, references)
     distribution = models.get(relation, model_source)
     target_obj = scene.get(target)
     current = np.asarray(target_obj.position, dtype=float)
-    bottom_now = bottom_centroid(scene, target_obj)
-    frame = RelationFrame.build(spec.type, reference_aabb(scene, references), bottom_now)
+    target_box = aabb_of(scene, target_obj)
+    bottom_now = target_box.bottom_centroid
+    frame = RelationFrame.build(
+        models.frame(relation), reference_aabb(scene, references), bottom_now, target_box.size
+    )
 
     rng = np.random.default_rng(seed)
     coordinates = distribution.sample(samples, rng)

@@ -1,23 +1,153 @@
-"""Fit one cylindrical distribution per relation from demonstrations (eq. 23-26)."""
+"""Fit one cylindrical distribution per relation from demonstrations (eq. 23-26), choosing its frame.
+
+Frame choice goes beyond the paper (its future work asks for an automatic choice of the relation type):
+every static relation is fitted in every candidate frame (``reference``, ``size_aware``, ``metric``; dynamic
+relations keep the paper's ``dynamic`` frame) and keeps the frame with the best leave-one-out
+log-likelihood per demonstration. The frames' densities live in different units, so each held-out
+demonstration is scored in scene metres: the frame's log density plus log|det J| of the map from scene
+coordinates to the frame's (see ``frames.py``). With fewer than ``MIN_DEMOS_FOR_CHOICE`` demonstrations the
+scores are still recorded but the relation keeps its default frame (``DEFAULT_FRAMES``).
+"""
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from sceneman_cli.relations.catalog import RELATIONS
+from sceneman_cli.errors import InputError
+from sceneman_cli.relations.catalog import RELATIONS, RelationType
 from sceneman_cli.relations.cylindrical import DEFAULT_KAPPA_MAX, DEFAULT_MIN_STD, CylindricalDistribution
-from sceneman_cli.relations.frames import RelationFrame
-from sceneman_cli.relations.modelfile import RelationModels
+from sceneman_cli.relations.frames import FrameKind, RelationFrame, candidate_frames
+from sceneman_cli.relations.modelfile import FrameChoice, RelationModels
 from sceneman_cli.scene.geometry import AABB
 
+# The covariance floor ``min_std`` is in relation units (2 % of a reference size by default); metres are
+# no such unit, so in the metric frame it is taken in decimetres (0.02 -> 2 mm, what the reference frame
+# gives a 10 cm object), lest the metric frame lose every comparison by a floor 10x coarser than the others.
+METRIC_FLOOR_SCALE = 0.1
 
-def demonstration_coordinates(relation: str, reference_aabb, target_before, target_after) -> np.ndarray:
+
+def floor_for(kind: FrameKind, min_std: float) -> float:
+    return min_std * METRIC_FLOOR_SCALE if kind is FrameKind.METRIC else min_std
+
+
+# Leave-one-out over fewer demonstrations than this is too noisy to choose a frame on.
+MIN_DEMOS_FOR_CHOICE = 5
+_R, _S, _M = FrameKind.REFERENCE, FrameKind.SIZE_AWARE, FrameKind.METRIC
+# Defaults for relations with too few demonstrations: the plain reading of each relation (a gap between
+# the two objects for the directional and proximity relations, the references' box for on top / between /
+# among, a distance in metres for far from).
+DEFAULT_FRAMES: dict[str, FrameKind] = {
+    "left": _S, "right": _S, "in_front": _S, "behind": _S, "on_top": _R, "close_to": _S, "far_from": _M,
+    "between": _R, "among": _R, "closer_to": FrameKind.DYNAMIC, "further_from": FrameKind.DYNAMIC,
+    "other_side": FrameKind.DYNAMIC,
+}  # fmt: skip
+
+
+@dataclass
+class _Demo:
+    reference: AABB
+    before: np.ndarray
+    after: np.ndarray
+    target_size: np.ndarray | None
+    label: str
+
+
+@dataclass
+class _FrameData:
+    coords: np.ndarray  # (n, 3) in the frame
+    log_det: np.ndarray  # (n,) log|det J| at each demonstration
+    problems: list[str] = field(default_factory=list)
+
+
+def demonstration_coordinates(
+    relation: str,
+    reference_aabb,
+    target_before,
+    target_after,
+    frame: FrameKind | None = None,
+    target_size=None,
+) -> np.ndarray:
     """The demonstrated target position in the relation's cylindrical coordinates (eq. 24)."""
     box = AABB(np.asarray(reference_aabb[0], dtype=float), np.asarray(reference_aabb[1], dtype=float))
-    frame = RelationFrame.build(RELATIONS[relation].type, box, np.asarray(target_before, dtype=float))
-    return frame.to_cylindrical(np.asarray(target_after, dtype=float))[0]
+    kind = frame or RELATIONS[relation].type
+    frame_ = RelationFrame.build(kind, box, np.asarray(target_before, dtype=float), target_size)
+    return frame_.to_cylindrical(np.asarray(target_after, dtype=float))[0]
+
+
+def _frame_data(demos: list[_Demo], kind: FrameKind) -> _FrameData | None:
+    """Coordinates and Jacobians of every demonstration in one frame, or None if the frame is unavailable."""
+    if kind is FrameKind.SIZE_AWARE and any(d.target_size is None for d in demos):
+        return None
+    coords, log_det = [], []
+    for d in demos:
+        try:
+            frame = RelationFrame.build(kind, d.reference, d.before, d.target_size)
+        except InputError as exc:
+            raise InputError(f"{d.label}: {exc.problems[0]}") from None
+        coords.append(frame.to_cylindrical(d.after)[0])
+        log_det.append(frame.log_det_jacobian(d.after)[0])
+    return _FrameData(np.array(coords), np.array(log_det))
+
+
+def leave_one_out_score(data: _FrameData, min_std: float, kappa_max: float) -> float | None:
+    # ``min_std`` here is the floor in this frame's units (see ``floor_for``)
+    """Mean held-out log density per demonstration, in scene metres (log m^-3); None for n < 2."""
+    n = len(data.coords)
+    if n < 2:
+        return None
+    scores = []
+    for i in range(n):
+        rest = np.delete(data.coords, i, axis=0)
+        dist = CylindricalDistribution(min_std=min_std, kappa_max=kappa_max).fit(rest)
+        scores.append(float(dist.logpdf(data.coords[i : i + 1])[0] + data.log_det[i]))
+    return float(np.mean(scores))
+
+
+def choose_frame(
+    relation: str,
+    demos: list[_Demo],
+    min_std: float,
+    kappa_max: float,
+    override: FrameKind | None = None,
+) -> tuple[FrameChoice, _FrameData]:
+    """Score every candidate frame by leave-one-out and pick one (or take ``override``)."""
+    spec = RELATIONS[relation]
+    candidates = candidate_frames(spec.type)
+    data = {kind: _frame_data(demos, kind) for kind in candidates}
+    scores = {
+        kind.value: (None if d is None else leave_one_out_score(d, floor_for(kind, min_std), kappa_max))
+        for kind, d in data.items()
+    }
+    if override is not None:
+        if override not in candidates:
+            allowed = ", ".join(k.value for k in candidates)
+            raise InputError(
+                f"--frame {override.value}: not a frame for {spec.type.value} relation {relation!r} "
+                f"(allowed: {allowed})"
+            )
+        if data[override] is None:
+            raise InputError(
+                f"--frame {override.value}: relation {relation!r} has demonstrations without the target's "
+                "size (ingested by an older sceneman); re-ingest them"
+            )
+        return FrameChoice(override, scores, "override"), data[override]
+    usable = {k: v for k, v in scores.items() if v is not None}
+    if len(demos) < MIN_DEMOS_FOR_CHOICE or not usable or spec.type is RelationType.DYNAMIC:
+        kind = DEFAULT_FRAMES[relation]
+        if data[kind] is None:  # the default needs target sizes the dataset lacks
+            kind = FrameKind.REFERENCE
+        method = (
+            "only frame"
+            if spec.type is RelationType.DYNAMIC
+            else f"default (fewer than {MIN_DEMOS_FOR_CHOICE} demonstrations)"
+        )
+        return FrameChoice(kind, scores, method), data[kind]
+    best = max(usable, key=lambda k: usable[k])
+    kind = FrameKind(best)
+    return FrameChoice(kind, scores, "leave-one-out"), data[kind]
 
 
 def fit_relations(
@@ -26,26 +156,28 @@ def fit_relations(
     min_std: float = DEFAULT_MIN_STD,
     kappa_max: float = DEFAULT_KAPPA_MAX,
     on_relation: Callable[[str], None] | None = None,
+    frames: dict[str, FrameKind] | None = None,
 ) -> RelationModels:
-    """Group demonstrations by relation and fit each group; ``on_relation`` reports progress."""
-    from sceneman_cli.errors import InputError
+    """Group demonstrations by relation, choose each relation's frame and fit it.
 
-    grouped: dict[str, list[np.ndarray]] = {}
+    ``frames`` forces a frame per relation id (``fit --frame``); ``on_relation`` reports progress.
+    """
+    grouped: dict[str, list[_Demo]] = {}
     for record in records:
         g = record.geometry
-        try:
-            coords = demonstration_coordinates(
-                record.relation, g.reference_aabb, g.target_bottom_before, g.target_bottom_after
-            )
-        except InputError as exc:
-            where = record.source.get("after", record.id)
-            raise InputError(f"demonstration {record.id} ({where}): {exc.problems[0]}") from None
-        grouped.setdefault(record.relation, []).append(coords)
-    distributions = {}
+        box = AABB(np.asarray(g.reference_aabb[0], dtype=float), np.asarray(g.reference_aabb[1], dtype=float))
+        size = None if g.target_size is None else np.asarray(g.target_size, dtype=float)
+        where = record.source.get("after", record.id)
+        before, after = np.asarray(g.target_bottom_before, float), np.asarray(g.target_bottom_after, float)
+        label = f"demonstration {record.id} ({where})"
+        grouped.setdefault(record.relation, []).append(_Demo(box, before, after, size, label))
+    distributions, choices = {}, {}
     for relation in [rid for rid in RELATIONS if rid in grouped]:
-        distributions[relation] = CylindricalDistribution(min_std=min_std, kappa_max=kappa_max).fit(
-            np.array(grouped[relation])
-        )
+        override = (frames or {}).get(relation)
+        choice, data = choose_frame(relation, grouped[relation], min_std, kappa_max, override)
+        floor = floor_for(choice.frame, min_std)
+        distributions[relation] = CylindricalDistribution(min_std=floor, kappa_max=kappa_max).fit(data.coords)
+        choices[relation] = choice
         if on_relation:
             on_relation(relation)
-    return RelationModels(distributions, provenance)
+    return RelationModels(distributions, provenance, choices)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
@@ -13,10 +14,23 @@ from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import display_name, write_atomic
 from sceneman_cli.relations.catalog import RELATIONS, RelationType
 from sceneman_cli.relations.cylindrical import CylindricalDistribution
+from sceneman_cli.relations.frames import FrameKind, candidate_frames, paper_frame
 from sceneman_cli.validation import raise_for
 
-SCHEMA_VERSION = 1
+# 2 added each relation's frame and the scores it was chosen by; files of version 1 (no frame) still load,
+# in the paper's frames, which is what they were fitted in.
+SCHEMA_VERSION = 2
+READABLE_VERSIONS = (1, 2)
 MODEL_KIND = "sceneman.relations"
+
+
+@dataclass(frozen=True)
+class FrameChoice:
+    """The frame a relation was fitted in, every candidate's leave-one-out score, and how it was chosen."""
+
+    frame: FrameKind
+    scores: dict[str, float | None]  # frame -> mean held-out log density per demonstration (log m^-3)
+    method: str  # "leave-one-out", "default (...)", "only frame", "override", "schema 1 (paper frame)"
 
 
 class Regularisation(BaseModel):
@@ -29,6 +43,15 @@ class Regularisation(BaseModel):
     kappa_capped: bool
 
 
+class FrameSelection(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    method: str
+    score: Literal["leave-one-out log-likelihood per demonstration, log m^-3"] = (
+        "leave-one-out log-likelihood per demonstration, log m^-3"
+    )
+    scores: dict[FrameKind, float | None]
+
+
 class RelationEntry(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     type: RelationType
@@ -38,6 +61,8 @@ class RelationEntry(BaseModel):
     mu_phi: float
     kappa_phi: float = Field(ge=0)
     regularisation: Regularisation
+    frame: FrameKind | None = None  # required from schema 2 on
+    frame_selection: FrameSelection | None = None
 
     @field_validator("mu_rh")
     @classmethod
@@ -77,8 +102,9 @@ class RelationModelFile(BaseModel):
     @field_validator("schema_version")
     @classmethod
     def _supported(cls, version: int) -> int:
-        if version != SCHEMA_VERSION:
-            raise ValueError(f"unsupported schema version {version} (this sceneman reads {SCHEMA_VERSION})")
+        if version not in READABLE_VERSIONS:
+            readable = ", ".join(str(v) for v in READABLE_VERSIONS)
+            raise ValueError(f"unsupported schema version {version} (this sceneman reads {readable})")
         return version
 
     @model_validator(mode="after")
@@ -90,15 +116,39 @@ class RelationModelFile(BaseModel):
                 raise ValueError(
                     f"relations.{rid}.type: must be {RELATIONS[rid].type.value!r} (got {entry.type.value!r})"
                 )
+            if self.schema_version == 1 and (entry.frame or entry.frame_selection):
+                raise ValueError(
+                    f"relations.{rid}.frame: schema version 1 files have no frame; use version 2"
+                )
+            if self.schema_version >= 2 and entry.frame is None:
+                raise ValueError(f"relations.{rid}.frame: required from schema version 2 on")
+            allowed = candidate_frames(entry.type)
+            if entry.frame is not None and entry.frame not in allowed:
+                raise ValueError(
+                    f"relations.{rid}.frame: {entry.frame.value!r} is not a frame for a {entry.type.value} "
+                    f"relation (allowed: {', '.join(k.value for k in allowed)})"
+                )
         return self
 
 
 class RelationModels:
     """A set of fitted distributions keyed by relation id, plus where they came from."""
 
-    def __init__(self, distributions: dict[str, CylindricalDistribution], provenance: dict):
+    def __init__(
+        self,
+        distributions: dict[str, CylindricalDistribution],
+        provenance: dict,
+        frames: dict[str, FrameChoice] | None = None,
+    ):
         self.distributions = distributions
         self.provenance = provenance
+        self.frames = {
+            rid: (frames or {}).get(rid) or FrameChoice(paper_frame(RELATIONS[rid].type), {}, "paper frame")
+            for rid in distributions
+        }
+
+    def frame(self, relation_id: str) -> FrameKind:
+        return self.frames[relation_id].frame
 
     def __contains__(self, relation_id: str) -> bool:
         return relation_id in self.distributions
@@ -125,6 +175,14 @@ class RelationModels:
                 "regularisation": {
                     k: (v if isinstance(v, (bool, str)) else float(v))
                     for k, v in dist.regularisation_.items()
+                },
+                "frame": self.frames[rid].frame.value,
+                "frame_selection": {
+                    "method": self.frames[rid].method,
+                    "score": FrameSelection.model_fields["score"].default,
+                    "scores": {
+                        k: (None if v is None else float(v)) for k, v in self.frames[rid].scores.items()
+                    },
                 },
             }
         return {
@@ -157,6 +215,16 @@ class RelationModels:
             parsed = RelationModelFile.model_validate(document)
         except ValidationError as exc:
             raise_for(exc, source)
+        frames = {
+            rid: FrameChoice(
+                entry.frame or paper_frame(entry.type),
+                {k.value: v for k, v in entry.frame_selection.scores.items()}
+                if entry.frame_selection
+                else {},
+                entry.frame_selection.method if entry.frame_selection else "schema 1 (paper frame)",
+            )
+            for rid, entry in parsed.relations.items()
+        }
         distributions = {
             rid: CylindricalDistribution.from_parameters(
                 entry.mu_rh,
@@ -170,7 +238,7 @@ class RelationModels:
             )
             for rid, entry in parsed.relations.items()
         }
-        return cls(distributions, parsed.provenance.model_dump())
+        return cls(distributions, parsed.provenance.model_dump(), frames)
 
     @classmethod
     def load(cls, path: str | Path) -> RelationModels:

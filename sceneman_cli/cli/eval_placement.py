@@ -1,0 +1,95 @@
+"""`sceneman eval-placement`: judge placements by geometry alone, structured and end to end."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import QUIET_HELP, app, progress, reports_errors, stderr_console
+
+
+@app.command("eval-placement")
+@reports_errors
+def eval_placement_cli(
+    cases: Path | None = typer.Argument(
+        None, help="JSONL cases: scene, relation, target, references and optionally the command said."
+    ),
+    scenes: Path | None = typer.Option(
+        None, "--scenes", help="Instead of CASES: random structured requests on these scene files."
+    ),
+    per_relation: int = typer.Option(
+        20, "--per-relation", min=1, help="Requests per relation with --scenes."
+    ),
+    model: Path | None = typer.Option(None, "--model", "-m", help="Relation models YAML [default: shipped]."),
+    ner: Path | None = typer.Option(None, "--ner", help="NER model folder [default: shipped]."),
+    samples: int = typer.Option(1000, "--samples", "-k", help="Candidates per placement."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the placements (and of --scenes requests)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Place every case and judge it by the plain geometric reading of its relation.
+
+    Prints the report as JSON on stdout (valid share per mode and relation, every failure with its
+    reasons) and a table on stderr. Cases with a command are also run end to end.
+    """
+    import json
+
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.placement.evaluation import evaluate_placements, generated_cases, read_placement_cases
+    from sceneman_cli.placement.placer import check_samples
+    from sceneman_cli.relations.modelfile import RelationModels, default_model_path
+    from sceneman_cli.scene import load_scene
+
+    check_samples(samples)
+    if (cases is None) == (scenes is None):
+        raise InputError("give CASES or --scenes FOLDER (not both)")
+    models = RelationModels.load(model or default_model_path())
+    loaded = {}
+    if scenes is not None:
+        if not scenes.is_dir():
+            raise InputError(f"{scenes}: not a folder of scene files")
+        loaded = {p.name: load_scene(p) for p in sorted(scenes.glob("*.json"))}
+        if not loaded:
+            raise InputError(f"{scenes}: no *.json scene files")
+        case_list = generated_cases(loaded, per_relation, seed)
+    else:
+        case_list = read_placement_cases(cases)
+
+    def scene_for(name: str):
+        if name not in loaded:
+            loaded[name] = load_scene(cases.parent / name)
+        return loaded[name]
+
+    parser = None
+    if any(c.command for c in case_list):
+        from sceneman_cli.language.pipeline import CommandParser
+
+        parser = CommandParser(ner, seed=seed)
+    with progress("placing", len(case_list), quiet) as advance:
+        report = evaluate_placements(case_list, scene_for, models, samples, seed, parser, lambda: advance())
+    document = report.to_dict()
+    typer.echo(json.dumps(document, indent=2))
+    if not quiet:
+        from rich.table import Table
+
+        modes = list(document["modes"])
+        table = Table(title=f"{len(case_list)} placements judged by geometry")
+        table.add_column("relation")
+        for mode in modes:
+            table.add_column(f"{mode} valid", justify="right")
+        rows = ["all", *dict.fromkeys(r for m in modes for r in document["modes"][m]["relations"])]
+        for row in rows:
+            cells = []
+            for mode in modes:
+                tally = (
+                    document["modes"][mode]["all"]
+                    if row == "all"
+                    else document["modes"][mode]["relations"].get(row)
+                )
+                cells.append(
+                    "-"
+                    if tally is None
+                    else f"{tally['valid']}/{tally['total']} ({100 * tally['share']:.1f} %)"
+                )
+            table.add_row(row, *cells)
+        stderr_console().print(table)

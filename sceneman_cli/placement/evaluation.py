@@ -1,0 +1,163 @@
+"""Placement evaluation: run structured or spoken requests and judge every result by geometry alone.
+
+Cases are JSONL lines ``{"scene", "relation", "target", "references"}`` with an optional ``command``
+(what a person said; the structured fields are then the intended reading). With a command a case is run
+twice: end to end (parse, ground, place, judged against the intended reading: moving the wrong object or
+using the wrong relation fails) and structured (the intended reading placed directly).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from sceneman_cli.errors import InputError, SceneManError
+from sceneman_cli.fileio import read_text
+from sceneman_cli.placement.judge import judge
+from sceneman_cli.placement.placer import place
+from sceneman_cli.relations.catalog import RELATIONS
+from sceneman_cli.scene.model import RelationId, Scene
+from sceneman_cli.validation import raise_for
+
+
+class PlacementCase(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    scene: str = Field(min_length=1)
+    relation: RelationId
+    target: str = Field(min_length=1)
+    references: list[str] = Field(min_length=1)
+    command: str | None = None
+    note: str | None = None
+
+
+def read_placement_cases(path: Path) -> list[PlacementCase]:
+    cases = []
+    for number, line in enumerate(read_text(path).splitlines(), start=1):
+        if not line.strip() or line.lstrip().startswith("//"):
+            continue
+        try:
+            cases.append(PlacementCase.model_validate(json.loads(line)))
+        except json.JSONDecodeError as exc:
+            raise InputError(f"{path}:{number}: invalid JSON: {exc.msg}") from None
+        except ValidationError as exc:
+            raise_for(exc, f"{path}:{number}")
+    if not cases:
+        raise InputError(f"{path}: no cases")
+    return cases
+
+
+@dataclass
+class Tally:
+    valid: int = 0
+    total: int = 0
+
+    def to_dict(self) -> dict:
+        return {
+            "valid": self.valid,
+            "total": self.total,
+            "share": self.valid / self.total if self.total else 0.0,
+        }
+
+
+@dataclass
+class PlacementReport:
+    modes: dict[str, dict[str, Tally]] = field(default_factory=dict)  # mode -> relation -> tally
+    failures: list[dict] = field(default_factory=list)
+
+    def add(self, mode: str, relation: str, ok: bool) -> None:
+        tally = self.modes.setdefault(mode, {}).setdefault(relation, Tally())
+        tally.total += 1
+        tally.valid += ok
+
+    def to_dict(self) -> dict:
+        out = {}
+        for mode, per_relation in self.modes.items():
+            total = Tally(
+                sum(t.valid for t in per_relation.values()), sum(t.total for t in per_relation.values())
+            )
+            ordered = {r: per_relation[r].to_dict() for r in RELATIONS if r in per_relation}
+            out[mode] = {"all": total.to_dict(), "relations": ordered}
+        return {"modes": out, "failures": self.failures}
+
+
+def _run(scene, case: PlacementCase, models, samples: int, seed: int, parser=None) -> dict:
+    """One placement judged against the intended reading; a dict with ok, problems and what was done."""
+    relation, target, references = case.relation, case.target, case.references
+    done: dict = {}
+    try:
+        if parser is not None:
+            grounding = parser.parse(case.command, scene, seed=seed).grounding
+            relation, target = grounding.relation.id, grounding.target.id
+            references = [r.id for r in grounding.references]
+            done = {"relation": relation, "target": target, "references": references}
+        result = place(scene, relation, target, references, models, samples=samples, seed=seed)
+    except SceneManError as exc:
+        return {"ok": False, "problems": [exc.problems[0]], **done}
+    wrong = [
+        f"{key} {got!r} (meant {want!r})"
+        for key, got, want in (
+            ("relation", relation, case.relation),
+            ("target", target, case.target),
+            ("references", sorted(references), sorted(case.references)),
+        )
+        if got != want
+    ]
+    verdict = judge(scene, case.relation, case.target, case.references, result.position)
+    problems = wrong + verdict.problems
+    return {"ok": not problems, "problems": problems, **done, "position": [float(v) for v in result.position]}
+
+
+def evaluate_placements(
+    cases: list[PlacementCase],
+    scene_loader: Callable[[str], Scene],
+    models,
+    samples: int = 1000,
+    seed: int = 0,
+    parser=None,
+    on_case: Callable[[], None] | None = None,
+) -> PlacementReport:
+    """Structured placement of every case and, where it has a command and a parser is given, end to end."""
+    report = PlacementReport()
+    for number, case in enumerate(cases, start=1):
+        scene = scene_loader(case.scene)
+        runs = {"structured": _run(scene, case, models, samples, seed)}
+        if case.command is not None and parser is not None:
+            runs["end_to_end"] = _run(scene, case, models, samples, seed, parser)
+        for mode, outcome in runs.items():
+            report.add(mode, case.relation, outcome["ok"])
+            if not outcome["ok"]:
+                report.failures.append(
+                    {"case": number, "mode": mode, **case.model_dump(exclude_none=True), **outcome}
+                )
+        if on_case:
+            on_case()
+    return report
+
+
+def generated_cases(scenes: dict[str, Scene], per_relation: int, seed: int) -> list[PlacementCase]:
+    """Random structured requests that make sense on these scenes (the demonstrator's eligibility rules)."""
+    from sceneman_cli.collection.simulator import eligible_task
+
+    rng = np.random.default_rng(seed)
+    names = sorted(scenes)
+    cases = []
+    for relation, spec in RELATIONS.items():
+        made, attempts = 0, 0
+        while made < per_relation and attempts < 200 * per_relation:
+            attempts += 1
+            name = names[int(rng.integers(len(names)))]
+            count = 2 + made % 2 if relation == "among" else spec.min_references
+            task = eligible_task(scenes[name], relation, count, rng)
+            if task is not None:
+                cases.append(
+                    PlacementCase(
+                        scene=name, relation=relation, target=task.target, references=task.references
+                    )
+                )
+                made += 1
+    return cases

@@ -1,0 +1,148 @@
+"""A geometric judge of what people accept: the plain reading of each relation on a table.
+
+It knows nothing of the relation models: a placement is judged only by where the target ends up, against
+the readings below (all distances between bottom-projected footprint centres unless said otherwise).
+
+* left / right / in front / behind: the target's footprint centre within 45 deg of that direction from
+  the references' centre, at the same level (bottoms within 2 cm), and near: at most 40 cm away, or 3
+  reference sizes for references larger than that;
+* close to: a gap of at most 10 cm between the footprints (axis-aligned), at the same level;
+* far from: at least 35 cm from every reference;
+* on top: resting on a reference's top face (bottom within 1.5 cm of it), the footprint centre inside
+  that reference's footprint;
+* between: the projection onto the segment joining the two references' centres in its middle 70 %, and at
+  most 30 % of its length (or 5 cm) off it;
+* among: within the references' spread around their centroid (the largest centre-to-centroid distance);
+* closer to / further from: at least 10 % nearer / farther from the references' centre than before;
+* on the other side of: across the references' centre from where the target was (the two offsets point
+  away from each other);
+* always: collision-free (1 mm clearance) and supported (centre of mass 5 mm inside the contact, half
+  the footprint resting), checked by a fresh checker on the final position.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sceneman_cli.placement.feasibility import FeasibilityChecker, FeasibilityParams, Verdict
+from sceneman_cli.scene.geometry import AABB, aabb_of
+from sceneman_cli.scene.model import Scene
+
+DIRECTIONS = {"left": np.pi, "right": 0.0, "in_front": -np.pi / 2, "behind": np.pi / 2}
+MAX_ANGLE = np.deg2rad(45)
+SAME_LEVEL = 0.02
+NEAR, NEAR_SIZES = 0.40, 3.0
+CLOSE_GAP = 0.10
+FAR = 0.35
+ON_TOP_HEIGHT = 0.015
+BETWEEN_MIDDLE, BETWEEN_OFF, BETWEEN_OFF_MIN = 0.70, 0.30, 0.05
+CHANGE = 0.10
+JUDGE_PARAMS = FeasibilityParams(clearance=0.001, stability_margin=0.005, min_support=0.5)
+
+
+@dataclass
+class Judgement:
+    ok: bool
+    problems: list[str] = field(default_factory=list)
+    measures: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {"ok": self.ok, "problems": self.problems, "measures": self.measures}
+
+
+def _centre(box: AABB) -> np.ndarray:
+    return (box.lower[:2] + box.upper[:2]) / 2
+
+
+def _gap(a: AABB, b: AABB) -> float:
+    """Distance between two axis-aligned footprints (0 when they overlap)."""
+    separation = np.maximum(0.0, np.maximum(a.lower[:2] - b.upper[:2], b.lower[:2] - a.upper[:2]))
+    return float(np.hypot(*separation))
+
+
+def _angle_between(a: float, b: float) -> float:
+    return float(abs((a - b + np.pi) % (2 * np.pi) - np.pi))
+
+
+def judge(scene: Scene, relation: str, target: str, references: list[str], position) -> Judgement:
+    """Judge the target at ``position`` (its object position) in ``scene`` (the scene before the move)."""
+    obj = scene.get(target)
+    before = aabb_of(scene, obj)
+    after = aabb_of(scene, obj, np.asarray(position, dtype=float))
+    boxes = [aabb_of(scene, scene.get(r)) for r in references]
+    merged = AABB.union(boxes)
+    c_ref, c0, c1 = _centre(merged), _centre(before), _centre(after)
+    offset = c1 - c_ref
+    distance = float(np.linalg.norm(offset))
+    level = abs(after.lower[2] - min(b.lower[2] for b in boxes))
+    problems: list[str] = []
+    measures = {"distance": distance, "level": float(level)}
+
+    def need(condition: bool, message: str) -> None:
+        if not condition:
+            problems.append(message)
+
+    if relation in DIRECTIONS:
+        angle = _angle_between(np.arctan2(offset[1], offset[0]), DIRECTIONS[relation])
+        near = max(NEAR, NEAR_SIZES * float(max(merged.size[:2])))
+        measures["angle_deg"] = float(np.degrees(angle))
+        need(angle <= MAX_ANGLE, f"{np.degrees(angle):.0f} deg off the {relation} direction (at most 45)")
+        need(level <= SAME_LEVEL, f"not at the references' level ({level * 100:.1f} cm off)")
+        need(distance <= near, f"{distance * 100:.0f} cm away (near is at most {near * 100:.0f} cm)")
+    elif relation == "close_to":
+        gap = _gap(after, merged)
+        measures["gap"] = gap
+        need(gap <= CLOSE_GAP, f"gap {gap * 100:.1f} cm (close is at most {CLOSE_GAP * 100:.0f} cm)")
+        need(level <= SAME_LEVEL, f"not at the references' level ({level * 100:.1f} cm off)")
+    elif relation == "far_from":
+        nearest = min(float(np.linalg.norm(c1 - _centre(b))) for b in boxes)
+        measures["nearest"] = nearest
+        need(nearest >= FAR, f"{nearest * 100:.0f} cm from a reference (far is at least {FAR * 100:.0f} cm)")
+    elif relation == "on_top":
+        resting = [
+            b for b in boxes if abs(after.lower[2] - b.upper[2]) <= ON_TOP_HEIGHT
+            and np.all(c1 >= b.lower[:2]) and np.all(c1 <= b.upper[:2])
+        ]  # fmt: skip
+        need(bool(resting), "not resting on a reference's top, inside its footprint")
+    elif relation == "between":
+        a, b = _centre(boxes[0]), _centre(boxes[1])
+        span = float(np.linalg.norm(b - a))
+        along = float(np.dot(c1 - a, b - a) / span**2)
+        off = float(abs(np.cross(b - a, c1 - a)) / span)
+        limit = max(BETWEEN_OFF * span, BETWEEN_OFF_MIN)
+        low, high = (1 - BETWEEN_MIDDLE) / 2, (1 + BETWEEN_MIDDLE) / 2
+        measures.update(along=along, off=off)
+        need(
+            low <= along <= high,
+            f"at {along:.0%} of the way between them (middle 70 %: {low:.0%}-{high:.0%})",
+        )
+        need(off <= limit, f"{off * 100:.0f} cm off the line between them (at most {limit * 100:.0f} cm)")
+    elif relation == "among":
+        centres = np.array([_centre(b) for b in boxes])
+        middle = centres.mean(axis=0)
+        spread = float(np.max(np.linalg.norm(centres - middle, axis=1)))
+        away = float(np.linalg.norm(c1 - middle))
+        measures.update(spread=spread, from_centroid=away)
+        need(away <= spread, f"{away * 100:.0f} cm from their centroid (their spread: {spread * 100:.0f} cm)")
+        need(level <= SAME_LEVEL, f"not at the references' level ({level * 100:.1f} cm off)")
+    elif relation in ("closer_to", "further_from"):
+        d0 = float(np.linalg.norm(c0 - c_ref))
+        measures["ratio"] = distance / d0 if d0 > 0 else float("inf")
+        if relation == "closer_to":
+            need(distance <= (1 - CHANGE) * d0, f"{distance / d0:.2f} of the initial distance (at most 0.90)")
+        else:
+            need(
+                distance >= (1 + CHANGE) * d0, f"{distance / d0:.2f} of the initial distance (at least 1.10)"
+            )
+    elif relation == "other_side":
+        across = float(np.dot(c1 - c_ref, c0 - c_ref))
+        measures["across"] = across
+        need(across < 0, "not across the references from where the target was")
+    else:
+        raise ValueError(f"no reading for relation {relation!r}")
+
+    verdicts, _ = FeasibilityChecker(scene, target, JUDGE_PARAMS).check(np.asarray(position, float)[None, :])
+    need(verdicts[0] is Verdict.FEASIBLE, f"not a valid resting place ({verdicts[0].value})")
+    return Judgement(not problems, problems, measures)
