@@ -102,12 +102,54 @@ train:
   - I want to see {target} {rel} {refs}
   - put {target}, {rel} {refs}
   - place {target} down {rel} {refs} for me
+  # people's own phrasings and word orders
+  - "{rel} {refs} is where {target} goes"
+  - "{rel} {refs} is the spot for {target}"
+  - let's have {target} {rel} {refs}
+  - I'd love {target} {rel} {refs}
+  - can we get {target} {rel} {refs}
+  - please make it so {target} sits {rel} {refs}
+  - "{target} ought to sit {rel} {refs}"
+  - "{target} would be better off {rel} {refs}"
+  - "{target} looks wrong there, put it {rel} {refs}"
+  - shove {target} {rel} {refs}
+  - plonk {target} down {rel} {refs}
+  - could you be a dear and put {target} {rel} {refs}
+  - put {target} so it ends up {rel} {refs}
+  - I reckon {target} belongs {rel} {refs}
+  - we usually keep {target} {rel} {refs}
+  - "{target} always lives {rel} {refs}"
+  - find a spot for {target} {rel} {refs}
+  - make room for {target} {rel} {refs}
+  - it'd be nice to have {target} {rel} {refs}
+  - hey, move {target} {rel} {refs}, would you
+  - place {target} carefully {rel} {refs}
+  - set {target} gently {rel} {refs}
+  - put {target} somewhere {rel} {refs}
+  - move {target} so that it sits {rel} {refs}
+  - reposition {target} {rel} {refs}
+  - rearrange {target} to be {rel} {refs}
+  - I'd rather have {target} {rel} {refs}
+  - take {target} over {rel} {refs}
+  - bring {target} over here, {rel} {refs}
+  - could you shift {target} so it is {rel} {refs}
+  - there's room {rel} {refs} for {target}
+  - "{target} goes {rel} {refs} from now on"
+  - pick out {target} and leave it {rel} {refs}
+  - "{target} has been moved, so bring it back {rel} {refs}"
+  - hmm, {target} would fit nicely {rel} {refs}
+  - once you're done, drop {target} off {rel} {refs}
+  - if there's space, put {target} {rel} {refs}
+  - "{rel} {refs} please, {target}"
 fillers:  # said around a command; they carry no entity, though some name things that are not objects here
   before: ["okay, ", "ok ", "alright, ", "so ", "um, ", "right, ", "well, ", "oh, and ", "next, ",
-           "after lunch, ", "when you have a minute, ", "for the party, ", "while I cook, "]
+           "after lunch, ", "when you have a minute, ", "for the party, ", "while I cook, ", "hey, ",
+           "listen, ", "hmm, ", "excuse me, ", "sorry, ", "let's see, "]
   after: [" please", " thanks", ", thank you", " for me", " when you can", " right away", " quickly", ", okay",
           ", it keeps rolling away", " before the guests arrive", ", the table looks messy", ", my hands are full",
-          " so the cat leaves it alone", ", it looks nicer there", " like yesterday", " for the photo shoot"]
+          " so the cat leaves it alone", ", it looks nicer there", " like yesterday", " for the photo shoot",
+          " if you don't mind", " when you get a chance",
+          ", there's more space there", ", I keep knocking it over", " before I forget"]
 dev:
   - go ahead and put {target} {rel} {refs}
   - now move {target} {rel} {refs}
@@ -123,3 +165,7 @@ dev:
   - I think {target} ought to be {rel} {refs}
   - store {target} {rel} {refs}
   - leave {target} {rel} {refs}
+  - mind shifting {target} {rel} {refs}
+  - "{target} should probably sit {rel} {refs}"
+  - slot {target} in {rel} {refs}
+  - "{rel} {refs}, that is the place for {target}"

@@ -1,5 +1,6 @@
 # How people say each relation. `sceneman gen-commands` draws relation phrases from here, and grounding
-# matches a command's relation phrase against them (longest common substring, eq. 5 of the paper).
+# matches a command's relation phrase against them: a closed class, matched exactly or with a typo or two
+# (language/relations.py); a phrase that matches none of them is an error, never a near miss.
 left:
   - to the left of
   - left of
@@ -8,6 +9,12 @@ left:
   - at the left of
   - to the left side of
   - left side of
+  - on the left-hand side of
+  - to the left-hand side of
+  - left-hand side of
+  - on the left hand side of
+  - to the left hand side of
+  - leftward of
 right:
   - to the right of
   - right of
@@ -16,18 +23,36 @@ right:
   - at the right of
   - to the right side of
   - right side of
+  - on the right-hand side of
+  - to the right-hand side of
+  - right-hand side of
+  - on the right hand side of
+  - to the right hand side of
+  - rightward of
 in_front:
   - in front of
   - in the front of
   - at the front of
   - on the front side of
   - before
+  - ahead of
+  - out in front of
+  - to the front of
+  - toward the front of
+  - towards the front of
+  - just in front of
 behind:
   - behind
   - in back of
   - at the back of
   - on the back side of
   - back behind
+  - at the rear of
+  - to the rear of
+  - to the back of
+  - round the back of
+  - around the back of
+  - behind of
 on_top:
   - on top of
   - "on"  # quoted: YAML 1.1 reads a bare on as true
@@ -38,6 +63,17 @@ on_top:
   - up on
   - on the top of
   - on the lid of
+  - on top
+  - resting on
+  - sitting on
+  - stacked on
+  - stacked on top of
+  - balanced on
+  - balanced on top of
+  - perched on
+  - perched on top of
+  - on the surface of
+  - on the upper side of
 close_to:
   - next to
   - near
@@ -50,6 +86,18 @@ close_to:
   - close by
   - right next to
   - near by
+  - nearby
+  - close beside
+  - up against
+  - against
+  - adjacent to
+  - by the side of
+  - at the side of
+  - within reach of
+  - not far from
+  - a short distance from
+  - close up to
+  - near the side of
 far_from:
   - far from
   - far away from
@@ -57,12 +105,31 @@ far_from:
   - a long way from
   - distant from
   - well away from
+  - a good distance from
+  - a fair distance from
+  - as far as possible from
+  - as far away as possible from
+  - far off from
+  - well clear of
+  - a good way from
+  - a safe distance from
+  - at a distance from
+  - nowhere near
+  - far apart from
+  - miles away from
 between:
   - between
   - in between
   - halfway between
   - in the space between
   - in the gap between
+  - midway between
+  - right between
+  - in the middle between
+  - centred between
+  - centered between
+  - somewhere between
+  - squarely between
 among:
   - among
   - amongst
@@ -70,6 +137,15 @@ among:
   - in the middle of
   - in the midst of
   - surrounded by
+  - amidst
+  - in among
+  - in amongst
+  - in the centre of
+  - in the center of
+  - mixed in with
+  - in the thick of
+  - in the group of
+  - surrounded by all of
 closer_to:
   - closer to
   - a bit closer to
@@ -78,6 +154,15 @@ closer_to:
   - closer towards
   - more towards
   - nearer
+  - slightly closer to
+  - much closer to
+  - a touch closer to
+  - a bit nearer to
+  - in closer to
+  - towards
+  - toward
+  - nearer towards
+  - closer in towards
 further_from:
   - further from
   - farther from
@@ -85,6 +170,14 @@ further_from:
   - farther away from
   - a bit further from
   - a little farther from
+  - slightly further from
+  - much further from
+  - further off from
+  - farther off from
+  - more distant from
+  - further out from
+  - a bit farther from
+  - further away still from
 other_side:
   - on the other side of
   - on the opposite side of
@@ -92,3 +185,11 @@ other_side:
   - to the opposite side of
   - across from
   - opposite
+  - over the other side of
+  - round the other side of
+  - around the other side of
+  - opposite to
+  - across
+  - over to the other side of
+  - to the far side of
+  - on the flip side of

@@ -17,7 +17,7 @@ def test_place_prints_one_json_object(cli, scene_file):
     assert len(out["position"]) == 3 and out["orientation"] == [0.0, 0.0, 0.0, 1.0]
     counts = out["counts"]
     assert counts["sampled"] == 300 and counts["feasible"] >= 1 and set(counts["rejected"]) == {
-        "off_furniture", "unsupported", "unstable", "collision"}  # fmt: skip
+        "off_furniture", "unsupported", "unstable", "collision", "off_level"}  # fmt: skip
     assert out["density"] > 0 and out["seed"] == 3 and out["model"].endswith("relations.yaml")
     assert out["position"][0] < 0.05 - 0.035  # left of the mint tea
 

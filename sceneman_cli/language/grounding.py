@@ -82,9 +82,16 @@ class Hypothesis:
     score: int
     matched: str
     exact: bool = False
+    kind: str | None = None  # how it matched: exact, lemma, partial, plural, fuzzy (scene-aware grounding)
+    phrase: str | None = None  # relations: the known phrase matched
 
     def to_dict(self) -> dict:
-        return {"id": self.id, "score": self.score, "matched": self.matched}
+        out = {"id": self.id, "score": self.score, "matched": self.matched}
+        if self.kind is not None:
+            out["kind"] = self.kind
+        if self.phrase is not None:
+            out["phrase"] = self.phrase
+        return out
 
 
 def rank(phrase: str, candidates: list[tuple[str, str]], normaliser=normalise) -> list[Hypothesis]:
@@ -333,4 +340,150 @@ def ground_command(
         raise InputError(f"{problem}: {command!r}")
     if tied_relations:
         grounding.ambiguous["relation"] = tied_relations
+    return phrases, grounding
+
+
+# --- scene-aware grounding: mentions found from the scene's names, roles from the NER and word order ---
+
+LIST_GLUE = frozenset(
+    ["and", "the", "a", "an", "my", "your", "our", "both", "two", "three", "four", "all", "of", "those",
+     "these", "this", "that", "plus", "also", "as", "well", "either", "side", "every", "each"]
+)  # fmt: skip
+
+
+def _label_of(mention, entities: list[Entity]) -> str | None:
+    for entity in entities:
+        if entity.label in ("TRG", "REF") and mention.overlaps(entity.start, entity.end):
+            return entity.label
+    return None
+
+
+def _joins_list(command: str, previous, mention, modifiers: set[str]) -> bool:
+    """Whether only list glue ("and", commas, determiners, modifiers) lies between two mentions."""
+    words = re.findall(r"[a-z0-9']+", command[previous.end : mention.start].lower())
+    return all(w in LIST_GLUE or w in modifiers for w in words)
+
+
+def assign_roles(
+    command: str, mentions: list, relation_span: tuple[int, int], entities: list[Entity], modifiers
+):
+    """(target mention, reference mentions, ignored mentions) from word order and the NER's labels.
+
+    The target is the object named before the relation phrase (the NER's TRG among several, else the
+    first); when the phrase comes first ("next to the jar, put the cup") it is the NER's TRG after it, else
+    the last mention. The references are the list of mentions right after the phrase, joined by "and",
+    commas or determiners; whatever else is named ("from the shelf", a second relation) is ignored.
+    """
+    before = [m for m in mentions if m.end <= relation_span[0]]
+    after = [m for m in mentions if m.start >= relation_span[1]]
+    if before:
+        labelled = [m for m in before if _label_of(m, entities) == "TRG"]
+        target = labelled[0] if len(before) > 1 and labelled else before[0]
+    elif after:
+        labelled = [m for m in after[1:] if _label_of(m, entities) == "TRG"]
+        target = labelled[0] if labelled else (after[-1] if len(after) > 1 else None)
+    else:
+        target = None
+    references = []
+    for mention in after:
+        if mention is target:
+            break
+        if references and not _joins_list(command, references[-1], mention, modifiers):
+            break
+        references.append(mention)
+    ignored = [m for m in mentions if m is not target and m not in references]
+    return target, references, ignored
+
+
+def _hypothesis(oid: str, mention) -> Hypothesis:
+    return Hypothesis(oid, mention.end - mention.start, mention.text, mention.kind == "exact", mention.kind)
+
+
+def ground_in_scene(
+    command: str,
+    entities: list[Entity],
+    scene: Scene,
+    finder,
+    relations,
+    modifiers: set[str],
+    seed: int | None = 0,
+) -> tuple[Phrases, Grounding]:
+    """Ground a command in a scene: relation phrase (closed class), object mentions, roles, distinct ids."""
+    from sceneman_cli.language.mentions import check_count
+
+    if not command.strip():
+        raise InputError("empty command")
+    listing = ", ".join(f"{obj.name} ({obj.id})" for obj in scene.objects)
+    # whole names mask relation words ("left" in "left shoe"); parts of names do not ("hand" of a hand
+    # plane in "on the right-hand side of")
+    exact_mentions = [m for m in finder.find(command, fuzzy=False) if m.kind != "partial"]
+    match = relations.match(command, [(m.start, m.end) for m in exact_mentions])
+    if match is None:
+        named = [m.text for m in exact_mentions]
+        between = command[exact_mentions[0].end : exact_mentions[1].start].strip() if len(named) > 1 else ""
+        words = f" (the words between {named[0]!r} and {named[1]!r}: {between!r})" if between else ""
+        raise InputError(
+            f"no known relation phrase in {command!r}{words}; known relations: {', '.join(RELATIONS)}"
+        )
+    mentions = finder.find(command, exclude=[(match.start, match.end)])
+    target, references, ignored = assign_roles(
+        command, mentions, (match.start, match.end), entities, modifiers
+    )
+    if target is None:
+        before = command[: match.start].strip(" ,")
+        ner = [e.text for e in entities if e.label == "TRG"]
+        said = normalise(ner[0] if ner else before) or before
+        raise InputError(f"no object matches {said!r}; objects are: {listing}")
+    if not references:
+        after = command[match.end :].strip(" ,.!?")
+        raise InputError(f"no object matches {normalise(after) or after!r}; objects are: {listing}")
+    for mention in [target, *references]:
+        check_count(mention)
+    if target.plural and len(target.ids) > 1:
+        raise InputError(
+            f"{target.text!r} names {len(target.ids)} objects; sceneman moves one object at a time"
+        )
+    rng = np.random.default_rng(seed)
+    movable = [oid for oid in target.ids if scene.get(oid).movable]
+    if not movable:
+        raise InputError(f"target {target.ids[0]!r} ({normalise(target.text)!r}) is not movable")
+    # resolve unique mentions first, so that "the tea next to the mint tea" leaves the apple tea
+    slots = [("target", target, movable)] + [(f"references[{i}]", m, m.ids) for i, m in enumerate(references)]
+    chosen: dict[str, list[str]] = {}
+    ambiguous: dict[str, list[str]] = {}
+    dropped: list[str] = []
+    for key, mention, ids in sorted(slots, key=lambda s: (s[1].plural, len(s[2]))):
+        taken = {oid for picked in chosen.values() for oid in picked}
+        free = [oid for oid in ids if oid not in taken]
+        if not free:
+            if key != "target" and len(references) > 1:
+                dropped.append(mention.text)
+                continue
+            raise InputError(
+                f"{normalise(mention.text)!r} can only be {', '.join(ids)}, "
+                "which another phrase already names"
+            )
+        if mention.plural and key != "target":
+            chosen[key] = free
+        elif len(free) > 1:
+            pick = free[int(rng.integers(len(free)))]
+            chosen[key], ambiguous[key] = [pick], free
+        else:
+            chosen[key] = free
+    target_hypothesis = _hypothesis(chosen["target"][0], target)
+    kept = [
+        _hypothesis(oid, mention)
+        for i, mention in enumerate(references)
+        for oid in chosen.get(f"references[{i}]", [])
+    ]
+    relation = Hypothesis(
+        match.relation, match.end - match.start, match.text, match.kind == "exact", match.kind
+    )
+    relation.phrase = match.phrase
+    grounding = Grounding(relation, target_hypothesis, kept, ambiguous, dropped)
+    problem = RELATIONS[match.relation].reference_count_problem(len(kept))
+    if problem:
+        raise InputError(f"{problem}: {command!r}")
+    phrases = Phrases(match.text, target.text, [m.text for m in references])
+    phrases.ignored = [m.text for m in ignored]
     return phrases, grounding

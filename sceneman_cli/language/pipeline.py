@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sceneman_cli.errors import InputError
-from sceneman_cli.language.grounding import Grounder, Grounding, Phrases, ground_command, phrases_from
+from sceneman_cli.language.grounding import Grounding, Phrases, ground_in_scene, phrases_from
 from sceneman_cli.language.ner import Entity, extract_entities, load_ner
 from sceneman_cli.language.templates import load_templates
 from sceneman_cli.scene.model import Scene
@@ -57,9 +57,28 @@ class CommandParser:
     """Loads the NER model and the relation phrases once; parses and grounds many commands."""
 
     def __init__(self, ner_path: Path | None = None, templates_dir: Path | None = None, seed: int = 0):
+        from sceneman_cli.language.mentions import protected_words
+        from sceneman_cli.language.relations import RelationMatcher
+
         self.nlp = load_ner(ner_path)
-        self.relation_phrases = load_templates(templates_dir).phrase_table()
+        templates = load_templates(templates_dir)
+        self.relation_phrases = templates.phrase_table()
+        self.relations = RelationMatcher(self.relation_phrases)
+        self.modifiers = {
+            w for words in templates.modifiers.values() for m in words for w in m.lower().split()
+        }
+        self.protected = protected_words(templates) | self.modifiers
+        self._finders: dict[int, tuple[Scene, object]] = {}
         self.seed = seed
+
+    def finder(self, scene: Scene):
+        """The scene's mention finder, built once per scene object."""
+        from sceneman_cli.language.mentions import MentionFinder
+
+        key = id(scene)
+        if key not in self._finders or self._finders[key][0] is not scene:
+            self._finders[key] = (scene, MentionFinder(self.nlp, scene, self.modifiers, self.protected))
+        return self._finders[key][1]
 
     def entities(self, commands: list[str]) -> list[list[Entity]]:
         return extract_entities(self.nlp, commands)
@@ -76,14 +95,19 @@ class CommandParser:
         Each call seeds its own generator, so a command grounds the same way wherever it stands in a batch.
         """
         check_command(command)
-        grounder = Grounder(self.relation_phrases, self.seed if seed is None else seed)
+        seed = self.seed if seed is None else seed
         entities = self.entities([command])[0] if entities is None else entities
         if scene is not None:
-            phrases, grounding = ground_command(command, entities, scene, grounder)
+            phrases, grounding = ground_in_scene(
+                command, entities, scene, self.finder(scene), self.relations, self.modifiers, seed
+            )
             return ParsedCommand(command, entities, phrases, grounding)
+        # without a scene: the NER's object phrases, and the relation phrase outside them
         phrases = phrases_from(command, entities, self.relation_phrases)
+        objects = [(e.start, e.end) for e in entities if e.label in ("TRG", "REF")]
+        match = self.relations.match(command, objects)
         relation = None
-        if phrases.relation is not None:
-            hypothesis, tied = grounder.relation(phrases.relation)
-            relation = {**hypothesis.to_dict(), "ambiguous": tied}
+        if match is not None:
+            phrases.relation = match.text
+            relation = {**match.to_dict(), "ambiguous": []}
         return ParsedCommand(command, entities, phrases, relation_only=relation)

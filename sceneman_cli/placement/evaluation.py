@@ -18,7 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from sceneman_cli.errors import InputError, SceneManError
 from sceneman_cli.fileio import read_text
-from sceneman_cli.placement.judge import judge
+from sceneman_cli.placement.judge import has_room, judge
 from sceneman_cli.placement.placer import place
 from sceneman_cli.relations.catalog import RELATIONS
 from sceneman_cli.scene.model import RelationId, Scene
@@ -68,6 +68,7 @@ class Tally:
 class PlacementReport:
     modes: dict[str, dict[str, Tally]] = field(default_factory=dict)  # mode -> relation -> tally
     failures: list[dict] = field(default_factory=list)
+    no_room: list[dict] = field(default_factory=list)  # requests no position on the table could fulfil
 
     def add(self, mode: str, relation: str, ok: bool) -> None:
         tally = self.modes.setdefault(mode, {}).setdefault(relation, Tally())
@@ -82,7 +83,7 @@ class PlacementReport:
             )
             ordered = {r: per_relation[r].to_dict() for r in RELATIONS if r in per_relation}
             out[mode] = {"all": total.to_dict(), "relations": ordered}
-        return {"modes": out, "failures": self.failures}
+        return {"modes": out, "failures": self.failures, "no_room": self.no_room}
 
 
 def _run(scene, case: PlacementCase, models, samples: int, seed: int, parser=None) -> dict:
@@ -121,10 +122,19 @@ def evaluate_placements(
     parser=None,
     on_case: Callable[[], None] | None = None,
 ) -> PlacementReport:
-    """Structured placement of every case and, where it has a command and a parser is given, end to end."""
+    """Structured placement of every case and, where it has a command and a parser is given, end to end.
+
+    A request that no position on the table fulfils (left of an object at the table's left edge) is
+    listed under ``no_room`` and not counted: no placer could do it.
+    """
     report = PlacementReport()
     for number, case in enumerate(cases, start=1):
         scene = scene_loader(case.scene)
+        if not has_room(scene, case.relation, case.target, case.references):
+            report.no_room.append({"case": number, **case.model_dump(exclude_none=True)})
+            if on_case:
+                on_case()
+            continue
         runs = {"structured": _run(scene, case, models, samples, seed)}
         if case.command is not None and parser is not None:
             runs["end_to_end"] = _run(scene, case, models, samples, seed, parser)

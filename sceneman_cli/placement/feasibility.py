@@ -41,6 +41,9 @@ class Verdict(str, Enum):
     UNSUPPORTED = "unsupported"  # the surface under it is further than the settle tolerance
     UNSTABLE = "unstable"  # centre of mass not over the supporting contact area
     COLLISION = "collision"  # penetrates, or comes closer than the clearance to, another object
+    # (set by the placer) settles at a height the relation was never demonstrated at, e.g. onto a can
+    # beside the references when the relation keeps the target on their level
+    OFF_LEVEL = "off_level"
 
 
 REJECTIONS = [v for v in Verdict if v is not Verdict.FEASIBLE]

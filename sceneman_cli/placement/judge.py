@@ -68,6 +68,42 @@ def _angle_between(a: float, b: float) -> float:
 
 def judge(scene: Scene, relation: str, target: str, references: list[str], position) -> Judgement:
     """Judge the target at ``position`` (its object position) in ``scene`` (the scene before the move)."""
+    verdict = reading(scene, relation, target, references, position)
+    verdicts, _ = FeasibilityChecker(scene, target, JUDGE_PARAMS).check(np.asarray(position, float)[None, :])
+    if verdicts[0] is not Verdict.FEASIBLE:
+        verdict.problems.append(f"not a valid resting place ({verdicts[0].value})")
+        verdict.ok = False
+    return verdict
+
+
+def has_room(scene: Scene, relation: str, target: str, references: list[str], spacing: float = 0.03) -> bool:
+    """Whether any position at all on the table (or on a reference's top) would be judged valid.
+
+    A grid of positions ``spacing`` apart over every furniture top (and over the references' tops for on
+    top) is read first, and only those that fulfil the relation are checked for support and collisions.
+    """
+    obj = scene.get(target)
+    offset = np.asarray(obj.position) - aabb_of(scene, obj).bottom_centroid
+    surfaces = [aabb_of(scene, o) for o in scene.objects if not o.movable]
+    if relation == "on_top":
+        surfaces = [aabb_of(scene, scene.get(r)) for r in references]
+    checker = FeasibilityChecker(scene, target, JUDGE_PARAMS)
+    for surface in surfaces:
+        xs = np.arange(surface.lower[0], surface.upper[0], spacing)
+        ys = np.arange(surface.lower[1], surface.upper[1], spacing)
+        grid = np.array([[x, y, surface.upper[2]] for x in xs for y in ys]).reshape(-1, 3) + offset
+        fulfil = [p for p in grid if reading(scene, relation, target, references, p).ok]
+        # spread over the region, so that a free corner of it is found in the first chunks
+        fulfil = [fulfil[i] for i in np.random.default_rng(0).permutation(len(fulfil))]
+        for start in range(0, len(fulfil), 64):
+            verdicts, _ = checker.check(np.array(fulfil[start : start + 64]))
+            if Verdict.FEASIBLE in verdicts:
+                return True
+    return False
+
+
+def reading(scene: Scene, relation: str, target: str, references: list[str], position) -> Judgement:
+    """The relation's plain geometric reading alone (no support or collision check)."""
     obj = scene.get(target)
     before = aabb_of(scene, obj)
     after = aabb_of(scene, obj, np.asarray(position, dtype=float))
@@ -110,7 +146,8 @@ def judge(scene: Scene, relation: str, target: str, references: list[str], posit
         a, b = _centre(boxes[0]), _centre(boxes[1])
         span = float(np.linalg.norm(b - a))
         along = float(np.dot(c1 - a, b - a) / span**2)
-        off = float(abs(np.cross(b - a, c1 - a)) / span)
+        d, e = b - a, c1 - a
+        off = float(abs(d[0] * e[1] - d[1] * e[0]) / span)
         limit = max(BETWEEN_OFF * span, BETWEEN_OFF_MIN)
         low, high = (1 - BETWEEN_MIDDLE) / 2, (1 + BETWEEN_MIDDLE) / 2
         measures.update(along=along, off=off)
@@ -142,7 +179,4 @@ def judge(scene: Scene, relation: str, target: str, references: list[str], posit
         need(across < 0, "not across the references from where the target was")
     else:
         raise ValueError(f"no reading for relation {relation!r}")
-
-    verdicts, _ = FeasibilityChecker(scene, target, JUDGE_PARAMS).check(np.asarray(position, float)[None, :])
-    need(verdicts[0] is Verdict.FEASIBLE, f"not a valid resting place ({verdicts[0].value})")
     return Judgement(not problems, problems, measures)

@@ -19,6 +19,10 @@ BEST_FRACTION = 0.9  # eq. (29): keep hypotheses with pdf >= 0.9 * max feasible 
 FIRST_CHUNK = 8  # candidates settled per batch of ray casts; the batch doubles each round
 UNCHECKED = "unchecked"
 MAX_SAMPLES = 1_000_000
+# A settled candidate whose height coordinate lies further than this many standard deviations from the
+# model's mean height is not where the relation was demonstrated (settling lifted it onto something).
+LEVEL_SIGMAS = 4.0
+LEVEL_SLACK = 0.025  # m: settling onto something thinner (a plate, a mat, a book) is never off level
 
 
 def check_samples(samples: int) -> None:
@@ -138,6 +142,17 @@ def place(
     settled = positions.copy()
 
     checker = FeasibilityChecker(scene, target, params)
+    mean_h, sd_h = distribution.mean_rh_[1], math.sqrt(distribution.cov_rh_[1, 1])
+
+    def off_level(settled_positions: np.ndarray) -> np.ndarray:
+        bottoms = settled_positions + (bottom_now - current)
+        h = frame.to_cylindrical(bottoms)[:, 2]
+        expected = frame.to_cartesian(
+            np.column_stack([np.zeros(len(h)), np.zeros(len(h)), np.full(len(h), mean_h)])
+        )
+        lifted = np.abs(bottoms[:, 2] - expected[:, 2]) > LEVEL_SLACK
+        return (np.abs(h - mean_h) > LEVEL_SIGMAS * sd_h) & lifted
+
     order = np.argsort(-log_density, kind="stable")
     threshold = -np.inf
     start, size = 0, FIRST_CHUNK
@@ -148,9 +163,12 @@ def place(
             break
         verdicts, chunk_settled = checker.settle(positions[chunk])
         settled[chunk] = chunk_settled
-        for index, verdict in zip(chunk, verdicts, strict=True):
+        lifted = off_level(chunk_settled)
+        for index, verdict, off in zip(chunk, verdicts, lifted, strict=True):
             if not check_all and log_density[index] < threshold:
                 break
+            if verdict is None and off:
+                verdict = Verdict.OFF_LEVEL
             if verdict is None:
                 verdict = Verdict.COLLISION if checker.collides(settled[index]) else Verdict.FEASIBLE
             status[index] = verdict.value

@@ -1,0 +1,238 @@
+"""Scene-aware mention finding: which of the scene's objects a command names, and where.
+
+At parse time the scene is known, so object mentions are found by matching the scene's names against
+the command with spaCy's ``PhraseMatcher`` over lemmas (a rule-based English noun singulariser: the
+blank pipeline has no lemmatizer, and names need no more), instead of asking the NER to find the words:
+
+* every contiguous run of a name's words is a pattern ("tomato soup can", "soup can", "can", "tomato
+  soup"), except runs of modifiers or function words alone ("red", "of") that are not the name's head
+  noun ("glass" of "wine glass" is one); where matches overlap the
+  longest wins (spaCy's ``filter_spans``), so "table lamp" beats "table";
+* a match is ``exact`` (the words as written), ``lemma`` (a plural or other inflection), ``partial``
+  (part of the name) or ``fuzzy`` (a word within a small edit distance of a name's word: "mustrad");
+* a plural head noun ("the cups", "among the jars") names every object with that head, and a count
+  ("the two candles", "both mugs") must match how many there are.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+from sceneman_cli.errors import InputError
+from sceneman_cli.scene.model import Scene
+
+FUNCTION_WORDS = frozenset(["of", "the", "a", "an", "and", "with", "for", "in", "on", "to", "de"])
+COUNTS = {"two": 2, "three": 3, "four": 4, "five": 5, "both": 2, "pair": 2, "2": 2, "3": 3, "4": 4, "5": 5}
+EVERY = frozenset(["all", "every", "each"])
+FUZZY_MIN_LETTERS = 4
+_IRREGULAR = {"knives": "knife", "leaves": "leaf", "shelves": "shelf", "halves": "half", "loaves": "loaf",
+              "mice": "mouse", "teeth": "tooth", "feet": "foot", "geese": "goose"}  # fmt: skip
+
+
+def singular(word: str) -> str:
+    """A rule-based English singular of a lower-case noun ("glasses" -> "glass", "berries" -> "berry")."""
+    if word in _IRREGULAR:
+        return _IRREGULAR[word]
+    if len(word) <= 3 or not word.endswith("s") or word.endswith(("ss", "us", "is", "'s")):
+        return word
+    if word.endswith("ies") and len(word) > 4:
+        return word[:-3] + "y"
+    if word.endswith(("ses", "xes", "zes", "ches", "shes", "oes")):
+        return word[:-2]
+    return word[:-1]
+
+
+def fuzzy_bound(letters: int) -> int:
+    """Edits allowed when matching a word of this length to a name's word."""
+    return 0 if letters < FUZZY_MIN_LETTERS else 1 if letters <= 6 else 2
+
+
+@dataclass
+class Mention:
+    text: str
+    start: int  # character span in the command
+    end: int
+    ids: list[str]  # every object this mention may name (best matches only)
+    kind: str  # exact, lemma, partial, fuzzy
+    score: int  # name words matched
+    plural: bool = False
+    count: int | None = None  # "the two candles" -> 2; "all the cups" -> -1 (every one)
+    corrected: dict[str, str] = field(default_factory=dict)  # fuzzy: command word -> name word
+
+    def overlaps(self, start: int, end: int) -> bool:
+        return self.start < end and start < self.end
+
+
+class MentionFinder:
+    """Finds mentions of one scene's objects in commands (built once per scene and parser)."""
+
+    def __init__(self, nlp, scene: Scene, modifiers: set[str], protected: set[str]):
+        from spacy.matcher import PhraseMatcher
+
+        self.nlp = nlp
+        self.scene = scene
+        self.protected = protected  # words a typo correction never turns into a name ("place", "plate")
+        self.matcher = PhraseMatcher(nlp.vocab, attr="LEMMA")
+        self.patterns: dict[str, list[tuple[str, int, bool]]] = {}  # key -> (id, words, is head)
+        self.name_words: set[str] = set()
+        self.joined: set[str] = set()
+        self.modifiers = modifiers
+        for obj in scene.objects:
+            # names only: ids carry qualifiers ("candlestick_left") that read as relation words
+            doc = self._lemmatised(obj.name.lower())
+            lemmas = [t.lemma_ for t in doc if not t.is_punct]
+            self.name_words.update(w for w in lemmas if w.isalpha())
+            n = len(doc)
+            for i in range(n):
+                for j in range(i + 1, n + 1):
+                    run = [t.lemma_ for t in doc[i:j]]
+                    # "red" alone is no mention of the red mug, but a head noun is ("wine glass")
+                    if j < n and all(w in modifiers or w in FUNCTION_WORDS or not w.isalnum() for w in run):
+                        continue
+                    if doc[i].is_punct or doc[j - 1].is_punct or run[0] in FUNCTION_WORDS:
+                        continue
+                    self._add(" ".join(run), doc[i:j].as_doc(), (obj.id, j - i, j == n))
+            if len(lemmas) > 1:  # written as one word: "cheeseboard" for "cheese board"
+                joined = "".join(lemmas)
+                self._add(joined, self._lemmatised(joined), (obj.id, len(lemmas), True))
+                self.joined.add(joined)
+
+    def _add(self, key: str, pattern, entry: tuple[str, int, bool]) -> None:
+        if key not in self.patterns:
+            self.patterns[key] = []
+            self.matcher.add(key, [pattern])
+        if entry not in self.patterns[key]:
+            self.patterns[key].append(entry)
+
+    def _lemmatised(self, text: str, corrections: dict[int, str] | None = None):
+        doc = self.nlp.make_doc(text)
+        for token in doc:
+            token.lemma_ = (corrections or {}).get(token.i) or singular(token.lower_)
+        return doc
+
+    def find(self, command: str, exclude: list[tuple[int, int]] = (), fuzzy: bool = True) -> list[Mention]:
+        """Mentions in ``command`` outside the ``exclude`` spans (e.g. the relation phrase)."""
+        from spacy.util import filter_spans
+
+        doc = self._lemmatised(command)
+        corrections = {}
+        if fuzzy:
+            corrections = self._corrections(doc, exclude)
+            if corrections:
+                doc = self._lemmatised(command, {i: w for i, (_, w) in corrections.items()})
+        spans = [doc[s:e] for _, s, e in self.matcher(doc)]
+        spans = [s for s in spans if not any(s.start_char < e and b < s.end_char for b, e in exclude)]
+        mentions = []
+        for span in sorted(filter_spans(spans), key=lambda s: s.start):
+            following = doc[span.end].text if span.end < len(doc) else ""
+            if following in ("'", "'s", "’s", "’"):
+                continue  # a possessive ("the tumblers' friend") qualifies another noun
+            key = " ".join(t.lemma_ for t in span)
+            entries = self.patterns[key]
+            best = max(w for _, w, _ in entries)
+            last = span[-1]
+            plural = last.lower_ != last.lemma_ and last.i not in corrections and last.lower_.endswith("s")
+            if plural:  # every object whose name ends with these words
+                ids = list(dict.fromkeys(oid for oid, _, head in entries if head))
+            else:
+                ids = list(dict.fromkeys(oid for oid, w, _ in entries if w == best))
+            start = span.start
+            # words just before a partial match that only some candidates' names hold narrow them down:
+            # "the red block" is the red building block, "the blue tin" the blue paint tin
+            while start > 0 and len(ids) > 1:
+                word = doc[start - 1].lemma_
+                narrowed = [oid for oid in ids if word in self._words_of(oid)]
+                if not narrowed or len(narrowed) == len(ids):
+                    break
+                ids, start = narrowed, start - 1
+            if not ids:
+                continue
+            fixed = {doc[i].text: w for i, (_, w) in corrections.items() if start <= i < span.end}
+            full = any(
+                w == best and self._full_name_words(oid) == best for oid, w, _ in entries if oid in ids
+            )
+            if key in self.joined:
+                kind = "fuzzy"
+            elif fixed:
+                kind = "fuzzy"
+            elif plural:
+                kind = "plural"
+            else:
+                kind = "exact" if span.text.lower() == key else "lemma"
+                if not full:
+                    kind = "partial"
+            text_span = doc[start : span.end]
+            mentions.append(
+                Mention(text_span.text, text_span.start_char, text_span.end_char, ids, kind, best, plural,
+                        self._count(doc, start), fixed)
+            )  # fmt: skip
+        return mentions
+
+    def _words_of(self, oid: str) -> set[str]:
+        return {singular(t.lower_) for t in self.nlp.make_doc(self.scene.get(oid).name)}
+
+    def _full_name_words(self, oid: str) -> int:
+        return len(self.nlp.make_doc(self.scene.get(oid).name))
+
+    def _count(self, doc, start: int) -> int | None:
+        """A number or "both"/"all" within the three words before a mention."""
+        for token in reversed(doc[max(0, start - 3) : start]):
+            word = token.lower_
+            if word in COUNTS:
+                return COUNTS[word]
+            if word in EVERY:
+                return -1
+            if token.is_punct or word in ("and", "or"):
+                return None
+        return None
+
+    def _corrections(self, doc, exclude) -> dict[int, tuple[str, str]]:
+        """Words within a small edit distance of exactly one name word (and not a word of the templates)."""
+        from rapidfuzz.distance import OSA
+
+        out = {}
+        for token in doc:
+            word = token.lower_
+            lemma = singular(word)
+            if (
+                not word.isalpha()
+                or len(word) < FUZZY_MIN_LETTERS
+                or lemma in self.name_words
+                or word in self.protected
+                or lemma in self.protected
+                or any(token.idx < e and b < token.idx + len(token) for b, e in exclude)
+            ):
+                continue
+            bound = fuzzy_bound(len(word))
+            scored = sorted(
+                (OSA.distance(lemma, name, score_cutoff=bound), name)
+                for name in self.name_words
+                if abs(len(name) - len(lemma)) <= bound
+            )
+            scored = [(d, n) for d, n in scored if d <= bound]
+            if scored and (len(scored) == 1 or scored[0][0] < scored[1][0]):
+                out[token.i] = (word, scored[0][1])
+        return out
+
+
+def protected_words(templates) -> set[str]:
+    """Words of the sentence templates, fillers and relation phrases: never typo-corrected into names."""
+    text = " ".join(
+        [
+            *templates.sentences_for("all"),
+            *templates.fillers["before"],
+            *templates.fillers["after"],
+            *(p for phrases in templates.relation_phrases.values() for p in phrases),
+        ]
+    )
+    words = set(re.findall(r"[a-z]+", text.lower().replace("{target}", " ").replace("{refs}", " ")))
+    return words | {singular(w) for w in words} | {"it", "them", "this", "that", "there", "here"}
+
+
+def check_count(mention: Mention) -> None:
+    if mention.count and mention.count > 0 and mention.plural and len(mention.ids) != mention.count:
+        raise InputError(
+            f"{mention.text!r}: {len(mention.ids)} objects match ({', '.join(mention.ids)}), "
+            f"not {mention.count}"
+        )

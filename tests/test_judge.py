@@ -1,0 +1,113 @@
+"""The geometric judge of what people accept, and `eval-placement` built on it."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sceneman_cli.placement.judge import has_room, judge, reading
+from sceneman_cli.scene.model import scene_from_data
+
+from .conftest import REPO, TABLE_TOP, box, table, write_json
+
+
+@pytest.fixture(scope="module")
+def scene():
+    objects = [
+        table(),
+        box("cup", -0.3, 0.4, size=(0.06, 0.06, 0.1)),
+        box("jar", 0.0, 0.6, size=(0.08, 0.08, 0.1)),
+        box("tin", 0.3, 0.6, size=(0.08, 0.08, 0.1)),
+        box("tray", -0.35, 0.85, size=(0.3, 0.2, 0.02)),
+    ]
+    return scene_from_data({"objects": objects}, "s.json", Path("."))
+
+
+def at(x, y, z=TABLE_TOP + 0.05):
+    return np.array([x, y, z])
+
+
+@pytest.mark.parametrize(
+    "relation, refs, position, ok",
+    [
+        ("left", ["jar"], at(-0.12, 0.62), True),
+        ("left", ["jar"], at(-0.10, 0.75), False),  # 56 degrees off
+        ("left", ["jar"], at(-0.45, 0.6), False),  # 45 cm away: not near
+        ("right", ["jar"], at(0.15, 0.5), True),
+        ("in_front", ["jar"], at(0.0, 0.45), True),
+        ("behind", ["jar"], at(0.0, 0.45), False),
+        ("close_to", ["jar"], at(0.13, 0.5), True),  # 6 cm gap
+        ("close_to", ["jar"], at(0.0, 0.3), False),  # 17 cm gap
+        ("far_from", ["jar"], at(-0.4, 0.3), True),
+        ("far_from", ["jar"], at(-0.2, 0.4), False),
+        ("on_top", ["tray"], at(-0.35, 0.85, TABLE_TOP + 0.02 + 0.05), True),
+        ("on_top", ["tray"], at(-0.35, 0.6), False),
+        ("between", ["jar", "tin"], at(0.15, 0.62), True),
+        ("between", ["jar", "tin"], at(0.28, 0.4), False),
+        ("among", ["jar", "tin"], at(0.15, 0.55), True),
+        ("among", ["jar", "tin"], at(0.15, 0.35), False),
+        ("closer_to", ["jar"], at(-0.2, 0.45), True),  # cup starts 36 cm from the jar
+        ("closer_to", ["jar"], at(-0.32, 0.42), False),
+        ("further_from", ["jar"], at(-0.45, 0.3), True),
+        ("other_side", ["jar"], at(0.25, 0.8), True),
+        ("other_side", ["jar"], at(-0.15, 0.35), False),
+    ],
+)
+def test_plain_readings(scene, relation, refs, position, ok):
+    assert reading(scene, relation, "cup", refs, position).ok is ok
+
+
+def test_judge_also_requires_support_and_no_collision(scene):
+    assert judge(scene, "close_to", "cup", ["jar"], at(0.13, 0.5)).ok
+    inside_the_jar = judge(scene, "close_to", "cup", ["jar"], at(0.0, 0.6))
+    assert not inside_the_jar.ok and "not a valid resting place (collision)" in inside_the_jar.problems
+    off_the_table = judge(scene, "far_from", "cup", ["jar"], at(-0.62, 0.3))
+    assert not off_the_table.ok
+
+
+def test_has_room_finds_none_where_the_table_ends(scene):
+    assert has_room(scene, "left", "cup", ["jar"])
+    edge = scene_from_data(
+        {"objects": [table(), box("cup", 0.0, 0.4, size=(0.06, 0.06, 0.1)), box("jar", -0.56, 0.6)]},
+        "e.json",
+        Path("."),
+    )
+    assert not has_room(edge, "left", "cup", ["jar"])
+
+
+def test_eval_placement_cli_structured_and_end_to_end(cli, tmp_path, scene):
+    write_json(tmp_path / "s.json", {"objects": [o.model_dump(mode="json") for o in scene.objects]})
+    cases = tmp_path / "cases.jsonl"
+    lines = [
+        {"scene": "s.json", "command": "put the cup to the rigth of the jar", "relation": "right",
+         "target": "cup", "references": ["jar"]},
+        {"scene": "s.json", "command": "put the jar next to the tin", "relation": "close_to",
+         "target": "cup", "references": ["tin"]},  # the command moves the wrong object: end to end fails
+    ]  # fmt: skip
+    cases.write_text("".join(json.dumps(line) + "\n" for line in lines))
+    result = cli("eval-placement", cases, "--samples", "200")
+    assert result.exit_code == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["modes"]["structured"]["all"] == {"valid": 2, "total": 2, "share": 1.0}
+    assert report["modes"]["end_to_end"]["all"]["valid"] == 1
+    failure = report["failures"][0]
+    assert failure["mode"] == "end_to_end" and "target 'jar' (meant 'cup')" in failure["problems"][0]
+    assert cli("eval-placement").exit_code == 2
+
+
+def test_shipped_placement_cases_are_new_scenes_and_objects():
+    from sceneman_cli.language.templates import load_templates
+    from sceneman_cli.placement.evaluation import read_placement_cases
+
+    path = REPO / "datasets" / "placement_eval" / "commands.jsonl"
+    cases = read_placement_cases(path)
+    assert len(cases) >= 100 and len({c.scene for c in cases}) >= 3
+    vocabulary = set(load_templates().names)
+    for scene in {c.scene for c in cases}:
+        names = {
+            o["name"]
+            for o in json.loads((path.parent / scene).read_text())["objects"]
+            if o.get("movable", True)
+        }
+        assert not names & vocabulary, scene

@@ -1,0 +1,151 @@
+"""Commands as people say them: scene-aware mentions, plurals, typos, closed-class relation phrases."""
+
+import pytest
+
+from sceneman_cli.errors import InputError
+from sceneman_cli.language.mentions import singular
+from sceneman_cli.language.pipeline import CommandParser
+from sceneman_cli.language.relations import RelationMatcher
+from sceneman_cli.language.templates import load_templates
+from sceneman_cli.scene import load_scene
+
+from .conftest import box, cylinder, table, write_json
+
+
+@pytest.fixture(scope="module")
+def parser():
+    return CommandParser()
+
+
+@pytest.fixture(scope="module")
+def matcher():
+    return RelationMatcher(load_templates().phrase_table())
+
+
+@pytest.fixture(scope="module")
+def desk(tmp_path_factory):
+    objects = [
+        table(),
+        box("table_lamp", -0.4, 0.8, size=(0.12, 0.12, 0.3), name="table lamp"),
+        cylinder("candle_red", -0.2, 0.4), cylinder("candle_white", 0.2, 0.4),
+        box("jam_jar", -0.3, 0.6, size=(0.07, 0.07, 0.09), name="jam jar"),
+        box("honey_jar", 0.0, 0.6, size=(0.07, 0.07, 0.09), name="honey jar"),
+        box("pickle_jar", 0.3, 0.6, size=(0.07, 0.07, 0.09), name="pickle jar"),
+        box("mustard", 0.4, 0.9, size=(0.05, 0.05, 0.15), name="mustard bottle"),
+        box("glass_vase", 0.1, 0.9, size=(0.1, 0.1, 0.25), name="glass vase"),
+        box("wine_glass", -0.1, 0.9, size=(0.07, 0.07, 0.15), name="wine glass"),
+        box("water_glass", 0.25, 0.25, size=(0.07, 0.07, 0.12), name="water glass"),
+        box("place_mat", 0.45, 0.3, size=(0.2, 0.15, 0.005), name="place mat"),
+    ]  # fmt: skip
+    for obj in objects[2:4]:
+        obj["name"] = "candle"
+    path = tmp_path_factory.mktemp("desk") / "desk.json"
+    return load_scene(write_json(path, {"objects": objects}))
+
+
+def ground(parser, scene, command):
+    parsed = parser.parse(command, scene)
+    g = parsed.grounding
+    return g.relation.id, g.target.id, sorted(r.id for r in g.references), parsed.to_dict()
+
+
+def test_longest_name_wins_so_a_table_lamp_is_not_the_table(parser, desk):
+    relation, target, refs, out = ground(parser, desk, "move the table lamp next to the honey jar")
+    assert (relation, target, refs) == ("close_to", "table_lamp", ["honey_jar"])
+    assert out["grounding"]["target"]["kind"] == "exact"
+
+
+@pytest.mark.parametrize(
+    "command, relation, refs, kind",
+    [
+        ("put the mustard bottle among the jars", "among", ["honey_jar", "jam_jar", "pickle_jar"], "plural"),
+        ("put the wine glass between the two candles", "between", ["candle_red", "candle_white"],
+         "plural"),
+        ("set the mustard bottle between both candles", "between", ["candle_red", "candle_white"],
+         "plural"),
+        ("put the mustard among the glasses and the vase", "among",
+         ["glass_vase", "water_glass", "wine_glass"], "plural"),
+    ],
+)  # fmt: skip
+def test_plurals_name_every_object_with_that_head(parser, desk, command, relation, refs, kind):
+    got_relation, _, got_refs, out = ground(parser, desk, command)
+    assert (got_relation, got_refs) == (relation, refs)
+    assert out["grounding"]["references"][0]["kind"] == kind
+
+
+def test_a_count_must_match(parser, desk):
+    with pytest.raises(InputError, match=r"'jars': 3 objects match \(.*\), not 2"):
+        parser.parse("put the mustard bottle between the two jars", desk)
+
+
+@pytest.mark.parametrize(
+    "command, relation",
+    [
+        ("put the honey jar lfet of the jam jar", "left"),
+        ("put the honey jar ontop of the jam jar", "on_top"),
+        ("put the mustard bottle bewteen the jam jar and the pickle jar", "between"),
+        ("put the honey jar on the rigth side of the jam jar", "right"),
+        ("put the honey jar a bit closr to the jam jar", "closer_to"),
+        ("put the honey jar not far from the jam jar", "close_to"),  # longest phrase, not "far from"
+    ],
+)
+def test_relation_typos_and_longest_phrases(parser, desk, command, relation):
+    got, *_, out = ground(parser, desk, command)
+    assert got == relation
+    assert out["grounding"]["relation"]["kind"] in ("exact", "fuzzy")
+
+
+def test_a_dynamic_typo_is_never_silently_static(matcher):
+    # "closr to" is one edit from both "closer to" and "close to": an error naming both, not a guess
+    with pytest.raises(InputError, match=r"unclear: 'close to' \(close_to\) or 'closer to' \(closer_to\)"):
+        matcher.match("move the cup closr to the jar", [(9, 12), (26, 29)])
+
+
+@pytest.mark.parametrize(
+    "command, words",
+    [
+        ("put the honey jar on the near side of the jam jar", "near side of"),
+        ("put the honey jar on the other end of the jam jar", "on the other end of"),
+    ],
+)
+def test_unknown_phrasings_sharing_a_word_are_errors_not_fallbacks(parser, desk, command, words):
+    with pytest.raises(InputError, match=f"unknown relation phrase '.*{words}'"):
+        parser.parse(command, desk)
+
+
+def test_no_relation_phrase_names_the_words(parser, desk):
+    with pytest.raises(
+        InputError, match=r"no known relation phrase .*between 'honey jar' and 'jam jar': 'inside of the'"
+    ):
+        parser.parse("put the honey jar inside of the jam jar", desk)
+
+
+def test_object_typos_within_a_bounded_edit_distance(parser, desk):
+    relation, target, refs, out = ground(parser, desk, "put the mustrad bottle behind the hony jar")
+    assert (relation, target, refs) == ("behind", "mustard", ["honey_jar"])
+    assert (
+        out["grounding"]["target"]["kind"] == "fuzzy" and out["grounding"]["references"][0]["kind"] == "fuzzy"
+    )
+    with pytest.raises(InputError, match="no object matches"):
+        parser.parse("put the mxstxxd behind the honey jar", desk)  # too far from any name
+
+
+def test_template_words_are_never_corrected_into_names(parser, desk):
+    # "place" is one edit from "plate"-like names; here the scene has a place mat: "place" stays a verb
+    relation, target, refs, _ = ground(parser, desk, "place the honey jar on the place mat")
+    assert (relation, target, refs) == ("on_top", "honey_jar", ["place_mat"])
+
+
+def test_word_orders(parser, desk):
+    assert ground(parser, desk, "next to the jam jar, put the honey jar")[:3] == (
+        "close_to",
+        "honey_jar",
+        ["jam_jar"],
+    )
+    got = ground(parser, desk, "take the honey jar from the lamp and put it left of the pickle jar")
+    assert got[:3] == ("left", "honey_jar", ["pickle_jar"]) and got[3]["ignored"] == ["lamp"]
+
+
+def test_singular():
+    words = ["cups", "glasses", "boxes", "berries", "knives", "tomatoes", "glass", "bus"]
+    assert [singular(w) for w in words] == ["cup", "glass", "box", "berry", "knife", "tomato", "glass", "bus"]
