@@ -46,4 +46,5 @@ def test_demos_info_counts(cli):
     assert info["scenes"] == len({line["source"]["before"] for line in lines})
     assert info["objects"]["milk"] == sum(any(o["name"] == "milk" for o in line["before"]) for line in lines)
     table = cli("demos", "info", DATASET)
-    assert table.exit_code == 0 and "121 demonstrations" in table.stderr and "other_side" in table.stderr
+    assert table.exit_code == 0
+    assert f"{len(lines)} demonstrations" in table.stderr and "other_side" in table.stderr

@@ -3,6 +3,7 @@
 from sceneman_cli.cli import (  # noqa: F401  (importing a module registers its command)
     demos_info,
     eval_language,
+    eval_placement,
     fit,
     gen_commands,
     gen_scenes,

@@ -16,6 +16,13 @@ def fit_cli(
     output: Path = typer.Option(..., "--output", "-o", help="YAML model file to write ('-' for stdout)."),
     min_std: float = typer.Option(0.02, help="Floor on the (r, h) standard deviations, in relation units."),
     kappa_max: float = typer.Option(100.0, help="Cap on the von Mises concentration."),
+    frame: list[str] | None = typer.Option(
+        None,
+        "--frame",
+        metavar="FRAME",
+        help="Fit in this frame instead of choosing by leave-one-out: FRAME for every static relation, or "
+        "RELATION=FRAME (repeat); frames: reference, size_aware, metric.",
+    ),
     plot: Path | None = typer.Option(
         None, "--plot", metavar="PNG", help="Also draw every fitted distribution to this PNG."
     ),
@@ -24,7 +31,9 @@ def fit_cli(
 ) -> None:
     """Fit one cylindrical distribution per relation in DATASET and write them as YAML.
 
-    Implements eq. 24-26 of the paper with small-sample regularisation; prints a table of the parameters
+    Implements eq. 24-26 of the paper with small-sample regularisation. Each static relation is fitted in
+    the reference-scaled, size-aware and metric frames and keeps the one with the best leave-one-out
+    log-likelihood per demonstration in scene metres; prints a table of the parameters and the scores
     (or, with --json, the fitted parameters as JSON on stdout).
 
     \b
@@ -56,6 +65,7 @@ def fit_cli(
         )
     if json_report and str(output) == "-":
         raise InputError("--json prints the report on stdout; write the model to a file with -o FILE")
+    frames = frame_overrides(frame or [])
     check_output_path(output, (dataset,))
     if plot is not None:
         if str(output) != "-" and os.path.realpath(plot) == os.path.realpath(output):
@@ -69,7 +79,9 @@ def fit_cli(
     provenance = provenance_for(dataset, sha256, len(records))
     relations = {record.relation for record in records}
     with progress("fitting relations", len(relations), quiet) as advance:
-        models = fit_relations(records, provenance, min_std, kappa_max, on_relation=lambda _: advance())
+        models = fit_relations(
+            records, provenance, min_std, kappa_max, on_relation=lambda _: advance(), frames=frames
+        )
     if str(output) == "-":
         typer.echo(models.to_yaml(), nl=False)
     else:
@@ -85,6 +97,29 @@ def fit_cli(
     elif not quiet:
         source = display_name(dataset)
         stderr_console().print(parameter_table(models, f"{len(records)} demonstrations from {source}"))
+
+
+def frame_overrides(values: list[str]) -> dict:
+    """``--frame`` values as {relation id: FrameKind}; a bare FRAME applies to every static relation."""
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.relations.catalog import RELATIONS, RelationType
+    from sceneman_cli.relations.frames import STATIC_FRAMES, FrameKind
+
+    names = ", ".join(k.value for k in STATIC_FRAMES)
+    overrides = {}
+    for value in values:
+        relation, _, name = value.rpartition("=")
+        if name not in {k.value for k in FrameKind}:
+            raise InputError(f"--frame {value!r}: unknown frame {name!r}; frames: {names}")
+        if relation and relation not in RELATIONS:
+            raise InputError(
+                f"--frame {value!r}: unknown relation {relation!r}; known: {', '.join(RELATIONS)}"
+            )
+        targets = (
+            [relation] if relation else [r for r, s in RELATIONS.items() if s.type is RelationType.STATIC]
+        )
+        overrides.update(dict.fromkeys(targets, FrameKind(name)))
+    return overrides
 
 
 def parameter_table(models, title: str):
@@ -108,10 +143,14 @@ def parameter_table(models, title: str):
         "rho",
         "mu_phi deg",
         "kappa",
+        "frame",
+        "LOO ref / size / metric",
         "regularised",
     ]
     for column in columns:
-        table.add_column(column, justify="left" if column in ("relation", "type", "regularised") else "right")
+        table.add_column(
+            column, justify="left" if column in ("relation", "type", "frame", "regularised") else "right"
+        )
     for rid, dist in models.distributions.items():
         sd = np.sqrt(np.diag(dist.cov_rh_))
         reg = dist.regularisation_
@@ -129,6 +168,13 @@ def parameter_table(models, title: str):
             f"{dist.cov_rh_[0, 1] / (sd[0] * sd[1]):+.2f}",
             f"{math.degrees(dist.mu_phi_):.1f}",
             f"{dist.kappa_:.2f}",
+            models.frames[rid].frame.value,
+            " / ".join(
+                "-" if models.frames[rid].scores.get(k) is None else f"{models.frames[rid].scores[k]:.2f}"
+                for k in ("reference", "size_aware", "metric")
+            )
+            if RELATIONS[rid].type.value == "static"
+            else "-",
             ", ".join(flags) or "-",
         )
     return table

@@ -39,6 +39,10 @@ def place_cli(
     settle_tolerance: float = typer.Option(
         0.03, help="How far a candidate may drop or rise onto a surface (m)."
     ),
+    stability_margin: float = typer.Option(
+        0.01, help="How far inside the support the centre of mass must lie (m; at most 1/4 of the footprint)."
+    ),
+    min_support: float = typer.Option(0.6, help="Share of the footprint that must rest on the support."),
     check_all: bool = typer.Option(False, "--check-all", help="Check every candidate (full counts)."),
     emit: Emit = typer.Option(Emit.placement, "--emit", help="Print the placement, or the whole new scene."),
     plot: Path | None = typer.Option(
@@ -69,7 +73,12 @@ def place_cli(
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
     from sceneman_cli.scene import load_scene
 
-    params = FeasibilityParams(clearance=clearance, settle_tolerance=settle_tolerance)
+    params = FeasibilityParams(
+        clearance=clearance,
+        settle_tolerance=settle_tolerance,
+        stability_margin=stability_margin,
+        min_support=min_support,
+    )
     check_samples(samples)  # before any loading, so that a batch fails at once
     structured = relation is not None or target is not None or bool(refs)
     if batch is not None and (scene_path or structured or plot or emit is Emit.scene):

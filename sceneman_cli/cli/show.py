@@ -78,7 +78,12 @@ def _demonstrations(dataset: Path, models) -> dict:
         if record.relation in models:
             g = record.geometry
             coords = demonstration_coordinates(
-                record.relation, g.reference_aabb, g.target_bottom_before, g.target_bottom_after
+                record.relation,
+                g.reference_aabb,
+                g.target_bottom_before,
+                g.target_bottom_after,
+                frame=models.frame(record.relation),
+                target_size=g.target_size,
             )
             grouped.setdefault(record.relation, []).append(coords)
     return {rid: np.array(rows) for rid, rows in grouped.items()}
