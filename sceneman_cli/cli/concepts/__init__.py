@@ -1,0 +1,12 @@
+"""`sceneman concepts ...`: spatial concepts (seed 002), one module per subcommand on a sub-app."""
+
+from sceneman_cli.cli.concepts import (  # noqa: F401  (importing a module registers its command)
+    evaluate,
+    fit,
+    import_emlab,
+    name,
+    plot,
+    simulate,
+    what,
+    where,
+)

@@ -1,0 +1,140 @@
+"""`sceneman concepts fit`: learn spatial concepts from steps with the Gibbs sampler."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import QUIET_HELP, progress, reports_errors, stderr_console, warn
+from sceneman_cli.cli.concepts._app import concepts_app
+
+
+@concepts_app.command("fit")
+@reports_errors
+def fit_cli(
+    steps_file: str = typer.Argument(..., metavar="STEPS", help="Step file (JSONL, '-' for stdin)."),
+    output: Path = typer.Option(..., "--output", "-o", help="Model file to write (.npz)."),
+    assignments: Path | None = typer.Option(None, "--assignments", help="Write t,concept per step (CSV)."),
+    n_concepts: int = typer.Option(50, "--concepts", "-L", help="Truncation level L of the stick."),
+    iterations: int = typer.Option(100, "--iterations", help="Gibbs sweeps."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Random seed; the same seed learns the same model."),
+    alpha: float = typer.Option(0.1, help="Dirichlet prior over objects."),
+    beta: float = typer.Option(0.1, help="Dirichlet prior over words."),
+    gamma: float = typer.Option(10.0, help="Stick-breaking concentration."),
+    kappa0: float = typer.Option(1.0, help="NIW: prior strength of the mean."),
+    nu0: float = typer.Option(15.0, help="NIW: degrees of freedom (> 3)."),
+    psi0: float = typer.Option(0.05, help="NIW: scale matrix diag(psi0)."),
+    depth_weighting: bool = typer.Option(
+        True, help="Weight detections by depth (eq. 11, D = 4, zeta = 0.7)."
+    ),
+    object_weight: float = typer.Option(1.0, help="Multiply every object count (0 ignores objects)."),
+    modalities: str = typer.Option("position,objects,words", help="Modalities to learn from (baselines)."),
+    plot: Path | None = typer.Option(None, "--plot", help="Also draw the map of concepts to this PNG."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Learn spatial concepts (eq. 1-15): a blocked Gibbs sampler over all steps at once.
+
+    Prints the log joint every 10 sweeps and a table of the largest concepts on stderr.
+    """
+    from sceneman_cli.concepts.model import SpatialConcepts
+    from sceneman_cli.concepts.steps import read_steps
+    from sceneman_cli.fileio import check_output_path, check_png_path, display_name
+
+    check_output_path(output, (steps_file,))
+    if assignments is not None:
+        check_output_path(assignments, (steps_file, output))
+    if plot is not None:
+        check_png_path(plot, (steps_file, output))
+    model = SpatialConcepts(
+        n_concepts=n_concepts, alpha=alpha, beta=beta, gamma=gamma, kappa0=kappa0, nu0=nu0, psi0=psi0,
+        n_iter=iterations, depth_weighting=depth_weighting, object_weight=object_weight,
+        modalities=tuple(m.strip() for m in modalities.split(",") if m.strip()), random_state=seed,
+    )  # fmt: skip
+    model._check_hyperparameters()
+    steps = read_steps(steps_file)
+    data = model.arrays(steps)
+    for problem in input_warnings(data, n_concepts):
+        warn(problem, quiet)
+    console = stderr_console()
+    with progress("Gibbs sweeps", iterations, quiet) as advance:
+
+        def report(sweep: int, log_joint: float) -> None:
+            advance()
+            if not quiet and (sweep % 10 == 0 or sweep == 1):
+                console.print(f"sweep {sweep:>4}  log joint {log_joint:14.2f}")
+
+        model.fit(data, on_sweep=report)
+    model.save(output, provenance=provenance(steps_file, len(steps)))
+    if assignments is not None:
+        from sceneman_cli.fileio import write_atomic
+
+        rows = "".join(f"{t},{c}\n" for t, c in zip(model.steps_t_, model.assignments_, strict=True))
+        write_atomic(assignments, "t,concept\n" + rows)
+    if plot is not None:
+        from sceneman_cli.concepts.plot import plot_concepts
+
+        plot_concepts(model, plot, positions=data.position, assignments=model.assignments_)
+    if not quiet:
+        console.print(concept_table(model, f"{len(model.weights_)} concepts from {display_name(steps_file)}"))
+
+
+def input_warnings(data, n_concepts: int) -> list[str]:
+    """Documented behaviours of odd but valid inputs."""
+    out = []
+    phrases = {p for p in data.phrases if p}
+    places = {p for p in data.places if p}
+    if not phrases:
+        out.append("no step has words: the concepts tie positions and objects only, and `name`, `what` "
+                   "and `where --word` will refuse this model")  # fmt: skip
+    if data.objects.nnz == 0:
+        out.append("no step has objects: the concepts tie positions and words only")
+    for kind, found in (("place names", phrases), ("true places", places)):
+        if len(found) > n_concepts:
+            out.append(f"L = {n_concepts} is smaller than the {len(found)} distinct {kind}: "
+                       "several of them must share a concept")  # fmt: skip
+    return out
+
+
+def provenance(steps_file: str, n_steps: int) -> dict:
+    import hashlib
+
+    from sceneman_cli import __version__
+
+    record = {"steps": n_steps, "source": steps_file, "sceneman": __version__}
+    if steps_file != "-":
+        record["sha256"] = hashlib.sha256(Path(steps_file).read_bytes()).hexdigest()
+    return record
+
+
+def concept_table(model, title: str, top: int = 15):
+    import numpy as np
+    from rich.table import Table
+
+    from sceneman_cli.concepts.queries import pose_of
+
+    table = Table(title=title)
+    for column in [
+        "concept",
+        "steps",
+        "x",
+        "y",
+        "theta deg",
+        "sd x",
+        "sd y",
+        "top place word",
+        "top objects",
+    ]:
+        table.add_column(column, justify="left" if column.startswith("top") else "right")
+    log_like = model.phrase_log_likelihood() if model.phrases_ else None
+    for k in np.argsort(-model.counts_, kind="stable")[:top]:
+        pose = pose_of(model, k)
+        heard = log_like is not None and model.word_totals_[k] > 0
+        word = model.phrases_[int(np.argmax(log_like[:, k]))] if heard else "-"
+        objects = ", ".join(model.labels_[i] for i in np.argsort(-model.object_probs_[k])[:3])
+        table.add_row(
+            str(k), str(model.counts_[k]), f"{pose['x']:.2f}", f"{pose['y']:.2f}",
+            f"{np.degrees(pose['theta']):.0f}", f"{pose['sd_x']:.2f}", f"{pose['sd_y']:.2f}", word,
+            objects or "-",
+        )  # fmt: skip
+    return table

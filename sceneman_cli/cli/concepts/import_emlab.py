@@ -1,0 +1,30 @@
+"""`sceneman concepts import-emlab`: the EMLab office run, read in its original layout, as steps."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import QUIET_HELP, info, reports_errors
+from sceneman_cli.cli.concepts._app import concepts_app, write_jsonl
+
+
+@concepts_app.command("import-emlab")
+@reports_errors
+def import_emlab_cli(
+    folder: Path = typer.Argument(..., metavar="DIR", help="spco_emlab folder (or its unpacked layout)."),
+    output: str = typer.Option(..., "--output", "-o", help="Step file to write (JSONL, '-' for stdout)."),
+    synsets: Path | None = typer.Option(None, "--synsets", help="imagenet_synsets.tsv (found next to DIR)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Convert position_data/, feature_vector/ and word/ into one step per line.
+
+    Objects become {ImageNet label: probability}; the archive is read in place, never unpacked.
+    """
+    from sceneman_cli.concepts.emlab import read_emlab
+
+    steps = read_emlab(folder, synsets)
+    write_jsonl(output, steps)
+    named = sum(1 for s in steps if s["words"])
+    info(f"{len(steps)} steps, {named} with words", quiet)

@@ -1,0 +1,26 @@
+"""`sceneman concepts name`: what is this place called?"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import reports_errors
+from sceneman_cli.cli.concepts._app import MODEL_HELP, concepts_app, emit, parse_at, parse_labels
+
+
+@concepts_app.command("name")
+@reports_errors
+def name_cli(
+    model_file: Path = typer.Option(..., "--model", "-m", help=MODEL_HELP),
+    at: str | None = typer.Option(None, "--at", help="Position x,y or pose x,y,theta (m, rad)."),
+    objects: str | None = typer.Option(None, "--objects", help="Objects seen, comma-separated."),
+    top: int = typer.Option(5, "--top", min=1, help="How many names to list."),
+) -> None:
+    """The place-word distribution at a position and/or for seen objects (eq. 16); JSON on stdout."""
+    from sceneman_cli.concepts.model import load_model
+    from sceneman_cli.concepts.queries import name_place
+
+    where = parse_at(at) if at is not None else None
+    emit(name_place(load_model(model_file), where, parse_labels(objects), top))

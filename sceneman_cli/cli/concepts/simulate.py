@@ -1,0 +1,40 @@
+"""`sceneman concepts simulate`: robot steps in a simulated home, with their true places."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import QUIET_HELP, info, reports_errors
+from sceneman_cli.cli.concepts._app import concepts_app, write_jsonl
+
+
+@concepts_app.command("simulate")
+@reports_errors
+def simulate_cli(
+    output: str = typer.Option(..., "--output", "-o", help="Step file to write (JSONL, '-' for stdout)."),
+    steps: int = typer.Option(2000, "--steps", "-n", min=1, max=1_000_000, help="Number of steps."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Random seed; the same seed gives the same steps."),
+    word_rate: float = typer.Option(0.1, "--word-rate", min=0.0, max=1.0, help="Share of place steps named."),
+    truth: Path | None = typer.Option(None, "--truth", help="Also write the simulator's truth (JSON)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Simulate a robot in a nine-place home (the paper's Fig. 4): poses, detections with depth, words.
+
+    Each step carries its true `place` (null between places) so that `concepts eval` can score itself;
+    --truth writes each place's name, pose and three most typical objects (for the Table 3 score).
+    """
+    import json
+
+    from sceneman_cli.concepts.simulate import simulate_home
+    from sceneman_cli.fileio import check_output_path, write_atomic
+
+    if truth is not None:
+        check_output_path(truth)
+    records, facts = simulate_home(steps, seed, word_rate)
+    write_jsonl(output, records)
+    if truth is not None:
+        write_atomic(truth, json.dumps(facts, indent=2) + "\n")
+    named = sum(1 for r in records if r["words"])
+    info(f"{len(records)} steps, {named} with words, {len(facts['places'])} places", quiet)

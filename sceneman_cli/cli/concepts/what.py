@@ -1,0 +1,27 @@
+"""`sceneman concepts what`: what is usually at the place a word names?"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import reports_errors, warn
+from sceneman_cli.cli.concepts._app import MODEL_HELP, concepts_app, emit
+
+
+@concepts_app.command("what")
+@reports_errors
+def what_cli(
+    words: str = typer.Argument(..., metavar="WORDS", help='A place word, e.g. "the front of the sink".'),
+    model_file: Path = typer.Option(..., "--model", "-m", help=MODEL_HELP),
+    top: int = typer.Option(10, "--top", min=1, help="How many objects to list."),
+) -> None:
+    """Objects at the place WORDS names (eq. 17); words never heard are ignored with a warning."""
+    from sceneman_cli.concepts.model import load_model
+    from sceneman_cli.concepts.queries import objects_at
+
+    result = objects_at(load_model(model_file), words, top)
+    if result["ignored_words"]:
+        warn(f"never heard, ignored: {', '.join(result['ignored_words'])}")
+    emit(result)

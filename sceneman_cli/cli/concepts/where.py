@@ -1,0 +1,28 @@
+"""`sceneman concepts where`: where does an object belong, or where is the place a word names?"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import reports_errors, warn
+from sceneman_cli.cli.concepts._app import MODEL_HELP, concepts_app, emit
+
+
+@concepts_app.command("where")
+@reports_errors
+def where_cli(
+    label: str | None = typer.Argument(None, metavar="[OBJECT]", help="An object label, e.g. cup."),
+    words: str | None = typer.Option(None, "--word", help="A place word instead of an object."),
+    model_file: Path = typer.Option(..., "--model", "-m", help=MODEL_HELP),
+    top: int = typer.Option(5, "--top", min=1, help="How many concepts to list."),
+) -> None:
+    """A navigation goal (pose and spread) and the mixture of places for OBJECT or --word; JSON."""
+    from sceneman_cli.concepts.model import load_model
+    from sceneman_cli.concepts.queries import where
+
+    result = where(load_model(model_file), label, words, top)
+    if result["ignored_words"]:
+        warn(f"never heard, ignored: {', '.join(result['ignored_words'])}")
+    emit(result)

@@ -1,0 +1,262 @@
+"""One blocked Gibbs sweep of the spatial-concept model (eq. 12-15), vectorised over all steps.
+
+The sampler works on positions centred on the prior mean mu0 (so the quadratic forms below stay well
+conditioned) and on sparse bags of objects and words. A sweep draws, in this order:
+
+1. the parameters given the assignments C: the truncated stick-breaking weights pi, each concept's
+   (mu, Sigma) from its normal-inverse-Wishart posterior (eq. 13), phi and eta from their Dirichlet
+   posteriors (eq. 14, 15);
+2. the assignments given the parameters (eq. 12), with the position term marginalised over the heading
+   for steps that have none; then those steps' headings given their concept (data augmentation), so that
+   step 1 always sees complete 4-d positions.
+
+Truncated stick-breaking (GEM(gamma) cut at L): V_l ~ Beta(1 + n_l, gamma + sum_{j>l} n_j) for l < L,
+V_L = 1, pi_l = V_l prod_{j<l} (1 - V_j) (Ishwaran & James 2001). This is not a finite Dirichlet(gamma/L):
+that prior treats the concepts exchangeably and shrinks the weights differently.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+DIM = 4  # x, y, sin(theta), cos(theta)
+HEADING = slice(2, 4)
+PLANE = slice(0, 2)
+
+
+@dataclass
+class Priors:
+    alpha: float  # Dirichlet over objects
+    beta: float  # Dirichlet over words
+    gamma: float  # stick-breaking concentration
+    kappa0: float
+    nu0: float
+    psi0: np.ndarray  # (4, 4)
+    mu0: np.ndarray  # (4,) (zero in the centred frame the sampler uses)
+
+
+@dataclass
+class Data:
+    """What the sampler needs, prepared once: centred positions, bags, and which modality is used."""
+
+    position: np.ndarray  # (N, 4), centred; headings of ``missing`` rows are imputed in place
+    missing: np.ndarray  # (N,) bool: no heading observed
+    objects: object  # CSR (N, I), scaled by the object weight; None when objects are not used
+    words: object  # CSR (N, V); None when words are not used
+    use_position: bool = True
+    constant: float = 0.0  # multinomial coefficients of the real-valued counts (the same every sweep)
+
+    @property
+    def n(self) -> int:
+        return len(self.position)
+
+
+@dataclass
+class State:
+    assign: np.ndarray  # (N,) int
+    log_sticks: np.ndarray  # (L,) log V_l
+    log_pi: np.ndarray  # (L,)
+    mean: np.ndarray  # (L, 4)
+    cov: np.ndarray  # (L, 4, 4)
+    log_phi: np.ndarray  # (L, I)
+    log_eta: np.ndarray  # (L, V)
+
+
+def multinomial_constant(bags) -> float:
+    """sum_t log(n_t! / prod_i o_ti!) with Gamma functions, defined for real-valued (weighted) counts."""
+    from scipy.special import gammaln
+
+    if bags is None or bags.nnz == 0:
+        return 0.0
+    totals = np.asarray(bags.sum(axis=1)).ravel()
+    return float(gammaln(totals + 1).sum() - gammaln(bags.data + 1).sum())
+
+
+def one_hot(assign: np.ndarray, n_concepts: int):
+    import scipy.sparse as sp
+
+    n = len(assign)
+    return sp.csr_matrix((np.ones(n), (assign, np.arange(n))), shape=(n_concepts, n))
+
+
+def log_dirichlet_sample(rng: np.random.Generator, shape_params: np.ndarray) -> np.ndarray:
+    """Rows of log Dirichlet(shape_params) draws, computed in log space.
+
+    Row-wise shapes need Gamma draws (numpy's dirichlet takes one shape vector); Gamma(a) underflows to 0
+    for small a (half the draws at a = 0.001), and log 0 = -inf would forbid that label forever, so
+    Gamma(a) is drawn as Gamma(a + 1) * U^(1/a), whose logarithm is always finite.
+    """
+    from scipy.special import logsumexp
+
+    log_gamma = (
+        np.log(rng.standard_gamma(shape_params + 1.0)) + np.log(rng.random(shape_params.shape)) / shape_params
+    )
+    return log_gamma - logsumexp(log_gamma, axis=-1, keepdims=True)
+
+
+def sample_sticks(
+    rng: np.random.Generator, counts: np.ndarray, gamma: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Log stick proportions and log weights from the truncated stick-breaking posterior."""
+    tail = counts[::-1].cumsum()[::-1] - counts  # sum_{j>l} n_j
+    sticks = rng.beta(1.0 + counts, gamma + tail)
+    sticks[-1] = 1.0
+    sticks = np.clip(sticks, 1e-300, 1.0)
+    log_sticks = np.log(sticks)
+    log_rest = np.log1p(-np.minimum(sticks[:-1], 1.0 - 1e-16))
+    log_pi = log_sticks + np.concatenate([[0.0], np.cumsum(log_rest)])
+    return log_sticks, log_pi
+
+
+def niw_posterior(stats_n, stats_x, stats_xx, priors: Priors):
+    """(kappa_n, nu_n, mu_n, psi_n) for every concept from counts, sums and sums of outer products."""
+    kappa_n = priors.kappa0 + stats_n
+    nu_n = priors.nu0 + stats_n
+    mu_n = (priors.kappa0 * priors.mu0 + stats_x) / kappa_n[:, None]
+    psi_n = (
+        priors.psi0
+        + stats_xx
+        + priors.kappa0 * np.outer(priors.mu0, priors.mu0)
+        - kappa_n[:, None, None] * np.einsum("li,lj->lij", mu_n, mu_n)
+    )
+    return kappa_n, nu_n, mu_n, (psi_n + np.swapaxes(psi_n, 1, 2)) / 2
+
+
+def sample_inverse_wishart(rng: np.random.Generator, psi: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """Batched draws Sigma_l ~ IW(psi_l, nu_l) by Bartlett's decomposition of W = Sigma^-1 ~ W(psi^-1, nu)."""
+    n_batch, p, _ = psi.shape
+    chol = np.linalg.cholesky(np.linalg.inv(psi))
+    bartlett = np.zeros((n_batch, p, p))
+    rows, cols = np.tril_indices(p, -1)
+    bartlett[:, rows, cols] = rng.standard_normal((n_batch, len(rows)))
+    diag = np.arange(p)
+    bartlett[:, diag, diag] = np.sqrt(rng.chisquare(nu[:, None] - diag[None, :]))
+    factor = chol @ bartlett
+    cov = np.linalg.inv(factor @ np.swapaxes(factor, 1, 2))
+    return (cov + np.swapaxes(cov, 1, 2)) / 2
+
+
+def outer_features(x: np.ndarray) -> np.ndarray:
+    """Rows vec(x x^T), so that x^T P x = outer_features(x) @ vec(P)."""
+    return np.einsum("ni,nj->nij", x, x).reshape(len(x), -1)
+
+
+def gaussian_log_density(x: np.ndarray, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
+    """(N, L) log N(x_n | mean_l, cov_l), as matrix products over the quadratic form's terms."""
+    d = x.shape[1]
+    chol = np.linalg.cholesky(cov)
+    log_det = 2.0 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
+    precision = np.linalg.inv(cov)
+    p_mean = np.einsum("lij,lj->li", precision, mean)
+    quad = outer_features(x) @ precision.reshape(len(mean), -1).T
+    quad -= 2.0 * x @ p_mean.T
+    quad += np.einsum("li,li->l", mean, p_mean)
+    return -0.5 * (quad + log_det + d * np.log(2 * np.pi))
+
+
+def position_log_density(data: Data, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
+    """(N, L) position term; steps without a heading use the (x, y) marginal."""
+    out = np.empty((data.n, len(mean)))
+    seen = ~data.missing
+    if seen.any():
+        out[seen] = gaussian_log_density(data.position[seen], mean, cov)
+    if data.missing.any():
+        out[data.missing] = gaussian_log_density(
+            data.position[data.missing][:, PLANE], mean[:, PLANE], cov[:, PLANE, PLANE]
+        )
+    return out
+
+
+def impute_headings(rng: np.random.Generator, data: Data, state: State) -> None:
+    """Draw (sin, cos) | (x, y), C for steps without a heading, from each concept's conditional Gaussian."""
+    rows = np.flatnonzero(data.missing)
+    if len(rows) == 0:
+        return
+    c = state.assign[rows]
+    s_pp = state.cov[:, PLANE, PLANE]
+    s_hp = state.cov[:, HEADING, PLANE]
+    gain = s_hp @ np.linalg.inv(s_pp)  # (L, 2, 2)
+    cond_cov = state.cov[:, HEADING, HEADING] - gain @ np.swapaxes(s_hp, 1, 2)
+    cond_chol = np.linalg.cholesky((cond_cov + np.swapaxes(cond_cov, 1, 2)) / 2)
+    offset = data.position[rows][:, PLANE] - state.mean[c][:, PLANE]
+    mean = state.mean[c][:, HEADING] + np.einsum("nij,nj->ni", gain[c], offset)
+    data.position[rows, HEADING] = mean + np.einsum(
+        "nij,nj->ni", cond_chol[c], rng.standard_normal((len(rows), 2))
+    )
+
+
+def sample_categorical(rng: np.random.Generator, log_p: np.ndarray) -> np.ndarray:
+    """One draw per row of an (N, L) matrix of unnormalised log probabilities (inverse CDF)."""
+    p = np.exp(log_p - log_p.max(axis=1, keepdims=True))
+    cdf = np.cumsum(p, axis=1)
+    u = rng.random(len(p)) * cdf[:, -1]
+    return np.minimum((cdf < u[:, None]).sum(axis=1), log_p.shape[1] - 1)
+
+
+def sample_parameters(rng: np.random.Generator, data: Data, state: State, priors: Priors) -> None:
+    """Step 1 of a sweep: every parameter given the assignments (eq. 13-15 and the sticks)."""
+    n_concepts = len(state.log_pi)
+    counts = np.bincount(state.assign, minlength=n_concepts).astype(float)
+    state.log_sticks, state.log_pi = sample_sticks(rng, counts, priors.gamma)
+    members = one_hot(state.assign, n_concepts)
+    if data.use_position:
+        stats_x = members @ data.position
+        stats_xx = (members @ outer_features(data.position)).reshape(n_concepts, DIM, DIM)
+        kappa_n, nu_n, mu_n, psi_n = niw_posterior(counts, stats_x, stats_xx, priors)
+        state.cov = sample_inverse_wishart(rng, psi_n, nu_n)
+        chol = np.linalg.cholesky(state.cov)
+        noise = np.einsum("lij,lj->li", chol, rng.standard_normal((n_concepts, DIM)))
+        state.mean = mu_n + noise / np.sqrt(kappa_n)[:, None]
+    if data.objects is not None:
+        state.log_phi = log_dirichlet_sample(rng, priors.alpha + (members @ data.objects).toarray())
+    if data.words is not None:
+        state.log_eta = log_dirichlet_sample(rng, priors.beta + (members @ data.words).toarray())
+
+
+def assignment_log_probs(data: Data, state: State) -> np.ndarray:
+    """(N, L) unnormalised log p(C_t = l | everything else) (eq. 12)."""
+    log_p = np.broadcast_to(state.log_pi, (data.n, len(state.log_pi))).copy()
+    if data.use_position:
+        log_p += position_log_density(data, state.mean, state.cov)
+    if data.objects is not None:
+        log_p += data.objects @ state.log_phi.T
+    if data.words is not None:
+        log_p += data.words @ state.log_eta.T
+    return log_p
+
+
+def sweep(rng: np.random.Generator, data: Data, state: State, priors: Priors) -> float:
+    """One blocked Gibbs sweep; returns the log joint density of the new state and the data."""
+    sample_parameters(rng, data, state, priors)
+    log_p = assignment_log_probs(data, state)
+    state.assign = sample_categorical(rng, log_p)
+    if data.use_position:
+        impute_headings(rng, data, state)
+    return log_joint(data, state, priors, log_p[np.arange(data.n), state.assign])
+
+
+def log_joint(data: Data, state: State, priors: Priors, chosen: np.ndarray) -> float:
+    """log p(data, C, V, mu, Sigma, phi, eta); ``chosen`` holds each step's log pi + likelihood terms."""
+    from scipy.special import gammaln, multigammaln
+
+    # sticks: Beta(1, gamma) for the L - 1 free ones
+    log_rest = np.log1p(-np.minimum(np.exp(state.log_sticks[:-1]), 1.0 - 1e-16))
+    total = float(chosen.sum()) + data.constant
+    total += len(log_rest) * np.log(priors.gamma) + (priors.gamma - 1.0) * float(log_rest.sum())
+    if data.use_position:
+        n_concepts = len(state.mean)
+        total += float(gaussian_log_density(priors.mu0[None], state.mean, state.cov / priors.kappa0).sum())
+        _, log_det_psi0 = np.linalg.slogdet(priors.psi0)
+        _, log_det = np.linalg.slogdet(state.cov)
+        trace = np.einsum("ij,lji->l", priors.psi0, np.linalg.inv(state.cov))
+        nu, p = priors.nu0, DIM
+        total += n_concepts * (nu / 2 * log_det_psi0 - nu * p / 2 * np.log(2) - multigammaln(nu / 2, p))
+        total += float((-(nu + p + 1) / 2 * log_det - trace / 2).sum())
+    for log_probs, conc in ((state.log_phi, priors.alpha), (state.log_eta, priors.beta)):
+        if log_probs is None or log_probs.shape[1] == 0:
+            continue
+        k = log_probs.shape[1]
+        total += float((gammaln(conc * k) - k * gammaln(conc) + (conc - 1.0) * log_probs.sum(axis=1)).sum())
+    return total

@@ -1,0 +1,361 @@
+"""The multimodal spatial-concept estimator (scikit-learn shape) and its npz model file."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import Counter
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from sceneman_cli.concepts import gibbs
+from sceneman_cli.concepts.steps import DEPTH_DAMPING, DEPTH_HORIZON, Step, StepArrays, to_arrays, tokens
+from sceneman_cli.errors import InputError
+
+MODEL_FORMAT = "sceneman-spatial-concepts"
+MODEL_VERSION = 1
+MODALITIES = ("position", "objects", "words")
+ARRAYS = ("weights", "means", "covariances", "object_probs", "word_probs", "counts", "concept_ids",
+          "object_totals", "word_totals", "phrase_counts", "log_joint", "assignments", "steps_t",
+          "mu0")  # fmt: skip
+
+
+class SpatialConcepts:
+    """Spatial concepts tying positions, bags of objects and place words (seed 002, eq. 1-15).
+
+    ``__init__`` stores the hyperparameters (the paper's values by default); :meth:`fit` runs ``n_iter``
+    blocked Gibbs sweeps (:mod:`sceneman_cli.concepts.gibbs`) and learns, for the concepts that hold at
+    least one step after the last sweep (``n_concepts`` is only the truncation level L of the stick):
+
+    ``weights_`` (pi), ``means_`` / ``covariances_`` over (x, y, sin, cos), ``object_probs_`` (phi),
+    ``word_probs_`` (eta), ``counts_``, ``concept_ids_`` (their index among the L), ``labels_`` (object
+    vocabulary), ``vocabulary_`` (word tokens), ``phrases_`` / ``phrase_counts_`` (the utterances heard),
+    ``object_totals_`` / ``word_totals_`` (the counts behind phi and eta), ``log_joint_`` (one value per
+    sweep), ``assignments_`` (each step's concept, index into the learned
+    ones) and ``mu0_``.
+
+    Point estimates are posterior means given the last sweep's assignments (Rao-Blackwellised: the
+    Dirichlet means, the NIW mean mu_n and E[Sigma] = psi_n / (nu_n - 5), the stick means), which are
+    smoother than the last draw itself. ``modalities`` switches parts of the model off (the baselines).
+    """
+
+    def __init__(
+        self,
+        n_concepts: int = 50,
+        alpha: float = 0.1,
+        beta: float = 0.1,
+        gamma: float = 10.0,
+        kappa0: float = 1.0,
+        nu0: float = 15.0,
+        psi0: float = 0.05,
+        mu0: Sequence[float] | None = None,
+        n_iter: int = 100,
+        depth_weighting: bool = True,
+        depth_horizon: float = DEPTH_HORIZON,
+        depth_damping: float = DEPTH_DAMPING,
+        object_weight: float = 1.0,
+        modalities: Sequence[str] = MODALITIES,
+        random_state: int | None = 0,
+    ):
+        self.n_concepts = n_concepts
+        self.alpha = alpha
+        self.beta = beta
+        self.gamma = gamma
+        self.kappa0 = kappa0
+        self.nu0 = nu0
+        self.psi0 = psi0
+        self.mu0 = mu0
+        self.n_iter = n_iter
+        self.depth_weighting = depth_weighting
+        self.depth_horizon = depth_horizon
+        self.depth_damping = depth_damping
+        self.object_weight = object_weight
+        self.modalities = tuple(modalities)
+        self.random_state = random_state
+
+    # ------------------------------------------------------------------ fitting
+    def _check_hyperparameters(self) -> None:
+        problems = []
+        if not (isinstance(self.n_concepts, int) and self.n_concepts >= 1):
+            problems.append(f"n_concepts (L) must be an integer >= 1 (got {self.n_concepts})")
+        for name in ("alpha", "beta", "gamma", "kappa0", "psi0", "depth_horizon"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                problems.append(f"{name} must be a finite number > 0 (got {value})")
+        if not (math.isfinite(self.nu0) and self.nu0 > gibbs.DIM - 1):
+            problems.append(f"nu0 must be > {gibbs.DIM - 1} (got {self.nu0})")
+        if not (math.isfinite(self.depth_damping) and self.depth_damping >= 0):
+            problems.append(f"depth_damping must be >= 0 (got {self.depth_damping})")
+        if not (math.isfinite(self.object_weight) and self.object_weight >= 0):
+            problems.append(f"object_weight must be >= 0 (got {self.object_weight})")
+        if not (isinstance(self.n_iter, int) and self.n_iter >= 1):
+            problems.append(f"n_iter must be an integer >= 1 (got {self.n_iter})")
+        unknown = set(self.modalities) - set(MODALITIES)
+        if unknown or not self.modalities:
+            problems.append(f"modalities must be a non-empty subset of {MODALITIES} (got {self.modalities})")
+        if self.mu0 is not None and (len(self.mu0) != gibbs.DIM or not all(map(math.isfinite, self.mu0))):
+            problems.append(f"mu0 must be 4 finite numbers (x, y, sin, cos) (got {self.mu0})")
+        if problems:
+            raise InputError(*problems)
+
+    def arrays(self, steps: list[Step]) -> StepArrays:
+        """Steps as arrays in this estimator's object weighting (the fitted vocabulary once fitted)."""
+        fitted = hasattr(self, "labels_")
+        return to_arrays(
+            steps,
+            labels=self.labels_ if fitted else None,
+            vocabulary=self.vocabulary_ if fitted else None,
+            depth_weighting=self.depth_weighting,
+            depth_horizon=self.depth_horizon,
+            depth_damping=self.depth_damping,
+        )
+
+    def fit(self, steps: list[Step] | StepArrays, on_sweep: Callable[[int, float], None] | None = None):
+        """Run the Gibbs sampler on ``steps``; ``on_sweep(sweep, log_joint)`` is called after each sweep."""
+        self._check_hyperparameters()
+        for attribute in [a for a in vars(self) if a.endswith("_")]:
+            delattr(self, attribute)
+        data = steps if isinstance(steps, StepArrays) else self.arrays(steps)
+        if data.n == 0:
+            raise InputError("no steps to learn from")
+        if not np.all(np.isfinite(data.position)):
+            raise InputError("positions must be finite")
+        rng = np.random.default_rng(self.random_state)
+        use = set(self.modalities)
+        mu0 = np.asarray(self.mu0, dtype=float) if self.mu0 is not None else data.position.mean(axis=0)
+        if self.mu0 is None and (~data.has_heading).any() and data.has_heading.any():
+            mu0[2:] = data.position[data.has_heading, 2:].mean(axis=0)
+        objects = data.objects * self.object_weight if "objects" in use and data.objects.nnz else None
+        words = data.words if "words" in use and data.words.nnz else None
+        work = gibbs.Data(
+            position=data.position - mu0,
+            missing=~data.has_heading,
+            objects=objects,
+            words=words,
+            use_position="position" in use,
+        )
+        work.constant = gibbs.multinomial_constant(objects) + gibbs.multinomial_constant(words)
+        # missing headings start uniformly on the circle, in the centred frame
+        angles = rng.uniform(-np.pi, np.pi, size=int(work.missing.sum()))
+        work.position[work.missing, 2:] = np.column_stack([np.sin(angles), np.cos(angles)]) - mu0[2:]
+        priors = gibbs.Priors(
+            alpha=self.alpha, beta=self.beta, gamma=self.gamma, kappa0=self.kappa0, nu0=self.nu0,
+            psi0=np.eye(gibbs.DIM) * self.psi0, mu0=np.zeros(gibbs.DIM),
+        )  # fmt: skip
+        n_concepts = self.n_concepts
+        state = gibbs.State(
+            assign=rng.integers(0, n_concepts, size=data.n),
+            log_sticks=np.zeros(n_concepts),
+            log_pi=np.full(n_concepts, -np.log(n_concepts)),
+            mean=np.zeros((n_concepts, gibbs.DIM)),
+            cov=np.broadcast_to(np.eye(gibbs.DIM), (n_concepts, gibbs.DIM, gibbs.DIM)).copy(),
+            log_phi=None,
+            log_eta=None,
+        )
+        trace = []
+        for sweep in range(self.n_iter):
+            trace.append(gibbs.sweep(rng, work, state, priors))
+            if on_sweep is not None:
+                on_sweep(sweep + 1, trace[-1])
+        self._learn_estimates(data, work, state, priors, mu0)
+        self.log_joint_ = np.asarray(trace)
+        return self
+
+    def _learn_estimates(self, data: StepArrays, work: gibbs.Data, state: gibbs.State, priors, mu0) -> None:
+        counts = np.bincount(state.assign, minlength=self.n_concepts).astype(float)
+        tail = counts[::-1].cumsum()[::-1] - counts
+        stick_mean = (1.0 + counts) / (1.0 + self.gamma + counts + tail)
+        stick_mean[-1] = 1.0
+        pi = stick_mean * np.concatenate([[1.0], np.cumprod(1.0 - stick_mean[:-1])])
+        used = np.flatnonzero(counts > 0)
+        members = gibbs.one_hot(state.assign, self.n_concepts)
+        stats_x = members @ work.position
+        stats_xx = (members @ gibbs.outer_features(work.position)).reshape(self.n_concepts, 4, 4)
+        _, nu_n, mu_n, psi_n = gibbs.niw_posterior(counts, stats_x, stats_xx, priors)
+        covariances = psi_n / (nu_n - gibbs.DIM - 1)[:, None, None]
+        object_counts = (members @ (data.objects * self.object_weight)).toarray()
+        word_counts = (members @ data.words).toarray()
+        object_probs = (self.alpha + object_counts) / (self.alpha + object_counts).sum(axis=1, keepdims=True)
+        word_probs = (self.beta + word_counts) / (self.beta + word_counts).sum(axis=1, keepdims=True)
+        relabel = np.full(self.n_concepts, -1)
+        relabel[used] = np.arange(len(used))
+        phrases = Counter(p for p in data.phrases if p)
+        self.concept_ids_ = used
+        self.counts_ = counts[used].astype(np.int64)
+        self.weights_ = pi[used] / pi[used].sum()
+        self.means_ = mu_n[used] + mu0
+        self.covariances_ = covariances[used]
+        self.object_probs_ = object_probs[used] if object_probs.shape[1] else np.zeros((len(used), 0))
+        self.word_probs_ = word_probs[used] if word_probs.shape[1] else np.zeros((len(used), 0))
+        self.object_totals_ = object_counts[used].sum(axis=1)
+        self.word_totals_ = word_counts[used].sum(axis=1)
+        self.labels_ = list(data.labels)
+        self.vocabulary_ = list(data.vocabulary)
+        self.phrases_ = sorted(phrases)
+        self.phrase_counts_ = np.array([phrases[p] for p in self.phrases_], dtype=np.int64)
+        self.assignments_ = relabel[state.assign]
+        self.steps_t_ = data.t.copy()
+        self.mu0_ = mu0
+
+    # ------------------------------------------------------------------ inference
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "weights_"):
+            raise RuntimeError("this SpatialConcepts model is not fitted yet; call fit() or load_model()")
+
+    def concept_log_posterior(self, data: StepArrays, use: Sequence[str] = MODALITIES) -> np.ndarray:
+        """(N, K) log p(C_t = k | whatever of position, objects, words the steps carry and ``use`` names)."""
+        from scipy.special import logsumexp
+
+        self._check_fitted()
+        log_p = np.broadcast_to(np.log(self.weights_), (data.n, len(self.weights_))).copy()
+        if "position" in use and "position" in self.modalities:
+            work = gibbs.Data(position=data.position, missing=~data.has_heading, objects=None, words=None)
+            log_p += gibbs.position_log_density(work, self.means_, self.covariances_)
+        if "objects" in use and "objects" in self.modalities and data.objects.shape[1]:
+            log_p += (data.objects * self.object_weight) @ np.log(self.object_probs_).T
+        if "words" in use and "words" in self.modalities and data.words.shape[1]:
+            log_p += data.words @ np.log(self.word_probs_).T
+        return log_p - logsumexp(log_p, axis=1, keepdims=True)
+
+    def predict(self, data: StepArrays, use: Sequence[str] = MODALITIES) -> np.ndarray:
+        """Each step's most probable concept (index into the learned concepts)."""
+        return self.concept_log_posterior(data, use).argmax(axis=1)
+
+    def phrase_log_likelihood(self) -> np.ndarray:
+        """(P, K) log p(phrase | eta_k): each known utterance as a bag of its tokens."""
+        index = {w: i for i, w in enumerate(self.vocabulary_)}
+        log_eta = np.log(self.word_probs_)
+        return np.array([[sum(log_eta[k, index[w]] for w in p.split()) for k in range(len(self.weights_))]
+                         for p in self.phrases_]).reshape(len(self.phrases_), len(self.weights_))  # fmt: skip
+
+    def phrase_posterior(self, concept_log_post: np.ndarray) -> np.ndarray:
+        """(N, P) p(phrase | query) for queries given as (N, K) log p(C | query).
+
+        Eq. 16 with the whole utterance as the unit: p(phrase | q) ∝ p(phrase) sum_k p(k | phrase)
+        p(q | k), p(k | phrase) ∝ pi_k p(phrase | eta_k), p(q | k) ∝ p(k | q) / pi_k. Scoring the bag
+        p(phrase | eta_k) directly, as eq. 16 reads, would favour the shortest names.
+        """
+        from scipy.special import logsumexp
+
+        if not self.phrases_:
+            raise InputError("the model has no place words: none of its training steps had `words`")
+        by_phrase = self.phrase_log_likelihood() + np.log(self.weights_)
+        by_phrase -= logsumexp(by_phrase, axis=1, keepdims=True)  # log p(k | phrase)
+        prior = np.log(self.phrase_counts_ / self.phrase_counts_.sum())
+        scores = logsumexp(by_phrase[None] + (concept_log_post - np.log(self.weights_))[:, None, :], axis=2)
+        scores += prior
+        return np.exp(scores - logsumexp(scores, axis=1, keepdims=True))
+
+    def token_distribution(self, concept_log_post: np.ndarray) -> np.ndarray:
+        """(N, V) eq. 16 per token: p(w | q) = sum_k eta_k[w] p(k | q)."""
+        return np.exp(concept_log_post) @ self.word_probs_
+
+    def word_bag(self, text: str) -> tuple[np.ndarray, list[str]]:
+        """Counts of ``text``'s tokens over the vocabulary and the tokens the model never heard."""
+        if not self.vocabulary_:
+            raise InputError("the model has no place words: none of its training steps had `words`")
+        index = {w: i for i, w in enumerate(self.vocabulary_)}
+        bag, unknown = np.zeros(len(self.vocabulary_)), []
+        for token in tokens(text):
+            if token in index:
+                bag[index[token]] += 1
+            else:
+                unknown.append(token)
+        if not bag.any():
+            raise InputError(
+                f"no word of {text!r} was ever heard; "
+                f"known place names: {', '.join(self.phrases_) or '(none)'}"
+            )
+        return bag, unknown
+
+    def concepts_given_words(self, text: str) -> tuple[np.ndarray, list[str]]:
+        """p(k | words) ∝ pi_k prod_w eta_k[w]; the tokens never heard are left out (and returned)."""
+        from scipy.special import logsumexp
+
+        bag, unknown = self.word_bag(text)
+        log_p = np.log(self.weights_) + np.log(self.word_probs_) @ bag
+        return np.exp(log_p - logsumexp(log_p)), unknown
+
+    def label_index(self, label: str) -> int:
+        try:
+            return self.labels_.index(label)
+        except ValueError:
+            close = [k for k in self.labels_ if label.casefold() in k.casefold()][:8]
+            hint = f"; similar: {', '.join(close)}" if close else f"; {len(self.labels_)} labels are known"
+            raise InputError(f"unknown object label {label!r}{hint}") from None
+
+    def concepts_given_object(self, label: str) -> np.ndarray:
+        """p(k | object seen) ∝ pi_k phi_k[object]."""
+        p = self.weights_ * self.object_probs_[:, self.label_index(label)]
+        return p / p.sum()
+
+    def objects_given_concepts(self, concept_probs: np.ndarray) -> np.ndarray:
+        """Eq. 17: p(o | ...) = sum_k phi_k[o] p(k | ...)."""
+        return concept_probs @ self.object_probs_
+
+    # ------------------------------------------------------------------ model file
+    def metadata(self) -> dict:
+        return {
+            "format": MODEL_FORMAT,
+            "version": MODEL_VERSION,
+            "hyperparameters": {
+                "n_concepts": self.n_concepts, "alpha": self.alpha, "beta": self.beta, "gamma": self.gamma,
+                "kappa0": self.kappa0, "nu0": self.nu0, "psi0": self.psi0,
+                "mu0": None if self.mu0 is None else [float(v) for v in self.mu0], "n_iter": self.n_iter,
+                "depth_weighting": self.depth_weighting, "depth_horizon": self.depth_horizon,
+                "depth_damping": self.depth_damping, "object_weight": self.object_weight,
+                "modalities": list(self.modalities), "random_state": self.random_state,
+            },
+            "labels": self.labels_,
+            "vocabulary": self.vocabulary_,
+            "phrases": self.phrases_,
+        }  # fmt: skip
+
+    def save(self, path: str | Path, provenance: dict | None = None) -> None:
+        """Write an npz of plain arrays (metadata as a JSON string inside); loads without pickle."""
+        import io
+
+        from sceneman_cli.fileio import write_atomic_bytes
+
+        self._check_fitted()
+        meta = {**self.metadata(), "provenance": provenance or {}}
+        buffer = io.BytesIO()
+        np.savez_compressed(
+            buffer,
+            metadata=np.array(json.dumps(meta)),
+            **{key: getattr(self, key + "_") for key in ARRAYS},
+        )
+        write_atomic_bytes(path, buffer.getvalue())
+
+
+def load_model(path: str | Path) -> SpatialConcepts:
+    """Read a model written by :meth:`SpatialConcepts.save`; a clear error for anything else."""
+    import zipfile
+
+    source = str(path)
+    if not Path(path).is_file():
+        raise InputError(f"{source}: model file not found")
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            arrays = {k: archive[k] for k in archive.files}
+        meta = json.loads(str(arrays.pop("metadata")))
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
+        raise InputError(
+            f"{source}: not a sceneman concepts model (.npz from `concepts fit`): {exc}"
+        ) from None
+    if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT:
+        raise InputError(f"{source}: not a sceneman concepts model (.npz from `concepts fit`)")
+    if meta.get("version") != MODEL_VERSION:
+        raise InputError(
+            f"{source}: model version {meta.get('version')} is not supported (expected {MODEL_VERSION})"
+        )
+    model = SpatialConcepts(**meta["hyperparameters"])
+    for key in ARRAYS:
+        if key not in arrays:
+            raise InputError(f"{source}: model is missing the array {key!r}")
+        setattr(model, key + "_", arrays[key])
+    model.labels_, model.vocabulary_, model.phrases_ = meta["labels"], meta["vocabulary"], meta["phrases"]
+    model.provenance_ = meta.get("provenance", {})
+    return model

@@ -1,0 +1,178 @@
+import csv
+import io
+import json
+import tarfile
+
+import numpy as np
+import pytest
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def workspace(tmp_path_factory):
+    """A simulated run and a model fitted on it through the CLI."""
+    from typer.testing import CliRunner
+
+    from sceneman_cli.cli import app
+
+    folder = tmp_path_factory.mktemp("concepts")
+    runner = CliRunner()
+
+    def run(*args, input=None):
+        return runner.invoke(app, [str(a) for a in args], input=input, env={"COLUMNS": "140"})
+
+    steps, truth, model = folder / "steps.jsonl", folder / "truth.json", folder / "m.npz"
+    result = run("concepts", "simulate", "-n", 600, "--seed", 2, "-o", steps, "--truth", truth)
+    assert result.exit_code == 0, result.stderr
+    result = run("concepts", "fit", steps, "-o", model, "--iterations", 25, "--assignments", folder / "a.csv")
+    assert result.exit_code == 0, result.stderr
+    return folder, steps, truth, model, run
+
+
+def test_simulate_is_seeded_and_scores_itself(workspace, cli):
+    folder, steps, truth, _, _ = workspace
+    again = cli("concepts", "simulate", "-n", 600, "--seed", 2, "-o", "-", "-q")
+    assert again.exit_code == 0 and again.stdout == steps.read_text()
+    records = [json.loads(line) for line in steps.read_text().splitlines()]
+    assert len(records) == 600 and all(r["objects"] is not None for r in records)
+    named = [r for r in records if r["words"]]
+    assert 0.04 < len(named) / 600 < 0.15 and all(r["place"] for r in named)
+    facts = json.loads(truth.read_text())
+    assert len(facts["places"]) == 9 and facts["places"]["sink"]["objects"][0] in ("cup", "bottle", "sink")
+
+
+def test_fit_writes_model_assignments_and_table(workspace):
+    folder, steps, _, model, run = workspace
+    rows = list(csv.DictReader((folder / "a.csv").open()))
+    assert len(rows) == 600 and rows[0].keys() == {"t", "concept"}
+    with np.load(model, allow_pickle=False) as archive:
+        assert archive["assignments"].tolist() == [int(r["concept"]) for r in rows]
+    result = run("concepts", "fit", "-", "-o", folder / "stdin.npz", "--iterations", 3, "--seed", 1,
+                 input=steps.read_text())  # fmt: skip
+    assert result.exit_code == 0, result.stderr
+    assert "log joint" in result.stderr and "top place word" in result.stderr
+
+
+def test_queries(workspace):
+    _, _, truth, model, run = workspace
+    facts = json.loads(truth.read_text())["places"]
+    x, y, theta = facts["bookshelf"]["front_pose"]
+    result = run("concepts", "name", "-m", model, "--at", f"{x},{y},{theta}")
+    assert result.exit_code == 0, result.stderr
+    answer = json.loads(result.stdout)
+    assert answer["name"] == "the front of bookshelf" and answer["phrases"][0]["p"] > 0.5
+    by_objects = json.loads(run("concepts", "name", "-m", model, "--objects", "book,vase").stdout)
+    assert by_objects["name"] == "the front of bookshelf" and "x" not in by_objects["query"]
+    what = json.loads(run("concepts", "what", "The front of the bookshelf", "-m", model).stdout)
+    assert what["objects"][0]["label"] == "book"
+    where = json.loads(run("concepts", "where", "book", "-m", model).stdout)
+    assert abs(where["goal"]["x"] - x) < 0.5 and abs(where["goal"]["y"] - y) < 0.5
+    assert where["goal"]["sd_x"] > 0 and len(where["components"]) >= 1
+    by_word = json.loads(run("concepts", "where", "--word", "front of bookshelf", "-m", model).stdout)
+    assert by_word["goal"]["concept"] == where["goal"]["concept"]
+
+
+def test_eval_and_plot(workspace):
+    folder, steps, truth, model, run = workspace
+    result = run("concepts", "eval", steps, "-m", model, "--truth", truth)
+    assert result.exit_code == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["clustering"]["ari"] > 0.4 and 0 < report["clustering"]["nmi"] <= 1
+    assert report["word_accuracy"]["position+objects"]["n"] == sum(
+        1 for line in steps.read_text().splitlines() if json.loads(line)["words"]
+    )
+    assert report["objects_from_words"]["accuracy"] > 0.3
+    assert "ARI" in result.stderr
+    png = folder / "map.png"
+    result = run("concepts", "plot", "-m", model, "--steps", steps, "-o", png)
+    assert result.exit_code == 0, result.stderr
+    assert png.read_bytes()[:8] == PNG
+
+
+def test_bad_input_one_line_exit_2(workspace, tmp_path):
+    folder, steps, _, model, run = workspace
+    cases = [
+        (("concepts", "what", "zzz", "-m", model), "no word of 'zzz' was ever heard"),
+        (("concepts", "where", "cupboard", "-m", model), "unknown object label 'cupboard'"),
+        (("concepts", "name", "-m", model, "--objects", "cup,unicorn"), "unknown object label 'unicorn'"),
+        (("concepts", "name", "-m", model, "--at", "1,nan"), "--at: expected x,y or x,y,theta"),
+        (("concepts", "name", "-m", model), "give --at"),
+        (("concepts", "where", "cup", "--word", "sink", "-m", model), "one of them"),
+        (("concepts", "name", "-m", steps, "--at", "1,2"), "not a sceneman concepts model"),
+        (("concepts", "fit", steps, "-o", steps), "is also an input"),
+        (("concepts", "fit", steps, "-o", tmp_path / "m.npz", "-L", 0), "n_concepts (L) must be"),
+        (("concepts", "plot", "-m", model, "-o", tmp_path / "x.txt"), "PNG"),
+    ]
+    empty = tmp_path / "empty.jsonl"
+    empty.write_text("")
+    nan = tmp_path / "nan.jsonl"
+    nan.write_text('{"t": 1, "x": 0, "y": Infinity}\n')
+    cases += [
+        (("concepts", "fit", empty, "-o", tmp_path / "m.npz"), "no steps"),
+        (("concepts", "fit", nan, "-o", tmp_path / "m.npz"), "nan.jsonl:1: y: must be a finite number"),
+    ]
+    for args, message in cases:
+        result = run(*args)
+        assert result.exit_code == 2, (args, result.stderr)
+        assert message in result.stderr, (args, result.stderr)
+        assert "Traceback" not in result.stderr and result.stderr.count("\n") <= 2, result.stderr
+    assert not (tmp_path / "m.npz").exists()
+
+
+def test_documented_behaviour_of_odd_inputs(workspace, tmp_path):
+    folder, steps, _, _, run = workspace
+    lines = [json.loads(line) for line in steps.read_text().splitlines()][:200]
+    silent = tmp_path / "silent.jsonl"
+    silent.write_text("".join(json.dumps({**r, "words": None}) + "\n" for r in lines))
+    result = run("concepts", "fit", silent, "-o", tmp_path / "silent.npz", "--iterations", 3)
+    assert result.exit_code == 0 and "no step has words" in result.stderr
+    result = run("concepts", "name", "-m", tmp_path / "silent.npz", "--at", "1,2")
+    assert result.exit_code == 2 and "the model has no place words" in result.stderr
+    small = run("concepts", "fit", steps, "-o", tmp_path / "small.npz", "-L", 4, "--iterations", 3)
+    assert small.exit_code == 0 and "L = 4 is smaller than the 8 distinct true places" in small.stderr
+    heard = run("concepts", "what", "the front of the purple sink", "-m", tmp_path / "small.npz")
+    assert heard.exit_code == 0 and "never heard, ignored: purple" in heard.stderr
+
+
+def _emlab_files():
+    files = {"imagenet_synsets.tsv": "index\twnid\tnames\n0\tn1\tcup, mug\n1\tn2\trefrigerator, icebox\n"
+             "2\tn3\tcrane\n3\tn4\tcrane\n"}  # fmt: skip
+    for t in range(1, 7):
+        files[f"training_data/example/position_data/{t}.txt"] = f"{t * 0.5} {-t}\n0.0 1.0\n"
+        counts = {1: 40 if t < 4 else 0, 2: 0 if t < 4 else 55, 3: 5, 4: 0}
+        vector = "".join(f"{k} {v}\n" for k, v in counts.items())
+        files[f"training_data/example/feature_vector/{t}.txt"] = vector
+    files["training_data/example/word/word2.txt"] = "In front of the fridge\n"
+    return files
+
+
+def test_import_emlab_reads_folders_and_the_archive_in_place(cli, tmp_path):
+    unpacked = tmp_path / "unpacked"
+    for name, text in _emlab_files().items():
+        (unpacked / name).parent.mkdir(parents=True, exist_ok=True)
+        (unpacked / name).write_text(text)
+    result = cli("concepts", "import-emlab", unpacked, "-o", tmp_path / "a.jsonl")
+    assert result.exit_code == 0, result.stderr
+    steps = [json.loads(line) for line in (tmp_path / "a.jsonl").read_text().splitlines()]
+    assert [s["t"] for s in steps] == list(range(1, 7))
+    assert steps[0]["objects"] == {"cup": 0.4, "crane (n3)": 0.05} and steps[0]["sin"] == 0.0
+    assert steps[1]["words"] == ["In front of the fridge"] and steps[0]["words"] is None
+    assert steps[5]["objects"]["refrigerator"] == 0.55 and steps[5]["x"] == 3.0
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    (shared / "imagenet_synsets.tsv").write_text(_emlab_files()["imagenet_synsets.tsv"])
+    with tarfile.open(shared / "example_subset.tar.gz", "w:gz") as tar:
+        for name, text in _emlab_files().items():
+            if name.startswith("training_data"):
+                info = tarfile.TarInfo(name)
+                info.size = len(text.encode())
+                tar.addfile(info, io.BytesIO(text.encode()))
+    result = cli("concepts", "import-emlab", shared, "-o", "-", "-q")
+    assert result.exit_code == 0 and result.stdout == (tmp_path / "a.jsonl").read_text()
+    assert sorted(p.name for p in shared.iterdir()) == ["example_subset.tar.gz", "imagenet_synsets.tsv"]
+    result = cli("concepts", "import-emlab", tmp_path, "-o", "-")
+    assert result.exit_code == 2 and "no example_subset.tar.gz" in result.stderr
+    (unpacked / "training_data/example/feature_vector/3.txt").write_text("9 12\n")
+    result = cli("concepts", "import-emlab", unpacked, "-o", "-")
+    assert result.exit_code == 2 and "class index 9 outside 1..4" in result.stderr

@@ -1,0 +1,72 @@
+import numpy as np
+import pytest
+import scipy.sparse as sp
+import scipy.stats
+
+from sceneman_cli.concepts import gibbs
+
+
+def test_inverse_wishart_draws_have_scipys_mean():
+    rng = np.random.default_rng(0)
+    psi = np.array([[0.5, 0.1, 0, 0], [0.1, 0.3, 0, 0], [0, 0, 0.2, 0.05], [0, 0, 0.05, 0.2]])
+    draws = gibbs.sample_inverse_wishart(rng, np.broadcast_to(psi, (20000, 4, 4)), np.full(20000, 12.0))
+    expected = scipy.stats.invwishart(df=12.0, scale=psi).mean()
+    assert np.allclose(draws.mean(axis=0), expected, atol=0.004)
+    assert np.all(np.linalg.eigvalsh(draws) > 0)
+
+
+def test_truncated_stick_breaking_posterior_means():
+    rng = np.random.default_rng(1)
+    counts = np.array([30.0, 0.0, 10.0, 0.0])
+    gamma = 2.0
+    draws = np.array([np.exp(gibbs.sample_sticks(rng, counts, gamma)[1]) for _ in range(20000)])
+    assert np.allclose(draws.sum(axis=1), 1.0)
+    # E[V_l] = (1 + n_l) / (1 + n_l + gamma + sum_{j>l} n_j), independent across l
+    tail = np.array([10.0, 10.0, 0.0, 0.0])
+    stick = (1 + counts) / (1 + counts + gamma + tail)
+    stick[-1] = 1.0
+    expected = stick * np.concatenate([[1.0], np.cumprod(1 - stick[:-1])])
+    assert np.allclose(draws.mean(axis=0), expected, atol=0.005)
+
+
+def test_log_dirichlet_draws_are_finite_and_unbiased_for_small_alpha():
+    rng = np.random.default_rng(2)
+    shape = np.tile(np.array([0.1, 0.1, 0.001, 2.0]), (40000, 1))
+    log_p = gibbs.log_dirichlet_sample(rng, shape)
+    assert np.all(np.isfinite(log_p))
+    assert np.allclose(np.exp(log_p).mean(axis=0), shape[0] / shape[0].sum(), atol=0.005)
+    assert (rng.standard_gamma(shape[:, 2]) == 0).mean() > 0.3  # why the log-space path exists
+
+
+def test_gaussian_log_density_matches_scipy():
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(50, 4))
+    mean = rng.normal(size=(3, 4))
+    a = rng.normal(size=(3, 4, 4))
+    cov = a @ np.swapaxes(a, 1, 2) + 0.1 * np.eye(4)
+    ours = gibbs.gaussian_log_density(x, mean, cov)
+    for k in range(3):
+        assert np.allclose(ours[:, k], scipy.stats.multivariate_normal(mean[k], cov[k]).logpdf(x))
+
+
+def test_fractional_multinomial_likelihood_agrees_with_scipy_on_integers():
+    p = np.array([0.2, 0.5, 0.3])
+    counts = np.array([[2.0, 0.0, 1.0], [0.0, 3.0, 4.0]])
+    ours = gibbs.multinomial_constant(sp.csr_matrix(counts)) + float((counts @ np.log(p)).sum())
+    assert ours == pytest.approx(scipy.stats.multinomial.logpmf(counts, counts.sum(axis=1), p).sum())
+    fractional = sp.csr_matrix(np.array([[0.5, 1.25, 0.0]]))
+    assert np.isinf(scipy.stats.multinomial.logpmf([0.5, 1.25, 0.0], 1.75, p))
+    assert np.isfinite(gibbs.multinomial_constant(fractional))
+
+
+def test_missing_headings_are_imputed_from_the_concepts_conditional():
+    rng = np.random.default_rng(4)
+    cov = np.array([[1.0, 0, 0.8, 0], [0, 1.0, 0, 0], [0.8, 0, 1.0, 0], [0, 0, 0, 1.0]])
+    n = 20000
+    data = gibbs.Data(position=np.zeros((n, 4)), missing=np.ones(n, bool), objects=None, words=None)
+    data.position[:, 0] = 1.0
+    state = gibbs.State(assign=np.zeros(n, int), log_sticks=np.zeros(1), log_pi=np.zeros(1),
+                        mean=np.zeros((1, 4)), cov=cov[None], log_phi=None, log_eta=None)  # fmt: skip
+    gibbs.impute_headings(rng, data, state)
+    assert data.position[:, 2].mean() == pytest.approx(0.8, abs=0.02)  # E[s | x = 1] = 0.8
+    assert data.position[:, 2].var() == pytest.approx(1 - 0.64, abs=0.02)
