@@ -17,6 +17,7 @@ from sceneman_cli.errors import InputError
 MODEL_FORMAT = "sceneman-spatial-concepts"
 MODEL_VERSION = 1
 MODALITIES = ("position", "objects", "words")
+INITS = ("positions", "random")
 ARRAYS = ("weights", "means", "covariances", "object_probs", "word_probs", "counts", "concept_ids",
           "object_totals", "word_totals", "phrase_counts", "log_joint", "assignments", "steps_t",
           "mu0")  # fmt: skip
@@ -38,7 +39,8 @@ class SpatialConcepts:
 
     Point estimates are posterior means given the last sweep's assignments (Rao-Blackwellised: the
     Dirichlet means, the NIW mean mu_n and E[Sigma] = psi_n / (nu_n - 5), the stick means), which are
-    smoother than the last draw itself. ``modalities`` switches parts of the model off (the baselines).
+    smoother than the last draw itself. ``modalities`` switches parts of the model off (the baselines);
+    ``init`` chooses the sampler's starting assignments (:meth:`_initial_assignments`).
     """
 
     def __init__(
@@ -57,6 +59,7 @@ class SpatialConcepts:
         depth_damping: float = DEPTH_DAMPING,
         object_weight: float = 1.0,
         modalities: Sequence[str] = MODALITIES,
+        init: str = "positions",
         random_state: int | None = 0,
     ):
         self.n_concepts = n_concepts
@@ -73,6 +76,7 @@ class SpatialConcepts:
         self.depth_damping = depth_damping
         self.object_weight = object_weight
         self.modalities = tuple(modalities)
+        self.init = init
         self.random_state = random_state
 
     # ------------------------------------------------------------------ fitting
@@ -95,6 +99,8 @@ class SpatialConcepts:
         unknown = set(self.modalities) - set(MODALITIES)
         if unknown or not self.modalities:
             problems.append(f"modalities must be a non-empty subset of {MODALITIES} (got {self.modalities})")
+        if self.init not in INITS:
+            problems.append(f"init must be one of {', '.join(INITS)} (got {self.init!r})")
         if self.mu0 is not None and (len(self.mu0) != gibbs.DIM or not all(map(math.isfinite, self.mu0))):
             problems.append(f"mu0 must be 4 finite numbers (x, y, sin, cos) (got {self.mu0})")
         if problems:
@@ -146,7 +152,7 @@ class SpatialConcepts:
         )  # fmt: skip
         n_concepts = self.n_concepts
         state = gibbs.State(
-            assign=rng.integers(0, n_concepts, size=data.n),
+            assign=self._initial_assignments(rng, work, priors),
             log_sticks=np.zeros(n_concepts),
             log_pi=np.full(n_concepts, -np.log(n_concepts)),
             mean=np.zeros((n_concepts, gibbs.DIM)),
@@ -162,6 +168,16 @@ class SpatialConcepts:
         self._learn_estimates(data, work, state, priors, mu0)
         self.log_joint_ = np.asarray(trace)
         return self
+
+    def _initial_assignments(self, rng: np.random.Generator, work: gibbs.Data, priors) -> np.ndarray:
+        """``random``: uniform over the L concepts (the reference code). ``positions``: L steps drawn at
+        random become centres with the prior's mean covariance, and each step goes to one by its position
+        (a seeded Voronoi start), so the sampler does not have to shrink L map-wide Gaussians first."""
+        if self.init == "random" or not work.use_position:
+            return rng.integers(0, self.n_concepts, size=work.n)
+        centres = rng.choice(work.n, size=self.n_concepts, replace=work.n < self.n_concepts)
+        cov = np.broadcast_to(priors.psi0 / (priors.nu0 - gibbs.DIM - 1), (self.n_concepts, 4, 4))
+        return gibbs.sample_categorical(rng, gibbs.position_log_density(work, work.position[centres], cov))
 
     def _learn_estimates(self, data: StepArrays, work: gibbs.Data, state: gibbs.State, priors, mu0) -> None:
         counts = np.bincount(state.assign, minlength=self.n_concepts).astype(float)
@@ -306,7 +322,7 @@ class SpatialConcepts:
                 "mu0": None if self.mu0 is None else [float(v) for v in self.mu0], "n_iter": self.n_iter,
                 "depth_weighting": self.depth_weighting, "depth_horizon": self.depth_horizon,
                 "depth_damping": self.depth_damping, "object_weight": self.object_weight,
-                "modalities": list(self.modalities), "random_state": self.random_state,
+                "modalities": list(self.modalities), "init": self.init, "random_state": self.random_state,
             },
             "labels": self.labels_,
             "vocabulary": self.vocabulary_,
