@@ -150,23 +150,27 @@ def gaussian_log_density(x: np.ndarray, mean: np.ndarray, cov: np.ndarray) -> np
     log_det = 2.0 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
     precision = np.linalg.inv(cov)
     p_mean = np.einsum("lij,lj->li", precision, mean)
-    quad = outer_features(x) @ precision.reshape(len(mean), -1).T
-    quad -= 2.0 * x @ p_mean.T
-    quad += np.einsum("li,li->l", mean, p_mean)
-    return -0.5 * (quad + log_det + d * np.log(2 * np.pi))
+    # one product over [vec(x x^T), x, 1] gives x^T P x - 2 x^T P mu + mu^T P mu + log|Sigma| + d log 2 pi
+    features = np.hstack([outer_features(x), x, np.ones((len(x), 1))])
+    coefficients = np.vstack([
+        precision.reshape(len(mean), -1).T,
+        -2.0 * p_mean.T,
+        (np.einsum("li,li->l", mean, p_mean) + log_det + d * np.log(2 * np.pi))[None],
+    ])  # fmt: skip
+    out = features @ coefficients
+    out *= -0.5
+    return out
 
 
 def position_log_density(data: Data, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
     """(N, L) position term; steps without a heading use the (x, y) marginal."""
-    out = np.empty((data.n, len(mean)))
-    seen = ~data.missing
-    if seen.any():
-        out[seen] = gaussian_log_density(data.position[seen], mean, cov)
-    if data.missing.any():
-        out[data.missing] = gaussian_log_density(
-            data.position[data.missing][:, PLANE], mean[:, PLANE], cov[:, PLANE, PLANE]
-        )
-    return out
+    if not data.missing.any():
+        return gaussian_log_density(data.position, mean, cov)
+    marginal = gaussian_log_density(data.position[:, PLANE], mean[:, PLANE], cov[:, PLANE, PLANE])
+    if data.missing.all():
+        return marginal
+    full = gaussian_log_density(data.position, mean, cov)
+    return np.where(data.missing[:, None], marginal, full)
 
 
 def impute_headings(rng: np.random.Generator, data: Data, state: State) -> None:
@@ -189,10 +193,11 @@ def impute_headings(rng: np.random.Generator, data: Data, state: State) -> None:
 
 def sample_categorical(rng: np.random.Generator, log_p: np.ndarray) -> np.ndarray:
     """One draw per row of an (N, L) matrix of unnormalised log probabilities (inverse CDF)."""
-    p = np.exp(log_p - log_p.max(axis=1, keepdims=True))
-    cdf = np.cumsum(p, axis=1)
-    u = rng.random(len(p)) * cdf[:, -1]
-    return np.minimum((cdf < u[:, None]).sum(axis=1), log_p.shape[1] - 1)
+    cdf = log_p - log_p.max(axis=1, keepdims=True)
+    np.exp(cdf, out=cdf)
+    np.cumsum(cdf, axis=1, out=cdf)
+    u = rng.random(len(cdf)) * cdf[:, -1]
+    return np.minimum((cdf < u[:, None]).sum(axis=1), cdf.shape[1] - 1)
 
 
 def sample_parameters(rng: np.random.Generator, data: Data, state: State, priors: Priors) -> None:
@@ -217,9 +222,11 @@ def sample_parameters(rng: np.random.Generator, data: Data, state: State, priors
 
 def assignment_log_probs(data: Data, state: State) -> np.ndarray:
     """(N, L) unnormalised log p(C_t = l | everything else) (eq. 12)."""
-    log_p = np.broadcast_to(state.log_pi, (data.n, len(state.log_pi))).copy()
     if data.use_position:
-        log_p += position_log_density(data, state.mean, state.cov)
+        log_p = position_log_density(data, state.mean, state.cov)
+        log_p += state.log_pi
+    else:
+        log_p = np.broadcast_to(state.log_pi, (data.n, len(state.log_pi))).copy()
     if data.objects is not None:
         log_p += data.objects @ state.log_phi.T
     if data.words is not None:
@@ -232,9 +239,10 @@ def sweep(rng: np.random.Generator, data: Data, state: State, priors: Priors) ->
     sample_parameters(rng, data, state, priors)
     log_p = assignment_log_probs(data, state)
     state.assign = sample_categorical(rng, log_p)
+    chosen = log_p[np.arange(data.n), state.assign]
     if data.use_position:
         impute_headings(rng, data, state)
-    return log_joint(data, state, priors, log_p[np.arange(data.n), state.assign])
+    return log_joint(data, state, priors, chosen)
 
 
 def log_joint(data: Data, state: State, priors: Priors, chosen: np.ndarray) -> float:
