@@ -5,7 +5,8 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 SEED ?= 0
 
-.PHONY: demo test lint models relation-models ner-model schemas bench clean
+.PHONY: demo test lint models relation-models ner-model schemas bench clean \
+	concepts-schema concepts-figures concepts-tables bench-concepts
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -49,6 +50,36 @@ schemas: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_core.py
 	$(BIN)/python benchmarks/bench_language.py
+
+# Spatial concepts (seed 002). EMLAB is the shared real run, read in place (never copied here).
+EMLAB ?= ../shared/datasets/spco_emlab
+CONCEPTS := build/concepts
+
+concepts-schema: $(STAMP)
+	$(BIN)/python -m sceneman_cli.concepts.schema > schemas/steps.schema.json.new
+	mv schemas/steps.schema.json.new schemas/steps.schema.json
+
+# The README's maps: the simulated home and the EMLab office (seed 0, 100 sweeps each).
+concepts-figures: $(STAMP)
+	mkdir -p $(CONCEPTS) docs/concepts
+	$(BIN)/sceneman concepts simulate -n 2000 --seed 0 -o $(CONCEPTS)/sim.jsonl --truth $(CONCEPTS)/truth.json -q
+	$(BIN)/sceneman concepts fit $(CONCEPTS)/sim.jsonl -o $(CONCEPTS)/sim.npz --seed 0 -q
+	$(BIN)/sceneman concepts plot -m $(CONCEPTS)/sim.npz --steps $(CONCEPTS)/sim.jsonl -o docs/concepts/sim_map.png -q
+	$(BIN)/sceneman concepts import-emlab $(EMLAB) -o $(CONCEPTS)/emlab.jsonl -q
+	$(BIN)/sceneman concepts fit $(CONCEPTS)/emlab.jsonl -o $(CONCEPTS)/emlab.npz --seed 0 -q
+	$(BIN)/sceneman concepts plot -m $(CONCEPTS)/emlab.npz --steps $(CONCEPTS)/emlab.jsonl \
+		--map $(EMLAB)/map/emlab.yaml -o docs/concepts/emlab_map.png -q
+
+# The README's tables (about 1 min for the simulated home, 5-10 min for EMLab on this machine).
+concepts-tables: $(STAMP)
+	mkdir -p docs/concepts
+	$(BIN)/python -m sceneman_cli.concepts.experiments sim --seeds 3 --json docs/concepts/sim_results.json
+	$(BIN)/python -m sceneman_cli.concepts.experiments emlab --steps $(EMLAB) --seeds 3 \
+		--json docs/concepts/emlab_results.json
+
+# One BLAS thread: on this shared 2-core machine OpenBLAS threads slow the (N, L) products down.
+bench-concepts: $(STAMP)
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python benchmarks/bench_concepts.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis

@@ -264,6 +264,11 @@ class SpatialConcepts:
         scores += prior
         return np.exp(scores - logsumexp(scores, axis=1, keepdims=True))
 
+    def phrases_by_concept(self) -> np.ndarray:
+        """(K, P) p(phrase | concept k), inverted as in :meth:`phrase_posterior` (no length bias)."""
+        with np.errstate(divide="ignore"):
+            return self.phrase_posterior(np.log(np.eye(len(self.weights_))))
+
     def token_distribution(self, concept_log_post: np.ndarray) -> np.ndarray:
         """(N, V) eq. 16 per token: p(w | q) = sum_k eta_k[w] p(k | q)."""
         return np.exp(concept_log_post) @ self.word_probs_

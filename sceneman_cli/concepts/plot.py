@@ -106,16 +106,13 @@ def plot_concepts(
 
 
 def _histogram(model: SpatialConcepts, k: int, n_words: int = 3, n_objects: int = 3):
-    """The concept's most probable utterances (p(phrase | k), normalised over phrases) and objects."""
+    """The concept's most probable utterances (p(phrase | k)) and objects (phi_k)."""
     names, values = [], []
     if model.phrases_ and model.word_totals_[k] == 0:
         names.append("(no words heard)")
         values.append(0.0)
     elif model.phrases_:
-        from scipy.special import logsumexp
-
-        log_like = model.phrase_log_likelihood()[:, k]
-        probs = np.exp(log_like - logsumexp(log_like))
+        probs = model.phrases_by_concept()[k]
         for i in np.argsort(-probs)[:n_words]:
             names.append(f'"{model.phrases_[i]}"'[:34])
             values.append(probs[i])

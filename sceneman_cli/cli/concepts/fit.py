@@ -33,7 +33,9 @@ def fit_cli(
     plot: Path | None = typer.Option(None, "--plot", help="Also draw the map of concepts to this PNG."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
-    """Learn spatial concepts (eq. 1-15): a blocked Gibbs sampler over all steps at once.
+    """Learn spatial concepts from STEPS with a blocked Gibbs sampler over all steps at once.
+
+    The model of the paper's eq. 1-15; the paper's hyperparameters are the defaults.
 
     Prints the log joint every 10 sweeps and a table of the largest concepts on stderr.
     """
@@ -126,11 +128,11 @@ def concept_table(model, title: str, top: int = 15):
         "top objects",
     ]:
         table.add_column(column, justify="left" if column.startswith("top") else "right")
-    log_like = model.phrase_log_likelihood() if model.phrases_ else None
+    by_concept = model.phrases_by_concept() if model.phrases_ else None
     for k in np.argsort(-model.counts_, kind="stable")[:top]:
         pose = pose_of(model, k)
-        heard = log_like is not None and model.word_totals_[k] > 0
-        word = model.phrases_[int(np.argmax(log_like[:, k]))] if heard else "-"
+        heard = by_concept is not None and model.word_totals_[k] > 0
+        word = model.phrases_[int(np.argmax(by_concept[k]))] if heard else "-"
         objects = ", ".join(model.labels_[i] for i in np.argsort(-model.object_probs_[k])[:3])
         table.add_row(
             str(k), str(model.counts_[k]), f"{pose['x']:.2f}", f"{pose['y']:.2f}",

@@ -18,7 +18,9 @@ def name_cli(
     objects: str | None = typer.Option(None, "--objects", help="Objects seen, comma-separated."),
     top: int = typer.Option(5, "--top", min=1, help="How many names to list."),
 ) -> None:
-    """The place-word distribution at a position and/or for seen objects (eq. 16); JSON on stdout."""
+    """The place-word distribution at a position and/or for seen objects; JSON on stdout.
+
+    Eq. 16 of the paper, with whole names compared on an equal footing (see the README)."""
     from sceneman_cli.concepts.model import load_model
     from sceneman_cli.concepts.queries import name_place
 

@@ -20,7 +20,9 @@ def simulate_cli(
     truth: Path | None = typer.Option(None, "--truth", help="Also write the simulator's truth (JSON)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
-    """Simulate a robot in a nine-place home (the paper's Fig. 4): poses, detections with depth, words.
+    """Simulate a robot's log in a nine-place home: poses, detections with depth, place words.
+
+    The home is laid out like the paper's Fig. 4.
 
     Each step carries its true `place` (null between places) so that `concepts eval` can score itself;
     --truth writes each place's name, pose and three most typical objects (for the Table 3 score).

@@ -17,7 +17,9 @@ def what_cli(
     model_file: Path = typer.Option(..., "--model", "-m", help=MODEL_HELP),
     top: int = typer.Option(10, "--top", min=1, help="How many objects to list."),
 ) -> None:
-    """Objects at the place WORDS names (eq. 17); words never heard are ignored with a warning."""
+    """Objects usually at the place WORDS names, most probable first; JSON on stdout.
+
+    Eq. 17 of the paper. Words never heard are ignored with a warning."""
     from sceneman_cli.concepts.model import load_model
     from sceneman_cli.concepts.queries import objects_at
 
