@@ -176,3 +176,31 @@ def test_import_emlab_reads_folders_and_the_archive_in_place(cli, tmp_path):
     (unpacked / "training_data/example/feature_vector/3.txt").write_text("9 12\n")
     result = cli("concepts", "import-emlab", unpacked, "-o", "-")
     assert result.exit_code == 2 and "class index 9 outside 1..4" in result.stderr
+
+
+def test_plot_over_a_ros_map(workspace, tmp_path):
+    from PIL import Image
+
+    _, steps, _, model, run = workspace
+    Image.fromarray(np.full((40, 60), 254, dtype=np.uint8)).save(tmp_path / "room.pgm")
+    (tmp_path / "room.yaml").write_text("image: room.pgm\nresolution: 0.25\norigin: [-1.0, -1.0, 0.0]\n")
+    result = run(
+        "concepts", "plot", "-m", model, "--map", tmp_path / "room.yaml", "-o", tmp_path / "m.png", "-q"
+    )
+    assert result.exit_code == 0, result.stderr
+    assert (tmp_path / "m.png").read_bytes()[:8] == PNG
+    (tmp_path / "bad.yaml").write_text("image: missing.pgm\n")
+    result = run("concepts", "plot", "-m", model, "--map", tmp_path / "bad.yaml", "-o", tmp_path / "n.png")
+    assert result.exit_code == 2 and "expected a ROS map YAML" in result.stderr
+
+
+def test_experiment_tables_run_small():
+    from sceneman_cli.concepts.experiments import NEAREST, simulated_run
+
+    run = simulated_run(seed=1, n_steps=300, n_test=12, n_iter=5)
+    assert 5 <= run["_sizes"]["test"] <= 12  # at most half the word steps are held out
+    for name, scores in run.items():
+        if name.startswith("_"):
+            continue
+        assert 0 <= scores["word_from_position_objects"] <= 1 and -1 <= scores["ari"] <= 1, name
+    assert run[NEAREST]["word_from_objects"] is None and run["words + position only"]["top3_objects"] is None

@@ -52,7 +52,7 @@ def _nearest_accuracy(train_arrays, test_arrays) -> float:
     return float(np.mean([p == test_arrays.phrases[i] for p, i in zip(predicted, rows, strict=True)]))
 
 
-def simulated_run(seed: int, n_steps: int = 2000, n_test: int = 60) -> dict:
+def simulated_run(seed: int, n_steps: int = 2000, n_test: int = 60, n_iter: int = 100) -> dict:
     from sceneman_cli.concepts.simulate import simulate_home, true_objects
 
     records, facts = simulate_home(n_steps, seed)
@@ -67,7 +67,7 @@ def simulated_run(seed: int, n_steps: int = 2000, n_test: int = 60) -> dict:
     places = [train[i].place for i in placed]
     out = {}
     for name, options in MODELS.items():
-        model = SpatialConcepts(random_state=seed, **options).fit(train)
+        model = SpatialConcepts(random_state=seed, n_iter=n_iter, **options).fit(train)
         test_arrays = model.arrays(test)
         cues = tuple(m for m in model.modalities if m != "words")
         seen = "objects" in cues
