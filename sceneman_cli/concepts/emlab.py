@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import re
 import tarfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from sceneman_cli.errors import InputError
@@ -77,14 +77,18 @@ def _numbers(text: str, where: str, count: int) -> list[float]:
     return values
 
 
-def read_emlab(root: str | Path, synsets: Path | None = None) -> list[dict]:
-    """The run as step dictionaries (the JSONL step format), in time order."""
+def read_emlab(
+    root: str | Path, synsets: Path | None = None, on_file: Callable[[], None] | None = None
+) -> list[dict]:
+    """The run as step dictionaries (the JSONL step format), in time order; ``on_file()`` after each file."""
     root = Path(root)
     if not root.exists():
         raise InputError(f"{root}: not found")
     labels = read_labels(_find_synsets(root, synsets))
     steps: dict[int, dict] = {}
     for name, text in _members(root):
+        if on_file is not None:
+            on_file()
         kind, t = _STEP_FILE.search(name).group(1), int(_STEP_FILE.search(name).group(2))
         step = steps.setdefault(t, {"t": t, "objects": None, "words": None})
         if kind == "position_data":

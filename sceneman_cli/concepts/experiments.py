@@ -72,25 +72,28 @@ def simulated_run(seed: int, n_steps: int = 2000, n_test: int = 60, n_iter: int 
         cues = tuple(m for m in model.modalities if m != "words")
         seen = "objects" in cues
         scores = clustering_scores(places, model.assignments_[placed])
+        top3 = top_k_accuracy(model_top_objects(model, list(truth)), truth) if seen else None
         out[name] = {
             "word_from_objects": word_accuracy(model, test_arrays, ("objects",))["accuracy"]
             if seen
             else None,
             "word_from_position_objects": word_accuracy(model, test_arrays, cues)["accuracy"],
-            "top3_objects": top_k_accuracy(model_top_objects(model, list(truth)), truth)["accuracy"]
-            if seen
-            else None,
+            "top3_objects": top3["accuracy"] if seen else None,
+            "top3_predicted": top3["predicted"] if seen else None,
             **{k: scores[k] for k in CLUSTERING},
         }
     train_arrays = to_arrays(train, depth_weighting=False)
     test_arrays = to_arrays(test, labels=train_arrays.labels, vocabulary=train_arrays.vocabulary)
     scores = clustering_scores(places, nearest_labelled_phrases(train_arrays, _subset(train_arrays, placed)))
+    top3 = top_k_accuracy(nearest_labelled_objects(train_arrays), truth)
     out[NEAREST] = {
         "word_from_objects": None,
         "word_from_position_objects": _nearest_accuracy(train_arrays, test_arrays),
-        "top3_objects": top_k_accuracy(nearest_labelled_objects(train_arrays), truth)["accuracy"],
+        "top3_objects": top3["accuracy"],
+        "top3_predicted": top3["predicted"],
         **{k: scores[k] for k in CLUSTERING},
     }
+    out["_truth"] = truth
     out["_sizes"] = {"train": len(train), "test": len(test), "train_word_steps": len(named) - len(test)}
     return out
 
@@ -163,7 +166,13 @@ def main(argv: list[str] | None = None) -> None:
             print(
                 f"| {name} | " + " | ".join(_cell([r[name][key] for r in runs]) for key, _ in columns) + " |"
             )
-        print(f"\nsizes: {runs[0]['_sizes']}")
+        print(f"\nsizes: {runs[0]['_sizes']}\n")
+        shown = [n for n in names if runs[0][n]["top3_predicted"] is not None]
+        print("| place word (seed 0) | " + " | ".join(shown) + " | truth |")
+        print("|---" * (len(shown) + 2) + "|")
+        for word, objects in runs[0]["_truth"].items():
+            cells = [", ".join(runs[0][n]["top3_predicted"].get(word, ["(never heard)"])) for n in shown]
+            print(f"| {word} | " + " | ".join(cells) + f" | {', '.join(objects)} |")
     else:
         from pathlib import Path
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, info, reports_errors
+from sceneman_cli.cli._app import QUIET_HELP, info, progress, reports_errors
 from sceneman_cli.cli.concepts._app import concepts_app, write_jsonl
 
 
@@ -24,7 +24,8 @@ def import_emlab_cli(
     """
     from sceneman_cli.concepts.emlab import read_emlab
 
-    steps = read_emlab(folder, synsets)
+    with progress("reading the run", None, quiet) as advance:
+        steps = read_emlab(folder, synsets, on_file=advance)
     write_jsonl(output, steps)
     named = sum(1 for s in steps if s["words"])
     info(f"{len(steps)} steps, {named} with words", quiet)
