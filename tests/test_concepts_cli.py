@@ -204,3 +204,30 @@ def test_experiment_tables_run_small():
             continue
         assert 0 <= scores["word_from_position_objects"] <= 1 and -1 <= scores["ari"] <= 1, name
     assert run[NEAREST]["word_from_objects"] is None and run["words + position only"]["top3_objects"] is None
+
+
+def test_split_holds_out_word_steps_and_keeps_every_field(cli, tmp_path):
+    lines = [
+        {"t": t, "x": float(t), "y": 0.0, "words": ["here"] if t % 2 else None, "note": t} for t in range(20)
+    ]
+    source = tmp_path / "s.jsonl"
+    source.write_text("".join(json.dumps(r) + "\n" for r in lines))
+    train, test = tmp_path / "train.jsonl", tmp_path / "test.jsonl"
+    result = cli(
+        "concepts", "split", source, "--train", train, "--test", test, "--fraction", 0.4, "--seed", 3
+    )
+    assert result.exit_code == 0, result.stderr
+    held = [json.loads(line) for line in test.read_text().splitlines()]
+    kept = [json.loads(line) for line in train.read_text().splitlines()]
+    assert len(held) == 4 and all(r["words"] and "note" in r for r in held)
+    assert len(kept) == 16 and not {r["t"] for r in held} & {r["t"] for r in kept}
+    cli("concepts", "split", source, "--train", train, "--test", test, "--fraction", 0.4, "--seed", 3,
+        "--keep-steps")  # fmt: skip
+    kept = {json.loads(line)["t"]: json.loads(line) for line in train.read_text().splitlines()}
+    assert len(kept) == 20 and all(kept[r["t"]]["words"] is None for r in held)
+    result = cli("concepts", "split", source, "--train", source, "--test", test)
+    assert result.exit_code == 2 and "is also an input" in result.stderr
+    silent = tmp_path / "silent.jsonl"
+    silent.write_text('{"t": 0, "x": 0, "y": 0}\n')
+    result = cli("concepts", "split", silent, "--train", train, "--test", test)
+    assert result.exit_code == 2 and "nothing to hold out" in result.stderr

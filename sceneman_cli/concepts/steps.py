@@ -109,11 +109,15 @@ def phrase_key(utterance: str) -> str:
 
 def read_steps(path: str | Path) -> list[Step]:
     """Read and validate a JSONL step file ('-' for stdin); errors name the line and the field."""
+    return parse_steps(read_text(path), display_name(path))
+
+
+def parse_steps(text: str, source: str) -> list[Step]:
+    """Validate JSONL step text; ``source`` names it in the errors."""
     from sceneman_cli.validation import problems_from
 
-    source = display_name(path)
     steps, problems, seen = [], [], {}
-    for number, line in enumerate(read_text(path).splitlines(), start=1):
+    for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
             continue
         data = parse_json(line, f"{source}:{number}")
@@ -221,6 +225,21 @@ def to_arrays(
         places=[s.place for s in steps],
         ignored=ignored,
     )
+
+
+def split_steps(
+    records: list[dict], fraction: float, seed: int, keep_steps: bool = False
+) -> tuple[list[dict], list[dict]]:
+    """(training, held-out) records, each kept as read: a seeded share of the word steps is held out."""
+    named = [i for i, r in enumerate(records) if r.get("words")]
+    if not named:
+        raise InputError("no step has words: nothing to hold out")
+    rng = np.random.default_rng(seed)
+    held = set(rng.choice(named, size=int(round(fraction * len(named))), replace=False).tolist())
+    train = [
+        {**r, "words": None} if i in held else r for i, r in enumerate(records) if keep_steps or i not in held
+    ]
+    return train, [records[i] for i in sorted(held)]
 
 
 def write_steps(steps: list[dict]) -> str:

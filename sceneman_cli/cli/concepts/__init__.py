@@ -7,6 +7,7 @@ from sceneman_cli.cli.concepts import (  # noqa: F401  (importing a module regis
     name,
     plot,
     simulate,
+    split,
     what,
     where,
 )

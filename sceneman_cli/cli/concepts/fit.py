@@ -30,6 +30,7 @@ def fit_cli(
     ),
     object_weight: float = typer.Option(1.0, help="Multiply every object count (0 ignores objects)."),
     modalities: str = typer.Option("position,objects,words", help="Modalities to learn from (baselines)."),
+    init: str = typer.Option("positions", help="Sampler start: 'positions' (seeded Voronoi) or 'random'."),
     plot: Path | None = typer.Option(None, "--plot", help="Also draw the map of concepts to this PNG."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
@@ -51,7 +52,7 @@ def fit_cli(
     model = SpatialConcepts(
         n_concepts=n_concepts, alpha=alpha, beta=beta, gamma=gamma, kappa0=kappa0, nu0=nu0, psi0=psi0,
         n_iter=iterations, depth_weighting=depth_weighting, object_weight=object_weight,
-        modalities=tuple(m.strip() for m in modalities.split(",") if m.strip()), random_state=seed,
+        modalities=tuple(m.strip() for m in modalities.split(",") if m.strip()), init=init, random_state=seed,
     )  # fmt: skip
     model._check_hyperparameters()
     steps = read_steps(steps_file)
