@@ -231,3 +231,17 @@ def test_split_holds_out_word_steps_and_keeps_every_field(cli, tmp_path):
     silent.write_text('{"t": 0, "x": 0, "y": 0}\n')
     result = cli("concepts", "split", silent, "--train", train, "--test", test)
     assert result.exit_code == 2 and "nothing to hold out" in result.stderr
+
+
+def test_outputs_that_would_clobber_each_other_or_odd_models(cli, tmp_path):
+    same = tmp_path / "x.jsonl"
+    result = cli("concepts", "simulate", "-n", 10, "-o", same, "--truth", same)
+    assert result.exit_code == 2 and "must be different files" in result.stderr and not same.exists()
+    meta = {"format": "sceneman-spatial-concepts", "version": 1, "hyperparameters": {"bogus": 1}}
+    np.savez(tmp_path / "odd.npz", metadata=np.array(json.dumps(meta)))
+    result = cli("concepts", "name", "-m", tmp_path / "odd.npz", "--at", "1,2")
+    assert result.exit_code == 2 and "model metadata is incomplete or unknown" in result.stderr
+    meta["version"] = 7
+    np.savez(tmp_path / "new.npz", metadata=np.array(json.dumps(meta)))
+    result = cli("concepts", "what", "sink", "-m", tmp_path / "new.npz")
+    assert result.exit_code == 2 and "model version 7 is not supported" in result.stderr

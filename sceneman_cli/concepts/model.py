@@ -372,11 +372,15 @@ def load_model(path: str | Path) -> SpatialConcepts:
         raise InputError(
             f"{source}: model version {meta.get('version')} is not supported (expected {MODEL_VERSION})"
         )
-    model = SpatialConcepts(**meta["hyperparameters"])
+    try:
+        model = SpatialConcepts(**meta["hyperparameters"])
+        labels, vocabulary, phrases = meta["labels"], meta["vocabulary"], meta["phrases"]
+    except (TypeError, KeyError) as exc:
+        raise InputError(f"{source}: model metadata is incomplete or unknown ({exc})") from None
     for key in ARRAYS:
         if key not in arrays:
             raise InputError(f"{source}: model is missing the array {key!r}")
         setattr(model, key + "_", arrays[key])
-    model.labels_, model.vocabulary_, model.phrases_ = meta["labels"], meta["vocabulary"], meta["phrases"]
+    model.labels_, model.vocabulary_, model.phrases_ = labels, vocabulary, phrases
     model.provenance_ = meta.get("provenance", {})
     return model

@@ -30,10 +30,13 @@ def simulate_cli(
     import json
 
     from sceneman_cli.concepts.simulate import simulate_home
+    from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_output_path, write_atomic
 
     if truth is not None:
         check_output_path(truth)
+        if output != "-" and Path(output).resolve() == truth.resolve():
+            raise InputError(f"{truth}: --truth and --output must be different files")
     records, facts = simulate_home(steps, seed, word_rate)
     write_jsonl(output, records)
     if truth is not None:
