@@ -5,8 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 SEED ?= 0
 
-.PHONY: demo test lint models relation-models ner-model schemas bench clean \
-	concepts-schema concepts-figures concepts-tables bench-concepts
+.PHONY: demo test lint models relation-models ner-model schemas bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -54,6 +53,7 @@ bench: $(STAMP)
 # Spatial concepts (seed 002). EMLAB is the shared real run, read in place (never copied here).
 EMLAB ?= ../shared/datasets/spco_emlab
 CONCEPTS := build/concepts
+.PHONY: concepts-schema concepts-figures concepts-tables bench-concepts
 
 concepts-schema: $(STAMP)
 	$(BIN)/python -m sceneman_cli.concepts.schema > schemas/steps.schema.json.new
