@@ -20,7 +20,12 @@ def eval_cli(
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
     """Score a model on STEPS: word accuracy from position+objects, objects alone and position alone;
-    ARI/NMI when steps carry `place`; top-3 objects per place word with --truth. JSON on stdout."""
+    ARI/NMI when steps carry `place`; top-3 objects per place word with --truth. JSON on stdout.
+
+    \b
+    Example:
+      sceneman concepts eval held_out.jsonl -m concepts.npz --truth truth.json
+    """
     from sceneman_cli.concepts.evaluation import evaluate
     from sceneman_cli.concepts.model import load_model
     from sceneman_cli.concepts.steps import read_steps

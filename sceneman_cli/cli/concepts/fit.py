@@ -39,6 +39,10 @@ def fit_cli(
     The model of the paper's eq. 1-15; the paper's hyperparameters are the defaults.
 
     Prints the log joint every 10 sweeps and a table of the largest concepts on stderr.
+
+    \b
+    Example:
+      sceneman concepts fit train.jsonl -o concepts.npz --assignments train.csv
     """
     from sceneman_cli.concepts.model import SpatialConcepts
     from sceneman_cli.concepts.steps import read_steps

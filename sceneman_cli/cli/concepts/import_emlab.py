@@ -21,6 +21,10 @@ def import_emlab_cli(
     """Convert position_data/, feature_vector/ and word/ into one step per line.
 
     Objects become {ImageNet label: probability}; the archive is read in place, never unpacked.
+
+    \b
+    Example:
+      sceneman concepts import-emlab ../shared/datasets/spco_emlab -o emlab.jsonl
     """
     from sceneman_cli.concepts.emlab import read_emlab
 

@@ -20,7 +20,12 @@ def name_cli(
 ) -> None:
     """The place-word distribution at a position and/or for seen objects; JSON on stdout.
 
-    Eq. 16 of the paper, with whole names compared on an equal footing (see the README)."""
+    Eq. 16 of the paper, with whole names compared on an equal footing (see the README).
+
+    \b
+    Example:
+      sceneman concepts name -m concepts.npz --at 1.3,6.0,3.14 --objects cup,bottle
+    """
     from sceneman_cli.concepts.model import load_model
     from sceneman_cli.concepts.queries import name_place
 

@@ -22,7 +22,12 @@ def plot_cli(
     top: int = typer.Option(10, "--top", min=1, max=20, help="How many of the largest concepts to draw."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
-    """Each concept's position Gaussian (2-sigma ellipse, heading arrow), its words and objects, the trace."""
+    """Each concept's position Gaussian (2-sigma ellipse, heading arrow), its words and objects, the trace.
+
+    \b
+    Example:
+      sceneman concepts plot -m concepts.npz --steps train.jsonl -o map.png
+    """
     from sceneman_cli.concepts.model import load_model
     from sceneman_cli.concepts.plot import plot_concepts
     from sceneman_cli.concepts.steps import read_steps

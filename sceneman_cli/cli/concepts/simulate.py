@@ -26,6 +26,10 @@ def simulate_cli(
 
     Each step carries its true `place` (null between places) so that `concepts eval` can score itself;
     --truth writes each place's name, pose and three most typical objects (for the Table 3 score).
+
+    \b
+    Example:
+      sceneman concepts simulate -o steps.jsonl --truth truth.json --seed 0
     """
     import json
 

@@ -26,6 +26,10 @@ def split_cli(
     Without --keep-steps the held-out steps leave the training file entirely (the simulated-home
     protocol); with it they stay there without their words (the EMLab protocol). Every field of a step
     is kept as it was (extra fields too).
+
+    \b
+    Example:
+      sceneman concepts split steps.jsonl --train train.jsonl --test held_out.jsonl
     """
     import json
 

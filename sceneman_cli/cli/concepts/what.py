@@ -19,7 +19,12 @@ def what_cli(
 ) -> None:
     """Objects usually at the place WORDS names, most probable first; JSON on stdout.
 
-    Eq. 17 of the paper. Words never heard are ignored with a warning."""
+    Eq. 17 of the paper. Words never heard are ignored with a warning.
+
+    \b
+    Example:
+      sceneman concepts what "the front of the sink" -m concepts.npz
+    """
     from sceneman_cli.concepts.model import load_model
     from sceneman_cli.concepts.queries import objects_at
 

@@ -13,12 +13,17 @@ from sceneman_cli.cli.concepts._app import MODEL_HELP, concepts_app, emit
 @concepts_app.command("where")
 @reports_errors
 def where_cli(
-    label: str | None = typer.Argument(None, metavar="[OBJECT]", help="An object label, e.g. cup."),
+    label: str | None = typer.Argument(None, metavar="OBJECT", help="An object label, e.g. cup."),
     words: str | None = typer.Option(None, "--word", help="A place word instead of an object."),
     model_file: Path = typer.Option(..., "--model", "-m", help=MODEL_HELP),
     top: int = typer.Option(5, "--top", min=1, help="How many concepts to list."),
 ) -> None:
-    """A navigation goal (pose and spread) and the mixture of places for OBJECT or --word; JSON."""
+    """A navigation goal (pose and spread) and the mixture of places for OBJECT or --word; JSON.
+
+    \b
+    Example:
+      sceneman concepts where cup -m concepts.npz
+    """
     from sceneman_cli.concepts.model import load_model
     from sceneman_cli.concepts.queries import where
 
