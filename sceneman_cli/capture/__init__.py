@@ -1,0 +1,1 @@
+"""Data collection from a camera (Sec. V-A): intrinsics, markers, detection, calibration, recording."""

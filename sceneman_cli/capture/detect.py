@@ -1,0 +1,341 @@
+"""From a photo to a scene: detect the ArUco markers, find the world frame, localise every marked object.
+
+The world marker's pose comes from PnP (``SOLVEPNP_IPPE_SQUARE``, refined by Levenberg-Marquardt): a large
+marker gives a good tilt (about 0.2 deg for 20 cm at 1 m). A small object marker's own PnP pose is poor in
+depth (centimetres at 1 m), so objects are localised on a plane instead: the marker lies parallel to the
+table at a height known from the catalog, and its four corner rays are intersected with that plane. A 2D
+rigid fit (Kabsch) of the marker's square to the four points gives the position and yaw. The marker's own
+PnP depth only chooses the support: the table or the top of another detected object (stacked objects).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sceneman_cli.capture.camera import Camera
+from sceneman_cli.capture.markers import MarkedObject, MarkerCatalog, get_dictionary
+from sceneman_cli.errors import InputError
+from sceneman_cli.scene.model import Scene, SceneObject
+
+# A marker square on its plane whose side differs from the catalog's by more than this share is suspect:
+# a wrong size or height in the catalog, or an object not standing where the catalog says.
+SIDE_TOLERANCE = 0.08
+# A stacked object's xy must fall within the supporting object's footprint grown by this margin (m).
+SUPPORT_MARGIN = 0.02
+
+
+@dataclass(frozen=True)
+class Detection:
+    marker: int
+    corners: np.ndarray  # (4, 2) pixels: top-left, top-right, bottom-right, bottom-left of the black square
+
+
+@dataclass(frozen=True)
+class WorldPose:
+    """World (scene) to camera: ``x_cam = rotation @ x_world + translation``."""
+
+    rotation: np.ndarray
+    translation: np.ndarray
+
+    @property
+    def camera_centre(self) -> np.ndarray:
+        return -self.rotation.T @ self.translation
+
+    def rvec_tvec(self, rotation_world: np.ndarray, origin_world: np.ndarray):
+        """OpenCV rvec/tvec of a frame given in world coordinates (for drawing its axes)."""
+        import cv2
+
+        rvec, _ = cv2.Rodrigues(self.rotation @ rotation_world)
+        return rvec, self.rotation @ origin_world + self.translation
+
+
+@dataclass(frozen=True)
+class Located:
+    entry: MarkedObject
+    position: np.ndarray  # the object's centre in the scene frame
+    yaw: float  # radians about +z
+    support: str  # "table" or the id of the object it stands on
+    fit_error: float  # rms distance (m) between the fitted square and the intersected corners
+    side_ratio: float  # measured side / catalogued side
+
+
+@dataclass
+class CaptureResult:
+    scene: Scene
+    world: WorldPose
+    detections: list[Detection]
+    located: list[Located]
+    missing: list[str] = field(default_factory=list)  # catalogued objects whose marker is not visible
+    unknown: list[int] = field(default_factory=list)  # detected marker ids that are not in the catalog
+    warnings: list[str] = field(default_factory=list)
+    world_marker: int = 0
+
+
+# Detector passes whose detections are merged: the defaults, then variants that recover markers the
+# defaults miss (a contour approximated to five corners, a threshold that merges a thin white border).
+DETECTOR_PASSES = ({}, {"adaptiveThreshConstant": 3}, {"polygonalApproxAccuracyRate": 0.02})
+
+
+def detect_markers(image: np.ndarray, dictionary_name: str) -> list[Detection]:
+    """Every marker of the dictionary in the image, corners refined to sub-pixel accuracy."""
+    import cv2
+
+    gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+    dictionary = get_dictionary(dictionary_name)
+    found: list[Detection] = []
+    for overrides in DETECTOR_PASSES:
+        parameters = cv2.aruco.DetectorParameters()
+        parameters.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+        for name, value in overrides.items():
+            setattr(parameters, name, value)
+        corners, ids, _ = cv2.aruco.ArucoDetector(dictionary, parameters).detectMarkers(gray)
+        for marker, quad in zip(() if ids is None else ids.ravel(), corners, strict=True):
+            detection = Detection(int(marker), quad.reshape(4, 2).astype(float))
+            if not any(_same_marker(detection, other) for other in found):
+                found.append(detection)
+    return found
+
+
+def _same_marker(a: Detection, b: Detection) -> bool:
+    side = np.linalg.norm(a.corners[0] - a.corners[1])
+    return a.marker == b.marker and np.linalg.norm(a.corners.mean(0) - b.corners.mean(0)) < side / 2
+
+
+def square_points(size: float) -> np.ndarray:
+    """The black square's corners in the marker frame, in detection order (OpenCV's IPPE_SQUARE order)."""
+    half = size / 2
+    return np.array([[-half, half, 0], [half, half, 0], [half, -half, 0], [-half, -half, 0]], dtype=float)
+
+
+def marker_pose(detection: Detection, size: float, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+    """Marker-to-camera rotation and translation from PnP (IPPE_SQUARE, then LM refinement)."""
+    import cv2
+
+    points = square_points(size)
+    pixels = detection.corners.reshape(4, 1, 2)
+    ok, rvec, tvec = cv2.solvePnP(
+        points, pixels, camera.matrix, camera.distortion, flags=cv2.SOLVEPNP_IPPE_SQUARE
+    )
+    if not ok:
+        raise InputError(f"marker {detection.marker}: no pose fits its corners")
+    rvec, tvec = cv2.solvePnPRefineLM(points, pixels, camera.matrix, camera.distortion, rvec, tvec)
+    rotation, _ = cv2.Rodrigues(rvec)
+    return rotation, tvec.ravel()
+
+
+def camera_rays(camera: Camera, pixels: np.ndarray) -> np.ndarray:
+    """Unit-depth rays (camera frame) through pixels, with the lens distortion removed."""
+    import cv2
+
+    normalised = cv2.undistortPoints(
+        pixels.reshape(-1, 1, 2).astype(np.float64), camera.matrix, camera.distortion
+    )
+    rays = np.ones((len(pixels), 3))
+    rays[:, :2] = normalised.reshape(-1, 2)
+    return rays
+
+
+def intersect_plane(world: WorldPose, rays_camera: np.ndarray, height: float) -> np.ndarray | None:
+    """Where rays (camera frame) meet the horizontal plane z = height of the world; None if they miss."""
+    origin = world.camera_centre
+    directions = rays_camera @ world.rotation  # R^T applied to each ray
+    if np.any(np.abs(directions[:, 2]) < 1e-9):
+        return None
+    scale = (height - origin[2]) / directions[:, 2]
+    if np.any(scale <= 0):
+        return None
+    return origin + scale[:, None] * directions
+
+
+def fit_square(points_xy: np.ndarray, size: float) -> tuple[np.ndarray, float, float, float]:
+    """Rigid 2D fit of the marker's square to four points: centre, yaw, rms error, side ratio."""
+    model = square_points(size)[:, :2]
+    centre = points_xy.mean(axis=0)
+    measured = points_xy - centre
+    cross = np.sum(model[:, 0] * measured[:, 1] - model[:, 1] * measured[:, 0])
+    dot = np.sum(model * measured)
+    yaw = float(np.arctan2(cross, dot))
+    rot = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+    residual = measured - model @ rot.T
+    sides = np.linalg.norm(points_xy - np.roll(points_xy, -1, axis=0), axis=1)
+    return centre, yaw, float(np.sqrt(np.mean(np.sum(residual**2, axis=1)))), float(sides.mean() / size)
+
+
+def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
+    return (0.0, 0.0, float(np.sin(yaw / 2)), float(np.cos(yaw / 2)))
+
+
+def yaw_matrix(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+
+
+def world_pose(detections: list[Detection], catalog: MarkerCatalog, camera: Camera, source: str) -> WorldPose:
+    seen = [d for d in detections if d.marker == catalog.world.marker]
+    if not seen:
+        found = ", ".join(str(d.marker) for d in detections) or "none"
+        raise InputError(
+            f"{source}: world marker {catalog.world.marker} not visible (markers seen: {found}); "
+            "the scene frame needs it"
+        )
+    if len(seen) > 1:
+        raise InputError(
+            f"{source}: world marker {catalog.world.marker} seen {len(seen)} times; show it once"
+        )
+    rotation, translation = marker_pose(seen[0], catalog.world.size, camera)
+    pose = WorldPose(rotation, translation)
+    if pose.camera_centre[2] <= 0:
+        raise InputError(f"{source}: the camera is below the world marker's face; is the marker upside down?")
+    return pose
+
+
+def capture_scene(
+    image: np.ndarray, camera: Camera, catalog: MarkerCatalog, base_dir: Path, source: str
+) -> CaptureResult:
+    """Localise the catalogued objects in one photo; raises InputError without markers or world marker."""
+    camera.check_image(image.shape, source)
+    detections = detect_markers(image, catalog.dictionary)
+    if not detections:
+        raise InputError(f"{source}: no {catalog.dictionary} markers detected in the image")
+    world = world_pose(detections, catalog, camera, source)
+    entries = catalog.by_marker()
+    warnings: list[str] = []
+    unknown = sorted(
+        {d.marker for d in detections if d.marker not in entries and d.marker != catalog.world.marker}
+    )
+    counts: dict[int, int] = {}
+    for d in detections:
+        counts[d.marker] = counts.get(d.marker, 0) + 1
+    candidates = []
+    for d in detections:
+        if d.marker not in entries:
+            continue
+        entry = entries[d.marker]
+        if counts[d.marker] > 1:
+            warnings.append(
+                f"{source}: marker {d.marker} ({entry.id}) seen {counts[d.marker]} times; skipped"
+            )
+            continue
+        rotation, translation = marker_pose(d, entry.size, camera)
+        centre_world = world.rotation.T @ (translation - world.translation)
+        candidates.append((float(centre_world[2]), d, entry))
+    candidates.sort(key=lambda c: c[0])  # lowest first, so that supports are known before what they carry
+    located: list[Located] = []
+    placed: dict[str, SceneObject] = {}
+    for pnp_height, detection, entry in candidates:
+        result = _locate(detection, entry, pnp_height, world, camera, base_dir, placed)
+        if result is None:
+            warnings.append(
+                f"{source}: marker {detection.marker} ({entry.id}): its corner rays miss its plane"
+            )
+            continue
+        if result.support == "unknown":
+            warnings.append(
+                f"{source}: {entry.id}: neither the table nor a detected object explains its marker's "
+                f"apparent size; its height ({result.position[2]:.3f} m) comes from that size (less "
+                "accurate). Is it standing on something out of view, or are its size or geometry wrong?"
+            )
+        located.append(result)
+        placed[entry.id] = _scene_object(result)
+    seen_ids = {entry.id for entry in (r.entry for r in located)}
+    missing = [obj.id for obj in catalog.objects if obj.id not in seen_ids]
+    objects = [obj.model_copy(deep=True) for obj in catalog.furniture]
+    objects += [
+        placed[r.entry.id]
+        for r in sorted(located, key=lambda r: [o.id for o in catalog.objects].index(r.entry.id))
+    ]
+    if not objects:
+        raise InputError(
+            f"{source}: no catalogued object visible and no furniture in the catalog; nothing to write"
+        )
+    scene = Scene(objects=objects).with_base_dir(base_dir)
+    return CaptureResult(scene, world, detections, located, missing, unknown, warnings, catalog.world.marker)
+
+
+def _locate(detection, entry, pnp_height, world, camera, base_dir, placed) -> Located | None:
+    """The object on the first support plane (nearest the marker's PnP height) that explains its marker.
+
+    A plane explains the marker when the object's centre falls on the support's footprint and the
+    marker's square, intersected with the plane, has the catalogued side. When none does (it stands on
+    something that is not in view), the height follows from the square's side instead (``support`` is
+    ``"unknown"``): all intersections scale about the camera centre, so side ~ (camera height - plane).
+    """
+    from sceneman_cli.scene.geometry import aabb_of
+
+    above = entry.marker_height(base_dir)
+    rays = camera_rays(camera, detection.corners)
+    supports = [("table", 0.0)]
+    footprints = {}
+    for oid, obj in placed.items():
+        box = aabb_of(Scene(objects=[obj]).with_base_dir(base_dir), obj)
+        supports.append((oid, float(box.upper[2])))
+        footprints[oid] = box
+    supports.sort(key=lambda s: abs(s[1] + above - pnp_height))
+    for support, top in supports:
+        fitted = _fit_on_plane(world, rays, top + above, entry)
+        if fitted is None:
+            continue
+        centre, yaw, error, ratio = fitted
+        if support != "table":
+            box = footprints[support]
+            if not np.all(
+                (box.lower[:2] - SUPPORT_MARGIN <= centre) & (centre <= box.upper[:2] + SUPPORT_MARGIN)
+            ):
+                continue
+        if abs(ratio - 1) <= SIDE_TOLERANCE:
+            return _located(entry, centre, top + above, yaw, support, error, ratio, base_dir)
+    fitted = _fit_on_plane(world, rays, above, entry)
+    if fitted is None:
+        return None
+    camera_height = world.camera_centre[2]
+    height = camera_height - (camera_height - above) / fitted[3]
+    fitted = _fit_on_plane(world, rays, height, entry)
+    if fitted is None:
+        return None
+    centre, yaw, error, ratio = fitted
+    return _located(entry, centre, height, yaw, "unknown", error, ratio, base_dir)
+
+
+def _fit_on_plane(world, rays, height, entry):
+    points = intersect_plane(world, rays, height)
+    return None if points is None else fit_square(points[:, :2], entry.size)
+
+
+def _located(entry, centre, marker_height, yaw, support, error, ratio, base_dir) -> Located:
+    marker_centre = np.array([*centre, marker_height])
+    position = marker_centre + yaw_matrix(yaw) @ np.asarray(entry.centre_offset(base_dir))
+    return Located(entry, position, yaw, support, error, ratio)
+
+
+def _scene_object(located: Located) -> SceneObject:
+    entry = located.entry
+    return SceneObject(
+        id=entry.id,
+        name=entry.name,
+        position=tuple(float(round(v, 5)) for v in located.position),
+        orientation=yaw_quaternion(located.yaw),
+        geometry=entry.geometry,
+        movable=entry.movable,
+    )
+
+
+def load_image(path: str | Path) -> np.ndarray:
+    """A colour image from a file OpenCV can decode; errors name the file."""
+    import cv2
+
+    p = Path(path)
+    if not p.exists():
+        raise InputError(f"{p}: file not found")
+    if p.is_dir():
+        raise InputError(f"{p}: is a directory, expected an image file")
+    try:
+        data = np.fromfile(p, dtype=np.uint8)
+    except OSError as exc:
+        raise InputError(f"{p}: cannot read ({exc.strerror})") from None
+    image = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+    if image is None:
+        raise InputError(f"{p}: not an image OpenCV can read (expected PNG, JPEG, TIFF, BMP ...)")
+    return image

@@ -1,0 +1,60 @@
+"""`sceneman capture`: a scene JSON from one photo of the table with ArUco-marked objects."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors, warn
+
+
+@app.command("capture")
+@reports_errors
+def capture_cli(
+    image: Path = typer.Argument(..., help="Photo of the table (PNG, JPEG ...), at the calibrated size."),
+    camera: Path = typer.Option(..., "--camera", "-c", help="Intrinsics (ROS camera_info YAML)."),
+    markers: Path = typer.Option(..., "--markers", "-m", help="Marker catalog (markers.yaml)."),
+    output: Path = typer.Option(..., "--output", "-o", help="Scene JSON to write ('-' for stdout)."),
+    plot: Path | None = typer.Option(
+        None, "--plot", help="Also draw the detections and object axes to this PNG."
+    ),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Detect the markers in IMAGE and write the scene: every visible catalogued object and the furniture.
+
+    Objects are localised on the plane of their marker's face (its height above the table follows from
+    the catalog), which is far more accurate than a small marker's own pose. Objects whose marker is not
+    visible and markers that are not in the catalog are reported; a missing world marker is an error.
+    """
+    from sceneman_cli.capture.camera import load_camera
+    from sceneman_cli.capture.detect import capture_scene, load_image
+    from sceneman_cli.capture.markers import load_catalog
+    from sceneman_cli.capture.scenes import write_scene
+    from sceneman_cli.fileio import check_output_path, check_png_path
+
+    inputs = (image, camera, markers)
+    check_output_path(output, inputs)
+    if plot is not None:
+        check_png_path(plot, (*inputs, output))
+    intrinsics = load_camera(camera)
+    catalog, base_dir = load_catalog(markers)
+    photo = load_image(image)
+    result = capture_scene(photo, intrinsics, catalog, base_dir, str(image))
+    write_scene(result.scene, output)
+    if plot is not None:
+        from sceneman_cli.capture.drawing import draw_capture, write_png
+
+        write_png(draw_capture(photo, intrinsics, result, base_dir), plot)
+    for note in result.warnings:
+        warn(note, quiet)
+    by_id = {obj.id: obj for obj in catalog.objects}
+    if result.missing:
+        listed = ", ".join(f"{oid} (marker {by_id[oid].marker})" for oid in result.missing)
+        warn(f"{image}: not visible: {listed}", quiet)
+    if result.unknown:
+        warn(f"{image}: markers not in {markers}: {', '.join(map(str, result.unknown))}", quiet)
+    located = ", ".join(
+        r.entry.id if r.support == "table" else f"{r.entry.id} (on {r.support})" for r in result.located
+    )
+    info(f"located {len(result.located)} of {len(catalog.objects)} objects: {located or 'none'}", quiet)

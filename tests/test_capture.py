@@ -1,0 +1,111 @@
+"""`sceneman capture` on rendered photos: accuracy, stacking, reports and the detection picture."""
+
+import json
+
+import numpy as np
+import pytest
+
+from sceneman_cli.capture.synthetic import Placement
+from sceneman_cli.scene import load_scene
+
+from .capture_setup import angle_difference, photo, truth, write_setup, yaw_of
+
+TABLETOP = {
+    "mug": Placement(-0.30, 0.30, 0.4),
+    "apple_tea": Placement(0.22, 0.42, -0.3),
+    "mint_tea": Placement(0.30, 0.12, 1.2),
+    "cracker_box": Placement(-0.08, 0.58, 0.2),
+    "tray": Placement(-0.02, 0.33, 0.1),
+    # on the tray's top (3 cm), on the side away from the tray's marker
+    "tuna_can": Placement(0.04, 0.35, 0.0, support=0.03),
+}
+
+
+@pytest.fixture
+def setup(tmp_path):
+    markers, camera = write_setup(tmp_path)
+    return tmp_path, markers, camera
+
+
+@pytest.mark.parametrize("view", [0, 1])
+def test_objects_are_localised_within_5_mm_and_2_5_degrees(cli, setup, view):
+    folder, markers, camera = setup
+    image = photo(folder, f"view{view}.png", TABLETOP, view=view, seed=view)
+    out = folder / "scene.json"
+    result = cli("capture", image, "--camera", camera, "--markers", markers, "-o", out)
+    assert result.exit_code == 0, result.stderr
+    assert "located 6 of 6 objects" in result.stderr and "tuna_can (on tray)" in result.stderr
+    scene = load_scene(out)
+    expected = truth(folder, TABLETOP)
+    assert scene.get("table").movable is False and not scene.get("table").position[2] != -0.36
+    for oid, centre in expected.items():
+        obj = scene.get(oid)
+        error = np.linalg.norm(np.subtract(obj.position, centre))
+        assert error < 0.005, f"{oid}: {error * 1000:.1f} mm"
+        if oid not in ("mug", "tuna_can"):  # a cylinder's yaw is the marker's, any value is right
+            assert abs(np.degrees(angle_difference(yaw_of(obj.orientation), TABLETOP[oid].yaw))) < 2.5, oid
+
+
+def test_plane_intersection_beats_the_markers_own_pnp_depth(setup):
+    """The reason for intersecting rays with the marker's plane: PnP of a 4.5 cm marker is off in depth."""
+    from sceneman_cli.capture.camera import load_camera
+    from sceneman_cli.capture.detect import capture_scene, load_image, marker_pose
+    from sceneman_cli.capture.markers import load_catalog
+
+    folder, markers, camera_file = setup
+    image = load_image(photo(folder, "a.png", TABLETOP, seed=3))
+    camera = load_camera(camera_file)
+    catalog, base = load_catalog(markers)
+    result = capture_scene(image, camera, catalog, base, "a.png")
+    expected = truth(folder, TABLETOP)
+    plane, pnp = [], []
+    for located in result.located:
+        detection = next(d for d in result.detections if d.marker == located.entry.marker)
+        rotation, translation = marker_pose(detection, located.entry.size, camera)
+        marker_world = result.world.rotation.T @ (translation - result.world.translation)
+        offset = np.asarray(located.entry.centre_offset(base))
+        true_marker = expected[located.entry.id] - _yawed(offset, TABLETOP[located.entry.id].yaw)
+        pnp.append(np.linalg.norm(marker_world - true_marker))
+        plane.append(np.linalg.norm(located.position - expected[located.entry.id]))
+    assert max(plane) < 0.005 and np.mean(plane) < np.mean(pnp) / 2
+
+
+def _yawed(offset, yaw):
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([c * offset[0] - s * offset[1], s * offset[0] + c * offset[1], offset[2]])
+
+
+def test_missing_and_unknown_markers_are_reported_and_plotted(cli, setup):
+    folder, markers, camera = setup
+    some = {k: TABLETOP[k] for k in ("mug", "mint_tea")}
+    image = photo(folder, "b.png", some, extra_markers=[(21, 0.05, (0.35, 0.55))])
+    out, plot = folder / "scene.json", folder / "detections.png"
+    result = cli("capture", image, "-c", camera, "-m", markers, "-o", out, "--plot", plot)
+    assert result.exit_code == 0, result.stderr
+    assert "not visible: apple_tea (marker 3), cracker_box (marker 5)" in result.stderr
+    assert "markers not in" in result.stderr and ": 21" in result.stderr
+    assert [o["id"] for o in json.loads(out.read_text())["objects"]] == ["table", "mug", "mint_tea"]
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_stacked_object_whose_support_is_hidden_gets_its_height_from_its_marker_size(cli, setup):
+    folder, markers, camera = setup
+    # the tuna can stands on the apple tea, whose marker it covers
+    placements = {"apple_tea": Placement(0.2, 0.4), "tuna_can": Placement(0.2, 0.4, support=0.125)}
+    image = photo(folder, "c.png", placements)
+    out = folder / "scene.json"
+    result = cli("capture", image, "-c", camera, "-m", markers, "-o", out)
+    assert result.exit_code == 0, result.stderr
+    assert "tuna_can: neither the table nor a detected object explains" in result.stderr
+    z = load_scene(out).get("tuna_can").position[2]
+    assert z == pytest.approx(truth(folder, placements)["tuna_can"][2], abs=0.015)
+
+
+def test_missing_world_marker_is_an_error(cli, setup):
+    folder, markers, camera = setup
+    image = photo(folder, "d.png", {"mug": TABLETOP["mug"]}, world=False)
+    out = folder / "scene.json"
+    result = cli("capture", image, "-c", camera, "-m", markers, "-o", out)
+    assert result.exit_code == 2
+    assert "world marker 0 not visible (markers seen: 7)" in result.stderr
+    assert not out.exists() and "Traceback" not in result.stderr
