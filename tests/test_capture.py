@@ -2,6 +2,7 @@
 
 import json
 
+import cv2
 import numpy as np
 import pytest
 
@@ -109,3 +110,39 @@ def test_missing_world_marker_is_an_error(cli, setup):
     assert result.exit_code == 2
     assert "world marker 0 not visible (markers seen: 7)" in result.stderr
     assert not out.exists() and "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (
+            lambda p: cv2.imwrite(str(p), np.full((720, 1280, 3), 200, np.uint8)),
+            "no DICT_4X4_50 markers detected",
+        ),
+        (lambda p: p.write_text("not a picture"), "not an image OpenCV can read"),
+        (lambda p: p.write_bytes(b""), "not an image OpenCV can read"),
+        (
+            lambda p: cv2.imwrite(str(p), np.zeros((480, 640, 3), np.uint8)),
+            "image is 640x480 but the camera was calibrated at 1280x720",
+        ),
+    ],
+)
+def test_bad_images_are_refused_in_one_line(cli, setup, make, message):
+    folder, markers, camera = setup
+    image = folder / "photo.png"
+    make(image)
+    out = folder / "scene.json"
+    result = cli("capture", image, "-c", camera, "-m", markers, "-o", out)
+    assert result.exit_code == 2
+    assert result.stderr.count("\n") == 1 and message in result.stderr and str(image) in result.stderr
+    assert not out.exists()
+
+
+def test_capture_never_overwrites_its_inputs(cli, setup):
+    folder, markers, camera = setup
+    image = photo(folder, "e.png", {"mug": TABLETOP["mug"]})
+    before = markers.read_bytes()
+    result = cli("capture", image, "-c", camera, "-m", markers, "-o", markers)
+    assert result.exit_code == 2 and "is also an input" in result.stderr and markers.read_bytes() == before
+    result = cli("capture", image, "-c", camera, "-m", markers, "-o", folder / "s.json", "--plot", image)
+    assert result.exit_code == 2 and "is also an input" in result.stderr

@@ -36,8 +36,14 @@ def yaw_axes(yaw: float) -> tuple[np.ndarray, np.ndarray]:
 def square_corners(centre, x_axis, y_axis, half: float) -> np.ndarray:
     """Corners of a square in image order: top-left, top-right, bottom-right, bottom-left (+y is up)."""
     c, ex, ey = (np.asarray(v, dtype=float) for v in (centre, x_axis, y_axis))
-    return np.array([c - half * ex + half * ey, c + half * ex + half * ey, c + half * ex - half * ey,
-                     c - half * ex - half * ey])  # fmt: skip
+    return np.array(
+        [
+            c - half * ex + half * ey,
+            c + half * ex + half * ey,
+            c + half * ex - half * ey,
+            c - half * ex - half * ey,
+        ]
+    )
 
 
 def marker_texture(dictionary, marker: int, module_px: int = 24, quiet_modules: int = 1) -> np.ndarray:
@@ -228,8 +234,13 @@ def render_tabletop(
     by_id = {obj.id: obj for obj in catalog.objects}
     eye = renderer.eye
     # painter's order: supports before what stands on them, then far before near
-    order = sorted(placements, key=lambda oid: (placements[oid].support, -np.linalg.norm(
-        object_centre(by_id[oid], placements[oid], base_dir) - eye)))  # fmt: skip
+    order = sorted(
+        placements,
+        key=lambda oid: (
+            placements[oid].support,
+            -np.linalg.norm(object_centre(by_id[oid], placements[oid], base_dir) - eye),
+        ),
+    )
     for oid in order:
         obj, placement = by_id[oid], placements[oid]
         centre = object_centre(obj, placement, base_dir)
@@ -266,3 +277,40 @@ def camera_for(width: int = 1280, height: int = 720, focal: float = 920.0, disto
     matrix = np.array([[focal, 0, width / 2 - 0.5], [0, focal, height / 2 - 0.5], [0, 0, 1]])
     dist = np.zeros(5) if distortion is None else np.asarray(distortion, dtype=float)
     return Camera(matrix, dist, width, height, "synthetic")
+
+
+def chessboard_texture(cols: int, rows: int, square_px: int = 40) -> np.ndarray:
+    """A chessboard of (cols + 1) x (rows + 1) squares (cols x rows inner corners) on a one-square margin."""
+    squares = (np.add.outer(np.arange(rows + 1), np.arange(cols + 1)) % 2 == 0).astype(np.uint8)
+    board = np.kron(1 - squares, np.ones((square_px, square_px), np.uint8)) * 255
+    return np.pad(board, square_px, constant_values=255)
+
+
+def board_views(
+    camera: Camera,
+    texture: np.ndarray,
+    extent: tuple[float, float],
+    count: int,
+    rng: np.random.Generator,
+    blur: float = 0.6,
+    noise: float = 2.0,
+) -> list[np.ndarray]:
+    """``count`` photos of a planar board (``extent`` its width and height in metres) in random poses
+    (tilted up to 40 degrees, 0.35-0.7 m away, anywhere in the picture), each wholly in view."""
+    from scipy.spatial.transform import Rotation
+
+    w, h = extent
+    local = np.array([[-w / 2, -h / 2, 0], [w / 2, -h / 2, 0], [w / 2, h / 2, 0], [-w / 2, h / 2, 0]])
+    views = []
+    while len(views) < count:
+        tilt = Rotation.from_euler("xyz", [*rng.uniform(-40, 40, 2), rng.uniform(-30, 30)], degrees=True)
+        depth = rng.uniform(0.35, 0.7)
+        centre = np.array([*rng.uniform(-0.25, 0.25, 2) * depth, depth])
+        corners = local @ tilt.as_matrix().T + centre
+        renderer = Renderer(camera, np.eye(3), np.zeros(3), background=(110, 110, 110))
+        pixels = renderer.project(corners) / renderer.supersample
+        if pixels.min() < 10 or np.any(pixels.max(axis=0) > [camera.width - 10, camera.height - 10]):
+            continue
+        renderer.texture(texture, corners)
+        views.append(renderer.finish(rng, blur, noise))
+    return views

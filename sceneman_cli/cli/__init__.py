@@ -1,12 +1,14 @@
 """Command-line interface: one module per subcommand, registered on the shared typer app."""
 
 from sceneman_cli.cli import (  # noqa: F401  (importing a module registers its command)
+    calibrate,
     capture,
     eval_language,
     fit,
     gen_commands,
     gen_scenes,
     ingest,
+    markers,
     parse,
     place,
     simulate_demos,

@@ -1,0 +1,60 @@
+"""`sceneman calibrate`: camera intrinsics (ROS camera_info YAML) from photos of a calibration board."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import QUIET_HELP, app, info, progress, reports_errors, warn
+
+
+@app.command("calibrate")
+@reports_errors
+def calibrate_cli(
+    images: list[Path] = typer.Argument(..., help="Photos of the board from many angles and distances."),
+    board: str = typer.Option(
+        ...,
+        "--board",
+        help="chessboard:COLSxROWS:SQUARE (inner corners, metres) or "
+        "charuco:SQUARES_XxSQUARES_Y:SQUARE:MARKER:DICTIONARY.",
+    ),
+    output: Path = typer.Option(..., "--output", "-o", help="Camera YAML to write (ROS camera_info)."),
+    name: str = typer.Option("camera", "--name", help="camera_name recorded in the file."),
+    min_views: int = typer.Option(5, "--min-views", help="Fewest views with the board found (>= 3)."),
+    k_coefficients: int = typer.Option(2, "--k-coefficients", help="Radial coefficients to fit: 2 or 3."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Estimate the camera matrix and lens distortion with OpenCV and write them as ROS camera_info YAML.
+
+    Reports the RMS reprojection error (pixels); refuses when too few photos show the whole board.
+    """
+    from sceneman_cli.capture.calibration import calibrate, parse_board
+    from sceneman_cli.capture.camera import save_camera
+    from sceneman_cli.capture.detect import load_image
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.fileio import check_output_path
+
+    spec = parse_board(board)
+    if min_views < 3:
+        raise InputError(f"--min-views: must be >= 3 (got {min_views})")
+    if k_coefficients not in (2, 3):
+        raise InputError(f"--k-coefficients: must be 2 or 3 (got {k_coefficients})")
+    check_output_path(output, tuple(images))
+    views = [(str(path), load_image(path)) for path in images]
+    with progress("finding the board", len(views), quiet) as advance:
+        result = calibrate(views, spec, min_views, k_coefficients, name, on_view=advance)
+    save_camera(result.camera, output)
+    for source in result.rejected:
+        warn(f"{source}: board not found; view not used", quiet)
+    median = sorted(result.view_errors.values())[len(result.view_errors) // 2]
+    for source, error in result.view_errors.items():
+        if error > 3 * median and error > 0.5:
+            warn(f"{source}: reprojection error {error:.2f} px (median {median:.2f}); a blurred view?", quiet)
+    fx, fy = result.camera.focal
+    cx, cy = result.camera.matrix[0, 2], result.camera.matrix[1, 2]
+    info(
+        f"RMS reprojection error {result.rms:.3f} px over {len(result.view_errors)} views; "
+        f"fx={fx:.1f} fy={fy:.1f} cx={cx:.1f} cy={cy:.1f}; wrote {output}",
+        quiet,
+    )

@@ -1,0 +1,143 @@
+"""Marker catalogs and camera files: validation errors, and `sceneman markers print|check`."""
+
+import cv2
+import numpy as np
+import pytest
+
+from sceneman_cli.capture.camera import load_camera
+
+from .capture_setup import CATALOG, write_setup
+
+
+def catalog_with(tmp_path, old: str, new: str):
+    assert old in CATALOG
+    path = tmp_path / "bad.yaml"
+    path.write_text(CATALOG.replace(old, new, 1))
+    return path
+
+
+@pytest.mark.parametrize(
+    "old, new, message",
+    [
+        (
+            "{marker: 3, size: 0.05",
+            "{marker: 7, size: 0.05",
+            "objects[1].marker: duplicate marker id 7 (also objects[0].marker)",
+        ),
+        (
+            "{marker: 4, size: 0.05",
+            "{marker: 0, size: 0.05",
+            "objects[2].marker: duplicate marker id 0 (also world.marker)",
+        ),
+        ("{marker: 7, size: 0.045", "{marker: 7, size: 0", "objects[0].size: must be > 0 (got 0)"),
+        ("{marker: 7, size: 0.045", "{marker: 7, size: -0.045", "objects[0].size: must be > 0 (got -0.045)"),
+        ("world: {marker: 0, size: 0.20}", "world: {marker: 0, size: 0}", "world.size: must be > 0 (got 0)"),
+        (
+            "dictionary: DICT_4X4_50",
+            "dictionary: DICT_4X4_51",
+            "dictionary: unknown ArUco dictionary 'DICT_4X4_51'",
+        ),
+        (
+            "{marker: 9, size: 0.05",
+            "{marker: 50, size: 0.05",
+            "objects[4].marker: DICT_4X4_50 has markers 0..49 (got 50)",
+        ),
+        ("id: apple_tea,", "id: mug,", "objects[1].id: duplicate object id 'mug' (also objects[0].id)"),
+        ("id: mug, name: mug,", "id: mug, name: mug, colour: red,", "objects[0].colour: unknown field"),
+    ],
+)
+def test_bad_catalogs_are_refused_with_the_field(cli, tmp_path, old, new, message):
+    _, camera = write_setup(tmp_path)
+    path = catalog_with(tmp_path, old, new)
+    result = cli("markers", "check", path)
+    assert result.exit_code == 2, result.stderr
+    assert f"{path}: {message}" in result.stderr and "Traceback" not in result.stderr
+    image = tmp_path / "x.png"
+    cv2.imwrite(str(image), np.zeros((720, 1280, 3), np.uint8))
+    result = cli("capture", image, "-c", camera, "-m", path, "-o", tmp_path / "s.json")
+    assert result.exit_code == 2 and message in result.stderr
+
+
+def camera_text(
+    matrix="[920, 0, 639.5, 0, 920, 359.5, 0, 0, 1]", dist="[-0.08, 0.02, 0, 0, 0]", cols=5
+) -> str:
+    return (
+        "image_width: 1280\nimage_height: 720\ncamera_name: webcam\n"
+        f"camera_matrix: {{rows: 3, cols: 3, data: {matrix}}}\ndistortion_model: plumb_bob\n"
+        f"distortion_coefficients: {{rows: 1, cols: {cols}, data: {dist}}}\n"
+    )
+
+
+def test_a_ros_camera_file_round_trips_and_reads_yaml_1_1_numbers(tmp_path):
+    from sceneman_cli.capture.camera import save_camera
+
+    path = tmp_path / "camera.yaml"
+    path.write_text(camera_text(dist="[-8e-2, 2.0e-2, 0, 0, 1e-3]"))  # PyYAML reads 1e-3 as a string
+    camera = load_camera(path)
+    assert camera.distortion.tolist() == [-0.08, 0.02, 0, 0, 0.001] and camera.name == "webcam"
+    save_camera(camera, tmp_path / "copy.yaml")
+    again = load_camera(tmp_path / "copy.yaml")
+    assert np.array_equal(again.matrix, camera.matrix) and np.array_equal(again.distortion, camera.distortion)
+    assert "projection_matrix" in (tmp_path / "copy.yaml").read_text()
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        (
+            camera_text(matrix="[920, 0, 639.5, 0, 0, 359.5, 0, 0, 1]"),
+            "camera_matrix: not an invertible camera matrix",
+        ),
+        (camera_text(matrix="[0, 0, 0, 0, 0, 0, 0, 0, 0]"), "camera_matrix: not an invertible camera matrix"),
+        (
+            camera_text(matrix="[920, 0, 639.5, 0, 920, 359.5]"),
+            "camera_matrix: data has 6 numbers, rows x cols is 9",
+        ),
+        (camera_text(dist="[0, 0, 0]", cols=3), "plumb_bob needs 1 row of 4 or 5 numbers"),
+        (camera_text().replace("image_width: 1280", "image_width: -5"), "image_width: must be > 0"),
+        (camera_text(matrix="[920, 0, 639.5, 0, .nan, 359.5, 0, 0, 1]"), "must be a finite number"),
+    ],
+)
+def test_bad_camera_files_are_refused(cli, tmp_path, text, message):
+    markers, _ = write_setup(tmp_path)
+    camera = tmp_path / "bad_camera.yaml"
+    camera.write_text(text)
+    image = tmp_path / "x.png"
+    cv2.imwrite(str(image), np.zeros((720, 1280, 3), np.uint8))
+    result = cli("capture", image, "-c", camera, "-m", markers, "-o", tmp_path / "s.json")
+    assert result.exit_code == 2, result.stderr
+    assert message in result.stderr and str(camera) in result.stderr and "Traceback" not in result.stderr
+
+
+def test_printed_sheets_hold_every_marker_at_its_true_size(cli, tmp_path):
+    from PIL import Image
+
+    from sceneman_cli.capture.markers import get_dictionary, load_catalog
+
+    markers, _ = write_setup(tmp_path)
+    out = tmp_path / "sheet.png"
+    dpi = 150
+    result = cli("markers", "print", markers, "-o", out, "--dpi", dpi)
+    assert result.exit_code == 0, result.stderr
+    pages = sorted(tmp_path.glob("sheet*.png"))
+    assert len(pages) >= 2 and "A3" in result.stderr  # the 20 cm world marker needs a larger page
+    catalog, _ = load_catalog(markers)
+    sizes = {catalog.world.marker: catalog.world.size} | {o.marker: o.size for o in catalog.objects}
+    detector = cv2.aruco.ArucoDetector(get_dictionary(catalog.dictionary), cv2.aruco.DetectorParameters())
+    seen = {}
+    for page in pages:
+        assert Image.open(page).info["dpi"] == pytest.approx((dpi, dpi), abs=0.1)
+        corners, ids, _ = detector.detectMarkers(cv2.imread(str(page), cv2.IMREAD_GRAYSCALE))
+        for marker, quad in zip(ids.ravel(), corners, strict=True):
+            seen[int(marker)] = np.linalg.norm(np.diff(quad.reshape(4, 2), axis=0), axis=1).mean()
+    assert set(seen) == set(sizes)
+    for marker, side_px in seen.items():
+        assert side_px == pytest.approx(sizes[marker] * 1000 / 25.4 * dpi, abs=2.0), marker
+
+
+def test_markers_check_lists_the_face_heights(cli, tmp_path):
+    markers, _ = write_setup(tmp_path)
+    result = cli("markers", "check", markers)
+    assert result.exit_code == 0, result.stderr
+    assert "tray" in result.stderr and "30.0" in result.stderr  # the tray's marker lies on its 3 cm top
+    assert "ok (6 objects, 1 furniture)" in result.stderr
