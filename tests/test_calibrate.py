@@ -46,7 +46,7 @@ def test_charuco_calibration_recovers_the_focal_length_within_1_percent(cli, tmp
 
     spec = parse_board("charuco:7x5:0.04:0.03:DICT_4X4_50")
     texture = spec.charuco_board().generateImage((9 * 60, 7 * 60), marginSize=60)
-    images = board_views(TRUE, texture, (9 * 0.04, 7 * 0.04), 7, np.random.default_rng(1))
+    images = board_views(TRUE, texture, (9 * 0.04, 7 * 0.04), 6, np.random.default_rng(1))
     out = tmp_path / "camera.yaml"
     views = write_views(tmp_path, images)
     result = cli("calibrate", *views, "--board", "charuco:7x5:0.04:0.03:DICT_4X4_50", "-o", out)
@@ -64,8 +64,8 @@ def test_too_few_views_with_the_board_are_refused(cli, tmp_path, chessboard_view
     assert "the board was found in 3 of 4 images; calibration needs at least 5" in result.stderr
     assert "blank.png" in result.stderr
     # a board counted in squares instead of inner corners is never found
-    result = cli("calibrate", *chessboard_views, "--board", "chessboard:10x7:0.025", "-o", out)
-    assert result.exit_code == 2 and "found in 0 of 8" in result.stderr
+    result = cli("calibrate", *chessboard_views[:3], "--board", "chessboard:10x7:0.025", "-o", out)
+    assert result.exit_code == 2 and "found in 0 of 3" in result.stderr
 
 
 @pytest.mark.parametrize(

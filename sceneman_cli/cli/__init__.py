@@ -3,6 +3,8 @@
 from sceneman_cli.cli import (  # noqa: F401  (importing a module registers its command)
     calibrate,
     capture,
+    collect,
+    demos,
     eval_language,
     fit,
     gen_commands,

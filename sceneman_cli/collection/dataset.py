@@ -77,6 +77,7 @@ class DemoSpec(BaseModel):
     relation: str
     target: str = Field(min_length=1)
     references: list[str] = Field(min_length=1)
+    instruction: str | None = None  # the command shown to the demonstrator (``sceneman collect``)
 
 
 @dataclass

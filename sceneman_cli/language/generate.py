@@ -110,12 +110,23 @@ class CommandGenerator:
         if len(self.names) < count + 1:
             raise ValueError(f"need at least {count + 1} object names (got {len(self.names)})")
         target, *references = rng.sample(self.names, count + 1)
+        return self._sentence(relation, phrase, target, references, plain=False)
+
+    def command_for(self, relation: str, target: str, references: list[str]) -> Command:
+        """A command for a given task, as shown to a demonstrator: no fillers, sentence case."""
+        phrase = self.rng.choice(self.templates.relation_phrases[relation])
+        return self._sentence(relation, phrase, target, references, plain=True)
+
+    def _sentence(
+        self, relation: str, phrase: str, target: str, references: list[str], plain: bool
+    ) -> Command:
+        rng = self.rng
         template = rng.choice(self.sentences)
-        if rng.random() < 0.3:
+        if not plain and rng.random() < 0.3:
             template = template.replace(",", "")
         builder = _Builder()
         fillers = self.templates.fillers
-        if fillers["before"] and rng.random() < 0.15:
+        if not plain and fillers["before"] and rng.random() < 0.15:
             builder.text(rng.choice(fillers["before"]))
         for piece in re.split(r"(\{target\}|\{rel\}|\{refs\})", template):
             if piece == "{target}":
@@ -126,10 +137,13 @@ class CommandGenerator:
                 self._references(builder, references)
             else:
                 builder.text(piece)
-        if fillers["after"] and rng.random() < 0.15:
+        if not plain and fillers["after"] and rng.random() < 0.15:
             builder.text(rng.choice(fillers["after"]))
         text = "".join(builder.parts)
         question = text.lower().startswith(QUESTION_STARTS)
+        if plain:
+            text = text[0].upper() + text[1:] + ("?" if question else ".")
+            return Command(text, builder.entities, relation, target, references)
         text += rng.choice(["?", "?", ""] if question else [".", ".", "", "!"])
         case = rng.random()
         if case < 0.7:

@@ -1,0 +1,487 @@
+"""The demonstration loop of Sec. V-A: show an instruction, record the initial scene, then after-scenes.
+
+Instructions are drawn as for NER training (Sec. IV-A) but among the objects present, and only for
+relations that moving one object can create: the target carries nothing, and ``on_top`` needs a free
+reference top the target fits on. The relation with the fewest samples so far comes next (ties drawn at
+random), so a session fills every relation.
+
+Recording is interruption-safe: every file is written atomically, and a demonstration is assembled in a
+hidden ``.NNN_relation.partial`` folder that is renamed into place, with its ``demo.json``, once its first
+after-scene exists. ``sceneman ingest`` never sees a half-recorded demonstration; a later session finishes
+the rename of one that was complete when it was interrupted.
+"""
+
+from __future__ import annotations
+
+import random
+import re
+import shutil
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sceneman_cli.errors import InputError
+from sceneman_cli.relations.catalog import RELATIONS
+from sceneman_cli.scene.model import Scene
+
+IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp"}
+ON_TOP_FIT = 1.3  # the target's footprint may exceed the reference's top by this factor per axis
+RESTING_TOLERANCE = 0.01  # m: an object whose bottom is this close above another's top rests on it
+FLUSH_FRAMES = 5  # frames a camera delivers from its buffer before the current one
+KEYS_HELP = "[b] record the initial scene  [a] record an after-scene  [n] next instruction  [q] quit"
+
+
+@dataclass
+class Frame:
+    """One capture from a source: the scene, where it came from, and (for images) the photo."""
+
+    scene: Scene
+    label: str
+    warnings: list[str] = field(default_factory=list)
+
+
+class SourceExhausted(Exception):
+    """A replayed folder has no image left."""
+
+
+class ImageCapture:
+    """Images to scenes through the marker catalog and the camera intrinsics.
+
+    With ``preview``, every shot's detections are drawn to that PNG (keep an image viewer open on it).
+    """
+
+    def __init__(self, camera, catalog, base_dir: Path, preview: Path | None = None):
+        self.camera, self.catalog, self.base_dir, self.preview = camera, catalog, base_dir, preview
+
+    def frame(self, image: np.ndarray, label: str) -> Frame:
+        from sceneman_cli.capture.detect import capture_scene
+
+        result = capture_scene(image, self.camera, self.catalog, self.base_dir, label)
+        if self.preview is not None:
+            from sceneman_cli.capture.drawing import draw_capture, write_png
+
+            write_png(draw_capture(image, self.camera, result, self.base_dir), self.preview)
+        notes = list(result.warnings)
+        if result.missing:
+            notes.append(f"{label}: not visible: {', '.join(result.missing)}")
+        return Frame(result.scene, label, notes)
+
+
+class FolderSource:
+    """Replays a folder of photos in name order: every recording takes the next one."""
+
+    def __init__(self, folder: Path, capture: ImageCapture):
+        self.paths = sorted(
+            (p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES),
+            key=lambda p: [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", p.name)],
+        )
+        if not self.paths:
+            raise InputError(f"{folder}: no images ({', '.join(sorted(IMAGE_SUFFIXES))})")
+        self.capture = capture
+        self.next = 0
+
+    def _frame(self) -> Frame:
+        from sceneman_cli.capture.detect import load_image
+
+        if self.next >= len(self.paths):
+            raise SourceExhausted
+        path = self.paths[self.next]
+        return self.capture.frame(load_image(path), str(path))
+
+    def peek(self) -> Frame:
+        return self._frame()
+
+    def skip(self) -> None:
+        self.next += 1
+
+    def take(self) -> Frame:
+        try:
+            return self._frame()
+        finally:
+            self.next += 1
+
+
+class CameraSource:
+    """A live camera (OpenCV device index): each recording grabs a fresh frame."""
+
+    def __init__(self, device: int, capture: ImageCapture):
+        import cv2
+
+        self.video = cv2.VideoCapture(device)
+        if not self.video.isOpened():
+            raise InputError(f"--device {device}: cannot open the camera")
+        self.video.set(cv2.CAP_PROP_FRAME_WIDTH, capture.camera.width)
+        self.video.set(cv2.CAP_PROP_FRAME_HEIGHT, capture.camera.height)
+        self.device, self.capture, self.count = device, capture, 0
+
+    def take(self) -> Frame:
+        for _ in range(FLUSH_FRAMES):
+            self.video.grab()
+        ok, image = self.video.read()
+        if not ok:
+            raise InputError(f"--device {self.device}: the camera delivered no frame")
+        self.count += 1
+        return self.capture.frame(image, f"camera {self.device} frame {self.count}")
+
+    peek = take
+
+    def close(self) -> None:
+        self.video.release()
+
+
+class SceneFileSource:
+    """A scene JSON that an external perception system keeps rewriting: each recording reads it."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def take(self) -> Frame:
+        from sceneman_cli.scene import load_scene
+
+        for attempt in range(3):  # a writer that does not write atomically may be mid-write
+            try:
+                return Frame(load_scene(self.path), str(self.path))
+            except InputError:
+                if attempt == 2:
+                    raise
+                time.sleep(0.2)
+        raise AssertionError("unreachable")
+
+    peek = take
+
+
+@dataclass
+class Instruction:
+    relation: str
+    target: str
+    references: list[str]
+    text: str
+
+
+class InstructionPicker:
+    """Draws the next instruction among the objects of a scene (seeded: ``random.Random(seed)``)."""
+
+    def __init__(self, templates, seed: int, relations: list[str] | None = None):
+        from sceneman_cli.language.generate import CommandGenerator
+
+        self.generator = CommandGenerator(templates, "all", seed, objects=[])
+        self.rng: random.Random = self.generator.rng
+        self.relations = list(relations or RELATIONS)
+
+    def pick(self, scene: Scene, counts: dict[str, int]) -> Instruction | None:
+        from sceneman_cli.scene.geometry import aabb_of
+
+        movable = [o for o in scene.objects if o.movable]
+        boxes = {o.id: aabb_of(scene, o) for o in movable}
+        carrying = {
+            o.id for o in movable if any(_rests_on(boxes[p.id], boxes[o.id]) for p in movable if p is not o)
+        }
+        targets = [o.id for o in movable if o.id not in carrying]  # moving it must not move anything else
+        order = sorted(self.relations, key=lambda r: (counts.get(r, 0), self.rng.random()))
+        for relation in order:
+            spec = RELATIONS[relation]
+            wanted = self.rng.choice([2, 3]) if relation == "among" else spec.min_references
+            wanted = min(wanted, len(movable) - 1) if relation == "among" else wanted
+            for _ in range(20):
+                if not targets or len(movable) < wanted + 1 or wanted < spec.min_references:
+                    break
+                target = self.rng.choice(targets)
+                others = [o.id for o in movable if o.id != target]
+                references = self.rng.sample(others, wanted)
+                if relation == "on_top" and not _fits_on_top(
+                    boxes[target], boxes[references[0]], references[0], carrying
+                ):
+                    continue
+                names = {o.id: o.name for o in scene.objects}
+                command = self.generator.command_for(relation, names[target], [names[r] for r in references])
+                return Instruction(relation, target, references, command.text)
+        return None
+
+
+def _rests_on(upper, lower) -> bool:
+    """Whether box ``upper`` stands on box ``lower`` (bottom at its top, footprints overlapping)."""
+    touching = abs(upper.lower[2] - lower.upper[2]) < RESTING_TOLERANCE
+    overlap = np.all(upper.lower[:2] < lower.upper[:2]) and np.all(lower.lower[:2] < upper.upper[:2])
+    return bool(touching and overlap)
+
+
+def _fits_on_top(target, reference, reference_id: str, carrying: set[str]) -> bool:
+    free = reference_id not in carrying
+    return free and bool(np.all(target.size[:2] <= ON_TOP_FIT * reference.size[:2]))
+
+
+# ---------------------------------------------------------------------------------------------- writing
+
+
+FOLDER = re.compile(r"^\.?(\d+)_([a-z_]+)(\.partial)?$")
+
+
+def existing_counts(out: Path) -> dict[str, int]:
+    """Samples (after-scenes) per relation already recorded under ``out``."""
+    from sceneman_cli.collection.dataset import DemoSpec
+    from sceneman_cli.fileio import parse_json, read_text
+
+    counts: dict[str, int] = {}
+    for folder in sorted(out.glob("[0-9]*_*/demo.json")):
+        try:
+            spec = DemoSpec.model_validate(parse_json(read_text(folder), str(folder)))
+        except Exception:  # a broken folder is `demos check`'s to report; it adds no samples here
+            continue
+        counts[spec.relation] = counts.get(spec.relation, 0) + len(list(folder.parent.glob("after*.json")))
+    return counts
+
+
+class DemoWriter:
+    """Writes demonstration folders ``NNN_relation/`` under ``out`` (see the module docstring)."""
+
+    def __init__(self, out: Path):
+        if out.exists() and not out.is_dir():
+            raise InputError(f"{out}: exists and is not a folder")
+        out.mkdir(parents=True, exist_ok=True)
+        self.out = out
+        self.recovered = self._finish_interrupted()
+        numbers = [int(m[1]) for p in out.iterdir() if (m := FOLDER.match(p.name))]
+        self.number = max(numbers, default=0)
+        self.staging: Path | None = None
+        self.final: Path | None = None
+        self.afters = 0
+        self.instruction: Instruction | None = None
+
+    def _finish_interrupted(self) -> list[Path]:
+        done = []
+        for partial in sorted(self.out.glob(".*.partial")):
+            match = FOLDER.match(partial.name)
+            final = self.out / partial.name[1 : -len(".partial")]
+            if match and (partial / "demo.json").exists() and not final.exists():
+                partial.rename(final)
+                done.append(final)
+        return done
+
+    def start(self, instruction: Instruction, before: Frame) -> Path:
+        from sceneman_cli.capture.scenes import scene_text
+        from sceneman_cli.fileio import write_atomic
+
+        self.number += 1
+        name = f"{self.number:03d}_{instruction.relation}"
+        self.staging, self.final = self.out / f".{name}.partial", self.out / name
+        self.staging.mkdir()
+        write_atomic(self.staging / "before.json", scene_text(before.scene, self.final))
+        self.afters, self.instruction = 0, instruction
+        return self.final
+
+    def add_after(self, after: Frame) -> Path:
+        from sceneman_cli.capture.scenes import scene_text
+        from sceneman_cli.fileio import pretty_json, write_atomic
+
+        assert self.final is not None and self.instruction is not None
+        self.afters += 1
+        path = f"after_{self.afters}.json"
+        if self.afters == 1:
+            write_atomic(self.staging / path, scene_text(after.scene, self.final))
+            task = self.instruction
+            spec = {
+                "relation": task.relation,
+                "target": task.target,
+                "references": task.references,
+                "instruction": task.text,
+            }
+            write_atomic(self.staging / "demo.json", pretty_json(spec))
+            self.staging.rename(self.final)  # the whole demonstration appears at once
+            self.staging = None
+        else:
+            write_atomic(self.final / path, scene_text(after.scene, self.final))
+        return self.final / path
+
+    def finish(self) -> bool:
+        """Close the current demonstration; an initial scene without after-scenes is discarded."""
+        discarded = self.staging is not None
+        if self.staging is not None:
+            shutil.rmtree(self.staging, ignore_errors=True)
+            self.number -= 1
+        self.staging = self.final = self.instruction = None
+        self.afters = 0
+        return discarded
+
+
+# ------------------------------------------------------------------------------------------------- loop
+
+
+@dataclass
+class SessionReport:
+    demonstrations: int = 0
+    samples: int = 0
+    folders: list[Path] = field(default_factory=list)
+
+
+def reconcile(before: Scene, after: Frame, target: str) -> tuple[Scene | None, list[str]]:
+    """The after-scene with the objects of the initial scene; None if the target is not in it.
+
+    Objects not seen afterwards (hidden by the demonstrator's hand) keep their initial pose; objects new
+    in the after-scene are dropped: a demonstration compares the same objects.
+    """
+    notes = []
+    ids = set(after.scene.ids())
+    if target not in ids:
+        return None, [f"{after.label}: the target {target!r} is not in the after-scene; not recorded"]
+    objects = []
+    for obj in before.objects:
+        if obj.id in ids:
+            objects.append(after.scene.get(obj.id))
+        else:
+            objects.append(obj)
+            notes.append(f"{after.label}: {obj.id} not seen; kept at its initial pose")
+    extra = sorted(ids - set(before.ids()))
+    if extra:
+        notes.append(f"{after.label}: {', '.join(extra)} not in the initial scene; left out")
+    return Scene(objects=objects).with_base_dir(after.scene.base_dir), notes
+
+
+def run_session(
+    source,
+    writer: DemoWriter,
+    picker: InstructionPicker,
+    keys: Iterator[str],
+    say: Callable[[str, str], None],
+) -> SessionReport:
+    """Drive the loop from ``keys``; ``say(kind, text)`` shows messages (kinds: instruction, info, warn)."""
+    from sceneman_cli.collection.dataset import MIN_TARGET_MOTION
+
+    report = SessionReport()
+    counts = existing_counts(writer.out)
+    instruction: Instruction | None = None
+    before: Frame | None = None
+
+    def capture(kind: str) -> Frame | None:
+        try:
+            frame = source.take()
+        except InputError as exc:
+            for problem in exc.problems:
+                say("warn", f"{problem}; {kind} not recorded")
+            return None
+        for note in frame.warnings:
+            say("warn", note)
+        return frame
+
+    def close() -> None:
+        nonlocal instruction, before
+        if writer.finish():
+            say("warn", "no after-scene was recorded: the initial scene is discarded")
+        instruction, before = None, None
+
+    try:
+        while True:
+            if instruction is None:
+                try:
+                    frame = source.peek()
+                except InputError as exc:
+                    retry = (
+                        "press a key for the next image"
+                        if hasattr(source, "skip")
+                        else "press a key to retry"
+                    )
+                    say("warn", f"{exc.problems[0]}; {retry}, [q] to quit")
+                    frame = None
+                    if next(keys, "q") == "q":
+                        break
+                    if hasattr(source, "skip"):
+                        source.skip()
+                    continue
+                if frame is not None:
+                    instruction = picker.pick(frame.scene, counts)
+                    if instruction is None:
+                        say(
+                            "warn",
+                            "no instruction fits the objects in view (need at least two movable, "
+                            "free objects); rearrange them and press a key",
+                        )
+                    else:
+                        say("instruction", instruction.text)
+            key = next(keys, "q")
+            if key == "q":
+                break
+            if instruction is None:
+                continue
+            if key == "b":
+                if writer.afters:
+                    say("warn", "this initial scene already has after-scenes: [a] for another, [n] for next")
+                    continue
+                frame = capture("initial scene")
+                if frame is None:
+                    continue
+                missing = [
+                    o for o in [instruction.target, *instruction.references] if o not in frame.scene.ids()
+                ]
+                if missing:
+                    say(
+                        "warn", f"{frame.label}: {', '.join(missing)} not in view; initial scene not recorded"
+                    )
+                    continue
+                writer.finish()
+                folder = writer.start(instruction, frame)
+                before = frame
+                say("info", f"initial scene recorded ({folder.name}); now follow the instruction, then [a]")
+            elif key == "a":
+                if before is None:
+                    say("warn", "record the initial scene first: [b]")
+                    continue
+                frame = capture("after-scene")
+                if frame is None:
+                    continue
+                scene, notes = reconcile(before.scene, frame, instruction.target)
+                for note in notes:
+                    say("warn", note)
+                if scene is None:
+                    continue
+                moved = np.linalg.norm(
+                    np.subtract(
+                        scene.get(instruction.target).position, before.scene.get(instruction.target).position
+                    )
+                )
+                if moved < MIN_TARGET_MOTION:
+                    say("warn", f"{frame.label}: {instruction.target} did not move; after-scene not recorded")
+                    continue
+                path = writer.add_after(Frame(scene, frame.label))
+                counts[instruction.relation] = counts.get(instruction.relation, 0) + 1
+                report.samples += 1
+                if writer.afters == 1:
+                    report.demonstrations += 1
+                    report.folders.append(writer.final)
+                say("info", f"after-scene recorded ({path.parent.name}/{path.name}); [a] another, [n] next")
+            elif key in ("n", "s"):
+                close()
+            elif key in ("h", "?"):
+                say("info", KEYS_HELP)
+            else:
+                say("warn", f"unknown key {key!r}; {KEYS_HELP}")
+    except SourceExhausted:
+        say("info", "no more images in the folder")
+    finally:
+        close()
+    return report
+
+
+def key_stream(stream) -> Iterator[str]:
+    """Keys from a terminal (one key press each, no Enter) or from lines of a pipe (first letter)."""
+    if stream.isatty():
+        import termios
+        import tty
+
+        fd = stream.fileno()
+        saved = termios.tcgetattr(fd)
+        try:
+            tty.setcbreak(fd)  # Ctrl-C still interrupts
+            while True:
+                char = stream.read(1)
+                if not char:
+                    return
+                if not char.isspace():
+                    yield char.lower()
+        finally:
+            termios.tcsetattr(fd, termios.TCSADRAIN, saved)
+    for line in stream:
+        stripped = line.strip().lower()
+        if stripped and not stripped.startswith("#"):
+            yield stripped[0]

@@ -1,0 +1,113 @@
+"""`sceneman collect`: record demonstrations by following generated instructions (Sec. V-A)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors
+
+
+@app.command("collect")
+@reports_errors
+def collect_cli(
+    out: Path = typer.Option(
+        ..., "--out", "-o", help="Folder of demonstration folders (created or continued)."
+    ),
+    source: Path | None = typer.Option(
+        None, "--source", help="A folder of photos (replayed in name order) or a scene JSON kept up to date."
+    ),
+    device: int | None = typer.Option(None, "--device", help="Camera index for a live camera (OpenCV)."),
+    camera: Path | None = typer.Option(None, "--camera", "-c", help="Intrinsics YAML (photos, camera)."),
+    markers: Path | None = typer.Option(None, "--markers", "-m", help="Marker catalog (photos, camera)."),
+    relations: str | None = typer.Option(None, "--relations", help="Comma-separated relations to ask for."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the instructions drawn."),
+    preview: Path | None = typer.Option(
+        None, "--preview", help="PNG redrawn with the detections of each shot."
+    ),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Show an instruction, record the initial scene and one or more after-scenes per key press.
+
+    Keys (one per press on a terminal, or the first letter of each line on stdin, for scripts):
+    b records the initial scene, a an after-scene (again for another after-scene of the same
+    initial scene), n the next instruction, q quits. Writes NNN_relation/ folders (before.json,
+    after_K.json, demo.json) that `sceneman ingest` reads; an interruption loses nothing recorded.
+    """
+    import signal
+    import sys
+
+    from sceneman_cli.capture import collect as loop
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.language.templates import load_templates
+    from sceneman_cli.relations.catalog import get_relation
+
+    if (source is None) == (device is None):
+        raise InputError("give exactly one of --source (folder of photos or scene JSON) and --device N")
+    wanted = None
+    if relations:
+        wanted = [part.strip() for part in relations.split(",") if part.strip()]
+        for rid in wanted:
+            get_relation(rid)
+    images = device is not None or (source is not None and source.is_dir())
+    if source is not None and not source.exists():
+        raise InputError(f"{source}: not found (expected a folder of photos or a scene JSON)")
+    if images and (camera is None or markers is None):
+        raise InputError("photos need --camera (intrinsics YAML) and --markers (marker catalog)")
+    if preview is not None:
+        from sceneman_cli.fileio import check_png_path
+
+        check_png_path(preview)
+    if images:
+        from sceneman_cli.capture.camera import load_camera
+        from sceneman_cli.capture.markers import load_catalog
+
+        catalog, base_dir = load_catalog(markers)
+        capture = loop.ImageCapture(load_camera(camera), catalog, base_dir, preview)
+        scene_source = (
+            loop.FolderSource(source, capture) if device is None else loop.CameraSource(device, capture)
+        )
+    else:
+        scene_source = loop.SceneFileSource(source)
+    writer = loop.DemoWriter(out)
+    for folder in writer.recovered:
+        info(f"{folder}: completed a demonstration interrupted in a previous session", quiet)
+    picker = loop.InstructionPicker(load_templates(), seed, wanted)
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, on_term)
+    try:
+        report = loop.run_session(scene_source, writer, picker, loop.key_stream(sys.stdin), _speaker(quiet))
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        if hasattr(scene_source, "close"):
+            scene_source.close()
+    info(f"recorded {report.samples} after-scene(s) in {report.demonstrations} new demonstration(s) in {out}")
+
+
+def _speaker(quiet: bool):
+    import sys
+
+    from sceneman_cli.cli._app import stderr_console, warn
+
+    console = stderr_console()
+
+    def say(kind: str, text: str) -> None:
+        if kind == "instruction":
+            if sys.stderr.isatty():
+                from rich.panel import Panel
+
+                from sceneman_cli.capture.collect import KEYS_HELP
+
+                console.print(Panel(f"[bold]{text}[/bold]\n\n{KEYS_HELP}", title="instruction"))
+            else:
+                info(f"instruction: {text}", quiet)
+        elif kind == "warn":
+            warn(text, quiet)
+        else:
+            info(text, quiet)
+
+    return say
