@@ -52,3 +52,11 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis
+
+# Camera data collection (capture/): the README's detection picture and the accuracy benchmark.
+.PHONY: capture-figure bench-capture
+capture-figure: $(STAMP)
+	$(BIN)/python benchmarks/bench_capture.py --figure docs/capture_detections.png
+
+bench-capture: $(STAMP)
+	$(BIN)/python benchmarks/bench_capture.py

@@ -90,6 +90,30 @@ def find_board(gray: np.ndarray, spec: BoardSpec) -> tuple[np.ndarray, np.ndarra
     return objects.reshape(-1, 3).astype(np.float32), pixels.reshape(-1, 2).astype(np.float32)
 
 
+def _chessboard_corners(gray: np.ndarray, pattern: tuple[int, int]) -> np.ndarray | None:
+    """Inner corners: the classic detector refined by cornerSubPix, else the sector-based detector.
+
+    On rendered views the classic corners give focal lengths within 0.1 %, the sector-based ones (more
+    robust to blur) within 0.7 % (`make bench-capture`); so the latter is only the fallback.
+    """
+    import cv2
+
+    flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
+    found, corners = cv2.findChessboardCorners(gray, pattern, flags)
+    if found:
+        grid = corners.reshape(pattern[1], pattern[0], 2)
+        spacing = min(
+            np.linalg.norm(np.diff(grid, axis=0), axis=2).min(),
+            np.linalg.norm(np.diff(grid, axis=1), axis=2).min(),
+        )
+        half = int(np.clip(spacing * 0.4, 2, 11))  # the window must not reach the neighbouring corners
+        criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 0.001)
+        corners = cv2.cornerSubPix(gray, corners, (half, half), (-1, -1), criteria)
+        return corners.reshape(-1, 2).astype(np.float32)
+    found, corners = cv2.findChessboardCornersSB(gray, pattern, cv2.CALIB_CB_NORMALIZE_IMAGE)
+    return corners.reshape(-1, 2).astype(np.float32) if found else None
+
+
 @dataclass
 class Calibration:
     camera: Camera

@@ -74,9 +74,18 @@ class CaptureResult:
     world_marker: int = 0
 
 
-# Detector passes whose detections are merged: the defaults, then variants that recover markers the
-# defaults miss (a contour approximated to five corners, a threshold that merges a thin white border).
-DETECTOR_PASSES = ({}, {"adaptiveThreshConstant": 3}, {"polygonalApproxAccuracyRate": 0.02})
+# Detector passes, in order of preference; a later pass only adds markers the earlier ones missed. The
+# contour detector with sub-pixel corners is the most accurate (~0.25 px on rendered photos), but on this
+# OpenCV it can miss a large marker whose white border is about one module wide; AprilTag's quad fitting
+# finds it (its corners sit half a pixel off, so they are refined with cornerSubPix as well). The last
+# passes recover markers whose contour has five corners or whose thin white border merges with the
+# background at the default threshold.
+DETECTOR_PASSES = (
+    ("CORNER_REFINE_SUBPIX", {}),
+    ("CORNER_REFINE_APRILTAG", {}),
+    ("CORNER_REFINE_SUBPIX", {"adaptiveThreshConstant": 3}),
+    ("CORNER_REFINE_SUBPIX", {"polygonalApproxAccuracyRate": 0.02}),
+)
 
 
 def detect_markers(image: np.ndarray, dictionary_name: str) -> list[Detection]:
@@ -86,21 +95,36 @@ def detect_markers(image: np.ndarray, dictionary_name: str) -> list[Detection]:
     gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
     dictionary = get_dictionary(dictionary_name)
     found: list[Detection] = []
-    for overrides in DETECTOR_PASSES:
+    for method, overrides in DETECTOR_PASSES:
         parameters = cv2.aruco.DetectorParameters()
-        parameters.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+        parameters.cornerRefinementMethod = getattr(cv2.aruco, method)
         for name, value in overrides.items():
             setattr(parameters, name, value)
         corners, ids, _ = cv2.aruco.ArucoDetector(dictionary, parameters).detectMarkers(gray)
         for marker, quad in zip(() if ids is None else ids.ravel(), corners, strict=True):
             detection = Detection(int(marker), quad.reshape(4, 2).astype(float))
-            if not any(_same_marker(detection, other) for other in found):
-                found.append(detection)
+            if any(_same_marker(detection, other) for other in found):
+                continue
+            if method == "CORNER_REFINE_APRILTAG":
+                detection = Detection(detection.marker, _subpixel(gray, detection.corners))
+            found.append(detection)
     return found
 
 
+def _subpixel(gray: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    import cv2
+
+    side = float(np.min(np.linalg.norm(corners - np.roll(corners, -1, axis=0), axis=1)))
+    window = int(np.clip(side / 10, 2, 5))
+    criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 0.01)
+    refined = cv2.cornerSubPix(
+        gray, corners.reshape(-1, 1, 2).astype(np.float32), (window, window), (-1, -1), criteria
+    )
+    return refined.reshape(4, 2).astype(float)
+
+
 def _same_marker(a: Detection, b: Detection) -> bool:
-    side = np.linalg.norm(a.corners[0] - a.corners[1])
+    side = max(np.linalg.norm(a.corners[0] - a.corners[1]), np.linalg.norm(b.corners[0] - b.corners[1]))
     return a.marker == b.marker and np.linalg.norm(a.corners.mean(0) - b.corners.mean(0)) < side / 2
 
 
