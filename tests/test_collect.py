@@ -189,3 +189,33 @@ def test_demos_check_reports_broken_demonstrations(cli, tmp_path):
     assert "'mint_tea' also moved by 5.0 cm" in err
     assert ".006_left.partial: an interrupted recording" in err
     assert "Traceback" not in err
+
+
+def test_instructions_only_ask_for_what_moving_one_object_achieves():
+    from sceneman_cli.scene.model import Scene
+
+    # the tuna can stands on the rusk: the rusk cannot be moved alone, nor can anything go on top of it
+    data = {
+        "objects": [
+            table(),
+            box("rusk", 0.0, 0.5, size=(0.16, 0.065, 0.10)),
+            box("tuna_can", 0.0, 0.5, size=(0.08, 0.08, 0.033), z=0.72 + 0.10 + 0.0165),
+            box("apple_tea", -0.3, 0.4),
+            box("mint_tea", 0.3, 0.4),
+        ]
+    }
+    scene = Scene.model_validate(data)
+    picker = InstructionPicker(load_templates(), seed=1)
+    counts: dict[str, int] = {}
+    seen = set()
+    for _ in range(60):
+        task = picker.pick(scene, counts)
+        counts[task.relation] = counts.get(task.relation, 0) + 1
+        seen.add(task.relation)
+        assert task.target != "rusk" and "table" not in task.references
+        if task.relation == "on_top":
+            assert task.references != ["rusk"]
+        names = {"rusk", "tuna can", "apple tea", "mint tea"}
+        assert any(name in task.text.lower() for name in names) and task.text[0].isupper()
+    assert seen == set(counts) and len(seen) == 12  # the fewest-samples-first order visits every relation
+    assert max(counts.values()) - min(counts.values()) <= 1

@@ -76,12 +76,8 @@ def find_board(gray: np.ndarray, spec: BoardSpec) -> tuple[np.ndarray, np.ndarra
     import cv2
 
     if spec.kind == "chessboard":
-        found, corners = cv2.findChessboardCornersSB(
-            gray, (spec.cols, spec.rows), cv2.CALIB_CB_NORMALIZE_IMAGE
-        )
-        if not found:
-            return None
-        return spec.object_points(), corners.reshape(-1, 2).astype(np.float32)
+        corners = _chessboard_corners(gray, (spec.cols, spec.rows))
+        return None if corners is None else (spec.object_points(), corners)
     board = spec.charuco_board()
     corners, ids, _, _ = cv2.aruco.CharucoDetector(board).detectBoard(gray)
     if ids is None or len(ids) < MIN_CORNERS:
@@ -106,7 +102,7 @@ def _chessboard_corners(gray: np.ndarray, pattern: tuple[int, int]) -> np.ndarra
             np.linalg.norm(np.diff(grid, axis=0), axis=2).min(),
             np.linalg.norm(np.diff(grid, axis=1), axis=2).min(),
         )
-        half = int(np.clip(spacing * 0.4, 2, 11))  # the window must not reach the neighbouring corners
+        half = int(np.clip(spacing / 4, 2, 5))  # the window must stay well inside the two squares
         criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 0.001)
         corners = cv2.cornerSubPix(gray, corners, (half, half), (-1, -1), criteria)
         return corners.reshape(-1, 2).astype(np.float32)

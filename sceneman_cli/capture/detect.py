@@ -20,9 +20,13 @@ from sceneman_cli.capture.markers import MarkedObject, MarkerCatalog, get_dictio
 from sceneman_cli.errors import InputError
 from sceneman_cli.scene.model import Scene, SceneObject
 
-# A marker square on its plane whose side differs from the catalog's by more than this share is suspect:
-# a wrong size or height in the catalog, or an object not standing where the catalog says.
+# A marker square on its plane whose side differs from the catalog's by more than this share (or by more
+# than SIDE_PIXEL_NOISE pixels of its shortest side in the image, for small or foreshortened markers) does
+# not stand on that plane: a wrong support, or a wrong size or geometry in the catalog.
 SIDE_TOLERANCE = 0.08
+SIDE_PIXEL_NOISE = 1.5
+# Markers whose shortest side in the image is below this many pixels are localised poorly.
+SMALL_MARKER_PX = 12
 # A stacked object's xy must fall within the supporting object's footprint grown by this margin (m).
 SUPPORT_MARGIN = 0.02
 
@@ -103,12 +107,19 @@ def detect_markers(image: np.ndarray, dictionary_name: str) -> list[Detection]:
         corners, ids, _ = cv2.aruco.ArucoDetector(dictionary, parameters).detectMarkers(gray)
         for marker, quad in zip(() if ids is None else ids.ravel(), corners, strict=True):
             detection = Detection(int(marker), quad.reshape(4, 2).astype(float))
-            if any(_same_marker(detection, other) for other in found):
-                continue
             if method == "CORNER_REFINE_APRILTAG":
                 detection = Detection(detection.marker, _subpixel(gray, detection.corners))
-            found.append(detection)
+            same = [k for k, other in enumerate(found) if _same_marker(detection, other)]
+            if not same:
+                found.append(detection)
+            elif _area(detection) > 1.02 * max(_area(found[k]) for k in same):
+                found = [d for k, d in enumerate(found) if k not in same] + [detection]
     return found
+
+
+def _area(detection: Detection) -> float:
+    x, y = detection.corners[:, 0], detection.corners[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
 
 
 def _subpixel(gray: np.ndarray, corners: np.ndarray) -> np.ndarray:
@@ -174,18 +185,21 @@ def intersect_plane(world: WorldPose, rays_camera: np.ndarray, height: float) ->
     return origin + scale[:, None] * directions
 
 
-def fit_square(points_xy: np.ndarray, size: float) -> tuple[np.ndarray, float, float, float]:
-    """Rigid 2D fit of the marker's square to four points: centre, yaw, rms error, side ratio."""
-    model = square_points(size)[:, :2]
-    centre = points_xy.mean(axis=0)
-    measured = points_xy - centre
-    cross = np.sum(model[:, 0] * measured[:, 1] - model[:, 1] * measured[:, 0])
-    dot = np.sum(model * measured)
-    yaw = float(np.arctan2(cross, dot))
+def _rigid_fit(points: np.ndarray, model: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """Centre, yaw and rms residual of the rigid 2D map of ``model`` corners onto ``points``."""
+    point_mean, model_mean = points.mean(axis=0), model.mean(axis=0)
+    p, m = points - point_mean, model - model_mean
+    yaw = float(np.arctan2(np.sum(m[:, 0] * p[:, 1] - m[:, 1] * p[:, 0]), np.sum(m * p)))
     rot = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
-    residual = measured - model @ rot.T
+    residual = p - m @ rot.T
+    return point_mean - rot @ model_mean, yaw, float(np.sqrt(np.mean(np.sum(residual**2, axis=1))))
+
+
+def fit_square(points_xy: np.ndarray, size: float) -> tuple[np.ndarray, float, float, float]:
+    """Rigid 2D fit of the marker's square to its four corners: centre, yaw, rms error, side ratio."""
+    centre, yaw, error = _rigid_fit(points_xy, square_points(size)[:, :2])
     sides = np.linalg.norm(points_xy - np.roll(points_xy, -1, axis=0), axis=1)
-    return centre, yaw, float(np.sqrt(np.mean(np.sum(residual**2, axis=1)))), float(sides.mean() / size)
+    return centre, yaw, error, float(sides.mean() / size)
 
 
 def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -256,6 +270,11 @@ def capture_scene(
                 f"{source}: marker {detection.marker} ({entry.id}): its corner rays miss its plane"
             )
             continue
+        if shortest_side(detection) < SMALL_MARKER_PX:
+            warnings.append(
+                f"{source}: {entry.id}: its marker spans only {shortest_side(detection):.0f} px in the image "
+                "(seen small or at a grazing angle); a higher or closer camera localises it better"
+            )
         if result.support == "unknown":
             warnings.append(
                 f"{source}: {entry.id}: neither the table nor a detected object explains its marker's "
@@ -291,6 +310,7 @@ def _locate(detection, entry, pnp_height, world, camera, base_dir, placed) -> Lo
 
     above = entry.marker_height(base_dir)
     rays = camera_rays(camera, detection.corners)
+    tolerance = max(SIDE_TOLERANCE, SIDE_PIXEL_NOISE / shortest_side(detection))
     supports = [("table", 0.0)]
     footprints = {}
     for oid, obj in placed.items():
@@ -309,7 +329,7 @@ def _locate(detection, entry, pnp_height, world, camera, base_dir, placed) -> Lo
                 (box.lower[:2] - SUPPORT_MARGIN <= centre) & (centre <= box.upper[:2] + SUPPORT_MARGIN)
             ):
                 continue
-        if abs(ratio - 1) <= SIDE_TOLERANCE:
+        if abs(ratio - 1) <= tolerance:
             return _located(entry, centre, top + above, yaw, support, error, ratio, base_dir)
     fitted = _fit_on_plane(world, rays, above, entry)
     if fitted is None:
@@ -321,6 +341,10 @@ def _locate(detection, entry, pnp_height, world, camera, base_dir, placed) -> Lo
         return None
     centre, yaw, error, ratio = fitted
     return _located(entry, centre, height, yaw, "unknown", error, ratio, base_dir)
+
+
+def shortest_side(detection: Detection) -> float:
+    return float(np.min(np.linalg.norm(detection.corners - np.roll(detection.corners, -1, axis=0), axis=1)))
 
 
 def _fit_on_plane(world, rays, height, entry):
