@@ -219,3 +219,69 @@ def test_instructions_only_ask_for_what_moving_one_object_achieves():
         assert any(name in task.text.lower() for name in names) and task.text[0].isupper()
     assert seen == set(counts) and len(seen) == 12  # the fewest-samples-first order visits every relation
     assert max(counts.values()) - min(counts.values()) <= 1
+
+
+def test_a_killed_session_keeps_everything_it_recorded(tmp_path):
+    """A real process, stopped by SIGTERM while it waits for a key after an unfinished initial scene."""
+    import os
+    import select
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    scene_file = write_json(tmp_path / "live.json", two_teas(-0.25))
+    out = tmp_path / "demos"
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sceneman_cli",
+            "collect",
+            "--source",
+            str(scene_file),
+            "--out",
+            str(out),
+            "--relations",
+            "close_to",
+        ],
+        stdin=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        text=True,
+    )
+    seen = []
+
+    def send_and_wait(key: str, text: str) -> None:
+        process.stdin.write(key + "\n")
+        process.stdin.flush()
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            ready, _, _ = select.select([process.stderr], [], [], 0.5)
+            if ready:
+                line = process.stderr.readline()
+                seen.append(line)
+                if text in line:
+                    return
+        process.kill()
+        raise AssertionError(f"no {text!r} in {seen}")
+
+    try:
+        send_and_wait("b", "initial scene recorded")
+        moved = two_teas(-0.15)
+        moved["objects"][2]["position"][0] += 0.1  # whichever tea is the target, it moved
+        write_json(scene_file, moved)
+        send_and_wait("a", "after-scene recorded")
+        send_and_wait("n", "instruction:")
+        send_and_wait("b", "initial scene recorded")
+        os.kill(process.pid, signal.SIGTERM)
+        _, err = process.communicate(timeout=30)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130 and "interrupted" in err
+    [folder] = [p for p in out.iterdir()]
+    assert folder.name == "001_close_to"
+    assert sorted(p.name for p in folder.iterdir()) == ["after_1.json", "before.json", "demo.json"]
+    assert load_scene(folder / "after_1.json").get("mint_tea").position[0] == pytest.approx(0.15)
+    assert json.loads((folder / "demo.json").read_text())["relation"] == "close_to"

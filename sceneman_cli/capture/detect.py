@@ -283,13 +283,9 @@ def capture_scene(
             )
         located.append(result)
         placed[entry.id] = _scene_object(result)
-    seen_ids = {entry.id for entry in (r.entry for r in located)}
-    missing = [obj.id for obj in catalog.objects if obj.id not in seen_ids]
+    missing = [obj.id for obj in catalog.objects if obj.id not in placed]
     objects = [obj.model_copy(deep=True) for obj in catalog.furniture]
-    objects += [
-        placed[r.entry.id]
-        for r in sorted(located, key=lambda r: [o.id for o in catalog.objects].index(r.entry.id))
-    ]
+    objects += [placed[obj.id] for obj in catalog.objects if obj.id in placed]  # in catalog order
     if not objects:
         raise InputError(
             f"{source}: no catalogued object visible and no furniture in the catalog; nothing to write"
