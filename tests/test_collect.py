@@ -58,26 +58,14 @@ def test_collect_replays_photos_with_scripted_keys_then_ingest_and_fit(cli, tmp_
     photo(tmp_path, "photos/005.png", demonstrate(after_b, task2, -0.03), seed=5)
     out = tmp_path / "demos"
     keys = "b\na\na\nn\nb\nx\na\na\nq\n"
-    result = cli(
-        "collect",
-        "--source",
-        photos,
-        "-c",
-        camera,
-        "-m",
-        markers,
-        "--out",
-        out,
-        "--relations",
-        "left,right",
-        "--seed",
-        4,
-        input=keys,
-    )
+    options = ["-c", camera, "-m", markers, "--relations", "left,right", "--seed", 4]
+    preview = tmp_path / "live.png"
+    result = cli("collect", "--source", photos, "--out", out, *options, "--preview", preview, input=keys)
     assert result.exit_code == 0, result.stderr
     assert f"instruction: {task1.text}" in result.stderr and f"instruction: {task2.text}" in result.stderr
     assert "unknown key 'x'" in result.stderr and f"{task2.target} did not move" in result.stderr
     assert "recorded 3 after-scene(s) in 2 new demonstration(s)" in result.stderr
+    assert preview.read_bytes()[:4] == b"\x89PNG"
     folders = sorted(p.name for p in out.iterdir())
     assert folders == [f"001_{task1.relation}", f"002_{task2.relation}"]
     spec = json.loads((out / folders[0] / "demo.json").read_text())

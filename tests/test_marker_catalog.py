@@ -141,3 +141,15 @@ def test_markers_check_lists_the_face_heights(cli, tmp_path):
     assert result.exit_code == 0, result.stderr
     assert "tray" in result.stderr and "30.0" in result.stderr  # the tray's marker lies on its 3 cm top
     assert "ok (6 objects, 1 furniture)" in result.stderr
+
+
+def test_the_shipped_example_catalog_is_valid_and_prints_on_a4(cli, tmp_path):
+    from .conftest import REPO
+
+    example = REPO / "datasets" / "capture" / "markers.yaml"
+    result = cli("markers", "check", example)
+    assert result.exit_code == 0, result.stderr
+    assert "ok (10 objects, 1 furniture)" in result.stderr and "mug" in result.stderr
+    printed = cli("markers", "print", example, "-o", tmp_path / "sheet.png", "--dpi", 72)
+    assert printed.exit_code == 0, printed.stderr
+    assert "A3" not in printed.stderr and "(A4, 72 dpi)" in printed.stderr

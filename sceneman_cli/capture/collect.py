@@ -82,14 +82,17 @@ class FolderSource:
             raise InputError(f"{folder}: no images ({', '.join(sorted(IMAGE_SUFFIXES))})")
         self.capture = capture
         self.next = 0
+        self._seen: tuple[int, Frame] | None = None  # the last photo captured, as peek and take share it
 
     def _frame(self) -> Frame:
         from sceneman_cli.capture.detect import load_image
 
         if self.next >= len(self.paths):
             raise SourceExhausted
-        path = self.paths[self.next]
-        return self.capture.frame(load_image(path), str(path))
+        if self._seen is None or self._seen[0] != self.next:
+            path = self.paths[self.next]
+            self._seen = (self.next, self.capture.frame(load_image(path), str(path)))
+        return self._seen[1]
 
     def peek(self) -> Frame:
         return self._frame()
@@ -116,6 +119,15 @@ class CameraSource:
         self.video.set(cv2.CAP_PROP_FRAME_WIDTH, capture.camera.width)
         self.video.set(cv2.CAP_PROP_FRAME_HEIGHT, capture.camera.height)
         self.device, self.capture, self.count = device, capture, 0
+        ok, image = self.video.read()
+        if not ok:
+            self.video.release()
+            raise InputError(f"--device {device}: the camera delivered no frame")
+        try:
+            capture.camera.check_image(image.shape, f"--device {device}")
+        except InputError:
+            self.video.release()
+            raise
 
     def take(self) -> Frame:
         for _ in range(FLUSH_FRAMES):
