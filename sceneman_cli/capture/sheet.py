@@ -19,20 +19,29 @@ MARGIN_MM = 8.0
 GAP_MM = 6.0
 LABEL_MM = 4.0  # text height
 SCALE_BAR_MM = 100.0
+SCALE_BAR_SPACE_MM = 2.5 * LABEL_MM + 4  # kept free at the bottom of every page
 
 
 @dataclass(frozen=True)
 class SheetItem:
     marker: int
     size: float  # black square side, metres
-    label: str
-    note: str = ""
+    lines: tuple[str, ...]  # printed under the marker
 
 
 def sheet_items(catalog: MarkerCatalog) -> list[SheetItem]:
     world = catalog.world
-    items = [SheetItem(world.marker, world.size, f"WORLD {world.marker}", "top edge away from you")]
-    items += [SheetItem(o.marker, o.size, f"{o.name} ({o.id}) {o.marker}") for o in catalog.objects]
+    items = [
+        SheetItem(
+            world.marker,
+            world.size,
+            (f"WORLD  #{world.marker}  {world.size * 1000:g} mm", "top edge away from you"),
+        )
+    ]
+    items += [
+        SheetItem(o.marker, o.size, (o.name, f"{o.id}  #{o.marker}  {o.size * 1000:g} mm"))
+        for o in catalog.objects
+    ]
     return items
 
 
@@ -41,51 +50,73 @@ def quiet_zone_mm(item: SheetItem, bits: int) -> float:
     return float(np.clip(item.size * 1000 / (bits + 2), 4.0, 15.0))
 
 
-def render_sheets(catalog: MarkerCatalog, dpi: int, paper: str) -> list[tuple[np.ndarray, str]]:
-    """Pages (grey images) with the paper name each is meant for."""
-    import cv2
+Placed = tuple[SheetItem, float, float]  # an item and its top-left corner on the page, millimetres
 
-    if paper not in PAPERS_MM:
-        raise InputError(f"--paper: expected one of {', '.join(PAPERS_MM)} (got {paper!r})")
-    dictionary = get_dictionary(catalog.dictionary)
-    px = dpi / 25.4  # pixels per millimetre
 
-    font = LABEL_MM * px / 22.0  # HERSHEY_SIMPLEX capitals are ~22 px tall at scale 1
-    thick = max(1, round(font * 1.5))
+class _Pen:
+    """Text and sizes on a page of ``dpi`` pixels per inch."""
 
-    def lines(item: SheetItem) -> list[str]:
-        return [f"{item.label}  {item.size * 1000:g} mm"] + ([item.note] if item.note else [])
+    def __init__(self, dpi: int):
+        import cv2
 
-    def footprint(item: SheetItem) -> tuple[float, float]:
-        side = item.size * 1000 + 2 * quiet_zone_mm(item, dictionary.markerSize)
-        text = max(cv2.getTextSize(t, cv2.FONT_HERSHEY_SIMPLEX, font, thick)[0][0] for t in lines(item)) / px
-        return max(side, text), side + 2.2 * LABEL_MM * len(lines(item))
+        self.cv2 = cv2
+        self.px = dpi / 25.4  # pixels per millimetre
+        self.font = LABEL_MM * self.px / 22.0  # HERSHEY_SIMPLEX capitals are ~22 px tall at scale 1
+        self.thick = max(1, round(self.font * 1.5))
 
-    pages: list[tuple[list[tuple[SheetItem, float, float]], str]] = []
-    current: list[tuple[SheetItem, float, float]] = []
+    def at(self, x_mm: float, y_mm: float) -> tuple[int, int]:
+        return round(x_mm * self.px), round(y_mm * self.px)
+
+    def text_width_mm(self, text: str) -> float:
+        width = self.cv2.getTextSize(text, self.cv2.FONT_HERSHEY_SIMPLEX, self.font, self.thick)[0][0]
+        return width / self.px
+
+    def write(self, page: np.ndarray, text: str, x_mm: float, y_mm: float, scale: float = 1.0) -> None:
+        self.cv2.putText(
+            page,
+            text,
+            self.at(x_mm, y_mm),
+            self.cv2.FONT_HERSHEY_SIMPLEX,
+            self.font * scale,
+            0,
+            self.thick,
+            self.cv2.LINE_AA,
+        )
+
+
+def _footprint(item: SheetItem, bits: int, pen: _Pen) -> tuple[float, float]:
+    """Width and height (mm) of a marker with its white border and labels."""
+    side = item.size * 1000 + 2 * quiet_zone_mm(item, bits)
+    text = max(pen.text_width_mm(line) for line in item.lines)
+    return max(side, text), side + 2.2 * LABEL_MM * len(item.lines)
+
+
+def _layout(items: list[SheetItem], bits: int, pen: _Pen, paper: str) -> list[tuple[list[Placed], str]]:
+    """Rows of items on pages of ``paper``; an item too large for it gets a page of its own."""
     width, height = PAPERS_MM[paper]
+
+    def usable_height(name: str) -> float:
+        return PAPERS_MM[name][1] - 2 * MARGIN_MM - SCALE_BAR_SPACE_MM
+
+    pages: list[tuple[list[Placed], str]] = []
+    current: list[Placed] = []
     x = y = MARGIN_MM
     row = 0.0
-    bottom_reserved = 2.5 * LABEL_MM + 4  # the scale bar
-    for item in sheet_items(catalog):
-        w, h = footprint(item)
-        if w > width - 2 * MARGIN_MM or h > height - 2 * MARGIN_MM - bottom_reserved:
-            big = next(
-                (
-                    name
-                    for name in ("a4", "a3", "a2")
-                    if w <= PAPERS_MM[name][0] - 2 * MARGIN_MM
-                    and h <= PAPERS_MM[name][1] - 2 * MARGIN_MM - bottom_reserved
-                ),
-                None,
-            )
-            if big is None:
+    for item in items:
+        w, h = _footprint(item, bits, pen)
+        if w > width - 2 * MARGIN_MM or h > usable_height(paper):
+            fits = [
+                n
+                for n in ("a4", "a3", "a2")
+                if w <= PAPERS_MM[n][0] - 2 * MARGIN_MM and h <= usable_height(n)
+            ]
+            if not fits:
                 raise InputError(f"marker {item.marker} ({item.size * 1000:g} mm) does not fit on A2 paper")
-            pages.append(([(item, MARGIN_MM, MARGIN_MM)], big))
+            pages.append(([(item, MARGIN_MM, MARGIN_MM)], fits[0]))
             continue
         if x + w > width - MARGIN_MM:
             x, y, row = MARGIN_MM, y + row + GAP_MM, 0.0
-        if y + h > height - MARGIN_MM - bottom_reserved:
+        if y + h > MARGIN_MM + usable_height(paper):
             pages.append((current, paper))
             current, x, y, row = [], MARGIN_MM, MARGIN_MM, 0.0
         current.append((item, x, y))
@@ -93,53 +124,39 @@ def render_sheets(catalog: MarkerCatalog, dpi: int, paper: str) -> list[tuple[np
         row = max(row, h)
     if current:
         pages.append((current, paper))
+    return pages
 
-    rendered = []
-    for items, name in pages:
-        pw, ph = PAPERS_MM[name]
-        page = np.full((round(ph * px), round(pw * px)), 255, np.uint8)
-        for item, left, top in items:
-            quiet = quiet_zone_mm(item, dictionary.markerSize)
-            side = round(item.size * 1000 * px)
-            marker = cv2.aruco.generateImageMarker(dictionary, item.marker, side, borderBits=1)
-            outer = item.size * 1000 + 2 * quiet
-            x0, y0 = round((left + quiet) * px), round((top + quiet) * px)
-            page[y0 : y0 + side, x0 : x0 + side] = marker
-            # a light cutting frame around the white border
-            cv2.rectangle(
-                page,
-                (round(left * px), round(top * px)),
-                (round((left + outer) * px), round((top + outer) * px)),
-                190,
-                max(1, thick // 2),
-            )
-            for k, text in enumerate(lines(item)):
-                baseline = round((top + outer + (k + 1) * 1.8 * LABEL_MM) * px)
-                cv2.putText(
-                    page,
-                    text,
-                    (round(left * px), baseline),
-                    cv2.FONT_HERSHEY_SIMPLEX,
-                    font,
-                    0,
-                    thick,
-                    cv2.LINE_AA,
-                )
-        bar_y = round((ph - MARGIN_MM - 2) * px)
-        x0, x1 = round(MARGIN_MM * px), round((MARGIN_MM + SCALE_BAR_MM) * px)
-        cv2.rectangle(page, (x0, bar_y - round(2 * px)), (x1, bar_y), 0, -1)
-        cv2.putText(
-            page,
-            "100 mm: print at 100 % (no fit to page) and check this bar",
-            (x0, bar_y - round(3 * px)),
-            cv2.FONT_HERSHEY_SIMPLEX,
-            font * 0.8,
-            0,
-            thick,
-            cv2.LINE_AA,
+
+def _draw_page(placed: list[Placed], paper: str, dictionary, pen: _Pen) -> np.ndarray:
+    cv2 = pen.cv2
+    width, height = PAPERS_MM[paper]
+    page = np.full((round(height * pen.px), round(width * pen.px)), 255, np.uint8)
+    for item, left, top in placed:
+        quiet = quiet_zone_mm(item, dictionary.markerSize)
+        side = round(item.size * 1000 * pen.px)
+        x0, y0 = pen.at(left + quiet, top + quiet)
+        page[y0 : y0 + side, x0 : x0 + side] = cv2.aruco.generateImageMarker(
+            dictionary, item.marker, side, borderBits=1
         )
-        rendered.append((page, name))
-    return rendered
+        outer = item.size * 1000 + 2 * quiet
+        # a light cutting frame around the white border
+        cv2.rectangle(page, pen.at(left, top), pen.at(left + outer, top + outer), 190, max(1, pen.thick // 2))
+        for k, line in enumerate(item.lines):
+            pen.write(page, line, left, top + outer + (k + 1) * 1.8 * LABEL_MM)
+    bar = height - MARGIN_MM - 2
+    cv2.rectangle(page, pen.at(MARGIN_MM, bar - 2), pen.at(MARGIN_MM + SCALE_BAR_MM, bar), 0, -1)
+    pen.write(page, "100 mm: print at 100 % (no fit to page) and check this bar", MARGIN_MM, bar - 3, 0.8)
+    return page
+
+
+def render_sheets(catalog: MarkerCatalog, dpi: int, paper: str) -> list[tuple[np.ndarray, str]]:
+    """Pages (grey images) with the paper name each is meant for."""
+    if paper not in PAPERS_MM:
+        raise InputError(f"--paper: expected one of {', '.join(PAPERS_MM)} (got {paper!r})")
+    dictionary = get_dictionary(catalog.dictionary)
+    pen = _Pen(dpi)
+    pages = _layout(sheet_items(catalog), dictionary.markerSize, pen, paper)
+    return [(_draw_page(placed, name, dictionary, pen), name) for placed, name in pages]
 
 
 def png_bytes(page: np.ndarray, dpi: int) -> bytes:
