@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from sceneman_cli.capture.collect import DemoWriter, InstructionPicker, SceneFileSource, run_session
@@ -15,7 +16,7 @@ from .conftest import box, table, write_json
 START = {
     "apple_tea": Placement(-0.2, 0.35),
     "mint_tea": Placement(0.2, 0.35, 0.3),
-    "mug": Placement(0.0, 0.65),
+    "mug": Placement(0.0, 0.5),
 }
 SIDE = {"left": -0.14, "right": 0.14}
 
@@ -32,11 +33,17 @@ def scene_of(folder, image):
 
 
 def demonstrate(placements, task, dy):
-    """Where a person following ``task`` puts the target (beside its reference, dy further away)."""
+    """Where a person following ``task`` puts the target: beside its reference, dy further away, or
+    further along the side when another object stands there."""
     ref = placements[task.references[0]]
     moved = dict(placements)
-    moved[task.target] = Placement(ref.x + SIDE[task.relation], ref.y + dy, placements[task.target].yaw)
-    return moved
+    for shift in (dy, dy + 0.12, dy - 0.12, dy + 0.24):
+        spot = (ref.x + SIDE[task.relation], ref.y + shift)
+        others = [p for oid, p in placements.items() if oid != task.target]
+        if all(np.hypot(spot[0] - p.x, spot[1] - p.y) > 0.1 for p in others):
+            moved[task.target] = Placement(*spot, placements[task.target].yaw)
+            return moved
+    raise AssertionError(f"no free spot for {task}")
 
 
 def test_collect_replays_photos_with_scripted_keys_then_ingest_and_fit(cli, tmp_path):
@@ -273,3 +280,32 @@ def test_a_killed_session_keeps_everything_it_recorded(tmp_path):
     assert sorted(p.name for p in folder.iterdir()) == ["after_1.json", "before.json", "demo.json"]
     assert load_scene(folder / "after_1.json").get("mint_tea").position[0] == pytest.approx(0.15)
     assert json.loads((folder / "demo.json").read_text())["relation"] == "close_to"
+
+
+def test_a_live_camera_source_reads_fresh_frames(tmp_path):
+    """OpenCV's VideoCapture also opens an image sequence: a stand-in for a webcam here."""
+    import shutil
+
+    from sceneman_cli.capture.camera import load_camera
+    from sceneman_cli.capture.collect import FLUSH_FRAMES, CameraSource, ImageCapture
+    from sceneman_cli.capture.markers import load_catalog
+    from sceneman_cli.errors import InputError
+
+    markers, camera = write_setup(tmp_path)
+    (tmp_path / "frames").mkdir()
+    first = photo(tmp_path, "frames/000.png", START)
+    for k in range(1, 2 * (FLUSH_FRAMES + 1) + 1):
+        shutil.copy(first, tmp_path / "frames" / f"{k:03d}.png")
+    catalog, base = load_catalog(markers)
+    capture = ImageCapture(load_camera(camera), catalog, base)
+    source = CameraSource(str(tmp_path / "frames" / "%03d.png"), capture)
+    try:
+        frame = source.take()
+        assert set(START) <= set(frame.scene.ids()) and frame.label.endswith("frame 1")
+        source.take()
+        with pytest.raises(InputError, match="delivered no frame"):
+            source.take()  # the sequence is used up
+    finally:
+        source.close()
+    with pytest.raises(InputError, match="cannot open the camera"):
+        CameraSource(str(tmp_path / "nothing" / "%03d.png"), capture)
