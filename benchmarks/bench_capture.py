@@ -126,7 +126,7 @@ def figure(path: Path) -> None:
         "tuna_can": Placement(0.084, 0.273, 0.0, support=0.1),
         "coffee_can": Placement(-0.3, 0.55),
         "mug": Placement(0.3, 0.2, 2.0),
-        "sponge": Placement(0.22, 0.62, 0.6),
+        "sponge": Placement(0.12, 0.7, 0.6),
     }
     rotation, translation = look_at((0.1, -0.5, 0.6), (0.0, 0.33, 0.0))
     image = render_tabletop(

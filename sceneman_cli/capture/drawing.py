@@ -56,7 +56,7 @@ def draw_capture(image: np.ndarray, camera: Camera, result: CaptureResult, base_
         anchor = tuple(int(v) for v in pixels.min(axis=0) - [0, 6 * scale])
         for colour, thickness in ((BLACK, 4 * scale), (WHITE, scale)):
             cv2.putText(
-                canvas, label, anchor, cv2.FONT_HERSHEY_SIMPLEX, 0.5 * scale, colour, thickness, cv2.LINE_AA
+                canvas, label, anchor, cv2.FONT_HERSHEY_SIMPLEX, 0.65 * scale, colour, thickness, cv2.LINE_AA
             )
     return canvas
 
