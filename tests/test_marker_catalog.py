@@ -153,3 +153,20 @@ def test_the_shipped_example_catalog_is_valid_and_prints_on_a4(cli, tmp_path):
     printed = cli("markers", "print", example, "-o", tmp_path / "sheet.png", "--dpi", 72)
     assert printed.exit_code == 0, printed.stderr
     assert "A3" not in printed.stderr and "(A4, 72 dpi)" in printed.stderr
+
+
+@pytest.mark.parametrize("board", ["chessboard:9x6:0.025", "charuco:5x7:0.035:0.026:DICT_4X4_50"])
+def test_printed_calibration_boards_are_found_at_their_true_size(cli, tmp_path, board):
+    from sceneman_cli.capture.calibration import find_board, parse_board
+
+    out, dpi = tmp_path / "board.png", 100
+    result = cli("markers", "board", board, "-o", out, "--dpi", dpi)
+    assert result.exit_code == 0, result.stderr
+    assert "(A4, 100 dpi)" in result.stderr
+    page = cv2.imread(str(out), cv2.IMREAD_GRAYSCALE)
+    spec = parse_board(board)
+    objects, pixels = find_board(page, spec)
+    assert len(pixels) == (54 if spec.kind == "chessboard" else 24)
+    # pixels per metre on the page, from corner to corner, against the print resolution
+    scale = np.linalg.norm(pixels[-1] - pixels[0]) / np.linalg.norm(objects[-1] - objects[0])
+    assert scale == pytest.approx(dpi / 0.0254, rel=0.01)

@@ -20,6 +20,7 @@ GAP_MM = 6.0
 LABEL_MM = 4.0  # text height
 SCALE_BAR_MM = 100.0
 SCALE_BAR_SPACE_MM = 2.5 * LABEL_MM + 4  # kept free at the bottom of every page
+BOARD_MARGIN_MM = 6.0
 
 
 @dataclass(frozen=True)
@@ -157,6 +158,48 @@ def render_sheets(catalog: MarkerCatalog, dpi: int, paper: str) -> list[tuple[np
     pen = _Pen(dpi)
     pages = _layout(sheet_items(catalog), dictionary.markerSize, pen, paper)
     return [(_draw_page(placed, name, dictionary, pen), name) for placed, name in pages]
+
+
+def render_board(spec, dpi: int, paper: str) -> tuple[np.ndarray, str]:
+    """A calibration board (``calibration.BoardSpec``) at true size on the smallest fitting page.
+
+    The page is ``paper`` upright or turned, else a larger ISO A size.
+    """
+    import cv2
+
+    if paper not in PAPERS_MM:
+        raise InputError(f"--paper: expected one of {', '.join(PAPERS_MM)} (got {paper!r})")
+    pen = _Pen(dpi)
+    if spec.kind == "chessboard":
+        squares, label = (spec.cols + 1, spec.rows + 1), f"chessboard:{spec.cols}x{spec.rows}:{spec.square:g}"
+    else:
+        squares = (spec.cols, spec.rows)
+        label = f"charuco:{spec.cols}x{spec.rows}:{spec.square:g}:{spec.marker:g}:{spec.dictionary}"
+    board_mm = (squares[0] * spec.square * 1000, squares[1] * spec.square * 1000)
+    margin = BOARD_MARGIN_MM
+    need = (board_mm[0] + 2 * margin, board_mm[1] + 2 * margin + SCALE_BAR_SPACE_MM)
+    for name in [paper] + [n for n in ("a4", "a3", "a2") if n != paper]:
+        fitting = [
+            (w, h) for w, h in (PAPERS_MM[name], PAPERS_MM[name][::-1]) if need[0] <= w and need[1] <= h
+        ]
+        if fitting:
+            width, height = fitting[0]
+            break
+    else:
+        raise InputError(f"the board ({board_mm[0]:g} x {board_mm[1]:g} mm) does not fit on A2 paper")
+    page = np.full((round(height * pen.px), round(width * pen.px)), 255, np.uint8)
+    size_px = (round(board_mm[0] * pen.px), round(board_mm[1] * pen.px))
+    if spec.kind == "chessboard":
+        cell = np.add.outer(np.arange(squares[1]), np.arange(squares[0])) % 2 == 1  # top-left square black
+        board = cv2.resize(np.where(cell, 255, 0).astype(np.uint8), size_px, interpolation=cv2.INTER_NEAREST)
+    else:
+        board = spec.charuco_board().generateImage(size_px, marginSize=0)
+    x0, y0 = pen.at(margin, margin)
+    page[y0 : y0 + board.shape[0], x0 : x0 + board.shape[1]] = board
+    bar = height - margin - 2
+    cv2.rectangle(page, pen.at(margin, bar - 2), pen.at(margin + SCALE_BAR_MM, bar), 0, -1)
+    pen.write(page, f"100 mm: print at 100 % and check this bar.   --board {label}", margin, bar - 3, 0.8)
+    return page, name
 
 
 def png_bytes(page: np.ndarray, dpi: int) -> bytes:

@@ -9,7 +9,7 @@ import typer
 from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors, stderr_console
 
 markers_app = typer.Typer(
-    help="Marker catalogs (markers.yaml): print the markers, check the catalog.", no_args_is_help=True
+    help="Markers: print a catalog's markers or a calibration board, check a catalog.", no_args_is_help=True
 )
 app.add_typer(markers_app, name="markers")
 
@@ -45,6 +45,32 @@ def print_cli(
     for (page, sheet_paper), path in zip(pages, paths, strict=True):
         write_atomic_bytes(path, png_bytes(page, dpi))
         info(f"wrote {path} ({sheet_paper.upper()}, {dpi} dpi)", quiet)
+
+
+@markers_app.command("board")
+@reports_errors
+def board_cli(
+    board: str = typer.Argument(..., help="The board, as `sceneman calibrate --board` takes it."),
+    output: Path = typer.Option(..., "--output", "-o", help="PNG to write."),
+    dpi: int = typer.Option(300, "--dpi", help="Printer resolution (pixels per inch), 72-1200."),
+    paper: str = typer.Option("a4", "--paper", help="a4, a3, letter or a2 (a larger one if it must)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """A printable calibration board at true size (chessboard or ChArUco) for `sceneman calibrate`.
+
+    Glue the print flat onto something rigid; measure a square and give that size to --board.
+    """
+    from sceneman_cli.capture.calibration import parse_board
+    from sceneman_cli.capture.sheet import png_bytes, render_board
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.fileio import check_png_path, write_atomic_bytes
+
+    if not 72 <= dpi <= 1200:
+        raise InputError(f"--dpi: must be between 72 and 1200 (got {dpi})")
+    check_png_path(output)
+    page, sheet_paper = render_board(parse_board(board), dpi, paper.lower())
+    write_atomic_bytes(output, png_bytes(page, dpi))
+    info(f"wrote {output} ({sheet_paper.upper()}, {dpi} dpi)", quiet)
 
 
 @markers_app.command("check")
