@@ -95,3 +95,18 @@ bench-concepts: $(STAMP)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis
+
+# Camera data collection (capture/): the README's detection picture and the accuracy benchmark.
+.PHONY: capture-figure capture-examples bench-capture
+capture-figure: $(STAMP)
+	$(BIN)/python benchmarks/bench_capture.py --figure docs/capture_detections.png
+
+# The README's rendered camera examples (a photo, its intrinsics, chessboard views, a recording to replay).
+capture-examples: $(STAMP)
+	rm -rf examples/capture.new
+	$(BIN)/python benchmarks/bench_capture.py --examples examples/capture.new
+	printf 'b\na\nq\n' > examples/capture.new/keys.txt
+	rm -rf examples/capture && mv examples/capture.new examples/capture
+
+bench-capture: $(STAMP)
+	$(BIN)/python benchmarks/bench_capture.py

@@ -9,9 +9,11 @@ one epoch; everything else runs exactly as written.
 
 from __future__ import annotations
 
+import glob
 import re
 import shlex
 import shutil
+from pathlib import Path
 
 import pytest
 
@@ -55,10 +57,18 @@ def test_the_usage_block_runs_as_written(workdir):
             line += " --max-epochs 1"
         stdin = None
         for part in line.split(" | "):
-            result = cli(*shlex.split(part)[1:], input=stdin)
+            forget_user_relations()  # each command is a process of its own
+            part, _, redirect = part.partition(" < ")  # as the shell would: stdin from a file
+            if redirect:
+                stdin = Path(redirect.strip()).read_text()
+            words = [w for word in shlex.split(part)[1:] for w in (sorted(glob.glob(word)) or [word])]
+            result = cli(*words, input=stdin)
             assert result.exit_code == 0, (part, result.stderr)
             stdin = result.stdout
-    for output in ("between.png", "relations.png", "learned.png", "relations.yaml", "mine.yaml", "my_ner"):
+    outputs = ("between.png", "relations.png", "learned.png", "relations.yaml", "mine.yaml", "my_ner")
+    camera = ("sheet.png", "board.png", "camera.yaml", "scene.json", "detections.png")
+    camera += ("recordings/001_behind",)
+    for output in outputs + camera:
         assert (workdir / output).exists(), output
 
 

@@ -1,7 +1,11 @@
 """Command-line interface: one module per subcommand, registered on the shared typer app."""
 
 from sceneman_cli.cli import (  # noqa: F401  (importing a module registers its command)
+    calibrate,
+    capture,
+    collect,
     concepts,
+    demos,
     demos_info,
     eval_language,
     eval_placement,
@@ -9,6 +13,7 @@ from sceneman_cli.cli import (  # noqa: F401  (importing a module registers its 
     gen_commands,
     gen_scenes,
     ingest,
+    markers,
     parse,
     place,
     show,

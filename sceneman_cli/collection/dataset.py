@@ -25,8 +25,10 @@ from sceneman_cli.validation import raise_for
 
 DATASET_VERSION = 1
 # A target that moved less than this (m) did not move; other objects moving more than this get a warning.
-MIN_TARGET_MOTION = 1e-3
-OTHER_MOTION_WARNING = 5e-3
+# Camera capture localises an object to 1-3 mm (README, "Camera data collection"), so smaller motions are
+# measurement noise, and a person carrying out an instruction moves the target by centimetres.
+MIN_TARGET_MOTION = 5e-3
+OTHER_MOTION_WARNING = 1e-2
 # A person rearranging a table moves an object centimetres to a metre or two; a longer move is warned
 # about and one beyond MAX_TARGET_MOTION (a typo such as 9999 for 0.9999) is refused.
 FAR_MOTION_WARNING = 2.0
@@ -112,6 +114,7 @@ class DemoSpec(BaseModel):
     relation: str
     target: str = Field(min_length=1)
     references: list[str] = Field(min_length=1)
+    instruction: str | None = None  # the command shown to the demonstrator (``sceneman collect``)
 
 
 @dataclass

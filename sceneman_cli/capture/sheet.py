@@ -1,0 +1,213 @@
+"""Printable marker sheets: every catalogued marker at its true size, labelled, with a scale bar.
+
+Pages are laid out at ``dpi`` pixels per inch and written as PNG with that resolution recorded, so a
+viewer or printer at 100 % (no "fit to page") reproduces the sizes. A marker that does not fit the paper
+gets a page of the smallest ISO A size that holds it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sceneman_cli.capture.markers import MarkerCatalog, get_dictionary
+from sceneman_cli.errors import InputError
+
+PAPERS_MM = {"a4": (210.0, 297.0), "a3": (297.0, 420.0), "letter": (215.9, 279.4), "a2": (420.0, 594.0)}
+MARGIN_MM = 8.0
+GAP_MM = 6.0
+LABEL_MM = 4.0  # text height
+SCALE_BAR_MM = 100.0
+SCALE_BAR_SPACE_MM = 2.5 * LABEL_MM + 4  # kept free at the bottom of every page
+BOARD_MARGIN_MM = 6.0
+
+
+@dataclass(frozen=True)
+class SheetItem:
+    marker: int
+    size: float  # black square side, metres
+    lines: tuple[str, ...]  # printed under the marker
+
+
+def sheet_items(catalog: MarkerCatalog) -> list[SheetItem]:
+    world = catalog.world
+    items = [
+        SheetItem(
+            world.marker,
+            world.size,
+            (f"WORLD  #{world.marker}  {world.size * 1000:g} mm", "top edge away from you"),
+        )
+    ]
+    items += [
+        SheetItem(o.marker, o.size, (o.name, f"{o.id}  #{o.marker}  {o.size * 1000:g} mm"))
+        for o in catalog.objects
+    ]
+    return items
+
+
+def quiet_zone_mm(item: SheetItem, bits: int) -> float:
+    """White border around the black square: one module, at least 4 mm, at most 15 mm."""
+    return float(np.clip(item.size * 1000 / (bits + 2), 4.0, 15.0))
+
+
+Placed = tuple[SheetItem, float, float]  # an item and its top-left corner on the page, millimetres
+
+
+class _Pen:
+    """Text and sizes on a page of ``dpi`` pixels per inch."""
+
+    def __init__(self, dpi: int):
+        import cv2
+
+        self.cv2 = cv2
+        self.px = dpi / 25.4  # pixels per millimetre
+        self.font = LABEL_MM * self.px / 22.0  # HERSHEY_SIMPLEX capitals are ~22 px tall at scale 1
+        self.thick = max(1, round(self.font * 1.5))
+
+    def at(self, x_mm: float, y_mm: float) -> tuple[int, int]:
+        return round(x_mm * self.px), round(y_mm * self.px)
+
+    def text_width_mm(self, text: str) -> float:
+        width = self.cv2.getTextSize(text, self.cv2.FONT_HERSHEY_SIMPLEX, self.font, self.thick)[0][0]
+        return width / self.px
+
+    def write(self, page: np.ndarray, text: str, x_mm: float, y_mm: float, scale: float = 1.0) -> None:
+        self.cv2.putText(
+            page,
+            text,
+            self.at(x_mm, y_mm),
+            self.cv2.FONT_HERSHEY_SIMPLEX,
+            self.font * scale,
+            0,
+            self.thick,
+            self.cv2.LINE_AA,
+        )
+
+
+def _footprint(item: SheetItem, bits: int, pen: _Pen) -> tuple[float, float]:
+    """Width and height (mm) of a marker with its white border and labels."""
+    side = item.size * 1000 + 2 * quiet_zone_mm(item, bits)
+    text = max(pen.text_width_mm(line) for line in item.lines)
+    return max(side, text), side + 2.2 * LABEL_MM * len(item.lines)
+
+
+def _layout(items: list[SheetItem], bits: int, pen: _Pen, paper: str) -> list[tuple[list[Placed], str]]:
+    """Rows of items on pages of ``paper``; an item too large for it gets a page of its own."""
+    width, height = PAPERS_MM[paper]
+
+    def usable_height(name: str) -> float:
+        return PAPERS_MM[name][1] - 2 * MARGIN_MM - SCALE_BAR_SPACE_MM
+
+    pages: list[tuple[list[Placed], str]] = []
+    current: list[Placed] = []
+    x = y = MARGIN_MM
+    row = 0.0
+    for item in items:
+        w, h = _footprint(item, bits, pen)
+        if w > width - 2 * MARGIN_MM or h > usable_height(paper):
+            fits = [
+                n
+                for n in ("a4", "a3", "a2")
+                if w <= PAPERS_MM[n][0] - 2 * MARGIN_MM and h <= usable_height(n)
+            ]
+            if not fits:
+                raise InputError(f"marker {item.marker} ({item.size * 1000:g} mm) does not fit on A2 paper")
+            pages.append(([(item, MARGIN_MM, MARGIN_MM)], fits[0]))
+            continue
+        if x + w > width - MARGIN_MM:
+            x, y, row = MARGIN_MM, y + row + GAP_MM, 0.0
+        if y + h > MARGIN_MM + usable_height(paper):
+            pages.append((current, paper))
+            current, x, y, row = [], MARGIN_MM, MARGIN_MM, 0.0
+        current.append((item, x, y))
+        x += w + GAP_MM
+        row = max(row, h)
+    if current:
+        pages.append((current, paper))
+    return pages
+
+
+def _draw_page(placed: list[Placed], paper: str, dictionary, pen: _Pen) -> np.ndarray:
+    cv2 = pen.cv2
+    width, height = PAPERS_MM[paper]
+    page = np.full((round(height * pen.px), round(width * pen.px)), 255, np.uint8)
+    for item, left, top in placed:
+        quiet = quiet_zone_mm(item, dictionary.markerSize)
+        side = round(item.size * 1000 * pen.px)
+        x0, y0 = pen.at(left + quiet, top + quiet)
+        page[y0 : y0 + side, x0 : x0 + side] = cv2.aruco.generateImageMarker(
+            dictionary, item.marker, side, borderBits=1
+        )
+        outer = item.size * 1000 + 2 * quiet
+        # a light cutting frame around the white border
+        cv2.rectangle(page, pen.at(left, top), pen.at(left + outer, top + outer), 190, max(1, pen.thick // 2))
+        for k, line in enumerate(item.lines):
+            pen.write(page, line, left, top + outer + (k + 1) * 1.8 * LABEL_MM)
+    bar = height - MARGIN_MM - 2
+    cv2.rectangle(page, pen.at(MARGIN_MM, bar - 2), pen.at(MARGIN_MM + SCALE_BAR_MM, bar), 0, -1)
+    pen.write(page, "100 mm: print at 100 % (no fit to page) and check this bar", MARGIN_MM, bar - 3, 0.8)
+    return page
+
+
+def render_sheets(catalog: MarkerCatalog, dpi: int, paper: str) -> list[tuple[np.ndarray, str]]:
+    """Pages (grey images) with the paper name each is meant for."""
+    if paper not in PAPERS_MM:
+        raise InputError(f"--paper: expected one of {', '.join(PAPERS_MM)} (got {paper!r})")
+    dictionary = get_dictionary(catalog.dictionary)
+    pen = _Pen(dpi)
+    pages = _layout(sheet_items(catalog), dictionary.markerSize, pen, paper)
+    return [(_draw_page(placed, name, dictionary, pen), name) for placed, name in pages]
+
+
+def render_board(spec, dpi: int, paper: str) -> tuple[np.ndarray, str]:
+    """A calibration board (``calibration.BoardSpec``) at true size on the smallest fitting page.
+
+    The page is ``paper`` upright or turned, else a larger ISO A size.
+    """
+    import cv2
+
+    if paper not in PAPERS_MM:
+        raise InputError(f"--paper: expected one of {', '.join(PAPERS_MM)} (got {paper!r})")
+    pen = _Pen(dpi)
+    if spec.kind == "chessboard":
+        squares, label = (spec.cols + 1, spec.rows + 1), f"chessboard:{spec.cols}x{spec.rows}:{spec.square:g}"
+    else:
+        squares = (spec.cols, spec.rows)
+        label = f"charuco:{spec.cols}x{spec.rows}:{spec.square:g}:{spec.marker:g}:{spec.dictionary}"
+    board_mm = (squares[0] * spec.square * 1000, squares[1] * spec.square * 1000)
+    margin = BOARD_MARGIN_MM
+    need = (board_mm[0] + 2 * margin, board_mm[1] + 2 * margin + SCALE_BAR_SPACE_MM)
+    for name in [paper] + [n for n in ("a4", "a3", "a2") if n != paper]:
+        fitting = [
+            (w, h) for w, h in (PAPERS_MM[name], PAPERS_MM[name][::-1]) if need[0] <= w and need[1] <= h
+        ]
+        if fitting:
+            width, height = fitting[0]
+            break
+    else:
+        raise InputError(f"the board ({board_mm[0]:g} x {board_mm[1]:g} mm) does not fit on A2 paper")
+    page = np.full((round(height * pen.px), round(width * pen.px)), 255, np.uint8)
+    size_px = (round(board_mm[0] * pen.px), round(board_mm[1] * pen.px))
+    if spec.kind == "chessboard":
+        cell = np.add.outer(np.arange(squares[1]), np.arange(squares[0])) % 2 == 1  # top-left square black
+        board = cv2.resize(np.where(cell, 255, 0).astype(np.uint8), size_px, interpolation=cv2.INTER_NEAREST)
+    else:
+        board = spec.charuco_board().generateImage(size_px, marginSize=0)
+    x0, y0 = pen.at(margin, margin)
+    page[y0 : y0 + board.shape[0], x0 : x0 + board.shape[1]] = board
+    bar = height - margin - 2
+    cv2.rectangle(page, pen.at(margin, bar - 2), pen.at(margin + SCALE_BAR_MM, bar), 0, -1)
+    pen.write(page, f"100 mm: print at 100 % and check this bar.   --board {label}", margin, bar - 3, 0.8)
+    return page, name
+
+
+def png_bytes(page: np.ndarray, dpi: int) -> bytes:
+    """PNG with its resolution (pHYs) recorded, so that it prints at true size."""
+    import io
+
+    from PIL import Image
+
+    buffer = io.BytesIO()
+    Image.fromarray(page).save(buffer, format="PNG", dpi=(dpi, dpi))
+    return buffer.getvalue()
