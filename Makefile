@@ -52,3 +52,7 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis
+
+# Seed 001 (scene context): QSR calculi against QSRlib, side by side.
+bench-qsr: $(STAMP)
+	$(BIN)/python benchmarks/bench_qsr.py

@@ -8,6 +8,7 @@ from sceneman_cli.cli import (  # noqa: F401  (importing a module registers its 
     ingest,
     parse,
     place,
+    qsr,
     simulate_demos,
     train_ner,
     validate,

@@ -18,7 +18,9 @@ from pydantic import (
     PositiveFloat,
     PrivateAttr,
     ValidationError,
+    ValidationInfo,
     field_validator,
+    model_serializer,
 )
 
 from sceneman_cli.errors import InputError
@@ -57,6 +59,22 @@ Size = Annotated[PositiveFloat, AfterValidator(_not_degenerate)]
 Vector3 = tuple[Coordinate, Coordinate, Coordinate]
 Quaternion = tuple[float, float, float, float]
 RelationId = Annotated[str, AfterValidator(known_relation_id)]
+Confidence = Annotated[float, Field(ge=0.0, le=1.0)]
+
+
+class _OmitsUnsetOptionals(BaseModel):
+    """Leaves the optional fields listed in ``_omit_when_none`` out of dumps while they are None, so files
+    that do not use them are written exactly as before they existed."""
+
+    _omit_when_none: tuple[str, ...] = ()
+
+    @model_serializer(mode="wrap")
+    def _drop_none(self, handler):
+        data = handler(self)
+        for key in self._omit_when_none:
+            if data.get(key, 0) is None:
+                del data[key]
+        return data
 
 
 class BoxGeometry(BaseModel):
@@ -87,14 +105,19 @@ class MeshGeometry(BaseModel):
 Geometry = Annotated[BoxGeometry | CylinderGeometry | MeshGeometry, Field(discriminator="type")]
 
 
-class SceneObject(BaseModel):
+class SceneObject(_OmitsUnsetOptionals):
     model_config = _STRICT
+    _omit_when_none = ("labels", "posterior")
     id: str = Field(min_length=1, pattern=r"^\S+$")
     name: str = Field(min_length=1)
     position: Vector3
     orientation: Quaternion = (0.0, 0.0, 0.0, 1.0)
     geometry: Geometry
     movable: bool = True
+    # A classifier's confidences over classes (``sceneman context label`` reads them) and the context
+    # model's posterior over classes (it writes them, with ``name`` set to the most probable class).
+    labels: dict[str, Confidence] | None = None
+    posterior: dict[str, Confidence] | None = None
 
     @field_validator("orientation")
     @classmethod
@@ -107,20 +130,53 @@ class SceneObject(BaseModel):
         return tuple(c / norm for c in scaled)  # type: ignore[return-value]
 
 
-class RelationFact(BaseModel):
-    """A spatial relation that holds in the scene: R_j = (sigma_j, u_j, V_j)."""
+class RelationFact(_OmitsUnsetOptionals):
+    """A spatial relation that holds in the scene: R_j = (sigma_j, u_j, V_j).
+
+    Without ``calculus`` the relation is one of the placing relations; with one (``sceneman qsr
+    --into-scene``) it is that calculus's relation, e.g. ``{"calculus": "rcc8", "relation": "dc"}``.
+    """
 
     model_config = _STRICT
-    relation: RelationId
+    _omit_when_none = ("calculus",)
+    calculus: str | None = None
+    relation: str = Field(min_length=1)
     subject: str
     references: list[str] = Field(min_length=1)
 
+    @field_validator("calculus")
+    @classmethod
+    def _known_calculus(cls, value: str | None) -> str | None:
+        from sceneman_cli.context.qsr import calculus_names
 
-class Scene(BaseModel):
+        if value is not None and value not in calculus_names():
+            raise ValueError(f"unknown calculus {value!r}; known: {', '.join(calculus_names())}")
+        return value
+
+    @field_validator("relation")
+    @classmethod
+    def _known_relation(cls, value: str, info: ValidationInfo) -> str:
+        return value if info.data.get("calculus") else known_relation_id(value)
+
+
+class SceneContext(BaseModel):
+    """Where and when a scene was recorded (KTH-3D-TOTAL desks: person, date, time of day)."""
+
     model_config = _STRICT
+    source: str | None = None
+    person: str | None = None
+    date: str | None = None
+    time_of_day: str | None = None
+    table_size: tuple[Size, Size] | None = None
+
+
+class Scene(_OmitsUnsetOptionals):
+    model_config = _STRICT
+    _omit_when_none = ("context",)
     version: Literal[1] = SCENE_VERSION
     objects: list[SceneObject] = Field(min_length=1)
     relations: list[RelationFact] = Field(default_factory=list)
+    context: SceneContext | None = None
 
     # Folder that relative mesh paths are resolved against (the scene file's folder).
     _base_dir: Path = PrivateAttr(default_factory=Path.cwd)
