@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gzip
+import io
 import json
 import math
 import re
@@ -65,27 +66,30 @@ def load_input(path: str | Path) -> LoadedInput:
     return LoadedInput("csv", trace_from_csv(text, source))
 
 
-def _footprint(obj: Any, scene: Any) -> tuple[float, float]:
-    """Axis-aligned x and y extents of an object's geometry at its orientation."""
+def extents(obj: Any, scene: Any) -> tuple[float, float, float]:
+    """Axis-aligned x, y and z extents of an object's geometry at its orientation."""
     from sceneman_cli.scene.model import BoxGeometry, CylinderGeometry
 
     geometry = obj.geometry
-    if isinstance(geometry, CylinderGeometry):
-        return 2 * geometry.radius, 2 * geometry.radius
+    x, y, z, w = obj.orientation
+    rotation = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
     if isinstance(geometry, BoxGeometry):
-        x, y, z, w = obj.orientation
-        rotation = np.array(
-            [
-                [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            ]
-        )
-        extents = np.abs(rotation) @ np.asarray(geometry.size)
-        return float(extents[0]), float(extents[1])
-    from sceneman_cli.scene.geometry import aabb_of
+        size = np.abs(rotation) @ np.asarray(geometry.size)
+    elif isinstance(geometry, CylinderGeometry):
+        axis = rotation[:, 2]  # a cylinder's AABB: its caps' extents plus the axis' span
+        caps = 2 * geometry.radius * np.sqrt(np.clip(1 - axis**2, 0, 1))
+        size = caps + np.abs(axis) * geometry.height
+    else:
+        from sceneman_cli.scene.geometry import aabb_of
 
-    size = aabb_of(scene, obj).size
-    return float(size[0]), float(size[1])
+        size = aabb_of(scene, obj).size
+    return float(size[0]), float(size[1]), float(size[2])
 
 
 def trace_from_scenes(states: list[Any], source: str, base_dir: Path) -> Trace:
@@ -108,7 +112,7 @@ def trace_from_scenes(states: list[Any], source: str, base_dir: Path) -> Trace:
         row = []
         for oid in names:
             obj = scene.get(oid)
-            row.append([*obj.position, *_footprint(obj, scene)])
+            row.append([*obj.position, *extents(obj, scene)[:2]])
         columns.append(row)
     values = np.asarray(columns, dtype=float)  # (T, n, 5)
     return Trace(names, values[..., 0], values[..., 1], values[..., 2], values[..., 3], values[..., 4])
@@ -134,43 +138,43 @@ def trace_from_csv(text: str, source: str) -> Trace:
             )
     if len(lines) < 2:
         raise InputError(f"{source}: the trace has a header but no states")
-    for t, line in enumerate(lines[1:], 1):
-        if line.count(",") != len(header) - 1:
-            raise InputError(
-                f"{source}: line {t + 1}: {line.count(',') + 1} fields, the header has {len(header)} "
-                "(every state of a trace must hold the same objects)"
-            )
-    n_rows = len(lines) - 1
-    table = np.array(",".join(lines[1:]).split(","), dtype=object).reshape(n_rows, len(header))
-    n = len(starts)
-    name_columns = table[:, [k * width for k in range(n)]]
-    names = tuple(str(v).strip() for v in name_columns[0])
+    body = lines[1:]
+    if sum(line.count(",") for line in body) != len(body) * (len(header) - 1):
+        for t, line in enumerate(body, 2):
+            if line.count(",") != len(header) - 1:
+                raise InputError(
+                    f"{source}: line {t}: {line.count(',') + 1} fields, the header has {len(header)} "
+                    "(every state of a trace must hold the same objects)"
+                )
+    n_rows, n = len(body), len(starts)
+    flat = ",".join(body).split(",")
+    names = tuple(flat[k * width].strip() for k in range(n))
     if len(set(names)) != n or not all(names):
         raise InputError(f"{source}: line 2: object names must be distinct and non-empty (got {list(names)})")
-    differs = np.nonzero((name_columns != name_columns[0]).any(axis=1))[0]
-    if len(differs):
-        t = int(differs[0]) + 1
-        got = [str(v).strip() for v in name_columns[t - 1]]
-        if [g for g in got] != list(names):
-            missing = [name for name in names if name not in got]
+    for k, name in enumerate(names):
+        column = flat[k * width :: len(header)]
+        if column.count(name) != n_rows and any(cell.strip() != name for cell in column):
+            t = next(t for t, cell in enumerate(column) if cell.strip() != name)
+            got = [flat[t * len(header) + j * width].strip() for j in range(n)]
+            missing = [m for m in names if m not in got]
             what = f"lacks object {missing[0]!r}" if missing else f"holds objects {got}, not {list(names)}"
-            raise InputError(f"{source}: line {t + 1}: {what}; every state must hold the same objects")
+            raise InputError(f"{source}: line {t + 2}: {what}; every state must hold the same objects")
     value_columns = [k * width + c for k in range(n) for c in range(1, width)]
     try:
-        values = table[:, value_columns].astype(float)
+        values = np.loadtxt(io.StringIO("\n".join(body)), delimiter=",", usecols=value_columns, ndmin=2)
     except ValueError:
         values = None
     if values is None or not np.isfinite(values).all():
-        for t, row in enumerate(table, 1):
+        for t in range(n_rows):
             for column in value_columns:
-                cell = str(row[column]).strip()
+                cell = flat[t * len(header) + column].strip()
                 try:
                     ok = math.isfinite(float(cell))
                 except ValueError:
                     ok = False
                 if not ok:
                     raise InputError(
-                        f"{source}: line {t + 1}: {header[column]} must be a finite number (got {cell!r})"
+                        f"{source}: line {t + 2}: {header[column]} must be a finite number (got {cell!r})"
                     )
     values = values.reshape(n_rows, n, width - 1)  # type: ignore[union-attr]
     if width == 5:

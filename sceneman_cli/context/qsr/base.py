@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import itertools
+import math
 import pkgutil
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -110,6 +111,19 @@ def near_integer(values: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
     ``math`` so the result is the same as QSRlib's, bit for bit.
     """
     return np.abs(values - np.rint(values)) < tolerance
+
+
+_ATAN2 = np.frompyfunc(math.atan2, 2, 1)
+_SIN = np.frompyfunc(math.sin, 1, 1)
+
+
+def libm_atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``math.atan2`` elementwise (the C library's, as QSRlib uses), for the few entries that need it."""
+    return _ATAN2(y, x).astype(float)
+
+
+def libm_sin(x: np.ndarray) -> np.ndarray:
+    return _SIN(x).astype(float)
 
 
 def ordered_tuples(n: int, arity: int) -> np.ndarray:

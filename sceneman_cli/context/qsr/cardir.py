@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from sceneman_cli.context.qsr.base import Calculus, Trace, near_integer, register
+from sceneman_cli.context.qsr.base import Calculus, Trace, libm_atan2, near_integer, register
 
 # Sector k covers [45k - 22.5, 45k + 22.5) degrees of the bearing from the first centre to the second.
 _BY_SECTOR = ("s", "sw", "w", "nw", "n", "ne", "e", "se")
@@ -29,9 +29,9 @@ class CardinalDirection(Calculus):
         dy = cy[:, j] - cy[:, i]
         angle = np.arctan2(dx, dy) * (180 / math.pi) + 22.5
         angle = np.where(angle < 0.0, 360.0 + angle, angle)
-        for k in zip(*np.nonzero(near_integer(angle / 45.0)), strict=True):
-            exact = math.atan2(dx[k], dy[k]) * (180 / math.pi) + 22.5
-            angle[k] = 360.0 + exact if exact < 0.0 else exact
+        k = np.nonzero(near_integer(angle / 45.0))
+        exact = libm_atan2(dx[k], dy[k]) * (180 / math.pi) + 22.5
+        angle[k] = np.where(exact < 0.0, 360.0 + exact, exact)
         sector = np.floor(angle / 45.0).astype(np.intp) % 8
         by_sector = np.array([self.relations.index(name) for name in _BY_SECTOR])
         return np.where((dx == 0) & (dy == 0), self.relations.index("eq"), by_sector[sector])

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from sceneman_cli.context.qsr.base import Calculus, Trace, near_integer, register
+from sceneman_cli.context.qsr.base import Calculus, Trace, libm_atan2, libm_sin, near_integer, register
 
 SECTORS = ("lb", "bl", "fl", "lf", "rf", "fr", "br", "rb")
 STRAIGHT = ("sb", "sl", "sf", "sr")
@@ -34,28 +34,32 @@ class TPCC(Calculus):
         dy = trace.y[:, None, :] - trace.y[:, :, None]
         distance = np.sqrt(dx**2 + dy**2)
         direction = np.arctan2(dy, dx)  # of i -> j
-        direction = np.where(direction < 0, direction + _TWO_PI, direction)
+        direction = _wrap(direction)
         a, b, c = tuples[:, 0], tuples[:, 1], tuples[:, 2]
         base_distance, object_distance = distance[:, a, b], distance[:, c, b]
         angle = direction[:, b, c] - direction[:, a, b]
-        angle = np.where(angle < 0, angle + _TWO_PI, angle)
-        for t, k in zip(*np.nonzero(near_integer(angle / _SECTOR_SIZE)), strict=True):
-            angle[t, k] = _relative_angle(trace.x[t], trace.y[t], a[k], b[k], c[k])
-        sector = (angle / _SECTOR_SIZE).astype(np.intp) % len(SECTORS)  # 2*pi itself wraps to sector 0
+        angle = _wrap(angle)
+        scaled = angle / _SECTOR_SIZE
+        t, k = np.nonzero(near_integer(scaled))
+        if len(t):
+            x, y = trace.x, trace.y
+            angle_ba = libm_atan2(y[t, b[k]] - y[t, a[k]], x[t, b[k]] - x[t, a[k]])
+            angle_cb = libm_atan2(y[t, c[k]] - y[t, b[k]], x[t, c[k]] - x[t, b[k]])
+            exact = _wrap(_wrap(angle_cb) - _wrap(angle_ba))
+            angle[t, k], scaled[t, k] = exact, exact / _SECTOR_SIZE
+        sector = scaled.astype(np.intp) % len(SECTORS)  # 2*pi itself wraps to sector 0
+        # |sin| < 1e-5 or > 0.99999 only within 0.0045 rad (0.0057 sectors) of an axis, i.e. of an even
+        # sector boundary: only that band is tested, with the C library's sin.
+        nearest = np.rint(scaled)
+        t, k = np.nonzero((np.abs(scaled - nearest) < 0.008) & (nearest % 2 == 0))
+        sin_angle = np.abs(libm_sin(angle[t, k]))
+        straight = (sin_angle < 0.00001) | (sin_angle > 0.99999)
         part = sector.copy()
-        # |sin| < 1e-5 or > 0.99999 only within ~0.0045 rad of an axis: test that band with math.sin.
-        quarter = angle / (math.pi / 2)
-        for t, k in zip(*np.nonzero(np.abs(quarter - np.rint(quarter)) < 0.004), strict=True):
-            sin_angle = abs(math.sin(angle[t, k]))
-            if sin_angle < 0.00001 or sin_angle > 0.99999:
-                part[t, k] = len(SECTORS) + _STRAIGHT_OF_SECTOR[sector[t, k]]
+        part[t[straight], k[straight]] = len(SECTORS) + _STRAIGHT_OF_SECTOR[sector[t[straight], k[straight]]]
         closer = object_distance <= base_distance
         codes = closer * (len(SECTORS) + len(STRAIGHT)) + part
         return np.where(object_distance == 0, len(self.relations) - 1, codes)
 
 
-def _relative_angle(x: np.ndarray, y: np.ndarray, a: int, b: int, c: int) -> float:
-    """The angle of b->c relative to a->b in [0, 2*pi), with the C library's atan2 (see near_integer)."""
-    angle_ba = math.atan2(y[b] - y[a], x[b] - x[a]) % _TWO_PI
-    angle_cb = math.atan2(y[c] - y[b], x[c] - x[b]) % _TWO_PI
-    return (angle_cb - angle_ba) % _TWO_PI
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    return np.where(angle < 0, angle + _TWO_PI, angle)
