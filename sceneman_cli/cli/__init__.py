@@ -1,6 +1,7 @@
 """Command-line interface: one module per subcommand, registered on the shared typer app."""
 
 from sceneman_cli.cli import (  # noqa: F401  (importing a module registers its command)
+    context,
     eval_language,
     fit,
     gen_commands,

@@ -73,6 +73,7 @@ class Calculus:
 
 
 _REGISTRY: dict[str, type[Calculus]] = {}
+_DISCOVERED: list[bool] = []
 
 
 def register(cls: type[Calculus]) -> type[Calculus]:
@@ -81,8 +82,10 @@ def register(cls: type[Calculus]) -> type[Calculus]:
 
 
 def _load_all() -> None:
-    if _REGISTRY:
+    """Import every calculus module of the package once (each registers itself)."""
+    if _DISCOVERED:
         return
+    _DISCOVERED.append(True)
     import sceneman_cli.context.qsr as package
 
     for module in pkgutil.iter_modules(package.__path__):

@@ -1,0 +1,222 @@
+"""`sceneman context ...`: import KTH desks, fit and apply the context models, run the paper's experiments."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from sceneman_cli.cli._app import QUIET_HELP, app, reports_errors
+
+context_app = typer.Typer(
+    help="Scene context (seed 001): correct an unreliable object classifier from how desks are arranged.",
+    no_args_is_help=True,
+)
+app.add_typer(context_app, name="context")
+
+DATA_HELP = "KTH-3D-TOTAL XML folder, or a JSONL of desk scenes (`sceneman context import`)."
+
+
+@context_app.command("import")
+@reports_errors
+def import_cli(
+    xml_dir: Path = typer.Argument(..., help="Folder of KTH-3D-TOTAL desk XML files."),
+    output: Path = typer.Option(
+        ..., "--output", "-o", help="JSONL file to write, one scene a line ('-': stdout)."
+    ),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Read every desk XML into the scene format, one scene per line, sorted by person, date, time of day.
+
+    Corrupt boxes are skipped with a warning (see the README); the class is the object's name.
+    """
+    import json
+
+    from sceneman_cli.cli._app import info, warn
+    from sceneman_cli.context.kth import read_desk_folder
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.fileio import check_output_path, write_atomic
+
+    if not xml_dir.is_dir():
+        raise InputError(f"{xml_dir}: not a folder of desk XML files")
+    check_output_path(output)
+    scenes = read_desk_folder(xml_dir, lambda text: warn(text, quiet))
+    text = "".join(json.dumps(scene) + "\n" for scene in scenes)
+    if str(output) == "-":
+        typer.echo(text, nl=False)
+    else:
+        write_atomic(output, text)
+    n_objects = sum(len(scene["objects"]) for scene in scenes)
+    info(f"{len(scenes)} scenes, {n_objects} objects -> {output}", quiet)
+
+
+def _numbers(text: str, option: str) -> list[float]:
+    import math
+
+    from sceneman_cli.errors import InputError
+
+    values = []
+    for item in text.split(","):
+        try:
+            value = float(item)
+        except ValueError:
+            raise InputError(f"{option}: {item.strip()!r} is not a number (expected e.g. 0,25,50)") from None
+        if not math.isfinite(value):
+            raise InputError(f"{option}: {item.strip()!r} is not a finite number")
+        values.append(value)
+    return values
+
+
+def _load(data: Path, quiet: bool):
+    from sceneman_cli.cli._app import warn
+    from sceneman_cli.context.desks import load_desks
+
+    return load_desks(data, lambda text: warn(text, quiet))
+
+
+@context_app.command("fit")
+@reports_errors
+def fit_cli(
+    data: Path = typer.Argument(..., help=DATA_HELP),
+    output: Path = typer.Option(..., "--output", "-o", help="Context model file to write (JSON)."),
+    relations: str = typer.Option("TDRC", "--relations", help="QSR predicates: T, TD, TDR or TDRC."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the mixtures' and k-means' initialisation."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Fit the metric model (SM) and the qualitative model (QSR) on labelled desk scenes."""
+    from sceneman_cli.cli._app import info
+    from sceneman_cli.context.experiment import check_dataset
+    from sceneman_cli.context.metric import MetricContextModel
+    from sceneman_cli.context.modelfile import save_models
+    from sceneman_cli.context.qualitative import QualitativeContextModel
+    from sceneman_cli.fileio import check_output_path
+
+    check_output_path(output, (data,))
+    desks = _load(data, quiet)
+    classes = check_dataset(desks, [])
+    qualitative = QualitativeContextModel(relations=relations, random_state=seed)
+    qualitative._validate()
+    metric = MetricContextModel(random_state=seed).fit(desks, classes)
+    qualitative.fit(desks, classes)
+    provenance = {
+        "data": str(data),
+        "scenes": len(desks),
+        "objects": sum(d.n_objects for d in desks),
+        "seed": seed,
+    }
+    save_models(output, metric, qualitative, provenance)
+    info(
+        f"{len(desks)} scenes, {len(classes)} classes: {len(metric.object_models_)} class and "
+        f"{len(metric.pair_models_)} class-pair mixtures; distance boundaries "
+        f"{', '.join(f'{b:.3f}' for b in qualitative.distance_boundaries_)} m -> {output}",
+        quiet,
+    )
+
+
+@context_app.command("label")
+@reports_errors
+def label_cli(
+    scene: str = typer.Argument(
+        ..., help="Scene JSON whose objects carry classifier \"labels\" ('-': stdin)."
+    ),
+    model: Path = typer.Option(..., "--model", "-m", help="Context model written by `sceneman context fit`."),
+    method: str = typer.Option("sm", "--method", help="sm (metric model) or qsr (qualitative model)."),
+    output: Path | None = typer.Option(None, "--output", "-o", help="Scene JSON to write (default: stdout)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the QSR search's restarts."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Relabel a scene's objects from context: each gets its most probable class as name, and the posterior.
+
+    Objects without "labels" get a uniform prior (context alone decides); the table is left alone.
+    """
+    import numpy as np
+
+    from sceneman_cli.cli._app import info
+    from sceneman_cli.context.desks import SUPPORT_NAMES, desk_from_scene
+    from sceneman_cli.context.modelfile import load_models
+    from sceneman_cli.context.perception import confidences_from_labels, log_confidences
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.fileio import check_output_path, display_name, pretty_json, write_atomic
+    from sceneman_cli.scene import load_scene
+
+    if method not in ("sm", "qsr"):
+        raise InputError(f"--method: must be sm or qsr (got {method!r})")
+    if output is not None:
+        check_output_path(output, (scene, model))
+    metric, qualitative = load_models(model, random_state=seed)
+    loaded = load_scene(scene, check_meshes=False)
+    desk = desk_from_scene(loaded, display_name(scene))
+    if desk.n_objects == 0:
+        raise InputError(f"{display_name(scene)}: no object to label (only the table)")
+    classes = metric.classes_
+    confidences = confidences_from_labels(desk.confidences, classes, display_name(scene), desk.ids)
+    chosen_model = metric if method == "sm" else qualitative
+    labels, posterior = chosen_model.label(desk, log_confidences(confidences))
+    result = loaded.model_dump(mode="json")
+    by_id = {oid: k for k, oid in enumerate(desk.ids)}
+    for obj in result["objects"]:
+        if obj["name"].lower() in SUPPORT_NAMES:
+            continue
+        k = by_id[obj["id"]]
+        obj["name"] = classes[labels[k]]
+        ranked = np.argsort(-posterior[k])
+        obj["posterior"] = {
+            classes[c]: round(float(posterior[k, c]), 6) for c in ranked if posterior[k, c] >= 1e-6
+        }
+    text = pretty_json(result)
+    if output is None:
+        typer.echo(text, nl=False)
+    else:
+        write_atomic(output, text)
+    changed = sum(1 for k in range(desk.n_objects) if desk.classes[k] != classes[labels[k]])
+    info(f"{desk.n_objects} objects labelled with {method.upper()}, {changed} names changed", quiet)
+
+
+@context_app.command("experiment")
+@reports_errors
+def experiment_cli(
+    data: Path = typer.Argument(..., help=DATA_HELP),
+    protocol: list[str] = typer.Option(["loof"], "--protocol", help="loof or stf (repeat for both)."),
+    pa: str = typer.Option("0,25,50,75,100", "--pa", help="Perception accuracies, % (0 to 100)."),
+    tp: str = typer.Option("10,60,100", "--tp", help="Shares of the training set used, %."),
+    folds: int = typer.Option(4, "--folds", help="LOOF folds (each leaves out 30 % of the desks)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the foldings, perception draws and model fits."),
+    search: str = typer.Option(
+        "restarts", "--search", help="QSR labelling search: local (paper's) or restarts."
+    ),
+    jobs: int = typer.Option(2, "--jobs", "-j", help="Parallel folds (joblib)."),
+    output: Path = typer.Option(..., "--output", "-o", help="results.csv to write."),
+    plot: Path | None = typer.Option(None, "--plot", help="Also draw Fig. 2/3-like panels to this PNG."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+) -> None:
+    """Reproduce the paper's experiments: relabel simulated perception with SM, T, TD, TDR and TDRC.
+
+    results.csv: a row per (protocol, model, pa, tp, fold); LOOF folds are numbered, STF folds named by desk.
+    """
+    from sceneman_cli.cli._app import info, progress
+    from sceneman_cli.context.experiment import PROTOCOLS, plan_experiment, results_csv, run_experiment
+    from sceneman_cli.context.qualitative import SEARCHES
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.fileio import check_output_path, check_png_path, write_atomic
+
+    for name in protocol:
+        if name not in PROTOCOLS:
+            raise InputError(f"--protocol: must be loof or stf (got {name!r})")
+    if search not in SEARCHES:
+        raise InputError(f"--search: must be one of {', '.join(SEARCHES)} (got {search!r})")
+    if jobs < 1:
+        raise InputError(f"--jobs: must be >= 1 (got {jobs})")
+    check_output_path(output, (data,))
+    if plot is not None:
+        check_png_path(plot, (data, output))
+    pas, tps = _numbers(pa, "--pa"), _numbers(tp, "--tp")
+    desks = _load(data, quiet)
+    tasks = plan_experiment(desks, list(dict.fromkeys(protocol)), pas, tps, folds, seed, search)
+    with progress("folds", len(tasks), quiet) as step:
+        rows = run_experiment(tasks, jobs, step)
+    write_atomic(output, results_csv(rows))
+    if plot is not None:
+        from sceneman_cli.context.plots import plot_results
+
+        plot_results(rows, plot)
+    info(f"{len(rows)} rows from {len(tasks)} fold x TP tasks -> {output}", quiet)

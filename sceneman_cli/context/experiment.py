@@ -1,0 +1,192 @@
+"""The paper's experiments (Sec. 6.1): LOOF and STF foldings, PA x TP grids, SM and the QSR combinations."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from sceneman_cli.context.desks import Desk
+from sceneman_cli.context.features import COMBINATIONS
+from sceneman_cli.errors import InputError
+
+MODELS = ("SM", *COMBINATIONS)
+COLUMNS = ("protocol", "model", "pa", "tp", "fold", "accuracy", "raw_accuracy", "n_objects")
+PROTOCOLS = ("loof", "stf")
+LEAVE_OUT = 0.3  # LOOF: share of the desks left out per fold
+STF_TRAIN = 0.6  # STF: share of each desk's scenes, in time order, used for training
+_TIME_ORDER = {"morning": 0, "afternoon": 1, "evening": 2}
+
+
+@dataclass
+class Split:
+    fold: str
+    train: list[Desk]
+    test: list[Desk]
+
+
+def chronological(desks: list[Desk]) -> list[Desk]:
+    return sorted(desks, key=lambda d: (d.person, d.date, _TIME_ORDER.get(d.time_of_day, 3), d.source))
+
+
+def check_dataset(desks: list[Desk], protocols: list[str]) -> list[str]:
+    """The classes of the dataset; one-line errors for data the experiments cannot run on."""
+    if not desks:
+        raise InputError("the dataset holds no scene")
+    classes = sorted({c for d in desks for c in d.classes})
+    if len(classes) < 2:
+        raise InputError(
+            f"the dataset has {len(classes)} class ({', '.join(classes) or 'none'}); "
+            "relabelling needs at least 2"
+        )
+    persons = sorted({d.person for d in desks})
+    if "loof" in protocols and len(persons) < 2:
+        raise InputError(f"LOOF needs scenes of at least 2 desks (persons); the dataset has {len(persons)}")
+    if "stf" in protocols and not any(sum(d.person == p for d in desks) >= 2 for p in persons):
+        raise InputError("STF needs a desk with at least 2 scenes (one to train on, one to test)")
+    return classes
+
+
+def loof_splits(desks: list[Desk], folds: int, seed: int) -> list[Split]:
+    """Each fold leaves out a random 30 % of the desks (at least one), trains on the rest."""
+    persons = sorted({d.person for d in desks})
+    n_out = min(len(persons) - 1, max(1, round(LEAVE_OUT * len(persons))))
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 0]))
+    splits = []
+    for k in range(folds):
+        out = set(rng.choice(persons, size=n_out, replace=False).tolist())
+        splits.append(
+            Split(str(k), [d for d in desks if d.person not in out], [d for d in desks if d.person in out])
+        )
+    return splits
+
+
+def stf_splits(desks: list[Desk]) -> list[Split]:
+    """One fold per desk: its first 60 % of scenes in time order train, the last 40 % test."""
+    splits = []
+    for person in sorted({d.person for d in desks}):
+        own = chronological([d for d in desks if d.person == person])
+        if len(own) < 2:
+            continue
+        cut = min(len(own) - 1, max(1, round(STF_TRAIN * len(own))))
+        splits.append(Split(person, own[:cut], own[cut:]))
+    return splits
+
+
+def training_share(train: list[Desk], tp: float) -> list[Desk]:
+    """The first ``tp`` % of each desk's training scenes in time order (at least one): what a robot has
+    seen after that share of its patrols."""
+    share = []
+    for person in sorted({d.person for d in train}):
+        own = chronological([d for d in train if d.person == person])
+        share.extend(own[: max(1, math.ceil(tp / 100 * len(own)))])
+    return share
+
+
+def evaluate(
+    protocol: str, split: Split, tp: float, pas: list[float], classes: list[str], seed: int, search: str,
+    fold_index: int,
+) -> list[dict]:  # fmt: skip
+    """Fit SM and the QSR model on the training share, label every test scene at every PA."""
+    from sceneman_cli.context.metric import MetricContextModel
+    from sceneman_cli.context.perception import log_confidences, simulate
+    from sceneman_cli.context.qualitative import QualitativeContextModel
+
+    protocol_index = PROTOCOLS.index(protocol)
+    model_seed = int(
+        np.random.SeedSequence([seed, protocol_index, fold_index, int(tp * 1000)]).generate_state(1)[0]
+    )
+    train = training_share(split.train, tp)
+    metric = MetricContextModel(random_state=model_seed).fit(train, classes)
+    qualitative = QualitativeContextModel(search=search, random_state=model_seed).fit(train, classes)
+    index = {c: i for i, c in enumerate(classes)}
+    prepared = []
+    for desk in split.test:
+        truth = np.array([index[c] for c in desk.classes], dtype=np.intp)
+        potentials = {v: qualitative.pair_potentials(desk, v) for v in COMBINATIONS}
+        prepared.append((desk, truth, metric.log_tables(desk), potentials))
+    rows = []
+    for pa_index, pa in enumerate(pas):
+        # The same perception draws for every model and every TP of this fold: paired comparisons.
+        rng = np.random.default_rng(np.random.SeedSequence([seed, protocol_index, fold_index, pa_index, 7]))
+        correct = dict.fromkeys(MODELS, 0)
+        raw = total = 0
+        for desk, truth, tables, potentials in prepared:
+            reported, confidences = simulate(truth, len(classes), pa / 100, rng)
+            log_conf = log_confidences(confidences)
+            raw += int((reported == truth).sum())
+            total += len(truth)
+            correct["SM"] += int((metric.label(desk, log_conf, tables)[0] == truth).sum())
+            for variant in COMBINATIONS:
+                labels = qualitative.label(desk, log_conf, potentials[variant])[0]
+                correct[variant] += int((labels == truth).sum())
+        for model in MODELS:
+            rows.append(
+                {
+                    "protocol": protocol,
+                    "model": model,
+                    "pa": _number(pa),
+                    "tp": _number(tp),
+                    "fold": split.fold,
+                    "accuracy": correct[model] / total,
+                    "raw_accuracy": raw / total,
+                    "n_objects": total,
+                }  # fmt: skip
+            )
+    return rows
+
+
+def _number(value: float) -> int | float:
+    return int(value) if float(value).is_integer() else value
+
+
+def plan_experiment(
+    desks: list[Desk], protocols: list[str], pas: list[float], tps: list[float], folds: int, seed: int,
+    search: str = "restarts",
+) -> list:  # fmt: skip
+    """One joblib task per (protocol, fold, TP), after checking the grid and the dataset."""
+    from joblib import delayed
+
+    for pa in pas:
+        if not (math.isfinite(pa) and 0 <= pa <= 100):
+            raise InputError(f"--pa: perception accuracy must be within [0, 100] (got {pa:g})")
+    for tp in tps:
+        if not (math.isfinite(tp) and 0 < tp <= 100):
+            raise InputError(f"--tp: training share must be within (0, 100] (got {tp:g})")
+    if folds < 1:
+        raise InputError(f"--folds: must be >= 1 (got {folds})")
+    classes = check_dataset(desks, protocols)
+    desks = chronological(desks)
+    tasks = []
+    for protocol in protocols:
+        splits = loof_splits(desks, folds, seed) if protocol == "loof" else stf_splits(desks)
+        for fold_index, split in enumerate(splits):
+            for tp in tps:
+                tasks.append(delayed(evaluate)(protocol, split, tp, pas, classes, seed, search, fold_index))
+    return tasks
+
+
+def run_experiment(tasks: list, n_jobs: int = 2, on_task: Callable[[], None] | None = None) -> list[dict]:
+    """Run the tasks in parallel (joblib); the rows sorted by protocol, model, PA, TP and fold."""
+    from joblib import Parallel
+
+    rows: list[dict] = []
+    for result in Parallel(n_jobs=n_jobs, return_as="generator_unordered")(tasks):
+        rows.extend(result)
+        if on_task is not None:
+            on_task()
+    order = {m: i for i, m in enumerate(MODELS)}
+    rows.sort(
+        key=lambda r: (PROTOCOLS.index(r["protocol"]), order[r["model"]], r["pa"], r["tp"], str(r["fold"]))
+    )
+    return rows
+
+
+def results_csv(rows: list[dict]) -> str:
+    lines = [",".join(COLUMNS)]
+    for row in rows:
+        cells = [f"{row[c]:.6f}" if c in ("accuracy", "raw_accuracy") else str(row[c]) for c in COLUMNS]
+        lines.append(",".join(cells))
+    return "\n".join(lines) + "\n"
