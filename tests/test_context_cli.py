@@ -1,0 +1,145 @@
+"""`sceneman context import | fit | label | experiment` on hand-written KTH XML and synthetic desks."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from tests.desk_fixtures import desk_scenes, write_jsonl
+
+KTH = Path(__file__).parent / "data" / "kth"
+
+
+def test_import_reads_corners_yaw_and_names_and_skips_corrupt_boxes(cli, tmp_path):
+    result = cli("context", "import", KTH, "-o", tmp_path / "desks.jsonl")
+    assert result.exit_code == 0, result.stderr
+    warnings = [line for line in result.stderr.splitlines() if "warning" in line]
+    assert len(warnings) == 5  # 3 corrupt boxes in Anna's desks, 1 in Bob's, then Bob's empty file
+    assert any("Papers_2): corrupt box, length = -1.45964e+37 m" in w for w in warnings)
+    assert any("Mouse): corrupt box, height = 4.60057e+35 m" in w for w in warnings)
+    assert any("skipped Bob_Table_131102_Eve_seg.xml: no valid object" in w for w in warnings)
+    scenes = [json.loads(line) for line in (tmp_path / "desks.jsonl").read_text().splitlines()]
+    assert [s["context"]["time_of_day"] for s in scenes] == ["morning", "afternoon"]  # time order
+    morning = scenes[0]
+    assert morning["context"] == {
+        "source": "Anna_Table_131101_Mor_seg.xml", "person": "Anna", "date": "2013-11-01",
+        "time_of_day": "morning", "table_size": [1.6, 0.8],
+    }  # fmt: skip
+    by_id = {o["id"]: o for o in morning["objects"]}
+    assert [o["name"] for o in morning["objects"]] == ["Monitor", "Keyboard", "Mouse", "Mug"]
+    assert by_id["Monitor"]["position"] == pytest.approx([0.8, 0.65, 0.2])  # corner + half the box
+    # Mug_1: corner (0.1, 0.2), yaw 90 degrees, 0.4 long and 0.2 wide: its centre is at (0.0, 0.4).
+    assert by_id["Mug_1"]["position"] == pytest.approx([0.0, 0.4, 0.05], abs=1e-6)
+    assert by_id["Mug_1"]["orientation"] == pytest.approx([0, 0, math.sin(math.pi / 4), math.cos(math.pi / 4)])
+    assert cli("validate", tmp_path / "desks.jsonl").exit_code == 2  # JSONL is not one scene, but each line is
+    rows = cli("qsr", "-", "-c", "rcc8", "-f", "tsv", input=json.dumps(morning)).stdout.splitlines()
+    assert "1\tKeyboard mouse1\tdc" in rows and len(rows) == 1 + 4 * 3
+
+
+def test_import_errors(cli, tmp_path):
+    broken = cli("context", "import", KTH / "broken", "-o", tmp_path / "x.jsonl")
+    assert broken.exit_code == 2 and "invalid XML" in broken.stderr
+    assert len(broken.stderr.strip().splitlines()) == 1
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    result = cli("context", "import", empty, "-o", tmp_path / "x.jsonl")
+    assert result.exit_code == 2 and "no .xml desk files" in result.stderr
+    assert not (tmp_path / "x.jsonl").exists()
+
+
+@pytest.fixture(scope="module")
+def synthetic(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("desks")
+    data = write_jsonl(folder / "desks.jsonl", desk_scenes(per_person=6, seed=2))
+    return folder, data
+
+
+def test_fit_then_label_a_detector_scene(cli, synthetic, tmp_path):
+    folder, data = synthetic
+    model = tmp_path / "context_model.json"
+    result = cli("context", "fit", data, "-o", model, "-q")
+    assert result.exit_code == 0, result.stderr
+    assert json.loads(model.read_text())["kind"] == "sceneman.context"
+    scene = desk_scenes(persons=("Dora",), per_person=1, seed=9)[0]
+    for obj in scene["objects"]:
+        obj["labels"] = {"Mug": 0.5, obj["name"]: 0.3, "Unknown": 0.2}  # a detector biased towards Mug
+        obj["name"] = "thing"
+    scene["objects"].insert(0, {"id": "table", "name": "table", "position": [0.8, 0.4, -0.02],
+                                "geometry": {"type": "box", "size": [1.6, 0.8, 0.04]}, "movable": False})  # fmt: skip
+    (tmp_path / "seen.json").write_text(json.dumps(scene))
+    for method in ("sm", "qsr"):
+        out = tmp_path / f"{method}.json"
+        result = cli("context", "label", tmp_path / "seen.json", "--model", model, "--method", method, "-o", out)
+        assert result.exit_code == 0, result.stderr
+        labelled = json.loads(out.read_text())["objects"]
+        assert labelled[0]["name"] == "table" and "posterior" not in labelled[0]
+        assert {o["id"]: o["name"] for o in labelled[1:]} == {
+            "monitor": "Monitor", "keyboard": "Keyboard", "mouse": "Mouse", "mug": "Mug", "papers": "Papers"
+        }  # fmt: skip
+        assert all(abs(sum(o["posterior"].values()) - 1) < 1e-3 for o in labelled[1:])
+    assert cli("validate", tmp_path / "sm.json").exit_code == 0
+
+
+def test_label_errors(cli, synthetic, tmp_path):
+    folder, data = synthetic
+    model = tmp_path / "m.json"
+    cli("context", "fit", data, "-o", model, "-q")
+    scene = desk_scenes(persons=("Dora",), per_person=1)[0]
+    scene["objects"][0]["labels"] = {"Spaceship": 1.0}
+    (tmp_path / "s.json").write_text(json.dumps(scene))
+    result = cli("context", "label", tmp_path / "s.json", "--model", model)
+    assert result.exit_code == 2 and "labels name no class of the model" in result.stderr
+    result = cli("context", "label", "-", "--model", model, input='{"objects": []}')
+    assert result.exit_code == 2 and "objects: must have at least 1 items" in result.stderr
+    result = cli("context", "label", "-", "--model", tmp_path / "s.json", input=json.dumps(scene))
+    assert result.exit_code == 2 and "not a sceneman context model" in result.stderr
+
+
+def test_experiment_writes_the_results_table_and_figure(cli, synthetic, tmp_path):
+    folder, data = synthetic
+    out, fig = tmp_path / "results.csv", tmp_path / "fig.png"
+    args = ["context", "experiment", data, "--protocol", "loof", "--protocol", "stf", "--pa", "0,100",
+            "--tp", "100", "--folds", "2", "--seed", "3", "-q"]  # fmt: skip
+    result = cli(*args, "-o", out, "--plot", fig)
+    assert result.exit_code == 0, result.stderr
+    rows = list(csv.DictReader(out.open()))
+    assert list(rows[0]) == ["protocol", "model", "pa", "tp", "fold", "accuracy", "raw_accuracy", "n_objects"]
+    # LOOF: 2 folds; STF: one fold per desk (3); x 5 models x 2 PA
+    assert len(rows) == (2 + 3) * 5 * 2
+    assert {r["model"] for r in rows} == {"SM", "T", "TD", "TDR", "TDRC"}
+    assert all(float(r["accuracy"]) == 1.0 for r in rows if r["pa"] == "100")
+    assert all(float(r["raw_accuracy"]) == 0.0 for r in rows if r["pa"] == "0")
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    again = tmp_path / "again.csv"
+    assert cli(*args, "-o", again, "--jobs", "1").exit_code == 0
+    assert again.read_text() == out.read_text()  # same seed, same table, whatever the parallelism
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--pa", "0,150"], "--pa: perception accuracy must be within [0, 100] (got 150)"),
+        (["--pa", "-5"], "within [0, 100] (got -5)"),
+        (["--tp", "0"], "--tp: training share must be within (0, 100]"),
+        (["--protocol", "kfold"], "--protocol: must be loof or stf"),
+        (["--search", "greedy"], "--search: must be one of local, restarts"),
+        (["--pa", "x"], "--pa: 'x' is not a number"),
+    ],
+)
+def test_experiment_option_errors(cli, synthetic, tmp_path, extra, message):
+    _, data = synthetic
+    result = cli("context", "experiment", data, "-o", tmp_path / "r.csv", *extra)
+    assert result.exit_code == 2 and message in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1 and not (tmp_path / "r.csv").exists()
+
+
+def test_a_dataset_with_one_class_is_refused(cli, tmp_path):
+    data = write_jsonl(tmp_path / "mugs.jsonl", desk_scenes(per_person=2, classes=("Mug",)))
+    for command in (["fit", data, "-o", tmp_path / "m.json"], ["experiment", data, "-o", tmp_path / "r.csv"]):
+        result = cli("context", *command)
+        assert result.exit_code == 2
+        assert "the dataset has 1 class (Mug); relabelling needs at least 2" in result.stderr
