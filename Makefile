@@ -56,3 +56,12 @@ clean:
 # Seed 001 (scene context): QSR calculi against QSRlib, side by side.
 bench-qsr: $(STAMP)
 	$(BIN)/python benchmarks/bench_qsr.py
+
+# Seed 001 on the real KTH-3D-TOTAL subset beside the repository (not copied into it): the README's figure and
+# tables. KTH=path/to/xml selects another copy of the dataset.
+KTH ?= ../shared/datasets/kth3d_subset/xml
+context-experiment: $(STAMP)
+	$(BIN)/sceneman context experiment $(KTH) --protocol loof --protocol stf --seed $(SEED) \
+		-o docs/figures/context_results.csv --plot docs/figures/context_experiment.png
+	$(BIN)/sceneman context experiment $(KTH) --protocol loof --protocol stf --tp 10,60 --search local \
+		--seed $(SEED) -o docs/figures/context_results_local_search.csv

@@ -25,7 +25,8 @@ def desk_scene(person: str, k: int, rng: np.random.Generator, classes=tuple(LAYO
         size = [v * rng.uniform(0.9, 1.1) for v in (length, width, height)]
         objects.append(
             {
-                "id": name.lower(), "name": name,
+                "id": name.lower(),
+                "name": name,
                 "position": [x + rng.normal(0, 0.03), y + rng.normal(0, 0.03), size[2] / 2],
                 "geometry": {"type": "box", "size": size},
             }  # fmt: skip
@@ -50,4 +51,6 @@ def desks_of(scenes: list[dict]):
     from sceneman_cli.context.desks import desk_from_scene
     from sceneman_cli.scene import scene_from_data
 
-    return [desk_from_scene(scene_from_data(s, "test", Path.cwd(), check_meshes=False), "test") for s in scenes]
+    return [
+        desk_from_scene(scene_from_data(s, "test", Path.cwd(), check_meshes=False), "test") for s in scenes
+    ]

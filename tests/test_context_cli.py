@@ -34,8 +34,12 @@ def test_import_reads_corners_yaw_and_names_and_skips_corrupt_boxes(cli, tmp_pat
     assert by_id["Monitor"]["position"] == pytest.approx([0.8, 0.65, 0.2])  # corner + half the box
     # Mug_1: corner (0.1, 0.2), yaw 90 degrees, 0.4 long and 0.2 wide: its centre is at (0.0, 0.4).
     assert by_id["Mug_1"]["position"] == pytest.approx([0.0, 0.4, 0.05], abs=1e-6)
-    assert by_id["Mug_1"]["orientation"] == pytest.approx([0, 0, math.sin(math.pi / 4), math.cos(math.pi / 4)])
-    assert cli("validate", tmp_path / "desks.jsonl").exit_code == 2  # JSONL is not one scene, but each line is
+    assert by_id["Mug_1"]["orientation"] == pytest.approx(
+        [0, 0, math.sin(math.pi / 4), math.cos(math.pi / 4)]
+    )
+    assert (
+        cli("validate", tmp_path / "desks.jsonl").exit_code == 2
+    )  # JSONL is not one scene, but each line is
     rows = cli("qsr", "-", "-c", "rcc8", "-f", "tsv", input=json.dumps(morning)).stdout.splitlines()
     assert "1\tKeyboard mouse1\tdc" in rows and len(rows) == 1 + 4 * 3
 
@@ -68,12 +72,15 @@ def test_fit_then_label_a_detector_scene(cli, synthetic, tmp_path):
     for obj in scene["objects"]:
         obj["labels"] = {"Mug": 0.5, obj["name"]: 0.3, "Unknown": 0.2}  # a detector biased towards Mug
         obj["name"] = "thing"
-    scene["objects"].insert(0, {"id": "table", "name": "table", "position": [0.8, 0.4, -0.02],
-                                "geometry": {"type": "box", "size": [1.6, 0.8, 0.04]}, "movable": False})  # fmt: skip
+    table = {"id": "table", "name": "table", "position": [0.8, 0.4, -0.02],
+             "geometry": {"type": "box", "size": [1.6, 0.8, 0.04]}, "movable": False}  # fmt: skip
+    scene["objects"].insert(0, table)
     (tmp_path / "seen.json").write_text(json.dumps(scene))
     for method in ("sm", "qsr"):
         out = tmp_path / f"{method}.json"
-        result = cli("context", "label", tmp_path / "seen.json", "--model", model, "--method", method, "-o", out)
+        result = cli(
+            "context", "label", tmp_path / "seen.json", "--model", model, "--method", method, "-o", out
+        )
         assert result.exit_code == 0, result.stderr
         labelled = json.loads(out.read_text())["objects"]
         assert labelled[0]["name"] == "table" and "posterior" not in labelled[0]

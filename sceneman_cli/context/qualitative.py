@@ -105,12 +105,13 @@ class QualitativeContextModel:
         prior = np.where(np.isfinite(log_confidence), log_confidence, -1e9)  # impossible, yet comparable
         starts = [np.argmax(prior, axis=1)]
         if self.search == "restarts":
-            p = np.exp(prior - prior.max(axis=1, keepdims=True))
-            p /= p.sum(axis=1, keepdims=True)
-            for _ in range(self.restarts):
-                starts.append(np.array([rng.choice(len(row), p=row) for row in p], dtype=np.intp))
+            cumulative = np.cumsum(np.exp(prior - prior.max(axis=1, keepdims=True)), axis=1)
+            cumulative /= cumulative[:, -1:]
+            for _ in range(self.restarts):  # labels drawn from the perception prior (inverse CDF)
+                draw = (cumulative < rng.random((len(prior), 1))).sum(axis=1)
+                starts.append(np.minimum(draw, prior.shape[1] - 1))
         best, best_score = None, -np.inf
-        for start in starts:
+        for start in {tuple(s): s for s in starts}.values():  # each distinct start once
             labels = _coordinate_ascent(prior, phi, start)
             score = _objective(prior, phi, labels)
             if score > best_score:

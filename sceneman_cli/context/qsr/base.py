@@ -106,7 +106,10 @@ def get_calculus(name: str, **params: Any) -> Calculus:
     return _REGISTRY[name](**params)
 
 
-def near_integer(values: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
+BOUNDARY_TOLERANCE = 1e-9
+
+
+def near_integer(values: np.ndarray, tolerance: float = BOUNDARY_TOLERANCE) -> np.ndarray:
     """Where ``values`` lie within ``tolerance`` of an integer: sector boundaries that need exact arithmetic.
 
     numpy's SIMD ``arctan2`` may differ from the C library's ``math.atan2`` in the last bit, which moves a

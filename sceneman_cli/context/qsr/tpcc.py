@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from sceneman_cli.context.qsr.base import Calculus, Trace, libm_atan2, libm_sin, near_integer, register
+from sceneman_cli.context.qsr.base import BOUNDARY_TOLERANCE, Calculus, Trace, libm_atan2, libm_sin, register
 
 SECTORS = ("lb", "bl", "fl", "lf", "rf", "fr", "br", "rb")
 STRAIGHT = ("sb", "sl", "sf", "sr")
@@ -29,37 +29,44 @@ class TPCC(Calculus):
     relations = tuple(d + s for d in "dc" for s in SECTORS + STRAIGHT) + ("sam",)
 
     def compute(self, trace: Trace, tuples: np.ndarray) -> np.ndarray:
-        # Distances and directions are per ordered pair (n^2), then gathered for the n^3 triples.
-        dx = trace.x[:, None, :] - trace.x[:, :, None]  # dx[t, i, j] = x_j - x_i
-        dy = trace.y[:, None, :] - trace.y[:, :, None]
+        # Distances and directions per ordered pair (n^2), then gathered for the n^3 triples; arrays are laid
+        # out (pair, time) so that numpy's inner loops run along the long time axis.
+        n = len(trace.names)
+        x, y = np.ascontiguousarray(trace.x.T), np.ascontiguousarray(trace.y.T)  # (n, T)
+        dx = (x[None, :, :] - x[:, None, :]).reshape(n * n, -1)  # row i*n + j: x_j - x_i
+        dy = (y[None, :, :] - y[:, None, :]).reshape(n * n, -1)
         distance = np.sqrt(dx**2 + dy**2)
-        direction = np.arctan2(dy, dx)  # of i -> j
-        direction = _wrap(direction)
+        direction = _wrap(np.arctan2(dy, dx))  # of i -> j
         a, b, c = tuples[:, 0], tuples[:, 1], tuples[:, 2]
-        base_distance, object_distance = distance[:, a, b], distance[:, c, b]
-        angle = direction[:, b, c] - direction[:, a, b]
-        angle = _wrap(angle)
+        ab, bc, cb = a * n + b, b * n + c, c * n + b
+        angle = _wrap(direction[bc] - direction[ab])  # (P, T)
         scaled = angle / _SECTOR_SIZE
-        t, k = np.nonzero(near_integer(scaled))
-        if len(t):
-            x, y = trace.x, trace.y
-            angle_ba = libm_atan2(y[t, b[k]] - y[t, a[k]], x[t, b[k]] - x[t, a[k]])
-            angle_cb = libm_atan2(y[t, c[k]] - y[t, b[k]], x[t, c[k]] - x[t, b[k]])
+        nearest = np.rint(scaled)
+        offset = np.abs(scaled - nearest)
+        k, t = np.nonzero(offset < BOUNDARY_TOLERANCE)
+        if len(k):
+            angle_ba = libm_atan2(dy[ab[k], t], dx[ab[k], t])
+            angle_cb = libm_atan2(dy[bc[k], t], dx[bc[k], t])
             exact = _wrap(_wrap(angle_cb) - _wrap(angle_ba))
-            angle[t, k], scaled[t, k] = exact, exact / _SECTOR_SIZE
-        sector = scaled.astype(np.intp) % len(SECTORS)  # 2*pi itself wraps to sector 0
+            angle[k, t], scaled[k, t] = exact, exact / _SECTOR_SIZE
+        sector = scaled.astype(np.intp) & 7  # 2*pi itself (sector 8) wraps to sector 0
         # |sin| < 1e-5 or > 0.99999 only within 0.0045 rad (0.0057 sectors) of an axis, i.e. of an even
         # sector boundary: only that band is tested, with the C library's sin.
-        nearest = np.rint(scaled)
-        t, k = np.nonzero((np.abs(scaled - nearest) < 0.008) & (nearest % 2 == 0))
-        sin_angle = np.abs(libm_sin(angle[t, k]))
+        k, t = np.nonzero(offset < 0.008)
+        even = (nearest[k, t].astype(np.intp) & 1) == 0
+        k, t = k[even], t[even]
+        sin_angle = np.abs(libm_sin(angle[k, t]))
         straight = (sin_angle < 0.00001) | (sin_angle > 0.99999)
-        part = sector.copy()
-        part[t[straight], k[straight]] = len(SECTORS) + _STRAIGHT_OF_SECTOR[sector[t[straight], k[straight]]]
-        closer = object_distance <= base_distance
-        codes = closer * (len(SECTORS) + len(STRAIGHT)) + part
-        return np.where(object_distance == 0, len(self.relations) - 1, codes)
+        k, t = k[straight], t[straight]
+        codes = sector
+        codes[k, t] = len(SECTORS) + _STRAIGHT_OF_SECTOR[sector[k, t]]
+        base_distance, object_distance = distance[ab], distance[cb]
+        codes += (object_distance <= base_distance) * (len(SECTORS) + len(STRAIGHT))
+        codes[object_distance == 0] = len(self.relations) - 1
+        return codes.T
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
-    return np.where(angle < 0, angle + _TWO_PI, angle)
+    """Angles from (-2*pi, 2*pi) into [0, 2*pi), adding 2*pi to negative ones (in place) like QSRlib."""
+    angle[angle < 0] += _TWO_PI
+    return angle
