@@ -50,13 +50,18 @@ def check_dataset(desks: list[Desk], protocols: list[str]) -> list[str]:
 
 
 def loof_splits(desks: list[Desk], folds: int, seed: int) -> list[Split]:
-    """Each fold leaves out a random 30 % of the desks (at least one), trains on the rest."""
+    """Each fold leaves out a random 30 % of the desks (at least one), trains on the rest; folds leave out
+    different sets of desks while there are enough sets to choose from."""
     persons = sorted({d.person for d in desks})
     n_out = min(len(persons) - 1, max(1, round(LEAVE_OUT * len(persons))))
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0]))
-    splits = []
+    splits, used = [], set()
     for k in range(folds):
-        out = set(rng.choice(persons, size=n_out, replace=False).tolist())
+        for _ in range(1000):
+            out = frozenset(rng.choice(persons, size=n_out, replace=False).tolist())
+            if out not in used:
+                break
+        used.add(out)
         splits.append(
             Split(str(k), [d for d in desks if d.person not in out], [d for d in desks if d.person in out])
         )
