@@ -153,3 +153,13 @@ def test_trace_with_a_missing_object_in_jsonl(cli, tmp_path):
 def test_csv_reader_keeps_points_without_sizes():
     trace = trace_from_csv("o1,x1,y1,o2,x2,y2\na,1.5,2,b,3,4\n", "x")
     assert trace.names == ("a", "b") and trace.xsize is None and trace.x[0, 0] == 1.5
+
+
+def test_scene_relation_facts_name_a_known_calculus(cli, tmp_path):
+    scene = _scene([box("mug", 0.1, 0.5), box("tea", 0.4, 0.5)])
+    scene["relations"] = [{"calculus": "rcc9", "relation": "dc", "subject": "mug", "references": ["tea"]}]
+    result = cli("validate", write_json(tmp_path / "s.json", scene))
+    assert result.exit_code == 2 and "relations[0].calculus: unknown calculus 'rcc9'" in result.stderr
+    scene["relations"] = [{"relation": "dc", "subject": "mug", "references": ["tea"]}]  # no calculus
+    result = cli("validate", write_json(tmp_path / "s.json", scene))
+    assert result.exit_code == 2 and "unknown relation 'dc'" in result.stderr
