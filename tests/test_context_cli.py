@@ -150,3 +150,11 @@ def test_a_dataset_with_one_class_is_refused(cli, tmp_path):
         result = cli("context", *command)
         assert result.exit_code == 2
         assert "the dataset has 1 class (Mug); relabelling needs at least 2" in result.stderr
+
+
+def test_fit_reads_the_xml_folder_directly(cli, tmp_path):
+    result = cli("context", "fit", KTH, "-o", tmp_path / "m.json")
+    assert result.exit_code == 0, result.stderr
+    assert "skipped" in result.stderr  # the corrupt boxes are reported, not fatal
+    model = json.loads((tmp_path / "m.json").read_text())
+    assert model["classes"] == ["Keyboard", "Monitor", "Mouse", "Mug"] and model["provenance"]["scenes"] == 2
