@@ -129,3 +129,16 @@ def test_simulated_perception_is_calibrated():
     assert np.bincount(reported[wrong] - truth[wrong] + 10, minlength=20)[10] == 0  # never the truth
     with pytest.raises(InputError, match=r"within \[0, 100\]"):
         simulate(truth, 10, 1.5, rng)
+
+
+def test_scenes_of_single_objects_fit_and_label_without_pairs():
+    scenes = desk_scenes(per_person=2)
+    for k, scene in enumerate(scenes):
+        scene["objects"] = scene["objects"][k % 2 : k % 2 + 1]  # Keyboard or Monitor alone
+    desks = desks_of(scenes)
+    metric = MetricContextModel(random_state=0).fit(desks)
+    qualitative = QualitativeContextModel(random_state=0).fit(desks)
+    assert metric.background_pair_ is None and metric.classes_ == ["Keyboard", "Monitor"]
+    for model in (metric, qualitative):
+        labels, posterior = model.label(desks[0], np.log(np.array([[0.2, 0.8]])))
+        assert posterior.shape == (1, 2) and np.isclose(posterior.sum(), 1.0)

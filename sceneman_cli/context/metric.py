@@ -127,7 +127,8 @@ class MetricContextModel:
         objects = np.concatenate(all_objects)
         pairs = np.concatenate(all_pairs)
         self.background_object_, _ = fit_mixture(objects, 1, self.reg_covar, seed)
-        self.background_pair_, _ = fit_mixture(pairs, 1, self.reg_covar, seed)
+        # Scenes of single objects have no pairs: then pairs carry no information (log-density 0).
+        self.background_pair_ = fit_mixture(pairs, 1, self.reg_covar, seed)[0] if len(pairs) >= 2 else None
         self.object_models_ = {
             c: fit_mixture(np.array(s), self.max_components, self.reg_covar, seed)[0]
             for c, s in object_samples.items()
@@ -155,7 +156,8 @@ class MetricContextModel:
         for c, model in self.object_models_.items():
             so[:, c] = model.logpdf(sof)
         so += np.log(np.maximum(1, self.class_scene_counts_)) - log_total
-        op = np.repeat(self.background_pair_.logpdf(opf)[:, :, None, None], m, axis=2).repeat(m, axis=3)
+        background = self.background_pair_.logpdf(opf) if self.background_pair_ else np.zeros((n, n))
+        op = np.repeat(background[:, :, None, None], m, axis=2).repeat(m, axis=3)
         for (p, q), model in self.pair_models_.items():
             op[:, :, p, q] = model.logpdf(opf)
         op += (np.log(np.maximum(1, self.pair_scene_counts_)) - log_total)[None, None]
@@ -197,7 +199,7 @@ class MetricContextModel:
             "class_scene_counts": self.class_scene_counts_.tolist(),
             "pair_scene_counts": self.pair_scene_counts_.tolist(),
             "background_object": self.background_object_.to_dict(),
-            "background_pair": self.background_pair_.to_dict(),
+            "background_pair": self.background_pair_.to_dict() if self.background_pair_ else None,
             "object_models": {self.classes_[c]: g.to_dict() for c, g in self.object_models_.items()},
             "pair_models": [
                 {"classes": [self.classes_[p], self.classes_[q]], **g.to_dict()}
@@ -214,7 +216,8 @@ class MetricContextModel:
         model.class_scene_counts_ = np.asarray(data["class_scene_counts"], dtype=float)
         model.pair_scene_counts_ = np.asarray(data["pair_scene_counts"], dtype=float)
         model.background_object_ = FittedMixture(**data["background_object"])
-        model.background_pair_ = FittedMixture(**data["background_pair"])
+        pair = data["background_pair"]
+        model.background_pair_ = FittedMixture(**pair) if pair is not None else None
         model.object_models_ = {index[c]: FittedMixture(**g) for c, g in data["object_models"].items()}
         model.pair_models_ = {
             (index[g["classes"][0]], index[g["classes"][1]]): FittedMixture(
