@@ -68,5 +68,4 @@ class TPCC(Calculus):
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
     """Angles from (-2*pi, 2*pi) into [0, 2*pi), adding 2*pi to negative ones (in place) like QSRlib."""
-    angle[angle < 0] += _TWO_PI
-    return angle
+    return np.add(angle, _TWO_PI, out=angle, where=angle < 0)
