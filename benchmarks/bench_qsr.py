@@ -1,7 +1,7 @@
 """`sceneman qsr` against QSRlib 0.4.1 (../shared/peers/qsrlib_py3) side by side in one run.
 
-* in-process: relations/s of each calculus (codes and their labels) on a random 3-object box trace, next to
-  QSRlib's request on the same trace (a shorter prefix of it: QSRlib is slow), and their ratio;
+* in-process: relations per CPU second of each calculus (codes and their labels) on a random 3-object box
+  trace, next to QSRlib's request on a shorter trace of the same kind (QSRlib is slow), and their ratio;
 * end to end: one `sceneman qsr` process computing tpcc, rcc8 and cardir on a 20,000-state CSV trace
   (360,000 relations, CLI start, parsing and TSV output included) against QSRlib's in-process request for
   the same three calculi on the same trace; the two outputs are compared relation by relation.
@@ -75,11 +75,13 @@ def qsrlib_request(world, which):
 
 
 def best_of(fn, repeat: int) -> float:
+    """Least CPU time of ``repeat`` calls: on a machine shared with other jobs, wall time also counts the
+    time the process waited for a core (both sides are single-threaded, so on an idle machine they agree)."""
     times = []
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = time.process_time()
         fn()
-        times.append(time.perf_counter() - start)
+        times.append(time.process_time() - start)
     return min(times)
 
 
@@ -90,11 +92,11 @@ def main() -> None:
     from sceneman_cli.context.traces import trace_from_csv
 
     big = trace_from_csv(random_csv(20_000), "bench")
-    small = trace_from_csv(random_csv(1_000), "bench")
+    small = trace_from_csv(random_csv(3_000), "bench")
     world_small = qsrlib_world(small)
     print(
-        "in-process relations/s (best of 7 for sceneman, of 3 for QSRlib; QSRlib on 1,000 states, sceneman "
-        "on 20,000)"
+        "in-process relations per CPU second (best of 7 for sceneman, of 3 for QSRlib; QSRlib on 3,000 "
+        "states, sceneman on 20,000)"
     )
     print(f"{'calculus':10s} {'relations':>10s} {'sceneman/s':>12s} {'QSRlib/s':>10s} {'ratio':>7s}")
     for name in CALCULI:
