@@ -1,10 +1,11 @@
 """Every example of the README's "Using it" block and its Python API block runs, from a copy of examples/.
 
-The commands run in-process (typer's runner; a pipe feeds one command's stdout to the next) in a
-temporary folder holding a copy of ``examples/`` and a link to ``datasets/``, so nothing is written
-into the repository. Two lines are scaled down, and only in size, to keep the suite fast: the training
-set of ``gen-commands -n 6000`` / ``-n 800`` is generated with 200 / 60 commands and ``train-ner`` runs
-one epoch; everything else runs exactly as written.
+The commands run in-process (typer's runner; a pipe feeds one command's stdout to the next, ``< FILE``
+feeds a file, globs are expanded) in a temporary folder holding a copy of ``examples/``, a link to
+``datasets/`` and, beside it, a link to ``../shared``, so nothing is written into the repository. Three
+lines are scaled down, and only in size, to keep the suite fast: the training set of ``gen-commands -n
+6000`` / ``-n 800`` is generated with 200 / 60 commands, ``train-ner`` runs one epoch, and the context
+experiment runs one protocol, PA and TP on two folds; everything else runs exactly as written.
 """
 
 from __future__ import annotations
@@ -22,7 +23,14 @@ from sceneman_cli.relations.catalog import forget_user_relations
 from .conftest import REPO, Cli
 
 README = (REPO / "README.md").read_text()
-SCALED = {"-n 6000": "-n 200", "-n 800": "-n 60"}
+SHARED = REPO.parent / "shared"
+SCALED = {
+    "-n 6000": "-n 200",
+    "-n 800": "-n 60",
+    "--protocol loof --protocol stf --pa 0,25,50,75,100 --tp 10,60,100 --folds 4": (
+        "--protocol stf --pa 0 --tp 10 --folds 2"
+    ),
+}
 
 
 def block(after_heading: str, language: str) -> str:
@@ -38,11 +46,14 @@ def commands(text: str) -> list[str]:
 
 @pytest.fixture
 def workdir(tmp_path, monkeypatch):
-    shutil.copytree(REPO / "examples", tmp_path / "examples")
-    (tmp_path / "datasets").symlink_to(REPO / "datasets")
-    monkeypatch.chdir(tmp_path)
+    root = tmp_path / "sceneman"  # stands for the repository's root, with ../shared beside it
+    shutil.copytree(REPO / "examples", root / "examples")
+    (root / "datasets").symlink_to(REPO / "datasets")
+    if SHARED.exists():
+        (tmp_path / "shared").symlink_to(SHARED)
+    monkeypatch.chdir(root)
     forget_user_relations()
-    yield tmp_path
+    yield root
     forget_user_relations()
 
 
@@ -51,6 +62,8 @@ def test_the_usage_block_runs_as_written(workdir):
     lines = commands(block("## Using it", "sh"))
     assert len(lines) >= 20
     for line in lines:
+        if "../shared/" in line and not SHARED.exists():
+            continue  # the real datasets are not beside this checkout
         for big, small in SCALED.items():
             line = line.replace(big, small)
         if line.startswith("sceneman train-ner"):
@@ -68,6 +81,8 @@ def test_the_usage_block_runs_as_written(workdir):
     outputs = ("between.png", "relations.png", "learned.png", "relations.yaml", "mine.yaml", "my_ner")
     camera = ("sheet.png", "board.png", "camera.yaml", "scene.json", "detections.png")
     camera += ("recordings/001_behind",)
+    if SHARED.exists():
+        camera += ("scene_with_relations.json", "labelled.json", "results.csv", "fig.png")
     for output in outputs + camera:
         assert (workdir / output).exists(), output
 
