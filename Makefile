@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 SEED ?= 0
 
-.PHONY: demo test lint models relation-models ner-model schemas bench clean
+.PHONY: demo test lint models relation-models ner-model schemas bench clean placement-eval
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -52,3 +52,11 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis
+
+# Placement judged by geometry alone (see README "Placements people accept"): structured requests on six
+# new layouts of the shipped objects, then the hand-written commands (structured and end to end).
+placement-eval: $(STAMP)
+	rm -rf .placement-eval && $(BIN)/sceneman gen-scenes -o .placement-eval --seed 1 --quiet
+	$(BIN)/sceneman eval-placement --scenes .placement-eval/scenes --per-relation 25 --seed 1 > placement_eval_layouts.json
+	$(BIN)/sceneman eval-placement datasets/placement_eval/commands.jsonl > placement_eval_commands.json
+	$(BIN)/sceneman eval-placement datasets/placement_eval/holdout.jsonl > placement_eval_holdout.json
