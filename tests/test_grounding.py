@@ -1,15 +1,9 @@
 import pytest
 
 from sceneman_cli.errors import InputError
-from sceneman_cli.language.grounding import (
-    Grounder,
-    ground_command,
-    longest_common_substring,
-    merge_fragments,
-    phrases_from,
-    rank,
-)
+from sceneman_cli.language.grounding import longest_common_substring, merge_fragments, phrases_from, rank
 from sceneman_cli.language.ner import Entity
+from sceneman_cli.language.pipeline import CommandParser
 from sceneman_cli.language.templates import load_templates
 from sceneman_cli.scene import load_scene
 
@@ -19,6 +13,16 @@ from .conftest import box, table, write_json
 @pytest.fixture(scope="module")
 def phrases():
     return load_templates().phrase_table()
+
+
+@pytest.fixture(scope="module")
+def parser():
+    return CommandParser()
+
+
+def ground(parser, scene, command, entities=(), seed=0):
+    """Scene-aware grounding with the given NER entities (none: the scene alone finds the words)."""
+    return parser.parse(command, scene, list(entities), seed=seed).grounding
 
 
 @pytest.fixture
@@ -59,23 +63,17 @@ def test_rank_discards_short_matches_and_orders_by_length(kitchen):
     assert rank("xy", names) == []
 
 
-def test_general_terms_are_ambiguous_and_reported(kitchen, phrases):
+def test_general_terms_are_ambiguous_and_reported(kitchen, parser):
     command = "put the juice next to the milk"
-    _, grounding = ground_command(
-        command, ents(command, REL="next to", TRG="juice", REF="milk"), kitchen, Grounder(phrases, 1)
-    )
-    assert grounding.ambiguous == {"target": ["orange_juice", "apple_juice"]}
-    assert grounding.target.id in {"orange_juice", "apple_juice"}
-    entities = ents(command, REL="next to", TRG="juice", REF="milk")
-    picks = {ground_command(command, entities, kitchen, Grounder(phrases, s))[1].target.id for s in range(12)}
+    grounding = ground(parser, kitchen, command, seed=1)
+    assert sorted(grounding.ambiguous["target"]) == ["apple_juice", "orange_juice"]
+    assert grounding.target.id in {"orange_juice", "apple_juice"} and grounding.target.kind == "partial"
+    picks = {ground(parser, kitchen, command, seed=s).target.id for s in range(12)}
     assert picks == {"orange_juice", "apple_juice"}  # the seed decides
 
 
-def test_target_and_references_are_distinct(kitchen, phrases):
-    command = "put the tea next to the mint tea"
-    _, grounding = ground_command(
-        command, ents(command, REL="next to", TRG="tea", REF="mint tea"), kitchen, Grounder(phrases)
-    )
+def test_target_and_references_are_distinct(kitchen, parser):
+    grounding = ground(parser, kitchen, "put the tea next to the mint tea")
     assert grounding.target.id == "apple_tea" and [r.id for r in grounding.references] == ["mint_tea"]
     assert "target" not in grounding.ambiguous
 
@@ -86,42 +84,37 @@ def test_target_and_references_are_distinct(kitchen, phrases):
      ("to the left side of", "left"), ("on the opposite side", "other_side"), ("nearer", "closer_to"),
      ("in between", "between"), ("in front", "in_front")],
 )  # fmt: skip
-def test_relation_phrases(phrases, phrase, relation):
-    assert Grounder(phrases).relation(phrase)[0].id == relation
+def test_relation_phrases(parser, phrase, relation):
+    assert parser.relations.match(phrase).relation == relation
 
 
-def test_errors_name_the_problem(kitchen, phrases):
-    grounder = Grounder(phrases)
+def test_errors_name_the_problem(kitchen, parser):
     with pytest.raises(
         InputError, match=r"no object matches 'teapot'; objects are: table \(table\), apple tea \(apple_tea\)"
     ):
-        command = "put the teapot next to the milk"
-        ground_command(command, ents(command, REL="next to", TRG="teapot", REF="milk"), kitchen, grounder)
-    with pytest.raises(InputError, match="unknown relation 'inside of'; known relations: left, right"):
-        grounder.relation("inside of")
-    command = "put the milk between the mint tea"
+        ground(parser, kitchen, "put the teapot next to the milk", [Entity("TRG", "teapot", 8, 14)])
+    with pytest.raises(InputError, match="no known relation phrase in 'put the milk inside of the mint tea'"):
+        ground(parser, kitchen, "put the milk inside of the mint tea")
     with pytest.raises(InputError, match="relation 'between' needs exactly 2 reference objects"):
-        ground_command(command, ents(command, REL="between", TRG="milk", REF="mint tea"), kitchen, grounder)
-    command = "put the table next to the milk"
+        ground(parser, kitchen, "put the milk between the mint tea")
     with pytest.raises(InputError, match="target 'table' .* is not movable"):
-        ground_command(command, ents(command, REL="next to", TRG="table", REF="milk"), kitchen, grounder)
+        ground(parser, kitchen, "put the table next to the milk")
     with pytest.raises(InputError, match="empty command"):
-        ground_command("  ", [], kitchen, grounder)
+        ground(parser, kitchen, "  ")
 
 
-def test_fallback_reads_the_whole_command(kitchen, phrases):
-    command = "Place the apple tea between the milk and the orange juice."
-    parsed, grounding = ground_command(command, [], kitchen, Grounder(phrases))
-    assert parsed.fallback == ["relation", "target", "references"]
+def test_the_scene_finds_the_words_without_the_ner(kitchen, parser):
+    grounding = ground(parser, kitchen, "Place the apple tea between the milk and the orange juice.")
     assert grounding.relation.id == "between" and grounding.target.id == "apple_tea"
     assert [r.id for r in grounding.references] == ["milk", "orange_juice"]
-    with pytest.raises(InputError, match="no relation phrase in 'hello there'"):
-        ground_command("hello there", [], kitchen, Grounder(phrases))
+    assert grounding.relation.kind == "exact" and grounding.target.kind == "exact"
 
 
-def test_stray_entities_are_passed_over(kitchen, phrases):
+def test_stray_entities_are_passed_over(kitchen, parser, phrases):
     command = "Let's put the milk next to the mint tea"
     entities = ents(command, TRG=["Let's", "milk"], REL="next to", REF="mint tea")
+    assert ground(parser, kitchen, command, entities).target.id == "milk"
+    # without a scene the NER's phrases are read, passing over the ones that name nothing
     parsed = phrases_from(command, entities, phrases, [(o.id, o.name) for o in kitchen.objects])
     assert parsed.target == "milk"
     merged = merge_fragments(
@@ -130,43 +123,33 @@ def test_stray_entities_are_passed_over(kitchen, phrases):
     assert [(e.label, e.text) for e in merged] == [("TRG", "spool of twine")]
 
 
-def test_reference_fragments_of_the_target_are_dropped(kitchen, phrases):
-    command = "put the mint tea next to the milk"
-    entities = [
-        Entity("TRG", "mint tea", 8, 16),
-        Entity("REF", "mint", 8, 12),  # overlapping fragment, as a confused NER might produce
-        Entity("REL", "next to", 17, 24),
-        Entity("REF", "milk", 29, 33),
-    ]
-    _, grounding = ground_command(command, entities, kitchen, Grounder(phrases))
-    assert grounding.target.id == "mint_tea" and [r.id for r in grounding.references] == ["milk"]
-    assert grounding.dropped == ["mint"]
-    with pytest.raises(InputError, match="'mint' can only be mint_tea, which another phrase already names"):
-        ground_command(command, entities[:3], kitchen, Grounder(phrases))
+def test_a_reference_naming_only_the_target_is_dropped(kitchen, parser):
+    grounding = ground(parser, kitchen, "put the mint tea among the milk, the mint tea and the apple tea")
+    assert grounding.target.id == "mint_tea"
+    assert [r.id for r in grounding.references] == ["milk", "apple_tea"] and grounding.dropped == ["mint tea"]
 
 
-def test_furniture_does_not_win_a_tie_for_the_target(tmp_path, phrases):
+def test_furniture_does_not_win_a_tie_for_the_target(tmp_path, parser):
     objects = [
-        dict(table(), name="wooden table"),
-        box("crate", 0.2, 0.5, name="wooden crate"),
+        dict(table(), name="tea table"),
+        box("tea_box", 0.2, 0.5, name="tea box"),
         box("mug", -0.2, 0.5),
     ]
     scene = load_scene(write_json(tmp_path / "s.json", {"objects": objects}))
-    command = "put the wooden thing next to the mug"
     for seed in range(6):
-        entities = ents(command, TRG="wooden thing", REL="next to", REF="mug")
-        _, grounding = ground_command(command, entities, scene, Grounder(phrases, seed))
-        assert grounding.target.id == "crate" and "target" not in grounding.ambiguous
+        grounding = ground(parser, scene, "put the tea next to the mug", seed=seed)
+        assert grounding.target.id == "tea_box" and "target" not in grounding.ambiguous
 
 
-def test_a_phrase_never_falls_back_to_a_weaker_match(kitchen, phrases):
-    command = "put the apple tea left of the apple tea"
-    entities = [
-        Entity("TRG", "apple tea", 8, 17),
-        Entity("REL", "left of", 18, 25),
-        Entity("REF", "apple tea", 30, 39),
-    ]
+def test_a_phrase_never_falls_back_to_a_weaker_match(kitchen, parser):
     with pytest.raises(
         InputError, match="'apple tea' can only be apple_tea, which another phrase already names"
     ):
-        ground_command(command, entities, kitchen, Grounder(phrases))
+        ground(parser, kitchen, "put the apple tea left of the apple tea")
+
+
+def test_relation_phrases_stop_at_the_next_noun(tmp_path, parser):
+    scene = load_scene(write_json(tmp_path / "s.json", {"objects": [table(), box("milk", 0, 0.5)]}))
+    grounding = ground(parser, scene, "put the milk on the table", [Entity("REL", "on the table", 13, 25)])
+    assert grounding.relation.id == "on_top" and grounding.relation.matched == "on"
+    assert [r.id for r in grounding.references] == ["table"]

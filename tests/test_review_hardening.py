@@ -6,21 +6,9 @@ import re
 
 import pytest
 
-from sceneman_cli.language.grounding import Grounder, ground_command
-from sceneman_cli.language.ner import Entity
-from sceneman_cli.language.templates import load_templates
 from sceneman_cli.scene import load_scene
 
 from .conftest import REPO, SHIPPED_SCENE, box, table, write_json
-
-
-def test_relation_phrases_stop_at_the_next_noun(tmp_path):
-    scene = load_scene(write_json(tmp_path / "s.json", {"objects": [table(), box("milk", 0, 0.5)]}))
-    command = "put the milk on the table"
-    entities = [Entity("TRG", "milk", 8, 12), Entity("REL", "on the table", 13, 25)]
-    phrases, grounding = ground_command(command, entities, scene, Grounder(load_templates().phrase_table()))
-    assert grounding.relation.id == "on_top" and "relation" not in grounding.ambiguous
-    assert [r.id for r in grounding.references] == ["table"] and phrases.fallback == ["references"]
 
 
 @pytest.mark.parametrize(

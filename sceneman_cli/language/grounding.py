@@ -1,10 +1,12 @@
-"""Ground command phrases in the scene's objects and the known relations (Sec. IV-B, eq. 5).
+"""Ground commands in the scene's objects and the known relations (Sec. IV-B).
 
-Each phrase is compared with each object name (and each relation phrase) by their longest common
-substring, case-insensitively; matches shorter than three characters are discarded and hypotheses are
-ranked by match length. A phrase equal to a name or known relation phrase is kept even when shorter than
-three characters, so that "on" and "by" ground, and wins ties. Ties are ambiguity: one candidate is
-picked with the seeded generator as in the paper, and all tied candidates are reported.
+With a scene (:func:`ground_in_scene`, what ``parse --scene`` and ``place`` run), object mentions are found
+from the scene's names (``mentions.py``), the relation phrase is one of a closed class (``relations.py``),
+and the NER and word order only decide which mention is the target and which the references.
+
+Without a scene (:func:`phrases_from`) the NER's phrases are read as in the paper (eq. 5): each phrase is
+compared with each name by their longest common substring, case-insensitively; matches shorter than three
+characters are discarded and hypotheses are ranked by match length.
 
 One refinement of the paper's matching: a common substring counts only when it is made of whole words
 (a plural ending aside) in both strings. "juice" still finds "orange juice", "the tea" both teas and
@@ -135,72 +137,6 @@ class Grounding:
         }
 
 
-class Grounder:
-    """Grounds phrases against relation phrases and, given a scene, its objects."""
-
-    def __init__(self, relation_phrases: list[tuple[str, str]], seed: int | None = 0):
-        self.relation_phrases = relation_phrases
-        self.rng = np.random.default_rng(seed)
-
-    def relation(self, phrase: str) -> tuple[Hypothesis, list[str]]:
-        hypotheses = tied_best(
-            rank(phrase, self.relation_phrases, relation_normaliser(self.relation_phrases))
-        )
-        if not hypotheses:
-            raise InputError(f"unknown relation {phrase!r}; known relations: {', '.join(RELATIONS)}")
-        return self._pick(hypotheses)
-
-    def _pick(self, tied: list[Hypothesis]) -> tuple[Hypothesis, list[str]]:
-        chosen = tied[int(self.rng.integers(len(tied)))] if len(tied) > 1 else tied[0]
-        return chosen, [h.id for h in tied] if len(tied) > 1 else []
-
-    def objects(self, scene: Scene, target: str, references: list[str]) -> Grounding:
-        """Ground the target and reference phrases to distinct objects.
-
-        Phrases with a unique best match are resolved first, so "put the tea next to the mint tea" takes
-        the mint tea as reference and leaves the apple tea as the only tea the target can be. A phrase
-        never falls back to a weaker match because its best one is taken: that is an error, except for
-        a reference that merely repeats a chosen object (an NER fragment), which is dropped. The target
-        is chosen among movable objects when any matches as well as furniture does.
-        """
-        names = [(obj.id, obj.name) for obj in scene.objects]
-        listing = ", ".join(f"{obj.name} ({obj.id})" for obj in scene.objects)
-        phrases = [("target", target), *((f"references[{i}]", p) for i, p in enumerate(references))]
-        ranked = {}
-        for key, phrase in phrases:
-            ranked[key] = tied_best(rank(phrase, names))
-            if not ranked[key]:
-                raise InputError(f"no object matches {normalise(phrase) or phrase!r}; objects are: {listing}")
-        movable = [h for h in ranked["target"] if scene.get(h.id).movable]
-        if movable:
-            ranked["target"] = movable
-        else:
-            raise InputError(f"target {ranked['target'][0].id!r} ({normalise(target)!r}) is not movable")
-        order = sorted(phrases, key=lambda kp: len(ranked[kp[0]]))
-        chosen: dict[str, Hypothesis] = {}
-        ambiguous: dict[str, list[str]] = {}
-        dropped: list[str] = []
-        for key, phrase in order:
-            taken = {c.id for c in chosen.values()}
-            free = [h for h in ranked[key] if h.id not in taken]
-            if not free:
-                remaining = len([k for k in ranked if k.startswith("references")])
-                if key.startswith("references") and remaining > 1:
-                    del ranked[key]  # a fragment of another phrase (e.g. "guitar" of "guitar pick tin")
-                    dropped.append(phrase)
-                    continue
-                names_taken = ", ".join(h.id for h in ranked[key])
-                raise InputError(
-                    f"{normalise(phrase)!r} can only be {names_taken}, which another phrase already names"
-                )
-            chosen[key], tied = self._pick(free)
-            if tied:
-                ambiguous[key] = tied
-        target_hypothesis = chosen["target"]
-        kept = [chosen[key] for key, _ in phrases[1:] if key in chosen]
-        return Grounding(None, target_hypothesis, kept, ambiguous, dropped)
-
-
 @dataclass
 class Phrases:
     """The phrases of one command, with where each came from."""
@@ -316,31 +252,6 @@ def phrases_from(
         e.text for e in entities if e.label != "REL" and e.text not in [phrases.target, *phrases.references]
     ]
     return phrases
-
-
-def ground_command(
-    command: str, entities: list[Entity], scene: Scene, grounder: Grounder
-) -> tuple[Phrases, Grounding]:
-    """Phrases and their grounding for one command in one scene; InputError names what is missing."""
-    if not command.strip():
-        raise InputError("empty command")
-    objects = [(obj.id, obj.name) for obj in scene.objects]
-    phrases = phrases_from(command, entities, grounder.relation_phrases, objects)
-    if phrases.relation is None:
-        raise InputError(f"no relation phrase in {command!r}; known relations: {', '.join(RELATIONS)}")
-    if phrases.target is None:
-        raise InputError(f"no target object in {command!r}")
-    if not phrases.references:
-        raise InputError(f"no reference object in {command!r}")
-    relation, tied_relations = grounder.relation(phrases.relation)
-    grounding = grounder.objects(scene, phrases.target, phrases.references)
-    grounding.relation = relation
-    problem = RELATIONS[relation.id].reference_count_problem(len(grounding.references))
-    if problem:
-        raise InputError(f"{problem}: {command!r}")
-    if tied_relations:
-        grounding.ambiguous["relation"] = tied_relations
-    return phrases, grounding
 
 
 # --- scene-aware grounding: mentions found from the scene's names, roles from the NER and word order ---
