@@ -34,7 +34,7 @@ relation-models: $(STAMP)
 	rm -f datasets/demos.jsonl.new
 	$(BIN)/sceneman ingest datasets/demos -o datasets/demos.jsonl.new --quiet
 	mv datasets/demos.jsonl.new datasets/demos.jsonl
-	$(BIN)/sceneman fit datasets/demos.jsonl -o datasets/relations.yaml --quiet
+	$(BIN)/sceneman fit datasets/demos.jsonl -o datasets/relations.yaml --plot datasets/relations.png --quiet
 
 ner-model: $(STAMP)
 	$(BIN)/sceneman gen-commands -n 6000 --seed 1 --split train -o datasets/commands/train.jsonl --quiet
