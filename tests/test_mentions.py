@@ -126,6 +126,7 @@ def test_object_typos_within_a_bounded_edit_distance(parser, desk):
     assert (
         out["grounding"]["target"]["kind"] == "fuzzy" and out["grounding"]["references"][0]["kind"] == "fuzzy"
     )
+    assert out["grounding"]["target"]["corrected"] == {"mustrad": "mustard"}
     with pytest.raises(InputError, match="no object matches"):
         parser.parse("put the mxstxxd behind the honey jar", desk)  # too far from any name
 

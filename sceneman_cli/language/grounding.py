@@ -86,14 +86,18 @@ class Hypothesis:
     exact: bool = False
     kind: str | None = None  # how it matched: exact, lemma, partial, plural, fuzzy (scene-aware grounding)
     phrase: str | None = None  # relations: the known phrase matched
+    distance: int | None = None  # fuzzy relations: edits from that phrase
+    corrected: dict[str, str] | None = None  # fuzzy names: command word -> name word
 
     def to_dict(self) -> dict:
         out = {"id": self.id, "score": self.score, "matched": self.matched}
-        if self.kind is not None:
-            out["kind"] = self.kind
-        if self.phrase is not None:
-            out["phrase"] = self.phrase
-        return out
+        extras = {
+            "kind": self.kind,
+            "phrase": self.phrase,
+            "distance": self.distance,
+            "corrected": self.corrected,
+        }
+        return {**out, **{k: v for k, v in extras.items() if v is not None}}
 
 
 def rank(phrase: str, candidates: list[tuple[str, str]], normaliser=normalise) -> list[Hypothesis]:
@@ -307,7 +311,15 @@ def assign_roles(
 
 
 def _hypothesis(oid: str, mention) -> Hypothesis:
-    return Hypothesis(oid, mention.end - mention.start, mention.text, mention.kind == "exact", mention.kind)
+    corrected = mention.corrected or None
+    return Hypothesis(
+        oid,
+        mention.end - mention.start,
+        mention.text,
+        mention.kind == "exact",
+        mention.kind,
+        corrected=corrected,
+    )
 
 
 def ground_in_scene(
@@ -390,7 +402,7 @@ def ground_in_scene(
     relation = Hypothesis(
         match.relation, match.end - match.start, match.text, match.kind == "exact", match.kind
     )
-    relation.phrase = match.phrase
+    relation.phrase, relation.distance = match.phrase, match.distance
     grounding = Grounding(relation, target_hypothesis, kept, ambiguous, dropped)
     problem = RELATIONS[match.relation].reference_count_problem(len(kept))
     if problem:
