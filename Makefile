@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 SEED ?= 0
 
-.PHONY: demo test lint models relation-models ner-model schemas bench clean placement-eval
+.PHONY: demo test lint models relation-models ner-model schemas bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -55,6 +55,7 @@ clean:
 
 # Placement judged by geometry alone (see README "Placements people accept"): structured requests on six
 # new layouts of the shipped objects, then the hand-written commands (structured and end to end).
+.PHONY: placement-eval
 placement-eval: $(STAMP)
 	rm -rf .placement-eval && $(BIN)/sceneman gen-scenes -o .placement-eval --seed 1 --quiet
 	$(BIN)/sceneman eval-placement --scenes .placement-eval/scenes --per-relation 25 --seed 1 > placement_eval_layouts.json
