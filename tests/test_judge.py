@@ -111,3 +111,16 @@ def test_shipped_placement_cases_are_new_scenes_and_objects():
             if o.get("movable", True)
         }
         assert not names & vocabulary, scene
+
+
+def test_only_relations_with_a_reading_are_judged(scene, tmp_path):
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.placement.evaluation import read_placement_cases
+
+    with pytest.raises(InputError, match="no geometric reading for relation 'snug_left'"):
+        reading(scene, "snug_left", "cup", ["jar"], at(0.1, 0.5))
+    cases = tmp_path / "c.jsonl"
+    cases.write_text(
+        json.dumps({"scene": "s.json", "relation": "left", "target": "cup", "references": ["jar"]})
+    )
+    assert len(read_placement_cases(cases)) == 1

@@ -18,7 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from sceneman_cli.errors import InputError, SceneManError
 from sceneman_cli.fileio import read_text
-from sceneman_cli.placement.judge import has_room, judge
+from sceneman_cli.placement.judge import READABLE, has_room, judge
 from sceneman_cli.placement.placer import place
 from sceneman_cli.relations.catalog import RELATIONS
 from sceneman_cli.scene.model import RelationId, Scene
@@ -41,11 +41,16 @@ def read_placement_cases(path: Path) -> list[PlacementCase]:
         if not line.strip() or line.lstrip().startswith("//"):
             continue
         try:
-            cases.append(PlacementCase.model_validate(json.loads(line)))
+            case = PlacementCase.model_validate(json.loads(line))
         except json.JSONDecodeError as exc:
             raise InputError(f"{path}:{number}: invalid JSON: {exc.msg}") from None
         except ValidationError as exc:
             raise_for(exc, f"{path}:{number}")
+        if case.relation not in READABLE:
+            raise InputError(
+                f"{path}:{number}: relation: the judge has no geometric reading of {case.relation!r}"
+            )
+        cases.append(case)
     if not cases:
         raise InputError(f"{path}: no cases")
     return cases
@@ -157,6 +162,8 @@ def generated_cases(scenes: dict[str, Scene], per_relation: int, seed: int) -> l
     names = sorted(scenes)
     cases = []
     for relation, spec in RELATIONS.items():
+        if relation not in READABLE:  # user-declared relations have no plain reading to judge by
+            continue
         made, attempts = 0, 0
         while made < per_relation and attempts < 200 * per_relation:
             attempts += 1

@@ -26,11 +26,26 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sceneman_cli.errors import InputError
 from sceneman_cli.placement.feasibility import FeasibilityChecker, FeasibilityParams, Verdict
 from sceneman_cli.scene.geometry import AABB, aabb_of
 from sceneman_cli.scene.model import Scene
 
 DIRECTIONS = {"left": np.pi, "right": 0.0, "in_front": -np.pi / 2, "behind": np.pi / 2}
+# The relations this judge has a plain reading of (a user-declared relation has none).
+READABLE = frozenset(
+    [
+        *DIRECTIONS,
+        "on_top",
+        "close_to",
+        "far_from",
+        "between",
+        "among",
+        "closer_to",
+        "further_from",
+        "other_side",
+    ]
+)
 MAX_ANGLE = np.deg2rad(45)
 SAME_LEVEL = 0.02
 NEAR, NEAR_SIZES = 0.40, 3.0
@@ -104,6 +119,10 @@ def has_room(scene: Scene, relation: str, target: str, references: list[str], sp
 
 def reading(scene: Scene, relation: str, target: str, references: list[str], position) -> Judgement:
     """The relation's plain geometric reading alone (no support or collision check)."""
+    if relation not in READABLE:
+        raise InputError(
+            f"no geometric reading for relation {relation!r}; readable: {', '.join(sorted(READABLE))}"
+        )
     obj = scene.get(target)
     before = aabb_of(scene, obj)
     after = aabb_of(scene, obj, np.asarray(position, dtype=float))
@@ -178,5 +197,5 @@ def reading(scene: Scene, relation: str, target: str, references: list[str], pos
         measures["across"] = across
         need(across < 0, "not across the references from where the target was")
     else:
-        raise ValueError(f"no reading for relation {relation!r}")
+        raise AssertionError(relation)  # unreachable: READABLE lists the readings above
     return Judgement(not problems, problems, measures)
