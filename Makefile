@@ -34,7 +34,7 @@ relation-models: $(STAMP)
 	rm -f datasets/demos.jsonl.new
 	$(BIN)/sceneman ingest datasets/demos -o datasets/demos.jsonl.new --quiet
 	mv datasets/demos.jsonl.new datasets/demos.jsonl
-	$(BIN)/sceneman fit datasets/demos.jsonl -o datasets/relations.yaml --quiet
+	$(BIN)/sceneman fit datasets/demos.jsonl -o datasets/relations.yaml --plot datasets/relations.png --quiet
 
 ner-model: $(STAMP)
 	$(BIN)/sceneman gen-commands -n 6000 --seed 1 --split train -o datasets/commands/train.jsonl --quiet
@@ -123,3 +123,12 @@ context-experiment: $(STAMP)
 		-o docs/figures/context_results.csv --plot docs/figures/context_experiment.png
 	$(BIN)/sceneman context experiment $(KTH) --protocol loof --protocol stf --tp 10,60 --search local \
 		--seed $(SEED) -o docs/figures/context_results_local_search.csv
+
+# Placement judged by geometry alone (see README "Placements people accept"): structured requests on six
+# new layouts of the shipped objects, then the hand-written commands (structured and end to end).
+.PHONY: placement-eval
+placement-eval: $(STAMP)
+	rm -rf .placement-eval && $(BIN)/sceneman gen-scenes -o .placement-eval --seed 1 --quiet
+	$(BIN)/sceneman eval-placement --scenes .placement-eval/scenes --per-relation 25 --seed 1 > placement_eval_layouts.json
+	$(BIN)/sceneman eval-placement datasets/placement_eval/commands.jsonl > placement_eval_commands.json
+	$(BIN)/sceneman eval-placement datasets/placement_eval/holdout.jsonl > placement_eval_holdout.json
