@@ -39,7 +39,7 @@ def block(after_heading: str, language: str) -> str:
 
 
 def commands(text: str) -> list[str]:
-    joined = re.sub(r"\\\n\s*", " ", text)
+    joined = re.sub(r"\s*\\\n\s*", " ", text)
     lines = [line.split(" #", 1)[0].strip() for line in joined.splitlines()]
     return [line for line in lines if line.startswith("sceneman ")]
 
