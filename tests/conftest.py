@@ -100,13 +100,23 @@ def template_producing(templates, case) -> str | None:
     det = r"(?:(?:the|a|my|that|this) )?"
     target = det + re.escape(case.phrases.TRG.lower())
     refs = r" (?:and )?".join(det + re.escape(r.lower()) for r in case.phrases.REF)
-    before = "(?:" + "|".join(re.escape(norm(f)) + " " for f in templates.fillers["before"]) + ")?"
-    after = "(?:" + "|".join(" " + re.escape(norm(f)) for f in templates.fillers["after"]) + ")?"
+    # The command with each filler the templates may put around it taken off (cheaper than one regex with
+    # every filler as an alternative: that made this check take half a minute).
+    command = norm(case.command)
+    cores = {command}
+    for f in templates.fillers["before"]:
+        if command.startswith(norm(f) + " "):
+            cores.add(command[len(norm(f)) + 1 :])
+    for core in list(cores):
+        for f in templates.fillers["after"]:
+            if core.endswith(" " + norm(f)):
+                cores.add(core[: -len(norm(f)) - 1])
     for sentence in templates.sentences_for("all"):
         pattern = re.escape(norm(sentence))
         pattern = pattern.replace(re.escape("{target}"), target).replace(re.escape("{refs}"), refs)
         pattern = pattern.replace(re.escape("{rel}"), re.escape(case.phrases.REL.lower()))
-        if re.fullmatch(before + pattern + after, norm(case.command)):
+        compiled = re.compile(pattern)
+        if any(compiled.fullmatch(core) for core in cores):
             return sentence
     return None
 
