@@ -162,13 +162,13 @@ def test_caps_on_counts_names_objects_and_meshes(cli, tmp_path, mesh_file):
 
 def test_mesh_face_count_is_capped(tmp_path, mesh_file, monkeypatch):
     from sceneman_cli.errors import InputError
-    from sceneman_cli.scene import geometry
+    from sceneman_cli.scene import meshfile
 
-    monkeypatch.setattr(geometry, "MAX_MESH_FACES", 11)  # the cube has 12
-    geometry._load_mesh_cached.cache_clear()
+    monkeypatch.setattr(meshfile, "MAX_MESH_FACES", 11)  # the cube has 12
+    meshfile._load_mesh_cached.cache_clear()
     with pytest.raises(InputError, match="12 faces; at most 11"):
-        geometry.load_mesh_file(mesh_file)
-    geometry._load_mesh_cached.cache_clear()
+        meshfile.load_mesh_file(mesh_file)
+    meshfile._load_mesh_cached.cache_clear()
 
 
 def test_ingest_refuses_implausible_moves(cli, tmp_path, tabletop):

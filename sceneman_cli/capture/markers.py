@@ -84,7 +84,7 @@ class MarkedObject(BaseModel):
             return geometry.size[2] / 2, geometry.size[2] / 2
         if geometry.type == "cylinder":
             return geometry.height / 2, geometry.height / 2
-        from sceneman_cli.scene.geometry import load_mesh_file
+        from sceneman_cli.scene.meshfile import load_mesh_file
 
         bounds = load_mesh_file((base_dir / geometry.path).resolve()).bounds
         return float(-bounds[0][2]), float(bounds[1][2])

@@ -259,7 +259,7 @@ def render_tabletop(
 
 
 def _mesh_size(obj, base_dir) -> np.ndarray:
-    from sceneman_cli.scene.geometry import load_mesh_file
+    from sceneman_cli.scene.meshfile import load_mesh_file
 
     bounds = load_mesh_file((base_dir / obj.geometry.path).resolve()).bounds
     return bounds[1] - bounds[0]

@@ -27,6 +27,7 @@ from pydantic import (
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import MAX_SCENE_BYTES, STDIN, display_name, parse_json, read_text
 from sceneman_cli.relations.catalog import known_relation_id
+from sceneman_cli.scene.meshfile import MAX_SIZE
 from sceneman_cli.validation import raise_for
 
 SCENE_VERSION = 1
@@ -35,7 +36,6 @@ _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 # Smaller primitives degenerate into meshes without faces, which the collision library cannot handle.
 MIN_SIZE = 1e-4
-MAX_SIZE = 1e3  # a kilometre: anything larger is a unit mistake
 MAX_COORDINATE = 1e4
 # Names are matched against command phrases word by word; a sentence-length cap keeps that linear in
 # practice (a 100 KB name took 12 s). Scenes of more objects than this are beyond what placement is
@@ -276,7 +276,7 @@ def load_scene(path: str | Path, check_meshes: bool = True) -> Scene:
 
 
 def _mesh_problems(scene: Scene, source: str) -> list[str]:
-    from sceneman_cli.scene.geometry import load_mesh_file
+    from sceneman_cli.scene.meshfile import load_mesh_file
 
     problems = []
     for i, obj in enumerate(scene.objects):
