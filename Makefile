@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 SEED ?= 0
 
-.PHONY: demo test lint models relation-models ner-model schemas bench clean fuzz examples
+.PHONY: demo test lint models relation-models ner-model schemas bench bench-speed clean fuzz examples
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -49,6 +49,11 @@ schemas: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_core.py
 	$(BIN)/python benchmarks/bench_language.py
+	$(BIN)/python benchmarks/bench_speed.py
+
+# Issue 10's speed figures alone (--quick: fewer repeats, fit at 10k lines only).
+bench-speed: $(STAMP)
+	$(BIN)/python benchmarks/bench_speed.py $(BENCH_ARGS)
 
 # A larger property-based campaign than the suite's (new random inputs each run; prints how many it tried).
 fuzz: $(STAMP)

@@ -11,7 +11,19 @@ bottom. It is then stable when
   table edge with its centre of mass just inside is rejected as ``unstable``, as a person would;
 
 and collision-free when, released ``clearance`` above the surface, it keeps at least ``clearance`` from
-every other object (exact geometry via trimesh's CollisionManager and python-fcl).
+every other object (exact geometry via python-fcl).
+
+How it stays fast at any scene size (the verdicts are those of checking every candidate exactly, which
+the tests prove against the original checker in ``tests/exact_feasibility.py``):
+
+* the scene's geometry (meshes, poses, boxes, fcl objects, upright prisms) is built once per scene and
+  shared by every query on it (:func:`scene_geometry`), and so is each target's checker;
+* a numpy broad phase over all objects' boxes at once lets a candidate meet only its neighbours;
+* support under boxes and cylinders standing upright (axis vertical, any rotation about it) is found
+  exactly by a footprint test against their polygon; only other meshes are ray-cast, in one call each;
+* collision: candidates whose clearance-inflated box meets no other object's box are free; a candidate
+  with a vertex strictly inside an upright prism collides; only the rest go to fcl, one direct
+  distance (or collision) query per neighbour.
 """
 
 from __future__ import annotations
@@ -25,7 +37,7 @@ from sceneman_cli.scene.geometry import (
     centre_of_mass_offset,
     local_mesh,
     oriented_vertices,
-    pose_matrix,
+    rotation_matrix,
 )
 from sceneman_cli.scene.model import Scene
 
@@ -165,57 +177,143 @@ def _intersector(mesh):
     return _INTERSECTORS[key][1]
 
 
-_FCL_GEOMETRY: dict[int, tuple[object, object]] = {}
+_BVH: dict[int, tuple[object, object]] = {}
 
 
-def _collision_manager():
-    """trimesh's CollisionManager, reusing one fcl geometry per (cached, immutable) mesh.
+def _bvh(mesh):
+    """fcl's BVH of a (cached, immutable) local mesh, built once."""
+    key = id(mesh)
+    if key not in _BVH:
+        from trimesh.collision import mesh_to_BVH
 
-    The stock manager rebuilds the query mesh's BVH on every ``*_single`` call, which dominated the cost
-    of checking candidates of non-convex meshes (a mug, a bowl).
-    """
-    from trimesh.collision import CollisionManager
+        _BVH[key] = (mesh, mesh_to_BVH(mesh))
+    return _BVH[key][1]
 
-    class CachingCollisionManager(CollisionManager):
-        def _get_fcl_obj(self, mesh):
-            key = id(mesh)
-            if key not in _FCL_GEOMETRY:
-                _FCL_GEOMETRY[key] = (mesh, super()._get_fcl_obj(mesh))
-            return _FCL_GEOMETRY[key][1]
 
-    return CachingCollisionManager()
+def _fcl_object(mesh, rotation: np.ndarray, translation: np.ndarray):
+    import fcl
+
+    return fcl.CollisionObject(_bvh(mesh), fcl.Transform(np.array(rotation), np.array(translation)))
+
+
+# Slack of the exact footprint and inside tests: far above float error, far below any tolerance.
+INSIDE_SLACK = 1e-7
+MAX_COLLISION_VERTICES = 256
+
+
+class SceneGeometry:
+    """What feasibility needs of every object of one scene, built once (see :func:`scene_geometry`)."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        objects = scene.objects
+        self.index = {obj.id: j for j, obj in enumerate(objects)}
+        self.meshes = [local_mesh(scene, obj) for obj in objects]
+        self.rotations = np.array([rotation_matrix(obj.orientation) for obj in objects]).reshape(-1, 3, 3)
+        self.centres = np.array([obj.position for obj in objects], dtype=float).reshape(-1, 3)
+        lower, upper, planes, upright = [], [], [], []
+        for mesh, rotation, centre in zip(self.meshes, self.rotations, self.centres, strict=True):
+            local = np.asarray(mesh.vertices).view(np.ndarray)
+            corners = local @ rotation.T + centre  # boxes of the collision meshes themselves
+            lower.append(corners.min(axis=0))
+            upper.append(corners.max(axis=0))
+            prism = self._upright_prism(mesh, local, rotation)
+            upright.append(prism is not None)
+            planes.append(prism)
+        self.lower = np.array(lower).reshape(-1, 3)
+        self.upper = np.array(upper).reshape(-1, 3)
+        self.upright = np.array(upright, dtype=bool)
+        self.planes = planes  # (E, 3) half-planes a x + b y + c <= 0 in the object's own xy, or None
+        self._fcl: dict[int, object] = {}
+        self._checkers: dict[tuple, FeasibilityChecker] = {}
+
+    @staticmethod
+    def _upright_prism(mesh, local: np.ndarray, rotation: np.ndarray) -> np.ndarray | None:
+        """Half-planes of a box's or cylinder's cross-section when its axis stands vertical, else None."""
+        from sceneman_cli.scene.geometry import CYLINDER_SECTIONS
+
+        if abs(abs(rotation[2, 2]) - 1.0) > 1e-12 or len(local) > 2 * CYLINDER_SECTIONS + 2:
+            return None
+        if not mesh.is_convex:
+            return None
+        z = local[:, 2]
+        on_caps = np.isclose(z, z.min(), atol=1e-12) | np.isclose(z, z.max(), atol=1e-12)
+        hull = _hull(local[:, :2])
+        if not on_caps.all() or hull is None:
+            return None
+        bottom, top = local[z <= z.min() + 1e-12, :2], local[z >= z.max() - 1e-12, :2]
+        if len(bottom) != len(top) or not np.allclose(np.unique(bottom.round(12), axis=0),
+                                                     np.unique(top.round(12), axis=0)):  # fmt: skip
+            return None  # not a straight prism
+        return hull.equations
+
+    def fcl_object(self, j: int):
+        if j not in self._fcl:
+            self._fcl[j] = _fcl_object(self.meshes[j], self.rotations[j], self.centres[j])
+        return self._fcl[j]
+
+    def local_xy(self, j: int, points: np.ndarray) -> np.ndarray:
+        return ((points - self.centres[j]) @ self.rotations[j])[:, :2]
+
+    def inside_footprint(self, j: int, points: np.ndarray, slack: float = 0.0) -> np.ndarray:
+        """Whether points lie over (or under) upright prism ``j``'s cross-section, ``slack`` inside it."""
+        planes = self.planes[j]
+        return np.all(self.local_xy(j, points) @ planes[:, :2].T + planes[:, 2] <= -slack, axis=1)
+
+    def checker(self, target_id: str, params: FeasibilityParams | None = None) -> FeasibilityChecker:
+        """The target's checker on this scene, built once per (target, parameters)."""
+        params = params or FeasibilityParams()
+        key = (target_id, params)
+        if key not in self._checkers:
+            self._checkers[key] = FeasibilityChecker(self.scene, target_id, params, geometry=self)
+        return self._checkers[key]
+
+
+_SCENE_GEOMETRY: dict[int, SceneGeometry] = {}
+MAX_CACHED_SCENES = 16
+
+
+def scene_geometry(scene: Scene) -> SceneGeometry:
+    """The scene's :class:`SceneGeometry`, cached per scene object (scenes are never changed in place:
+    ``Scene.moved`` returns a new one), so that every query of a batch on one scene shares it."""
+    key = id(scene)
+    cached = _SCENE_GEOMETRY.get(key)
+    if cached is None or cached.scene is not scene:
+        if len(_SCENE_GEOMETRY) >= MAX_CACHED_SCENES:
+            _SCENE_GEOMETRY.pop(next(iter(_SCENE_GEOMETRY)))
+        cached = _SCENE_GEOMETRY[key] = SceneGeometry(scene)
+    return cached
+
+
+FREE, HIT, EXACT = 0, 1, 2  # collision screening: surely free, surely colliding, ask fcl
 
 
 class FeasibilityChecker:
-    """Checks positions of one target object against the rest of a scene (built once, queried often).
+    """Checks positions of one target object against the rest of a scene (built once, queried often)."""
 
-    A numpy broad phase on AABBs decides which objects a ray or a collision query can involve at all;
-    only those are ray-cast (in their own frame, against a cached mesh) or added to the collision manager.
-    """
-
-    def __init__(self, scene: Scene, target_id: str, params: FeasibilityParams | None = None):
+    def __init__(
+        self,
+        scene: Scene,
+        target_id: str,
+        params: FeasibilityParams | None = None,
+        geometry: SceneGeometry | None = None,
+    ):
         self.params = params or FeasibilityParams()
+        self.geometry = geometry or scene_geometry(scene)
         target = scene.get(target_id)
-        self.others = [obj for obj in scene.objects if obj.id != target_id]
-        self.meshes = [local_mesh(scene, obj) for obj in self.others]
-        self.poses = [pose_matrix(obj) for obj in self.others]
-        # Boxes of the collision meshes themselves (a cylinder's prism pokes out of the true cylinder).
-        corners = [
-            np.asarray(m.vertices).view(np.ndarray) @ p[:3, :3].T + p[:3, 3]
-            for m, p in zip(self.meshes, self.poses, strict=True)
-        ]
-        self.others_lower = np.array([c.min(axis=0) for c in corners]).reshape(-1, 3)
-        self.others_upper = np.array([c.max(axis=0) for c in corners]).reshape(-1, 3)
-        self.manager = _collision_manager()
-        self.in_manager: set[int] = set()
-
+        self.target_index = self.geometry.index[target_id]
         self.target_mesh = local_mesh(scene, target)
-        self.rotation = pose_matrix(target)[:3, :3]
+        self.rotation = rotation_matrix(target.orientation)
         vertices = oriented_vertices(scene, target)
         self.target_lower = vertices.min(axis=0)  # AABB relative to the position
         self.target_upper = vertices.max(axis=0)
         height = self.target_upper[2] - self.target_lower[2]
         self.probes = footprint_probes(vertices, band=max(1e-3, 0.02 * height))
+        self.probe_lower = self.probes.min(axis=0) if len(self.probes) else np.zeros(2)
+        self.probe_upper = self.probes.max(axis=0) if len(self.probes) else np.zeros(2)
+        unique = np.unique(vertices.round(12), axis=0)
+        pick = np.linspace(0, len(unique) - 1, min(len(unique), MAX_COLLISION_VERTICES)).round().astype(int)
+        self.collision_vertices = unique[pick]  # points of the target, for the sure-collision screen
         self.com_offset = centre_of_mass_offset(scene, target)
         full = _hull(self.probes)
         self.footprint_area = full.volume if full is not None else 0.0  # a 2D hull's "volume" is its area
@@ -223,42 +321,59 @@ class FeasibilityChecker:
         # Stability depends only on which probes touch the support: memoise it per contact pattern.
         self._stable_for_contacts: dict[bytes, bool] = {}
 
-    def _surface_heights(self, origins: np.ndarray) -> np.ndarray:
-        """Height of the first surface hit by a downward ray from each origin (-inf where none)."""
-        hit_z = np.full(len(origins), -np.inf)
-        for j, mesh in enumerate(self.meshes):
-            lower, upper = self.others_lower[j], self.others_upper[j]
-            rays = np.flatnonzero(
-                np.all((origins[:, :2] >= lower[:2]) & (origins[:, :2] <= upper[:2]), axis=1)
-                & (origins[:, 2] >= lower[2])
-            )
+    def _surface_heights(self, positions: np.ndarray, origin_z: np.ndarray) -> np.ndarray:
+        """(n, probes) height of the first surface hit by a downward ray from each probe (-inf: none)."""
+        geo = self.geometry
+        n, n_probes = len(positions), len(self.probes)
+        hit_z = np.full(n * n_probes, -np.inf)
+        foot_lower = positions[:, :2] + self.probe_lower
+        foot_upper = positions[:, :2] + self.probe_upper
+        near = (
+            np.all(foot_lower[:, None, :] <= geo.upper[None, :, :2], axis=2)
+            & np.all(foot_upper[:, None, :] >= geo.lower[None, :, :2], axis=2)
+            & (origin_z[:, None] >= geo.lower[None, :, 2])
+        )
+        near[:, self.target_index] = False
+        for j in np.flatnonzero(near.any(axis=0)):
+            candidates = np.flatnonzero(near[:, j])
+            rays = (candidates[:, None] * n_probes + np.arange(n_probes)).ravel()
+            origins = np.empty((len(rays), 3))
+            origins[:, :2] = (positions[candidates, None, :2] + self.probes[None, :, :]).reshape(-1, 2)
+            origins[:, 2] = np.repeat(origin_z[candidates], n_probes)
+            lower, upper = geo.lower[j], geo.upper[j]
+            if geo.upright[j]:
+                # an exact footprint test: the ray meets the top face, or from inside the bottom one
+                over = geo.inside_footprint(j, origins)
+                z = np.where(origins[over, 2] >= upper[2], upper[2], lower[2])
+                np.maximum.at(hit_z, rays[over], z)
+                continue
+            keep = np.all((origins[:, :2] >= lower[:2]) & (origins[:, :2] <= upper[:2]), axis=1)
+            rays, origins = rays[keep], origins[keep]
             if len(rays) == 0:
                 continue
-            pose = self.poses[j]
-            local_origins = (origins[rays] - pose[:3, 3]) @ pose[:3, :3]
-            local_down = np.tile(-pose[2, :3], (len(rays), 1))  # world -z in the object's frame
-            locations, index, _ = _intersector(mesh).intersects_location(
+            rotation, centre = geo.rotations[j], geo.centres[j]
+            local_origins = (origins - centre) @ rotation
+            local_down = np.tile(-rotation[2, :3], (len(rays), 1))  # world -z in the object's frame
+            locations, index, _ = _intersector(geo.meshes[j]).intersects_location(
                 local_origins, local_down, multiple_hits=False
             )
             if len(index):
-                world_z = locations @ pose[2, :3] + pose[2, 3]
+                world_z = locations @ rotation[2, :3] + centre[2]
                 np.maximum.at(hit_z, rays[index], world_z)
-        return hit_z
+        return hit_z.reshape(n, n_probes)
 
     def settle(self, positions: np.ndarray) -> tuple[list[Verdict | None], np.ndarray]:
         """Drop each position onto its support; verdicts are None where support and stability hold."""
         positions = np.atleast_2d(np.asarray(positions, dtype=float))
-        n, n_probes = len(positions), len(self.probes)
+        n = len(positions)
         verdicts: list[Verdict | None] = [Verdict.OFF_FURNITURE] * n
         settled = positions.copy()
         tol = self.params.settle_tolerance
         bottoms = positions[:, 2] + self.target_lower[2]
-        origins = np.empty((n * n_probes, 3))
-        origins[:, :2] = (positions[:, None, :2] + self.probes[None, :, :]).reshape(-1, 2)
-        origins[:, 2] = np.repeat(bottoms + tol, n_probes)
-        hit_z = self._surface_heights(origins).reshape(n, n_probes)
+        hit_z = self._surface_heights(positions, bottoms + tol)
+        supports = hit_z.max(axis=1)
         for i in range(n):
-            support = hit_z[i].max()
+            support = supports[i]
             if not np.isfinite(support):
                 continue  # OFF_FURNITURE
             if support < bottoms[i] - tol:
@@ -284,33 +399,68 @@ class FeasibilityChecker:
             return 0.0
         return float(hull.volume / self.footprint_area)
 
+    def _reach(self) -> float:
+        # Boxes further apart than this cannot hold geometry closer than it: no exact query needed.
+        return max(self.params.clearance - DISTANCE_SLACK, 0.0)
+
+    def screen(self, positions: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+        """Collision screening of settled positions at once: FREE / HIT / EXACT each, and the neighbours
+        (objects whose box comes within reach of the lifted target's box) an exact check must query."""
+        geo = self.geometry
+        positions = np.atleast_2d(np.asarray(positions, dtype=float))
+        reach = self._reach()
+        lifted = positions + [0.0, 0.0, self.params.clearance]
+        lower, upper = lifted + self.target_lower - reach, lifted + self.target_upper + reach
+        near = np.all((lower[:, None, :] < geo.upper[None]) & (upper[:, None, :] > geo.lower[None]), axis=2)
+        near[:, self.target_index] = False
+        state = np.where(near.any(axis=1), EXACT, FREE)
+        n_vertices = len(self.collision_vertices)
+        for j in np.flatnonzero(near.any(axis=0) & geo.upright):
+            candidates = np.flatnonzero(near[:, j] & (state == EXACT))
+            if len(candidates) == 0:
+                continue
+            points = (lifted[candidates, None, :] + self.collision_vertices[None]).reshape(-1, 3)
+            inside = geo.inside_footprint(j, points, INSIDE_SLACK)
+            inside &= (points[:, 2] > geo.lower[j, 2] + INSIDE_SLACK) & (
+                points[:, 2] < geo.upper[j, 2] - INSIDE_SLACK
+            )
+            state[candidates[inside.reshape(-1, n_vertices).any(axis=1)]] = HIT
+        return state, [np.flatnonzero(row) for row in near]
+
+    def collides_exactly(self, position: np.ndarray, neighbours: np.ndarray) -> bool:
+        """fcl: does the target, released ``clearance`` above ``position``, come within reach of one?"""
+        import fcl
+
+        reach = self._reach()
+        lifted = np.asarray(position, dtype=float) + [0.0, 0.0, self.params.clearance]
+        target = _fcl_object(self.target_mesh, self.rotation, lifted)
+        for j in neighbours:
+            other = self.geometry.fcl_object(int(j))
+            if reach == 0:
+                if fcl.collide(target, other, fcl.CollisionRequest(), fcl.CollisionResult()) > 0:
+                    return True
+            # fcl reports penetration as a distance <= 0, so one distance query also covers collision
+            elif fcl.distance(target, other, fcl.DistanceRequest(), fcl.DistanceResult()) < reach:
+                return True
+        return False
+
     def collides(self, position: np.ndarray) -> bool:
         """Released ``clearance`` above the settled position, does it come closer than ``clearance``?"""
-        clearance = self.params.clearance
-        lifted = np.asarray(position, dtype=float) + [0.0, 0.0, clearance]
-        # Boxes further apart than this cannot hold geometry closer than it: no exact query needed.
-        reach = max(clearance - DISTANCE_SLACK, 0.0)
-        lower, upper = lifted + self.target_lower - reach, lifted + self.target_upper + reach
-        near = np.flatnonzero(np.all((lower < self.others_upper) & (upper > self.others_lower), axis=1))
-        if len(near) == 0:
-            return False
-        for j in near:
-            if j not in self.in_manager:
-                self.manager.add_object(self.others[j].id, self.meshes[j], self.poses[j])
-                self.in_manager.add(int(j))
-        transform = np.eye(4)
-        transform[:3, :3] = self.rotation
-        transform[:3, 3] = lifted
-        if reach == 0:
-            return self.manager.in_collision_single(self.target_mesh, transform)
-        # fcl reports penetration as a distance <= 0, so one distance query also covers collision
-        return self.manager.min_distance_single(self.target_mesh, transform) < reach
+        state, neighbours = self.screen(position)
+        if state[0] != EXACT:
+            return bool(state[0] == HIT)
+        return self.collides_exactly(position, neighbours[0])
 
     def check(self, positions: np.ndarray) -> tuple[list[Verdict], np.ndarray]:
         """Full check of several positions; returns verdicts and settled positions."""
         verdicts, settled = self.settle(positions)
-        final = [
-            v if v is not None else (Verdict.COLLISION if self.collides(settled[i]) else Verdict.FEASIBLE)
-            for i, v in enumerate(verdicts)
-        ]
+        state, neighbours = self.screen(settled)
+        final = []
+        for i, verdict in enumerate(verdicts):
+            if verdict is None:
+                hit = state[i] == HIT or (
+                    state[i] == EXACT and self.collides_exactly(settled[i], neighbours[i])
+                )
+                verdict = Verdict.COLLISION if hit else Verdict.FEASIBLE
+            final.append(verdict)
         return final, settled

@@ -8,7 +8,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sceneman_cli.errors import InputError, JobFailed
-from sceneman_cli.placement.feasibility import REJECTIONS, FeasibilityChecker, FeasibilityParams, Verdict
+from sceneman_cli.placement.feasibility import (
+    EXACT,
+    HIT,
+    REJECTIONS,
+    FeasibilityParams,
+    Verdict,
+    scene_geometry,
+)
 from sceneman_cli.relations.catalog import RelationSpec, get_relation
 from sceneman_cli.relations.frames import RelationFrame
 from sceneman_cli.relations.modelfile import RelationModels
@@ -141,7 +148,7 @@ def place(
     status = np.full(samples, UNCHECKED, dtype=object)
     settled = positions.copy()
 
-    checker = FeasibilityChecker(scene, target, params)
+    checker = scene_geometry(scene).checker(target, params)
     mean_h, sd_h = distribution.mean_rh_[1], math.sqrt(distribution.cov_rh_[1, 1])
 
     def off_level(settled_positions: np.ndarray) -> np.ndarray:
@@ -164,13 +171,17 @@ def place(
         verdicts, chunk_settled = checker.settle(positions[chunk])
         settled[chunk] = chunk_settled
         lifted = off_level(chunk_settled)
-        for index, verdict, off in zip(chunk, verdicts, lifted, strict=True):
+        screened, neighbours = checker.screen(chunk_settled)
+        for k, (index, verdict, off) in enumerate(zip(chunk, verdicts, lifted, strict=True)):
             if not check_all and log_density[index] < threshold:
                 break
             if verdict is None and off:
                 verdict = Verdict.OFF_LEVEL
             if verdict is None:
-                verdict = Verdict.COLLISION if checker.collides(settled[index]) else Verdict.FEASIBLE
+                hit = screened[k] == HIT or (
+                    screened[k] == EXACT and checker.collides_exactly(settled[index], neighbours[k])
+                )
+                verdict = Verdict.COLLISION if hit else Verdict.FEASIBLE
             status[index] = verdict.value
             if verdict is Verdict.FEASIBLE and threshold == -np.inf:
                 threshold = log_density[index] + math.log(BEST_FRACTION)

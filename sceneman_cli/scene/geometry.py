@@ -42,11 +42,24 @@ class AABB:
         return [[float(v) for v in self.lower], [float(v) for v in self.upper]]
 
 
-def rotation_matrix(quaternion: tuple[float, float, float, float]) -> np.ndarray:
-    """3x3 rotation of a unit quaternion given as [x, y, z, w] (scipy's scalar-last convention)."""
-    from scipy.spatial.transform import Rotation
+@functools.lru_cache(maxsize=4096)
+def _rotation(quaternion: tuple[float, ...]) -> np.ndarray:
+    x, y, z, w = np.asarray(quaternion, dtype=float) / np.linalg.norm(quaternion)
+    matrix = np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])  # fmt: skip
+    matrix.flags.writeable = False  # shared by the cache
+    return matrix
 
-    return Rotation.from_quat(np.asarray(quaternion, dtype=float)).as_matrix()
+
+def rotation_matrix(quaternion: tuple[float, float, float, float]) -> np.ndarray:
+    """3x3 rotation of a quaternion given as [x, y, z, w] (scalar last, normalised first, as scipy's).
+
+    Plain numpy, cached: scipy's ``Rotation.from_quat`` cost more than the rest of a placement query.
+    """
+    return _rotation(tuple(float(v) for v in quaternion))
 
 
 def pose_matrix(obj: SceneObject, position: np.ndarray | None = None) -> np.ndarray:

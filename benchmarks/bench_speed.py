@@ -1,0 +1,301 @@
+"""Speed benchmarks of issue 10; prints figures and ratios side by side in one run (`make bench-speed`).
+
+* place / numpy floor per relation, K = 1000, on every shipped scene (the floor: drawing K candidates
+  from the relation's distribution and scoring them in plain numpy, plus the frame transform);
+* place on synthetic scenes of N = 10 / 50 / 200 / 1,000 boxes (on a table that grows with N) and with
+  K = 100 / 1,000 / 10,000 candidates, with the growth exponents d log t / d log N and d log t / d log K;
+* cold structured `place` and cold `place "command"` next to `python -c "import typer"`;
+* `place --batch` of 1,000 structured queries next to separate calls (estimated from a sample of them);
+* parse throughput (commands/s grounded in their scenes);
+* `sceneman fit` wall time and peak RSS at 10k and 100k lines (``--quick``: 10k only).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+SCENES = sorted((REPO / "datasets" / "scenes").glob("*.json"))
+SCENEMAN = str(Path(sys.executable).with_name("sceneman"))
+RELATIONS = [
+    "left", "right", "in_front", "behind", "on_top", "close_to", "far_from",
+    "between", "among", "closer_to", "further_from", "other_side",
+]  # fmt: skip
+
+
+def median_time(fn, repeat: int) -> float:
+    times = []
+    for i in range(repeat):
+        start = time.perf_counter()
+        fn(i)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def wall(cmd: list[str], repeat: int = 3, **kwargs) -> float:
+    return median_time(lambda _: subprocess.run(cmd, capture_output=True, check=True, **kwargs), repeat)
+
+
+def request_for(scene, relation: str) -> tuple[str, list[str]]:
+    """A fixed target and references for a relation in a scene: movable objects in file order."""
+    movable = [o.id for o in scene.objects if o.movable]
+    count = {"between": 2, "among": 3}.get(relation, 1)
+    return movable[0], movable[1 : 1 + count]
+
+
+def numpy_floor(distribution, frame, samples: int, seed: int) -> None:
+    """Draw and score ``samples`` candidates in plain numpy (Cholesky Gaussian, von Mises with np.i0)."""
+    rng = np.random.default_rng(seed)
+    chol = np.linalg.cholesky(distribution.cov_rh_)
+    rh = distribution.mean_rh_ + rng.standard_normal((samples, 2)) @ chol.T
+    phi = rng.vonmises(distribution.mu_phi_, distribution.kappa_, samples)
+    z = np.linalg.solve(chol, (rh - distribution.mean_rh_).T)
+    log_rh = -0.5 * np.sum(z**2, axis=0) - np.log(2 * np.pi) - np.log(np.diag(chol)).sum()
+    log_phi = distribution.kappa_ * np.cos(phi - distribution.mu_phi_) - np.log(
+        2 * np.pi * np.i0(distribution.kappa_)
+    )
+    coords = np.column_stack([rh[:, 0], phi, rh[:, 1]])
+    frame.to_cartesian(coords)
+    return log_rh + log_phi
+
+
+def frame_for(scene, models, relation, target, refs):
+    from sceneman_cli.relations.frames import RelationFrame
+    from sceneman_cli.scene.geometry import aabb_of, reference_aabb
+
+    box = aabb_of(scene, scene.get(target))
+    return RelationFrame.build(
+        models.frame(relation), reference_aabb(scene, refs), box.bottom_centroid, box.size
+    )
+
+
+def bench_relations(models, repeat: int) -> None:
+    from sceneman_cli.errors import JobFailed
+    from sceneman_cli.placement.placer import place
+    from sceneman_cli.scene import load_scene
+
+    print(f"place / numpy floor, K = 1000, median of {repeat} seeds, every shipped scene:")
+    print(f"  {'relation':<13}" + "".join(f"{s.stem:>13}" for s in SCENES) + f"{'median':>9}")
+    scenes = [load_scene(s) for s in SCENES]
+    for scene in scenes:  # first calls build meshes and caches: not what a loop of queries pays
+        place(scene, "left", *request_for(scene, "left"), models, seed=0)
+    per_relation = {}
+    for relation in RELATIONS:
+        ratios = []
+        for scene in scenes:
+            target, refs = request_for(scene, relation)
+            frame = frame_for(scene, models, relation, target, refs)
+            dist = models.get(relation)
+
+            def run(seed, scene=scene, target=target, refs=refs):
+                try:
+                    place(scene, relation, target, refs, models, samples=1000, seed=seed)
+                except JobFailed:
+                    pass
+
+            placed = median_time(run, repeat)
+            floor = median_time(lambda s, d=dist, f=frame: numpy_floor(d, f, 1000, s), 4 * repeat)
+            ratios.append(placed / floor)
+        per_relation[relation] = statistics.median(ratios)
+        print(
+            f"  {relation:<13}" + "".join(f"{r:>13.1f}" for r in ratios) + f"{per_relation[relation]:>9.1f}"
+        )
+    values = list(per_relation.values())
+    worst = max(per_relation, key=per_relation.get)
+    print(f"  median over relations {statistics.median(values):.1f} (aim <= 10), "
+          f"worst relation {worst} {per_relation[worst]:.1f} (aim <= 15)")  # fmt: skip
+
+
+def grid_scene(n: int, seed: int = 0):
+    """``n`` boxes (of 4-8 cm) on a square table that grows with ``n`` (about 0.25 m per box each way)."""
+    from sceneman_cli.scene.model import scene_from_data
+
+    rng = np.random.default_rng(seed)
+    side = math.ceil(math.sqrt(n))
+    half = 0.125 * side
+    objects = [
+        {"id": "table", "name": "table", "position": [0, 0, 0.35], "movable": False,
+         "geometry": {"type": "box", "size": [2 * half + 0.3, 2 * half + 0.3, 0.7]}}
+    ]  # fmt: skip
+    for i in range(n):
+        row, col = divmod(i, side)
+        size = rng.uniform(0.04, 0.08, 3)
+        x = -half + 0.125 + 0.25 * col + rng.uniform(-0.04, 0.04)
+        y = -half + 0.125 + 0.25 * row + rng.uniform(-0.04, 0.04)
+        yaw = rng.uniform(-np.pi, np.pi)
+        objects.append({
+            "id": f"box_{i}", "name": f"box {i}", "position": [x, y, 0.7 + size[2] / 2],
+            "orientation": [0, 0, math.sin(yaw / 2), math.cos(yaw / 2)],
+            "geometry": {"type": "box", "size": [float(v) for v in size]},
+        })  # fmt: skip
+    return scene_from_data({"version": 1, "objects": objects}, "grid", REPO, check_meshes=False)
+
+
+def exponent(xs, ts) -> float:
+    return float(np.polyfit(np.log(xs), np.log(ts), 1)[0])
+
+
+def bench_scaling(models, repeat: int) -> None:
+    from sceneman_cli.placement.placer import place
+
+    ns, ks = (10, 50, 200, 1000), (100, 1000, 10000)
+    print(f"place at N objects x K candidates (left of a neighbour; median of {repeat} seeds, ms):")
+    print(f"  {'N':>6}" + "".join(f"{'K=' + str(k):>10}" for k in ks))
+    table = np.zeros((len(ns), len(ks)))
+    for i, n in enumerate(ns):
+        scene = grid_scene(n)
+        target, ref = "box_0", "box_1"
+        place(scene, "left", target, [ref], models, samples=100, seed=0)  # first call builds caches
+        for j, k in enumerate(ks):
+            table[i, j] = median_time(
+                lambda s: place(scene, "left", target, [ref], models, k, seed=s), repeat
+            )
+        print(f"  {n:>6}" + "".join(f"{1000 * t:>10.1f}" for t in table[i]))
+    for j, k in enumerate(ks):
+        print(f"  K={k}: growth exponent in N {exponent(ns, table[:, j]):.2f}; "
+              f"N=1000 / N=10 = {table[-1, j] / table[0, j]:.1f} (aim <= 3)")  # fmt: skip
+    for i, n in enumerate(ns):
+        print(f"  N={n}: growth exponent in K {exponent(ks, table[i]):.2f}")
+
+
+def bench_cold() -> None:
+    scene = str(REPO / "datasets" / "scenes" / "kitchen_01.json")
+    typer_time = wall([sys.executable, "-c", "import typer"], 5)
+    structured = wall([SCENEMAN, "place", scene, "-r", "left", "-t", "apple_tea", "--ref", "mint_tea"], 3)
+    command = wall([SCENEMAN, "place", scene, "put the apple tea left of the mint tea"], 3)
+    print(f"cold start: `import typer` {1000 * typer_time:.0f} ms; structured place {1000 * structured:.0f} ms "
+          f"({structured / typer_time:.1f}x, aim <= 10x); command place {1000 * command:.0f} ms "
+          f"({command / typer_time:.1f}x)")  # fmt: skip
+
+
+def structured_queries(n: int) -> list[dict]:
+    import random
+
+    from sceneman_cli.scene import load_scene
+
+    rng = random.Random(0)
+    scenes = [(s, load_scene(s)) for s in SCENES]
+    queries = []
+    for i in range(n):
+        path, scene = scenes[i % len(scenes)]
+        relation = RELATIONS[i % len(RELATIONS)]
+        movable = [o.id for o in scene.objects if o.movable]
+        count = {"between": 2, "among": 3}.get(relation, 1)
+        chosen = rng.sample(movable, 1 + count)
+        queries.append({"scene": str(path), "relation": relation, "target": chosen[0],
+                        "references": chosen[1:], "seed": i})  # fmt: skip
+    return queries
+
+
+def bench_batch(n: int = 1000, sample: int = 5) -> None:
+    queries = structured_queries(n)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "queries.jsonl"
+        path.write_text("".join(json.dumps(q) + "\n" for q in queries))
+        start = time.perf_counter()
+        subprocess.run([SCENEMAN, "place", "--batch", str(path)], capture_output=True)
+        batched = time.perf_counter() - start
+    start = time.perf_counter()
+    for q in queries[:sample]:
+        cmd = [
+            SCENEMAN,
+            "place",
+            q["scene"],
+            "-r",
+            q["relation"],
+            "-t",
+            q["target"],
+            "--seed",
+            str(q["seed"]),
+        ]
+        subprocess.run(cmd + [a for r in q["references"] for a in ("--ref", r)], capture_output=True)
+    separate = (time.perf_counter() - start) / sample * n
+    print(f"--batch of {n} structured queries (K = 1000): {batched:.1f} s; {n} separate calls "
+          f"(estimated from {sample}) {separate:.0f} s; ratio {separate / batched:.0f} (aim >= 100)")  # fmt: skip
+
+
+def bench_parse() -> None:
+    from sceneman_cli.language.pipeline import CommandParser
+    from sceneman_cli.scene import load_scene
+
+    cases_path = REPO / "datasets" / "language_eval" / "cases.jsonl"
+    cases = [json.loads(line) for line in cases_path.read_text().splitlines()]
+    scenes = {c["scene"]: load_scene(cases_path.parent / c["scene"]) for c in cases}
+    parser = CommandParser()
+    commands = [c["command"] for c in cases]
+    for c in cases[:5]:
+        parser.parse(c["command"], scenes[c["scene"]])
+    start = time.perf_counter()
+    entities = parser.entities(commands)
+    ner = time.perf_counter() - start
+    start = time.perf_counter()
+    for c, ents in zip(cases, entities, strict=True):
+        try:
+            parser.parse(c["command"], scenes[c["scene"]], entities=ents)
+        except Exception:  # an ungroundable evaluation case is part of the set
+            pass
+    grounding = time.perf_counter() - start
+    print(f"parse: {len(cases)} evaluation commands: NER (nlp.pipe) {len(cases) / ner:,.0f}/s, grounding "
+          f"{len(cases) / grounding:,.0f}/s; grounding / NER time {grounding / ner:.2f}")  # fmt: skip
+
+
+PEAK = "import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True, capture_output=True); "
+PEAK += "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"
+
+
+def bench_fit(sizes: tuple[int, ...]) -> None:
+    template = (REPO / "datasets" / "demos.jsonl").read_text().splitlines()
+    rng = np.random.default_rng(0)
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in sizes:
+            path = Path(tmp) / f"demos_{n}.jsonl"
+            with path.open("w") as out:
+                for i in range(n):
+                    record = json.loads(template[i % len(template)])
+                    after = record["geometry"]["target_bottom_after"]
+                    after[0] += float(rng.normal(0, 0.01))
+                    after[1] += float(rng.normal(0, 0.01))
+                    record["id"] = f"synthetic-{i}"
+                    out.write(json.dumps(record) + "\n")
+            size_mb = path.stat().st_size / 1e6
+            cmd = [SCENEMAN, "fit", str(path), "-o", str(Path(tmp) / "r.yaml"), "-q"]
+            start = time.perf_counter()
+            peak = subprocess.run(
+                [sys.executable, "-c", PEAK, *cmd], capture_output=True, text=True, check=True
+            )
+            seconds = time.perf_counter() - start
+            print(f"fit: {n:,} lines ({size_mb:.0f} MB): {seconds:.1f} s wall, peak RSS "
+                  f"{int(peak.stdout) / 1024:.0f} MB")  # fmt: skip
+
+
+def main() -> None:
+    arg_parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    arg_parser.add_argument("--quick", action="store_true", help="fewer repeats; fit at 10k lines only")
+    args = arg_parser.parse_args()
+    from sceneman_cli.relations.modelfile import RelationModels, default_model_path
+
+    models = RelationModels.load(default_model_path())
+    load = Path("/proc/loadavg").read_text().split()[:3] if Path("/proc/loadavg").exists() else ["?"]
+    print(f"machine load average at start: {' '.join(load)}")
+    start = time.perf_counter()
+    bench_relations(models, 3 if args.quick else 5)
+    bench_scaling(models, 3)
+    bench_cold()
+    bench_batch()
+    bench_parse()
+    bench_fit((10_000,) if args.quick else (10_000, 100_000))
+    print(f"(benchmark wall time {time.perf_counter() - start:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
