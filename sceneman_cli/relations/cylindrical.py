@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -14,6 +15,14 @@ DEFAULT_KAPPA_MAX = 100.0  # about 5.7 degrees of angular spread: no human repea
 # floor of 100 relation units is wider than any scene.
 MAX_KAPPA = 1e4
 MAX_MIN_STD = 100.0
+
+
+def log_i0(kappa: float) -> float:
+    """log of the modified Bessel function I0: ``np.i0`` below 700 (where it would overflow), else the
+    asymptotic series, exact to double precision there."""
+    if kappa < 700:
+        return float(np.log(np.i0(kappa)))
+    return kappa - 0.5 * math.log(2 * math.pi * kappa) + math.log1p(1 / (8 * kappa) + 9 / (128 * kappa**2))
 
 
 def best_fisher_correction(kappa: float, n: int) -> float:
@@ -143,13 +152,20 @@ class CylindricalDistribution:
             )
 
     def logpdf(self, coords: Any) -> np.ndarray:
-        """Log density at rows (r, phi, h) (eq. 12)."""
-        import scipy.stats
+        """Log density at rows (r, phi, h) (eq. 12), in plain numpy (Cholesky factor, ``np.i0``).
 
+        scipy.stats' distributions carry a per-call overhead larger than the whole computation here.
+        """
         self._check_fitted()
         coords = np.atleast_2d(np.asarray(coords, dtype=float))
-        log_rh = scipy.stats.multivariate_normal(self.mean_rh_, self.cov_rh_).logpdf(coords[:, [0, 2]])
-        log_phi = scipy.stats.vonmises.logpdf(coords[:, 1], self.kappa_, loc=self.mu_phi_)
+        chol = np.linalg.cholesky(self.cov_rh_)
+        z = np.linalg.solve(chol, (coords[:, [0, 2]] - self.mean_rh_).T)
+        log_rh = (
+            -0.5 * np.einsum("ij,ij->j", z, z) - math.log(2 * math.pi) - float(np.log(np.diag(chol)).sum())
+        )
+        log_phi = (
+            self.kappa_ * np.cos(coords[:, 1] - self.mu_phi_) - math.log(2 * math.pi) - log_i0(self.kappa_)
+        )
         return np.atleast_1d(log_rh + log_phi)
 
     def pdf(self, coords: Any) -> np.ndarray:
