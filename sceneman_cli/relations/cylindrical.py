@@ -187,3 +187,59 @@ class CylindricalDistribution:
             rh = np.vstack([rh, batch[batch[:, 0] >= 0.0]])
         phi = rng.vonmises(self.mu_phi_, self.kappa_, size=n)  # kappa = 0 draws uniformly
         return np.column_stack([rh[:n, 0], phi, rh[:n, 1]])
+
+
+def _mle_kappa(r: np.ndarray) -> np.ndarray:
+    """The von Mises concentration solving I1(k) / I0(k) = r, vectorised (as scipy's ``vonmises.fit``:
+    its bracket, 1e16 for r = 1, the smallest float for r <= 0), by bisection to double precision."""
+    from scipy.special import i0e, i1e
+
+    r = np.asarray(r, dtype=float)
+    kappa = np.full(r.shape, np.finfo(float).tiny)
+    solve = (r > 0) & ~np.isclose(r, 1.0)
+    kappa[np.isclose(r, 1.0)] = 1e16
+    rs = r[solve]
+    low = rs / (1 - rs) / (1 + rs)
+    high = 2 * low
+    for _ in range(200):
+        mid = (low + high) / 2
+        below = i1e(mid) / i0e(mid) < rs
+        low, high = np.where(below, mid, low), np.where(below, high, mid)
+        if np.all(high - low <= 4 * np.finfo(float).eps * high):
+            break
+    kappa[solve] = (low + high) / 2
+    return kappa
+
+
+def leave_one_out_logpdf(coords: Any, min_std: float, kappa_max: float) -> np.ndarray:
+    """log p(x_i) under the distribution fitted (as :meth:`CylindricalDistribution.fit`) to all rows but
+    x_i, for every i at once: sums minus the held-out row, so n folds cost O(n), not O(n^2)."""
+    coords = np.asarray(coords, dtype=float)
+    n = len(coords)
+    m = n - 1
+    rh = coords[:, [0, 2]]
+    mean = (rh.sum(axis=0) - rh) / m
+    second = (np.einsum("ni,nj->ij", rh, rh)[None] - np.einsum("ni,nj->nij", rh, rh)) / m
+    cov = second - np.einsum("ni,nj->nij", mean, mean) if m > 1 else np.zeros((n, 2, 2))
+    values, vectors = np.linalg.eigh(cov)
+    cov = np.einsum("nij,nj,nkj->nik", vectors, np.maximum(values, min_std**2), vectors)
+    cov = (cov + np.swapaxes(cov, 1, 2)) / 2
+    d = rh - mean
+    det = cov[:, 0, 0] * cov[:, 1, 1] - cov[:, 0, 1] ** 2
+    maha = (
+        cov[:, 1, 1] * d[:, 0] ** 2 - 2 * cov[:, 0, 1] * d[:, 0] * d[:, 1] + cov[:, 0, 0] * d[:, 1] ** 2
+    ) / det
+    log_rh = -0.5 * maha - math.log(2 * math.pi) - 0.5 * np.log(det)
+
+    phi = coords[:, 1]
+    c, s = np.cos(phi).sum() - np.cos(phi), np.sin(phi).sum() - np.sin(phi)
+    mu = np.angle(np.exp(1j * np.arctan2(s, c)))
+    kappa = _mle_kappa(np.hypot(c, s) / m)
+    if m >= 2:  # best_fisher_correction, vectorised
+        with np.errstate(over="ignore", divide="ignore"):
+            small = np.maximum(kappa - 2.0 / (m * kappa), 0.0)
+        kappa = np.where(kappa < 2.0, small, (m - 1) ** 3 * kappa / (m**3 + m))
+    kappa = np.minimum(kappa, kappa_max)
+    log_norm = np.array([log_i0(k) for k in kappa])
+    log_phi = kappa * np.cos(phi - mu) - math.log(2 * math.pi) - log_norm
+    return log_rh + log_phi

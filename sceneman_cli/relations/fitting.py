@@ -18,7 +18,12 @@ import numpy as np
 
 from sceneman_cli.errors import InputError
 from sceneman_cli.relations.catalog import RELATIONS, RelationType
-from sceneman_cli.relations.cylindrical import DEFAULT_KAPPA_MAX, DEFAULT_MIN_STD, CylindricalDistribution
+from sceneman_cli.relations.cylindrical import (
+    DEFAULT_KAPPA_MAX,
+    DEFAULT_MIN_STD,
+    CylindricalDistribution,
+    leave_one_out_logpdf,
+)
 from sceneman_cli.relations.frames import FrameKind, RelationFrame, candidate_frames, paper_frame
 from sceneman_cli.relations.modelfile import FrameChoice, RelationModels
 from sceneman_cli.scene.geometry import AABB
@@ -47,12 +52,22 @@ DEFAULT_FRAMES: dict[str, FrameKind] = {
 
 
 @dataclass
-class _Demo:
-    reference: AABB
-    before: np.ndarray
+class _Demos:
+    """One relation's demonstrations as arrays (one row each): what fitting needs of them."""
+
+    lower: np.ndarray  # (n, 3) the references' box
+    upper: np.ndarray
+    before: np.ndarray  # (n, 3) target bottom centroids
     after: np.ndarray
-    target_size: np.ndarray | None
-    label: str
+    sizes: np.ndarray | None  # (n, 3) target extents, None when some demonstration lacks them
+    labels: list[str]
+
+    @property
+    def sized(self) -> bool:
+        return self.sizes is not None
+
+    def __len__(self) -> int:
+        return len(self.labels)
 
 
 @dataclass
@@ -77,19 +92,19 @@ def demonstration_coordinates(
     return frame_.to_cylindrical(np.asarray(target_after, dtype=float))[0]
 
 
-def _frame_data(demos: list[_Demo], kind: FrameKind) -> _FrameData | None:
+def _frame_data(demos: _Demos, kind: FrameKind) -> _FrameData | None:
     """Coordinates and Jacobians of every demonstration in one frame, or None if the frame is unavailable."""
-    if kind is FrameKind.SIZE_AWARE and any(d.target_size is None for d in demos):
+    if kind is FrameKind.SIZE_AWARE and not demos.sized:
         return None
-    coords, log_det = [], []
-    for d in demos:
+    frame, first_bad = RelationFrame.build_many(kind, demos.lower, demos.upper, demos.before, demos.sizes)
+    if first_bad is not None:  # the per-demonstration build names the problem
+        box = AABB(demos.lower[first_bad], demos.upper[first_bad])
+        size = None if demos.sizes is None else demos.sizes[first_bad]
         try:
-            frame = RelationFrame.build(kind, d.reference, d.before, d.target_size)
+            RelationFrame.build(kind, box, demos.before[first_bad], size)
         except InputError as exc:
-            raise InputError(f"{d.label}: {exc.problems[0]}") from None
-        coords.append(frame.to_cylindrical(d.after)[0])
-        log_det.append(frame.log_det_jacobian(d.after)[0])
-    return _FrameData(np.array(coords), np.array(log_det))
+            raise InputError(f"{demos.labels[first_bad]}: {exc.problems[0]}") from None
+    return _FrameData(frame.to_cylindrical(demos.after), frame.log_det_jacobian(demos.after))
 
 
 def leave_one_out_score(data: _FrameData, min_std: float, kappa_max: float) -> float | None:
@@ -98,17 +113,13 @@ def leave_one_out_score(data: _FrameData, min_std: float, kappa_max: float) -> f
     n = len(data.coords)
     if n < 2:
         return None
-    scores = []
-    for i in range(n):
-        rest = np.delete(data.coords, i, axis=0)
-        dist = CylindricalDistribution(min_std=min_std, kappa_max=kappa_max).fit(rest)
-        scores.append(float(dist.logpdf(data.coords[i : i + 1])[0] + data.log_det[i]))
-    return float(np.mean(scores))
+    held_out = leave_one_out_logpdf(data.coords, min_std, kappa_max)
+    return float(np.mean(held_out + data.log_det))
 
 
 def choose_frame(
     relation: str,
-    demos: list[_Demo],
+    demos: _Demos,
     min_std: float,
     kappa_max: float,
     override: FrameKind | None = None,
@@ -150,6 +161,16 @@ def choose_frame(
     return FrameChoice(kind, scores, "leave-one-out"), data[kind]
 
 
+def _demos(entries: list[tuple]) -> _Demos:
+    values = np.array([row for row, _, _ in entries], dtype=float).reshape(-1, 12)
+    sizes = [size for _, size, _ in entries]
+    sized = all(size is not None for size in sizes)
+    return _Demos(
+        values[:, 0:3], values[:, 3:6], values[:, 6:9], values[:, 9:12],
+        np.array(sizes, dtype=float).reshape(-1, 3) if sized else None, [label for _, _, label in entries],
+    )  # fmt: skip
+
+
 def fit_relations(
     records: Sequence,
     provenance: dict,
@@ -162,15 +183,14 @@ def fit_relations(
 
     ``frames`` forces a frame per relation id (``fit --frame``); ``on_relation`` reports progress.
     """
-    grouped: dict[str, list[_Demo]] = {}
+    rows: dict[str, list[tuple]] = {}
     for record in records:
         g = record.geometry
-        box = AABB(np.asarray(g.reference_aabb[0], dtype=float), np.asarray(g.reference_aabb[1], dtype=float))
-        size = None if g.target_size is None else np.asarray(g.target_size, dtype=float)
         where = record.source.get("after", record.id)
-        before, after = np.asarray(g.target_bottom_before, float), np.asarray(g.target_bottom_after, float)
         label = f"demonstration {record.id} ({where})"
-        grouped.setdefault(record.relation, []).append(_Demo(box, before, after, size, label))
+        row = (*g.reference_aabb[0], *g.reference_aabb[1], *g.target_bottom_before, *g.target_bottom_after)
+        rows.setdefault(record.relation, []).append((row, g.target_size, label))
+    grouped = {relation: _demos(entries) for relation, entries in rows.items()}
     distributions, choices = {}, {}
     for relation in [rid for rid in RELATIONS if rid in grouped]:
         override = (frames or {}).get(relation)

@@ -80,8 +80,8 @@ def extent_along(half_size: np.ndarray, phi: np.ndarray) -> np.ndarray:
     c, s = np.abs(np.cos(phi)), np.abs(np.sin(phi))
     with np.errstate(divide="ignore"):
         return np.minimum(
-            np.where(c > 1e-12, half_size[0] / np.maximum(c, 1e-300), np.inf),
-            np.where(s > 1e-12, half_size[1] / np.maximum(s, 1e-300), np.inf),
+            np.where(c > 1e-12, half_size[..., 0] / np.maximum(c, 1e-300), np.inf),
+            np.where(s > 1e-12, half_size[..., 1] / np.maximum(s, 1e-300), np.inf),
         )
 
 
@@ -127,12 +127,40 @@ class RelationFrame:
                 raise InputError("the target's bounding box has no horizontal extent")
         return cls(kind, origin, references.size, initial, target_size)
 
+    @classmethod
+    def build_many(
+        cls,
+        kind: FrameKind,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        target_before: np.ndarray,
+        target_size: np.ndarray | None = None,
+    ) -> tuple[RelationFrame, int | None]:
+        """One frame per row (references' box ``lower``/``upper``, (n, 3) each), as :meth:`build` makes
+        them, evaluated at once: ``to_cylindrical`` and ``log_det_jacobian`` then take one point per row.
+
+        Returns the frame and the first row :meth:`build` would refuse (None when all are valid).
+        """
+        size = upper - lower
+        origin = np.column_stack(
+            [(lower[:, 0] + upper[:, 0]) / 2, (lower[:, 1] + upper[:, 1]) / 2, lower[:, 2]]
+        )
+        bad = ~np.all(size > 1e-9, axis=1)
+        initial = None
+        if kind is FrameKind.DYNAMIC:
+            initial = cylindrical(target_before - origin)
+            bad |= initial[:, 0] < MIN_INITIAL_RADIUS
+        if kind is FrameKind.SIZE_AWARE:
+            bad |= ~np.all(target_size[:, :2] > 1e-9, axis=1)
+        first = int(np.flatnonzero(bad)[0]) if bad.any() else None
+        return cls(kind, origin, size, initial, target_size), first
+
     def _touching(self, phi: np.ndarray) -> np.ndarray:
         """Centre distance at which the references' and the target's boxes touch along ``phi``."""
-        return extent_along(self.size[:2] / 2, phi) + extent_along(self.target_size[:2] / 2, phi)
+        return extent_along(self.size[..., :2] / 2, phi) + extent_along(self.target_size[..., :2] / 2, phi)
 
     def _scale(self) -> np.ndarray:
-        return np.array([self.size[0] / 2.0, self.size[1] / 2.0, self.size[2]])
+        return np.stack([self.size[..., 0] / 2.0, self.size[..., 1] / 2.0, self.size[..., 2]], axis=-1)
 
     def to_cylindrical(self, bottoms: np.ndarray) -> np.ndarray:
         local = np.atleast_2d(np.asarray(bottoms, dtype=float)) - self.origin  # eq. (15)
@@ -143,10 +171,10 @@ class RelationFrame:
             return coords
         if self.kind is FrameKind.SIZE_AWARE:
             touching = self._touching(coords[:, 1])
-            return np.column_stack([coords[:, 0] / touching, coords[:, 1], coords[:, 2] / self.size[2]])
-        r0, phi0, h0 = self.initial
+            return np.column_stack([coords[:, 0] / touching, coords[:, 1], coords[:, 2] / self.size[..., 2]])
+        r0, phi0, h0 = self.initial[..., 0], self.initial[..., 1], self.initial[..., 2]
         return np.column_stack(  # eq. (22)
-            [coords[:, 0] / r0, wrap_angle(coords[:, 1] - phi0), (coords[:, 2] - h0) / self.size[2]]
+            [coords[:, 0] / r0, wrap_angle(coords[:, 1] - phi0), (coords[:, 2] - h0) / self.size[..., 2]]
         )
 
     def to_cartesian(self, coords: np.ndarray) -> np.ndarray:
@@ -179,11 +207,11 @@ class RelationFrame:
             scale = self._scale()
             scaled = local / scale
             rho = np.maximum(np.hypot(scaled[:, 0], scaled[:, 1]), MIN_JACOBIAN_RADIUS)
-            return -np.log(rho) - np.sum(np.log(scale))
+            return -np.log(rho) - np.sum(np.log(scale), axis=-1)
         rho = np.maximum(np.hypot(local[:, 0], local[:, 1]), MIN_JACOBIAN_RADIUS)
         if self.kind is FrameKind.METRIC:
             return -np.log(rho)
         if self.kind is FrameKind.SIZE_AWARE:
             touching = self._touching(np.arctan2(local[:, 1], local[:, 0]))
-            return -np.log(rho) - np.log(touching) - np.log(self.size[2])
-        return -np.log(rho) - np.log(self.initial[0]) - np.log(self.size[2])
+            return -np.log(rho) - np.log(touching) - np.log(self.size[..., 2])
+        return -np.log(rho) - np.log(self.initial[..., 0]) - np.log(self.size[..., 2])
