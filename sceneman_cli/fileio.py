@@ -51,6 +51,18 @@ def read_bytes(path: str | Path, max_bytes: int = MAX_INPUT_BYTES) -> bytes:
         if len(data) > max_bytes:
             raise InputError(f"<stdin>: more than {max_bytes // 2**20} MiB of input; at most that is read")
         return data
+    p = _regular_file(path, max_bytes)
+    try:
+        with open(p, "rb") as handle:
+            data = handle.read(max_bytes + 1)
+    except OSError as exc:
+        raise InputError(f"{p}: cannot read ({exc.strerror})") from None
+    if len(data) > max_bytes:
+        raise InputError(f"{p}: more than the {max_bytes // 2**20} MiB cap")
+    return data
+
+
+def _regular_file(path: str | Path, max_bytes: int) -> Path:
     p = Path(path)
     try:
         info = os.stat(p)
@@ -64,14 +76,48 @@ def read_bytes(path: str | Path, max_bytes: int = MAX_INPUT_BYTES) -> bytes:
         raise InputError(f"{p}: is {_kind(info.st_mode)}, expected a regular file")
     if info.st_size > max_bytes:
         raise InputError(f"{p}: {info.st_size / 2**20:.0f} MiB is more than the {max_bytes // 2**20} MiB cap")
-    try:
-        with open(p, "rb") as handle:
-            data = handle.read(max_bytes + 1)
-    except OSError as exc:
-        raise InputError(f"{p}: cannot read ({exc.strerror})") from None
-    if len(data) > max_bytes:
-        raise InputError(f"{p}: more than the {max_bytes // 2**20} MiB cap")
-    return data
+    return p
+
+
+class LineReader:
+    """The lines of a regular file, or of stdin for ``-``, one at a time (never the whole input in
+    memory), with the same checks and cap as :func:`read_bytes`; ``sha256`` is of every byte read."""
+
+    def __init__(self, path: str | Path, max_bytes: int = MAX_INPUT_BYTES):
+        import hashlib
+
+        self.source = display_name(path)
+        self.path = None if str(path) == STDIN else _regular_file(path, max_bytes)
+        self.max_bytes = max_bytes
+        self._hash = hashlib.sha256()
+
+    @property
+    def sha256(self) -> str:
+        return self._hash.hexdigest()
+
+    def __iter__(self):
+        """Yields (line number, text of the line without its newline)."""
+        if self.path is None:
+            stream = getattr(sys.stdin, "buffer", None)
+            lines = stream if stream is not None else (
+                line.encode("utf-8", "surrogateescape") for line in sys.stdin
+            )  # fmt: skip
+            yield from self._lines(lines)
+            return
+        try:
+            with open(self.path, "rb") as handle:
+                yield from self._lines(handle)
+        except OSError as exc:
+            raise InputError(f"{self.path}: cannot read ({exc.strerror})") from None
+
+    def _lines(self, lines):
+        total = 0
+        for number, raw in enumerate(lines, start=1):
+            total += len(raw)
+            if total > self.max_bytes:
+                raise InputError(f"{self.source}: more than the {self.max_bytes // 2**20} MiB cap")
+            self._hash.update(raw)
+            yield number, _decoded(raw, f"{self.source}:{number}").rstrip("\r\n")
 
 
 def _decoded(data: bytes, source: str) -> str:

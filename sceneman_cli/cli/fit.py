@@ -40,16 +40,15 @@ def fit_cli(
     Example:
       sceneman fit examples/demos.jsonl -o relations.yaml --plot relations.png
     """
-    import hashlib
     import json
     import math
     import os
 
-    from sceneman_cli.collection.dataset import parse_dataset
+    from sceneman_cli.collection.dataset import stream_fit_records
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path, check_png_path, display_name, read_text
+    from sceneman_cli.fileio import LineReader, check_output_path, check_png_path, display_name
     from sceneman_cli.relations.cylindrical import MAX_KAPPA, MAX_MIN_STD
-    from sceneman_cli.relations.fitting import fit_relations
+    from sceneman_cli.relations.fitting import fit_grouped, group_demonstrations
     from sceneman_cli.relations.modelfile import provenance_for
 
     if not all(math.isfinite(v) and v > 0 for v in (min_std, kappa_max)):
@@ -71,16 +70,16 @@ def fit_cli(
         if str(output) != "-" and os.path.realpath(plot) == os.path.realpath(output):
             raise InputError(f"{plot}: --plot and --output name the same file")
         check_png_path(plot, (dataset, output))
-    text = read_text(dataset)  # read once: the provenance hash is of exactly what was fitted
-    records = parse_dataset(text, display_name(dataset))
-    if not records:
+    # streamed once, line by line: the provenance hash is of exactly what was fitted
+    reader = LineReader(dataset)
+    grouped = group_demonstrations(stream_fit_records(reader))
+    count = sum(len(demos) for demos in grouped.values())
+    if not count:
         raise InputError(f"{display_name(dataset)}: no demonstrations to fit")
-    sha256 = hashlib.sha256(text.encode("utf-8")).hexdigest()
-    provenance = provenance_for(dataset, sha256, len(records))
-    relations = {record.relation for record in records}
-    with progress("fitting relations", len(relations), quiet) as advance:
-        models = fit_relations(
-            records, provenance, min_std, kappa_max, on_relation=lambda _: advance(), frames=frames
+    provenance = provenance_for(dataset, reader.sha256, count)
+    with progress("fitting relations", len(grouped), quiet) as advance:
+        models = fit_grouped(
+            grouped, provenance, min_std, kappa_max, on_relation=lambda _: advance(), frames=frames
         )
     if str(output) == "-":
         typer.echo(models.to_yaml(), nl=False)
@@ -96,7 +95,7 @@ def fit_cli(
         typer.echo(json.dumps(report, indent=2))
     elif not quiet:
         source = display_name(dataset)
-        stderr_console().print(parameter_table(models, f"{len(records)} demonstrations from {source}"))
+        stderr_console().print(parameter_table(models, f"{count} demonstrations from {source}"))
 
 
 def frame_overrides(values: list[str]) -> dict:

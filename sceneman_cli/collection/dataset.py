@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -81,6 +81,32 @@ class Demonstration(BaseModel):
         if value not in RELATIONS:
             raise ValueError(f"unknown relation {value!r}; known: {', '.join(RELATIONS)}")
         return value
+
+
+class FitRecord(BaseModel):
+    """What ``fit`` reads of a demonstration line: everything but the before/after scenes (``ingest``
+    validated those), parsed straight from the JSON text."""
+
+    model_config = ConfigDict(extra="ignore", allow_inf_nan=False)
+    version: Literal[1] = DATASET_VERSION
+    id: str
+    relation: str
+    target: str
+    references: list[str] = Field(min_length=1)
+    geometry: FrameGeometry
+    source: dict[str, str] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _reference_count(self) -> FitRecord:
+        problem = RELATIONS[self.relation].reference_count_problem(len(self.references))
+        if problem:
+            raise ValueError(problem)
+        return self
+
+    @field_validator("relation")
+    @classmethod
+    def _known(cls, value: str) -> str:
+        return Demonstration._known(value)
 
 
 class RelationDeclaration(BaseModel):
@@ -270,14 +296,16 @@ def read_dataset(path: str | Path) -> list[Demonstration]:
     return parse_dataset(read_text(path), display_name(path))
 
 
-def parse_dataset(text: str, source: str, declared: list | None = None) -> list[Demonstration]:
+def parse_dataset(
+    text: str, source: str, declared: list | None = None, first_line: int = 1
+) -> list[Demonstration]:
     """Validate the lines of a JSONL dataset; errors are ``source:line: field: problem``.
 
     Relation declarations register their relation (see :mod:`sceneman_cli.relations.catalog`) and, when
     ``declared`` is given, are appended to it.
     """
     records = []
-    for number, line in enumerate(text.splitlines(), start=1):
+    for number, line in enumerate(text.splitlines(), start=first_line):
         if not line.strip():
             continue
         where = f"{source}:{number}"
@@ -296,6 +324,24 @@ def parse_dataset(text: str, source: str, declared: list | None = None) -> list[
         except ValidationError as exc:
             raise_for(exc, where)
     return records
+
+
+def stream_fit_records(reader) -> Iterator[FitRecord]:
+    """The demonstrations of a dataset read line by line (a :class:`~sceneman_cli.fileio.LineReader`),
+    validated as far as fitting needs; declarations register their relation. Errors name the line."""
+    for number, line in reader:
+        if not line.strip():
+            continue
+        where = f"{reader.source}:{number}"
+        if '"declare"' in line:
+            parse_dataset(line, reader.source, first_line=number)
+            continue
+        try:
+            yield FitRecord.model_validate_json(line)
+        except ValidationError as exc:
+            if any(err["type"] == "json_invalid" for err in exc.errors()):
+                parse_json(line, where)  # the usual message for malformed JSON
+            raise_for(exc, where)
 
 
 def existing_ids(path: Path, declared: list | None = None) -> set[str]:

@@ -11,7 +11,7 @@ scores are still recorded but the relation keeps its default frame (``DEFAULT_FR
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -161,16 +161,6 @@ def choose_frame(
     return FrameChoice(kind, scores, "leave-one-out"), data[kind]
 
 
-def _demos(entries: list[tuple]) -> _Demos:
-    values = np.array([row for row, _, _ in entries], dtype=float).reshape(-1, 12)
-    sizes = [size for _, size, _ in entries]
-    sized = all(size is not None for size in sizes)
-    return _Demos(
-        values[:, 0:3], values[:, 3:6], values[:, 6:9], values[:, 9:12],
-        np.array(sizes, dtype=float).reshape(-1, 3) if sized else None, [label for _, _, label in entries],
-    )  # fmt: skip
-
-
 def fit_relations(
     records: Sequence,
     provenance: dict,
@@ -183,14 +173,50 @@ def fit_relations(
 
     ``frames`` forces a frame per relation id (``fit --frame``); ``on_relation`` reports progress.
     """
-    rows: dict[str, list[tuple]] = {}
+    return fit_grouped(group_demonstrations(records), provenance, min_std, kappa_max, on_relation, frames)
+
+
+def group_demonstrations(records: Iterable) -> dict[str, _Demos]:
+    """Demonstrations (any objects with ``id``, ``relation``, ``geometry`` and ``source``) as arrays per
+    relation, consumed one at a time: a stream of records is never held in memory."""
+    from array import array
+
+    # compact float arrays per relation (a tuple per demonstration took 0.5 KB)
+    values: dict[str, array] = {}
+    sizes: dict[str, array | None] = {}
+    labels: dict[str, list[str]] = {}
     for record in records:
         g = record.geometry
-        where = record.source.get("after", record.id)
-        label = f"demonstration {record.id} ({where})"
-        row = (*g.reference_aabb[0], *g.reference_aabb[1], *g.target_bottom_before, *g.target_bottom_after)
-        rows.setdefault(record.relation, []).append((row, g.target_size, label))
-    grouped = {relation: _demos(entries) for relation, entries in rows.items()}
+        relation = record.relation
+        if relation not in values:
+            values[relation], sizes[relation], labels[relation] = array("d"), array("d"), []
+        values[relation].extend(
+            (*g.reference_aabb[0], *g.reference_aabb[1], *g.target_bottom_before, *g.target_bottom_after)
+        )
+        if g.target_size is None:
+            sizes[relation] = None
+        elif sizes[relation] is not None:
+            sizes[relation].extend(g.target_size)
+        labels[relation].append(f"demonstration {record.id} ({record.source.get('after', record.id)})")
+    grouped = {}
+    for relation, flat in values.items():
+        rows = np.frombuffer(flat, dtype=float).reshape(-1, 12)
+        size = None if sizes[relation] is None else np.frombuffer(sizes[relation], dtype=float).reshape(-1, 3)
+        grouped[relation] = _Demos(
+            rows[:, 0:3], rows[:, 3:6], rows[:, 6:9], rows[:, 9:12], size, labels[relation]
+        )
+    return grouped
+
+
+def fit_grouped(
+    grouped: dict[str, _Demos],
+    provenance: dict,
+    min_std: float = DEFAULT_MIN_STD,
+    kappa_max: float = DEFAULT_KAPPA_MAX,
+    on_relation: Callable[[str], None] | None = None,
+    frames: dict[str, FrameKind] | None = None,
+) -> RelationModels:
+    """Choose each relation's frame and fit it, from :func:`group_demonstrations`."""
     distributions, choices = {}, {}
     for relation in [rid for rid in RELATIONS if rid in grouped]:
         override = (frames or {}).get(relation)
