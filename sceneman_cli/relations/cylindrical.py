@@ -17,12 +17,14 @@ MAX_KAPPA = 1e4
 MAX_MIN_STD = 100.0
 
 
-def log_i0(kappa: float) -> float:
-    """log of the modified Bessel function I0: ``np.i0`` below 700 (where it would overflow), else the
-    asymptotic series, exact to double precision there."""
-    if kappa < 700:
-        return float(np.log(np.i0(kappa)))
-    return kappa - 0.5 * math.log(2 * math.pi * kappa) + math.log1p(1 / (8 * kappa) + 9 / (128 * kappa**2))
+def log_i0(kappa):
+    """log of the modified Bessel function I0 (scalar or array): ``np.i0`` below 700 (where it would
+    overflow), else the asymptotic series, exact to double precision there."""
+    k = np.asarray(kappa, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        large = k - 0.5 * np.log(2 * np.pi * k) + np.log1p(1 / (8 * k) + 9 / (128 * k**2))
+    out = np.where(k < 700, np.log(np.i0(np.minimum(k, 700.0))), large)
+    return float(out) if out.ndim == 0 else out
 
 
 def best_fisher_correction(kappa: float, n: int) -> float:
@@ -111,8 +113,6 @@ class CylindricalDistribution:
 
         ``y`` is ignored (scikit-learn's signature for unsupervised estimators).
         """
-        import scipy.stats
-
         coords = np.atleast_2d(np.asarray(coords, dtype=float))
         if coords.ndim != 2 or coords.shape[1] != 3 or len(coords) == 0:
             raise ValueError(f"expected an (n, 3) array of (r, phi, h) with n >= 1, got shape {coords.shape}")
@@ -127,7 +127,10 @@ class CylindricalDistribution:
         floored = bool(np.any(eigenvalues < floor))
         cov = eigenvectors @ np.diag(np.maximum(eigenvalues, floor)) @ eigenvectors.T
 
-        kappa_mle, mu_phi, _ = scipy.stats.vonmises.fit(coords[:, 1], fscale=1)
+        # von Mises MLE as scipy.stats.vonmises.fit(fscale=1), without importing scipy.stats
+        resultant = np.exp(1j * coords[:, 1]).sum()
+        mu_phi = float(np.angle(resultant))
+        kappa_mle = float(_mle_kappa(np.array([np.sum(np.cos(mu_phi - coords[:, 1])) / n]))[0])
         kappa = best_fisher_correction(float(kappa_mle), n)
         capped = kappa > self.kappa_max
         self.mean_rh_ = mean
@@ -240,6 +243,6 @@ def leave_one_out_logpdf(coords: Any, min_std: float, kappa_max: float) -> np.nd
             small = np.maximum(kappa - 2.0 / (m * kappa), 0.0)
         kappa = np.where(kappa < 2.0, small, (m - 1) ** 3 * kappa / (m**3 + m))
     kappa = np.minimum(kappa, kappa_max)
-    log_norm = np.array([log_i0(k) for k in kappa])
+    log_norm = log_i0(kappa)
     log_phi = kappa * np.cos(phi - mu) - math.log(2 * math.pi) - log_norm
     return log_rh + log_phi
