@@ -27,7 +27,14 @@ def place_cli(
     refs: list[str] | None = typer.Option(
         None, "--ref", help="Id of a reference object (repeat for several)."
     ),
-    batch: Path | None = typer.Option(None, "--batch", help='JSONL of {"scene", "command"} queries.'),
+    batch: Path | None = typer.Option(
+        None,
+        "--batch",
+        metavar="JSONL",
+        help='Queries, one JSON line each: {"scene", "command"} or {"scene", "relation", "target", '
+        '"references"}, optionally "samples" and "seed"; "-" reads stdin. Relative scene paths are '
+        "resolved against the batch file's folder (for stdin: the working directory).",
+    ),  # fmt: skip
     model: Path | None = typer.Option(None, "--model", "-m", help="Relation models YAML [default: shipped]."),
     ner: Path | None = typer.Option(None, "--ner", help="NER model folder [default: shipped]."),
     templates: Path | None = typer.Option(

@@ -10,7 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from sceneman_cli.errors import ExitStatus, InputError, SceneManError
 from sceneman_cli.placement.feasibility import FeasibilityParams
-from sceneman_cli.placement.placer import Placement, place
+from sceneman_cli.placement.placer import MAX_SAMPLES, Placement, place
 from sceneman_cli.relations.modelfile import RelationModels
 from sceneman_cli.scene.model import Scene
 
@@ -33,6 +33,7 @@ def place_request(
     command: str | None = None,
     parser=None,
     model_source: str = "model",
+    entities: list | None = None,
 ) -> tuple[Placement, dict]:
     """Place from either a structured request or a command (parsed and grounded by ``parser``).
 
@@ -41,7 +42,7 @@ def place_request(
     """
     extra: dict = {}
     if command is not None:
-        parsed = parser.parse(command, scene, seed=options.seed)
+        parsed = parser.parse(command, scene, entities=entities, seed=options.seed)
         grounding = parsed.grounding
         relation, target = grounding.relation.id, grounding.target.id
         references = [r.id for r in grounding.references]
@@ -62,6 +63,7 @@ class BatchQuery(BaseModel):
     relation: str | None = None
     target: str | None = None
     references: list[str] | None = None
+    samples: int | None = Field(default=None, ge=1, le=MAX_SAMPLES)
     seed: int | None = Field(default=None, ge=0)
 
     @model_validator(mode="after")
@@ -74,6 +76,9 @@ class BatchQuery(BaseModel):
         return self
 
 
+BATCH_BLOCK = 256  # lines validated, and their commands run through the NER together (nlp.pipe)
+
+
 def run_batch(
     path: Path,
     models: RelationModels,
@@ -81,38 +86,88 @@ def run_batch(
     parser_factory: Callable[[], object],
     model_source: str,
 ) -> Iterator[tuple[int, dict]]:
-    """Answer the lines of a JSONL file of :class:`BatchQuery`, one output per line.
+    """Answer the lines of a JSONL file of :class:`BatchQuery` (``-``: stdin), one output per line.
 
     Yields (exit status, output) per line; a failed line yields ``{"line", "error", "status"}`` and the
-    batch goes on. Scene paths are relative to the batch file; each scene and the NER model load once.
-    A line's ``seed`` (default: the command line's) fixes its placement and its grounding ties alike.
+    batch goes on. Relative scene paths are resolved against the batch file's folder (the working
+    directory for stdin); each scene and the NER model load once, and every query on a scene shares its
+    geometry. Commands go through the NER in blocks (``nlp.pipe``). A line's ``seed`` (default: the
+    command line's) fixes its placement and its grounding ties alike; its ``samples`` its K.
     """
-    from sceneman_cli.fileio import parse_json, read_text
-    from sceneman_cli.scene import load_scene
+    from sceneman_cli.fileio import STDIN, display_name, read_text
+
+    base = Path.cwd() if str(path) == STDIN else path.parent
+    lines = [(n, line) for n, line in enumerate(read_text(path).splitlines(), start=1) if line.strip()]
+    scenes: dict[Path, Scene] = {}
+    state = {"parser": None}
+    for start in range(0, len(lines), BATCH_BLOCK):
+        block = [
+            _read_query(number, line, display_name(path))
+            for number, line in lines[start : start + BATCH_BLOCK]
+        ]
+        commands = [q.command for _, q in block if isinstance(q, BatchQuery) and q.command is not None]
+        entities = iter([])
+        if commands:
+            if state["parser"] is None:
+                try:
+                    state["parser"] = parser_factory()
+                except SceneManError as exc:
+                    block = [
+                        (n, exc if isinstance(q, BatchQuery) and q.command is not None else q)
+                        for n, q in block
+                    ]
+            if state["parser"] is not None:
+                entities = iter(_entities(state["parser"], commands))
+        for number, query in block:
+            ents = next(entities) if isinstance(query, BatchQuery) and query.command is not None else None
+            yield _answer(number, query, ents, base, scenes, models, options, state["parser"], model_source)
+
+
+def _read_query(number: int, line: str, name: str):
+    from sceneman_cli.fileio import parse_json
     from sceneman_cli.validation import problems_from
 
-    scenes: dict[Path, Scene] = {}
-    parser = None
-    for number, line in enumerate(read_text(path).splitlines(), start=1):
-        if not line.strip():
-            continue
-        source = f"{path}:{number}"
+    source = f"{name}:{number}"
+    try:
         try:
-            try:
-                query = BatchQuery.model_validate(parse_json(line, source))
-            except ValidationError as exc:
-                raise InputError(*problems_from(exc, source)) from None
-            scene_path = (path.parent / query.scene).resolve()
-            if scene_path not in scenes:
-                scenes[scene_path] = load_scene(scene_path)
-            seed = options.seed if query.seed is None else query.seed
-            line_options = PlaceOptions(options.samples, seed, options.params, options.check_all)
-            if query.command is not None and parser is None:
-                parser = parser_factory()
-            _, output = place_request(
-                scenes[scene_path], models, line_options, query.relation, query.target, query.references,
-                command=query.command, parser=parser, model_source=model_source,
-            )  # fmt: skip
-            yield ExitStatus.OK, {"line": number, **output}
-        except SceneManError as exc:
-            yield exc.status, {"line": number, "error": "; ".join(exc.problems), "status": int(exc.status)}
+            return number, BatchQuery.model_validate(parse_json(line, source))
+        except ValidationError as exc:
+            raise InputError(*problems_from(exc, source)) from None
+    except SceneManError as exc:
+        return number, exc
+
+
+def _entities(parser, commands: list[str]) -> list:
+    """The NER entities of valid commands in one ``nlp.pipe`` run (None for a command it refuses)."""
+    from sceneman_cli.language.pipeline import check_command
+
+    valid = []
+    for command in commands:
+        try:
+            check_command(command)
+            valid.append(command)
+        except InputError:
+            pass
+    found = iter(parser.entities(valid))
+    return [next(found) if command in valid else None for command in commands]
+
+
+def _answer(number, query, entities, base, scenes, models, options, parser, model_source):
+    from sceneman_cli.scene import load_scene
+
+    try:
+        if isinstance(query, SceneManError):
+            raise query
+        scene_path = (base / query.scene).resolve()
+        if scene_path not in scenes:
+            scenes[scene_path] = load_scene(scene_path)
+        seed = options.seed if query.seed is None else query.seed
+        samples = options.samples if query.samples is None else query.samples
+        line_options = PlaceOptions(samples, seed, options.params, options.check_all)
+        _, output = place_request(
+            scenes[scene_path], models, line_options, query.relation, query.target, query.references,
+            command=query.command, parser=parser, model_source=model_source, entities=entities,
+        )  # fmt: skip
+        return ExitStatus.OK, {"line": number, **output}
+    except SceneManError as exc:
+        return exc.status, {"line": number, "error": "; ".join(exc.problems), "status": int(exc.status)}
