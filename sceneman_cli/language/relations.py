@@ -70,32 +70,52 @@ class RelationMatcher:
         self.phrases = [(rid, phrase, words) for words, (rid, phrase) in seen.items()]
         self.known = set(seen)
         self.vocabulary = frozenset(w for words in seen for w in words)
+        # precomputed per phrase: its letters, its edit bound, and the window lengths it is compared with
+        self._joined = ["".join(words) for _, _, words in self.phrases]
+        self._bounds = [_edit_bound(len(joined)) for joined in self._joined]
+        self._sizes = sorted({
+            size
+            for (_, _, words), bound in zip(self.phrases, self._bounds, strict=True)
+            for size in ({len(words), max(1, len(words) - 1), len(words) + 1} if bound else {len(words)})
+        })  # fmt: skip
 
     def candidates(self, command: str, masked: list[tuple[int, int]] = ()) -> list[RelationMatch]:
-        """Every exact or fuzzy match of a known phrase over words outside the ``masked`` spans."""
+        """Every exact or fuzzy match of a known phrase over words outside the ``masked`` spans.
+
+        The command's windows of words are built once per length and compared with every phrase at once
+        (rapidfuzz's ``cdist``), rather than phrase by phrase; the matches and their order are the same.
+        """
+        import numpy as np
         from rapidfuzz.distance import OSA
+        from rapidfuzz.process import cdist
 
         words = words_with_spans(command)
         free = [not any(s < e2 and s2 < e for s2, e2 in masked) for _, s, e in words]
+        windows: dict[int, list[tuple[tuple[str, ...], int, int]]] = {}
+        for size in self._sizes:
+            windows[size] = [
+                (tuple(w for w, _, _ in words[i : i + size]), words[i][1], words[i + size - 1][2])
+                for i in range(len(words) - size + 1)
+                if all(free[i : i + size])
+            ]
+        distances = {
+            size: cdist(self._joined, ["".join(w) for w, _, _ in found], scorer=OSA.distance, score_cutoff=2)
+            for size, found in windows.items()
+            if found
+        }
         found = []
-        for rid, phrase, pattern in self.phrases:
-            n, joined = len(pattern), "".join(pattern)
-            bound = _edit_bound(len(joined))
+        for k, (rid, phrase, pattern) in enumerate(self.phrases):
+            n, bound = len(pattern), self._bounds[k]
             for size in sorted({n, max(1, n - 1), n + 1}) if bound else [n]:
-                for i in range(len(words) - size + 1):
-                    if not all(free[i : i + size]):
+                if size not in distances:
+                    continue
+                hits = np.flatnonzero(distances[size][k] <= bound)
+                for j in hits:
+                    window, start, end = windows[size][j]
+                    kind = "exact" if window == pattern else "fuzzy"
+                    if kind == "fuzzy" and not bound:
                         continue
-                    window = tuple(w for w, _, _ in words[i : i + size])
-                    if window == pattern:
-                        kind, distance = "exact", 0
-                    elif bound:
-                        distance = OSA.distance("".join(window), joined, score_cutoff=bound)
-                        if distance > bound:
-                            continue
-                        kind = "fuzzy"
-                    else:
-                        continue
-                    start, end = words[i][1], words[i + size - 1][2]
+                    distance = 0 if kind == "exact" else int(distances[size][k, j])
                     found.append(RelationMatch(rid, phrase, command[start:end], start, end, kind, distance))
         return found
 
