@@ -46,11 +46,28 @@ def wall(cmd: list[str], repeat: int = 3, **kwargs) -> float:
     return median_time(lambda _: subprocess.run(cmd, capture_output=True, check=True, **kwargs), repeat)
 
 
-def request_for(scene, relation: str) -> tuple[str, list[str]]:
-    """A fixed target and references for a relation in a scene: movable objects in file order."""
+def request_for(scene, relation: str, models=None) -> tuple[str, list[str]]:
+    """A fixed request per scene and relation: movable objects in file order, the target followed by its
+    references; with ``models``, the first such request with a feasible placement at seed 0 (a request
+    with none checks every candidate by definition: :func:`bench_infeasible` times those)."""
+    from sceneman_cli.errors import JobFailed
+    from sceneman_cli.placement.placer import place
+
     movable = [o.id for o in scene.objects if o.movable]
     count = {"between": 2, "among": 3}.get(relation, 1)
-    return movable[0], movable[1 : 1 + count]
+    requests = [
+        (movable[k], [movable[(k + i) % len(movable)] for i in range(1, 1 + count)])
+        for k in range(len(movable))
+    ]
+    if models is None:
+        return requests[0]
+    for target, refs in requests:
+        try:
+            place(scene, relation, target, refs, models, samples=1000, seed=0)
+            return target, refs
+        except JobFailed:
+            continue
+    return requests[0]
 
 
 def numpy_floor(distribution, frame, samples: int, seed: int) -> None:
@@ -93,11 +110,11 @@ def bench_relations(models, repeat: int) -> None:
     for relation in RELATIONS:
         ratios = []
         for scene in scenes:
-            target, refs = request_for(scene, relation)
+            target, refs = request_for(scene, relation, models)
             frame = frame_for(scene, models, relation, target, refs)
             dist = models.get(relation)
 
-            def run(seed, scene=scene, target=target, refs=refs):
+            def run(seed, scene=scene, relation=relation, target=target, refs=refs):
                 try:
                     place(scene, relation, target, refs, models, samples=1000, seed=seed)
                 except JobFailed:
@@ -114,6 +131,34 @@ def bench_relations(models, repeat: int) -> None:
     worst = max(per_relation, key=per_relation.get)
     print(f"  median over relations {statistics.median(values):.1f} (aim <= 10), "
           f"worst relation {worst} {per_relation[worst]:.1f} (aim <= 15)")  # fmt: skip
+    bench_infeasible(scenes, models)
+
+
+def bench_infeasible(scenes, models) -> None:
+    """Requests with no feasible candidate check all K by definition: their place / floor ratio."""
+    from sceneman_cli.errors import JobFailed
+    from sceneman_cli.placement.placer import place
+
+    ratios = []
+    for scene in scenes:
+        for relation in RELATIONS:
+            target, refs = request_for(scene, relation)
+            try:
+                place(scene, relation, target, refs, models, samples=1000, seed=0)
+                continue
+            except JobFailed:
+                pass
+            frame, dist = frame_for(scene, models, relation, target, refs), models.get(relation)
+            start = time.perf_counter()
+            try:
+                place(scene, relation, target, refs, models, samples=1000, seed=0)
+            except JobFailed:
+                pass
+            placed = time.perf_counter() - start
+            ratios.append(placed / median_time(lambda s, d=dist, f=frame: numpy_floor(d, f, 1000, s), 9))
+    if ratios:
+        print(f"  {len(ratios)} of the first-in-file requests have no feasible candidate (all 1000 checked): "
+              f"place / floor median {statistics.median(ratios):.0f}, max {max(ratios):.0f}")  # fmt: skip
 
 
 def grid_scene(n: int, seed: int = 0):
@@ -158,7 +203,8 @@ def bench_scaling(models, repeat: int) -> None:
         place(scene, "left", target, [ref], models, samples=100, seed=0)  # first call builds caches
         for j, k in enumerate(ks):
             table[i, j] = median_time(
-                lambda s: place(scene, "left", target, [ref], models, k, seed=s), repeat
+                lambda s, scene=scene, k=k: place(scene, "left", "box_0", ["box_1"], models, k, seed=s),
+                repeat,
             )
         print(f"  {n:>6}" + "".join(f"{1000 * t:>10.1f}" for t in table[i]))
     for j, k in enumerate(ks):
@@ -173,8 +219,9 @@ def bench_cold() -> None:
     typer_time = wall([sys.executable, "-c", "import typer"], 5)
     structured = wall([SCENEMAN, "place", scene, "-r", "left", "-t", "apple_tea", "--ref", "mint_tea"], 3)
     command = wall([SCENEMAN, "place", scene, "put the apple tea left of the mint tea"], 3)
-    print(f"cold start: `import typer` {1000 * typer_time:.0f} ms; structured place {1000 * structured:.0f} ms "
-          f"({structured / typer_time:.1f}x, aim <= 10x); command place {1000 * command:.0f} ms "
+    print(f"cold start: `import typer` {1000 * typer_time:.0f} ms; structured place "
+          f"{1000 * structured:.0f} ms ({structured / typer_time:.1f}x, aim <= 10x); "
+          f"command place {1000 * command:.0f} ms "
           f"({command / typer_time:.1f}x)")  # fmt: skip
 
 
@@ -221,7 +268,8 @@ def bench_batch(n: int = 1000, sample: int = 5) -> None:
         subprocess.run(cmd + [a for r in q["references"] for a in ("--ref", r)], capture_output=True)
     separate = (time.perf_counter() - start) / sample * n
     print(f"--batch of {n} structured queries (K = 1000): {batched:.1f} s; {n} separate calls "
-          f"(estimated from {sample}) {separate:.0f} s; ratio {separate / batched:.0f} (aim >= 100)")  # fmt: skip
+          f"(estimated from {sample}) {separate:.0f} s; ratio {separate / batched:.0f} "
+          "(aim >= 100)")  # fmt: skip
 
 
 def bench_parse() -> None:
@@ -281,6 +329,7 @@ def bench_fit(sizes: tuple[int, ...]) -> None:
 def main() -> None:
     arg_parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     arg_parser.add_argument("--quick", action="store_true", help="fewer repeats; fit at 10k lines only")
+    arg_parser.add_argument("--only", choices=["relations", "scaling", "cold", "batch", "parse", "fit"])
     args = arg_parser.parse_args()
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
 
@@ -288,12 +337,17 @@ def main() -> None:
     load = Path("/proc/loadavg").read_text().split()[:3] if Path("/proc/loadavg").exists() else ["?"]
     print(f"machine load average at start: {' '.join(load)}")
     start = time.perf_counter()
-    bench_relations(models, 3 if args.quick else 5)
-    bench_scaling(models, 3)
-    bench_cold()
-    bench_batch()
-    bench_parse()
-    bench_fit((10_000,) if args.quick else (10_000, 100_000))
+    parts = {
+        "relations": lambda: bench_relations(models, 3 if args.quick else 5),
+        "scaling": lambda: bench_scaling(models, 3),
+        "cold": bench_cold,
+        "batch": bench_batch,
+        "parse": bench_parse,
+        "fit": lambda: bench_fit((10_000,) if args.quick else (10_000, 100_000)),
+    }
+    for name, run in parts.items():
+        if args.only in (None, name):
+            run()
     print(f"(benchmark wall time {time.perf_counter() - start:.0f} s)")
 
 
