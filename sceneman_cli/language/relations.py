@@ -19,6 +19,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+import numpy as np
+
 from sceneman_cli.errors import InputError
 from sceneman_cli.relations.catalog import RELATIONS
 
@@ -72,12 +74,14 @@ class RelationMatcher:
         self.vocabulary = frozenset(w for words in seen for w in words)
         # precomputed per phrase: its letters, its edit bound, and the window lengths it is compared with
         self._joined = ["".join(words) for _, _, words in self.phrases]
-        self._bounds = [_edit_bound(len(joined)) for joined in self._joined]
-        self._sizes = sorted({
-            size
-            for (_, _, words), bound in zip(self.phrases, self._bounds, strict=True)
-            for size in ({len(words), max(1, len(words) - 1), len(words) + 1} if bound else {len(words)})
-        })  # fmt: skip
+        bounds = [_edit_bound(len(joined)) for joined in self._joined]
+        lengths = [
+            {len(words), max(1, len(words) - 1), len(words) + 1} if bound else {len(words)}
+            for (_, _, words), bound in zip(self.phrases, bounds, strict=True)
+        ]
+        self._bounds = np.array(bounds)
+        self._sizes = sorted(set().union(*lengths)) if lengths else []
+        self._uses = {size: np.array([size in ls for ls in lengths]) for size in self._sizes}
 
     def candidates(self, command: str, masked: list[tuple[int, int]] = ()) -> list[RelationMatch]:
         """Every exact or fuzzy match of a known phrase over words outside the ``masked`` spans.
@@ -85,7 +89,6 @@ class RelationMatcher:
         The command's windows of words are built once per length and compared with every phrase at once
         (rapidfuzz's ``cdist``), rather than phrase by phrase; the matches and their order are the same.
         """
-        import numpy as np
         from rapidfuzz.distance import OSA
         from rapidfuzz.process import cdist
 
@@ -103,20 +106,26 @@ class RelationMatcher:
             for size, found in windows.items()
             if found
         }
+        # every (phrase, window length, window) within the phrase's edit bound, in that order
+        hits = [
+            (k, np.full(len(k), size), j)
+            for size, matrix in distances.items()
+            for k, j in [np.nonzero((matrix <= self._bounds[:, None]) & self._uses[size][:, None])]
+        ]
+        if not hits:
+            return []
+        k_all, size_all, j_all = (np.concatenate(parts) for parts in zip(*hits, strict=True))
         found = []
-        for k, (rid, phrase, pattern) in enumerate(self.phrases):
-            n, bound = len(pattern), self._bounds[k]
-            for size in sorted({n, max(1, n - 1), n + 1}) if bound else [n]:
-                if size not in distances:
-                    continue
-                hits = np.flatnonzero(distances[size][k] <= bound)
-                for j in hits:
-                    window, start, end = windows[size][j]
-                    kind = "exact" if window == pattern else "fuzzy"
-                    if kind == "fuzzy" and not bound:
-                        continue
-                    distance = 0 if kind == "exact" else int(distances[size][k, j])
-                    found.append(RelationMatch(rid, phrase, command[start:end], start, end, kind, distance))
+        for index in np.lexsort((j_all, size_all, k_all)):
+            k, size, j = int(k_all[index]), int(size_all[index]), int(j_all[index])
+            rid, phrase, pattern = self.phrases[k]
+            window, start, end = windows[size][j]
+            exact = window == pattern
+            if not exact and not self._bounds[k]:
+                continue
+            distance = 0 if exact else int(distances[size][k, j])
+            kind = "exact" if exact else "fuzzy"
+            found.append(RelationMatch(rid, phrase, command[start:end], start, end, kind, distance))
         return found
 
     def match(self, command: str, masked: list[tuple[int, int]] = ()) -> RelationMatch | None:
