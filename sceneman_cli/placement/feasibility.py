@@ -321,6 +321,19 @@ class FeasibilityChecker:
         # Stability depends only on which probes touch the support: memoise it per contact pattern.
         self._stable_for_contacts: dict[bytes, bool] = {}
 
+    def _region(self, xy_lower, xy_upper, z_upper, z_lower=-np.inf) -> np.ndarray:
+        """Indices of the other objects whose boxes meet the box around a whole chunk of candidates: a
+        cheap first cut (one pass over the objects) before comparing candidates with objects pairwise."""
+        geo = self.geometry
+        inside = (
+            np.all(geo.lower[:, :2] <= xy_upper, axis=1)
+            & np.all(geo.upper[:, :2] >= xy_lower, axis=1)
+            & (geo.lower[:, 2] <= z_upper)
+            & (geo.upper[:, 2] >= z_lower)
+        )
+        inside[self.target_index] = False
+        return np.flatnonzero(inside)
+
     def _surface_heights(self, positions: np.ndarray, origin_z: np.ndarray) -> np.ndarray:
         """(n, probes) height of the first surface hit by a downward ray from each probe (-inf: none)."""
         geo = self.geometry
@@ -328,14 +341,15 @@ class FeasibilityChecker:
         hit_z = np.full(n * n_probes, -np.inf)
         foot_lower = positions[:, :2] + self.probe_lower
         foot_upper = positions[:, :2] + self.probe_upper
+        region = self._region(foot_lower.min(axis=0), foot_upper.max(axis=0), origin_z.max())
         near = (
-            np.all(foot_lower[:, None, :] <= geo.upper[None, :, :2], axis=2)
-            & np.all(foot_upper[:, None, :] >= geo.lower[None, :, :2], axis=2)
-            & (origin_z[:, None] >= geo.lower[None, :, 2])
+            np.all(foot_lower[:, None, :] <= geo.upper[None, region, :2], axis=2)
+            & np.all(foot_upper[:, None, :] >= geo.lower[None, region, :2], axis=2)
+            & (origin_z[:, None] >= geo.lower[None, region, 2])
         )
-        near[:, self.target_index] = False
-        for j in np.flatnonzero(near.any(axis=0)):
-            candidates = np.flatnonzero(near[:, j])
+        for column in np.flatnonzero(near.any(axis=0)):
+            j = region[column]
+            candidates = np.flatnonzero(near[:, column])
             rays = (candidates[:, None] * n_probes + np.arange(n_probes)).ravel()
             origins = np.empty((len(rays), 3))
             origins[:, :2] = (positions[candidates, None, :2] + self.probes[None, :, :]).reshape(-1, 2)
@@ -411,12 +425,18 @@ class FeasibilityChecker:
         reach = self._reach()
         lifted = positions + [0.0, 0.0, self.params.clearance]
         lower, upper = lifted + self.target_lower - reach, lifted + self.target_upper + reach
-        near = np.all((lower[:, None, :] < geo.upper[None]) & (upper[:, None, :] > geo.lower[None]), axis=2)
-        near[:, self.target_index] = False
+        region = self._region(
+            lower.min(axis=0)[:2], upper.max(axis=0)[:2], upper[:, 2].max(), lower[:, 2].min()
+        )
+        near = np.all(
+            (lower[:, None, :] < geo.upper[None, region]) & (upper[:, None, :] > geo.lower[None, region]),
+            axis=2,
+        )
         state = np.where(near.any(axis=1), EXACT, FREE)
         n_vertices = len(self.collision_vertices)
-        for j in np.flatnonzero(near.any(axis=0) & geo.upright):
-            candidates = np.flatnonzero(near[:, j] & (state == EXACT))
+        for column in np.flatnonzero(near.any(axis=0) & geo.upright[region]):
+            j = region[column]
+            candidates = np.flatnonzero(near[:, column] & (state == EXACT))
             if len(candidates) == 0:
                 continue
             points = (lifted[candidates, None, :] + self.collision_vertices[None]).reshape(-1, 3)
@@ -425,7 +445,7 @@ class FeasibilityChecker:
                 points[:, 2] < geo.upper[j, 2] - INSIDE_SLACK
             )
             state[candidates[inside.reshape(-1, n_vertices).any(axis=1)]] = HIT
-        return state, [np.flatnonzero(row) for row in near]
+        return state, [region[np.flatnonzero(row)] for row in near]
 
     def collides_exactly(self, position: np.ndarray, neighbours: np.ndarray) -> bool:
         """fcl: does the target, released ``clearance`` above ``position``, come within reach of one?"""
