@@ -196,7 +196,7 @@ class ExactChecker:
         return final, settled
 
     # the interface the placer uses: no screening, every collision through fcl
-    def screen(self, positions):
+    def screen(self, positions, only=None):
         return np.full(len(np.atleast_2d(positions)), 2), [None] * len(np.atleast_2d(positions))
 
     def collides_exactly(self, position, neighbours) -> bool:

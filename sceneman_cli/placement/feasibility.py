@@ -198,7 +198,17 @@ def _fcl_object(mesh, rotation: np.ndarray, translation: np.ndarray):
 
 # Slack of the exact footprint and inside tests: far above float error, far below any tolerance.
 INSIDE_SLACK = 1e-7
-MAX_COLLISION_VERTICES = 256
+MAX_COLLISION_VERTICES = 48
+
+
+def _hull3d_vertices(points: np.ndarray) -> np.ndarray:
+    from scipy.spatial import ConvexHull, QhullError
+
+    unique = np.unique(points.round(12), axis=0)
+    try:
+        return unique[ConvexHull(unique).vertices]
+    except (QhullError, ValueError):  # flat or too few points: all of them
+        return unique
 
 
 class SceneGeometry:
@@ -311,9 +321,11 @@ class FeasibilityChecker:
         self.probes = footprint_probes(vertices, band=max(1e-3, 0.02 * height))
         self.probe_lower = self.probes.min(axis=0) if len(self.probes) else np.zeros(2)
         self.probe_upper = self.probes.max(axis=0) if len(self.probes) else np.zeros(2)
-        unique = np.unique(vertices.round(12), axis=0)
-        pick = np.linspace(0, len(unique) - 1, min(len(unique), MAX_COLLISION_VERTICES)).round().astype(int)
-        self.collision_vertices = unique[pick]  # points of the target, for the sure-collision screen
+        # points of the target for the sure-collision screen: its extreme vertices (those of its convex
+        # hull), which are the first to enter an obstacle
+        hull_vertices = _hull3d_vertices(vertices)
+        pick = np.linspace(0, len(hull_vertices) - 1, min(len(hull_vertices), MAX_COLLISION_VERTICES))
+        self.collision_vertices = hull_vertices[pick.round().astype(int)]
         self.com_offset = centre_of_mass_offset(scene, target)
         full = _hull(self.probes)
         self.footprint_area = full.volume if full is not None else 0.0  # a 2D hull's "volume" is its area
@@ -417,11 +429,25 @@ class FeasibilityChecker:
         # Boxes further apart than this cannot hold geometry closer than it: no exact query needed.
         return max(self.params.clearance - DISTANCE_SLACK, 0.0)
 
-    def screen(self, positions: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+    def screen(
+        self, positions: np.ndarray, only: np.ndarray | None = None
+    ) -> tuple[np.ndarray, list[np.ndarray]]:
         """Collision screening of settled positions at once: FREE / HIT / EXACT each, and the neighbours
-        (objects whose box comes within reach of the lifted target's box) an exact check must query."""
+        (objects whose box comes within reach of the lifted target's box) an exact check must query.
+
+        ``only`` (a mask) limits the work to the positions that still need a collision verdict.
+        """
         geo = self.geometry
         positions = np.atleast_2d(np.asarray(positions, dtype=float))
+        if only is not None:
+            state, neighbours = np.full(len(positions), FREE), [np.zeros(0, dtype=int)] * len(positions)
+            rows = np.flatnonzero(only)
+            if len(rows):
+                sub_state, sub_neighbours = self.screen(positions[rows])
+                state[rows] = sub_state
+                for row, found in zip(rows, sub_neighbours, strict=True):
+                    neighbours[row] = found
+            return state, neighbours
         reach = self._reach()
         lifted = positions + [0.0, 0.0, self.params.clearance]
         lower, upper = lifted + self.target_lower - reach, lifted + self.target_upper + reach

@@ -171,7 +171,8 @@ def place(
         verdicts, chunk_settled = checker.settle(positions[chunk])
         settled[chunk] = chunk_settled
         lifted = off_level(chunk_settled)
-        screened, neighbours = checker.screen(chunk_settled)
+        undecided = np.array([v is None and not off for v, off in zip(verdicts, lifted, strict=True)])
+        screened, neighbours = checker.screen(chunk_settled, only=undecided)
         for k, (index, verdict, off) in enumerate(zip(chunk, verdicts, lifted, strict=True)):
             if not check_all and log_density[index] < threshold:
                 break
