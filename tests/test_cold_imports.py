@@ -1,0 +1,24 @@
+"""A structured `place` imports nothing it does not use: no spaCy (nor requests through it), no
+scipy.stats (the density is plain numpy)."""
+
+import json
+import subprocess
+import sys
+
+from .conftest import SHIPPED_SCENE
+
+PROBE = """
+import sys
+from typer.testing import CliRunner
+from sceneman_cli.cli import app
+result = CliRunner().invoke(app, ["place", sys.argv[1], "-r", "left", "-t", "apple_tea", "--ref", "mint_tea"])
+assert result.exit_code == 0, result.output
+heavy = [m for m in sys.modules if m.split(".")[0] in ("spacy", "requests") or m.startswith("scipy.stats")]
+print(sorted(heavy))
+"""
+
+
+def test_structured_place_imports_neither_spacy_nor_scipy_stats():
+    out = subprocess.run([sys.executable, "-c", PROBE, str(SHIPPED_SCENE)], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout.strip().replace("'", '"')) == []
