@@ -235,6 +235,7 @@ class SceneGeometry:
         self.upright = np.array(upright, dtype=bool)
         self.planes = planes  # (E, 3) half-planes a x + b y + c <= 0 in the object's own xy, or None
         self._fcl: dict[int, object] = {}
+        self._hull_vertices: dict[int, np.ndarray] = {}
         self._checkers: dict[tuple, FeasibilityChecker] = {}
 
     @staticmethod
@@ -256,6 +257,15 @@ class SceneGeometry:
                                                      np.unique(top.round(12), axis=0)):  # fmt: skip
             return None  # not a straight prism
         return hull.equations
+
+    def hull_vertices(self, j: int) -> np.ndarray:
+        """Up to MAX_COLLISION_VERTICES vertices of object ``j``'s convex hull, in the world frame."""
+        if j not in self._hull_vertices:
+            local = np.asarray(self.meshes[j].vertices).view(np.ndarray)
+            vertices = _hull3d_vertices(local @ self.rotations[j].T + self.centres[j])
+            pick = np.linspace(0, len(vertices) - 1, min(len(vertices), MAX_COLLISION_VERTICES)).round()
+            self._hull_vertices[j] = vertices[pick.astype(int)]
+        return self._hull_vertices[j]
 
     def fcl_object(self, j: int):
         if j not in self._fcl:
@@ -326,6 +336,8 @@ class FeasibilityChecker:
         hull_vertices = _hull3d_vertices(vertices)
         pick = np.linspace(0, len(hull_vertices) - 1, min(len(hull_vertices), MAX_COLLISION_VERTICES))
         self.collision_vertices = hull_vertices[pick.round().astype(int)]
+        local = np.asarray(self.target_mesh.vertices).view(np.ndarray)
+        self.target_planes = SceneGeometry._upright_prism(self.target_mesh, local, self.rotation)
         self.com_offset = centre_of_mass_offset(scene, target)
         full = _hull(self.probes)
         self.footprint_area = full.volume if full is not None else 0.0  # a 2D hull's "volume" is its area
@@ -471,6 +483,19 @@ class FeasibilityChecker:
                 points[:, 2] < geo.upper[j, 2] - INSIDE_SLACK
             )
             state[candidates[inside.reshape(-1, n_vertices).any(axis=1)]] = HIT
+        if self.target_planes is not None:  # and the other way round: a neighbour's vertex inside the target
+            for column in np.flatnonzero(near.any(axis=0)):
+                candidates = np.flatnonzero(near[:, column] & (state == EXACT))
+                if len(candidates) == 0:
+                    continue
+                offsets = geo.hull_vertices(region[column])[None] - lifted[candidates, None]
+                local = offsets[..., :2] @ self.rotation[:2, :2]
+                planes = self.target_planes
+                inside = np.all(local @ planes[:, :2].T + planes[:, 2] <= -INSIDE_SLACK, axis=-1)
+                inside &= (offsets[..., 2] > self.target_lower[2] + INSIDE_SLACK) & (
+                    offsets[..., 2] < self.target_upper[2] - INSIDE_SLACK
+                )
+                state[candidates[inside.any(axis=1)]] = HIT
         return state, [region[np.flatnonzero(row)] for row in near]
 
     def collides_exactly(self, position: np.ndarray, neighbours: np.ndarray) -> bool:
