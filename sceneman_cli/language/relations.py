@@ -19,6 +19,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+import numpy as np
+
 from sceneman_cli.errors import InputError
 from sceneman_cli.relations.catalog import RELATIONS
 
@@ -70,33 +72,60 @@ class RelationMatcher:
         self.phrases = [(rid, phrase, words) for words, (rid, phrase) in seen.items()]
         self.known = set(seen)
         self.vocabulary = frozenset(w for words in seen for w in words)
+        # precomputed per phrase: its letters, its edit bound, and the window lengths it is compared with
+        self._joined = ["".join(words) for _, _, words in self.phrases]
+        bounds = [_edit_bound(len(joined)) for joined in self._joined]
+        lengths = [
+            {len(words), max(1, len(words) - 1), len(words) + 1} if bound else {len(words)}
+            for (_, _, words), bound in zip(self.phrases, bounds, strict=True)
+        ]
+        self._bounds = np.array(bounds)
+        self._sizes = sorted(set().union(*lengths)) if lengths else []
+        self._uses = {size: np.array([size in ls for ls in lengths]) for size in self._sizes}
 
     def candidates(self, command: str, masked: list[tuple[int, int]] = ()) -> list[RelationMatch]:
-        """Every exact or fuzzy match of a known phrase over words outside the ``masked`` spans."""
+        """Every exact or fuzzy match of a known phrase over words outside the ``masked`` spans.
+
+        The command's windows of words are built once per length and compared with every phrase at once
+        (rapidfuzz's ``cdist``), rather than phrase by phrase; the matches and their order are the same.
+        """
         from rapidfuzz.distance import OSA
+        from rapidfuzz.process import cdist
 
         words = words_with_spans(command)
         free = [not any(s < e2 and s2 < e for s2, e2 in masked) for _, s, e in words]
+        windows: dict[int, list[tuple[tuple[str, ...], int, int]]] = {}
+        for size in self._sizes:
+            windows[size] = [
+                (tuple(w for w, _, _ in words[i : i + size]), words[i][1], words[i + size - 1][2])
+                for i in range(len(words) - size + 1)
+                if all(free[i : i + size])
+            ]
+        distances = {
+            size: cdist(self._joined, ["".join(w) for w, _, _ in found], scorer=OSA.distance, score_cutoff=2)
+            for size, found in windows.items()
+            if found
+        }
+        # every (phrase, window length, window) within the phrase's edit bound, in that order
+        hits = [
+            (k, np.full(len(k), size), j)
+            for size, matrix in distances.items()
+            for k, j in [np.nonzero((matrix <= self._bounds[:, None]) & self._uses[size][:, None])]
+        ]
+        if not hits:
+            return []
+        k_all, size_all, j_all = (np.concatenate(parts) for parts in zip(*hits, strict=True))
         found = []
-        for rid, phrase, pattern in self.phrases:
-            n, joined = len(pattern), "".join(pattern)
-            bound = _edit_bound(len(joined))
-            for size in sorted({n, max(1, n - 1), n + 1}) if bound else [n]:
-                for i in range(len(words) - size + 1):
-                    if not all(free[i : i + size]):
-                        continue
-                    window = tuple(w for w, _, _ in words[i : i + size])
-                    if window == pattern:
-                        kind, distance = "exact", 0
-                    elif bound:
-                        distance = OSA.distance("".join(window), joined, score_cutoff=bound)
-                        if distance > bound:
-                            continue
-                        kind = "fuzzy"
-                    else:
-                        continue
-                    start, end = words[i][1], words[i + size - 1][2]
-                    found.append(RelationMatch(rid, phrase, command[start:end], start, end, kind, distance))
+        for index in np.lexsort((j_all, size_all, k_all)):
+            k, size, j = int(k_all[index]), int(size_all[index]), int(j_all[index])
+            rid, phrase, pattern = self.phrases[k]
+            window, start, end = windows[size][j]
+            exact = window == pattern
+            if not exact and not self._bounds[k]:
+                continue
+            distance = 0 if exact else int(distances[size][k, j])
+            kind = "exact" if exact else "fuzzy"
+            found.append(RelationMatch(rid, phrase, command[start:end], start, end, kind, distance))
         return found
 
     def match(self, command: str, masked: list[tuple[int, int]] = ()) -> RelationMatch | None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -14,6 +15,16 @@ DEFAULT_KAPPA_MAX = 100.0  # about 5.7 degrees of angular spread: no human repea
 # floor of 100 relation units is wider than any scene.
 MAX_KAPPA = 1e4
 MAX_MIN_STD = 100.0
+
+
+def log_i0(kappa):
+    """log of the modified Bessel function I0 (scalar or array): ``np.i0`` below 700 (where it would
+    overflow), else the asymptotic series, exact to double precision there."""
+    k = np.asarray(kappa, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        large = k - 0.5 * np.log(2 * np.pi * k) + np.log1p(1 / (8 * k) + 9 / (128 * k**2))
+    out = np.where(k < 700, np.log(np.i0(np.minimum(k, 700.0))), large)
+    return float(out) if out.ndim == 0 else out
 
 
 def best_fisher_correction(kappa: float, n: int) -> float:
@@ -102,8 +113,6 @@ class CylindricalDistribution:
 
         ``y`` is ignored (scikit-learn's signature for unsupervised estimators).
         """
-        import scipy.stats
-
         coords = np.atleast_2d(np.asarray(coords, dtype=float))
         if coords.ndim != 2 or coords.shape[1] != 3 or len(coords) == 0:
             raise ValueError(f"expected an (n, 3) array of (r, phi, h) with n >= 1, got shape {coords.shape}")
@@ -118,7 +127,10 @@ class CylindricalDistribution:
         floored = bool(np.any(eigenvalues < floor))
         cov = eigenvectors @ np.diag(np.maximum(eigenvalues, floor)) @ eigenvectors.T
 
-        kappa_mle, mu_phi, _ = scipy.stats.vonmises.fit(coords[:, 1], fscale=1)
+        # von Mises MLE as scipy.stats.vonmises.fit(fscale=1), without importing scipy.stats
+        resultant = np.exp(1j * coords[:, 1]).sum()
+        mu_phi = float(np.angle(resultant))
+        kappa_mle = float(_mle_kappa(np.array([np.sum(np.cos(mu_phi - coords[:, 1])) / n]))[0])
         kappa = best_fisher_correction(float(kappa_mle), n)
         capped = kappa > self.kappa_max
         self.mean_rh_ = mean
@@ -143,13 +155,20 @@ class CylindricalDistribution:
             )
 
     def logpdf(self, coords: Any) -> np.ndarray:
-        """Log density at rows (r, phi, h) (eq. 12)."""
-        import scipy.stats
+        """Log density at rows (r, phi, h) (eq. 12), in plain numpy (Cholesky factor, ``np.i0``).
 
+        scipy.stats' distributions carry a per-call overhead larger than the whole computation here.
+        """
         self._check_fitted()
         coords = np.atleast_2d(np.asarray(coords, dtype=float))
-        log_rh = scipy.stats.multivariate_normal(self.mean_rh_, self.cov_rh_).logpdf(coords[:, [0, 2]])
-        log_phi = scipy.stats.vonmises.logpdf(coords[:, 1], self.kappa_, loc=self.mu_phi_)
+        chol = np.linalg.cholesky(self.cov_rh_)
+        z = np.linalg.solve(chol, (coords[:, [0, 2]] - self.mean_rh_).T)
+        log_rh = (
+            -0.5 * np.einsum("ij,ij->j", z, z) - math.log(2 * math.pi) - float(np.log(np.diag(chol)).sum())
+        )
+        log_phi = (
+            self.kappa_ * np.cos(coords[:, 1] - self.mu_phi_) - math.log(2 * math.pi) - log_i0(self.kappa_)
+        )
         return np.atleast_1d(log_rh + log_phi)
 
     def pdf(self, coords: Any) -> np.ndarray:
@@ -171,3 +190,59 @@ class CylindricalDistribution:
             rh = np.vstack([rh, batch[batch[:, 0] >= 0.0]])
         phi = rng.vonmises(self.mu_phi_, self.kappa_, size=n)  # kappa = 0 draws uniformly
         return np.column_stack([rh[:n, 0], phi, rh[:n, 1]])
+
+
+def _mle_kappa(r: np.ndarray) -> np.ndarray:
+    """The von Mises concentration solving I1(k) / I0(k) = r, vectorised (as scipy's ``vonmises.fit``:
+    its bracket, 1e16 for r = 1, the smallest float for r <= 0), by bisection to double precision."""
+    from scipy.special import i0e, i1e
+
+    r = np.asarray(r, dtype=float)
+    kappa = np.full(r.shape, np.finfo(float).tiny)
+    solve = (r > 0) & ~np.isclose(r, 1.0)
+    kappa[np.isclose(r, 1.0)] = 1e16
+    rs = r[solve]
+    low = rs / (1 - rs) / (1 + rs)
+    high = 2 * low
+    for _ in range(200):
+        mid = (low + high) / 2
+        below = i1e(mid) / i0e(mid) < rs
+        low, high = np.where(below, mid, low), np.where(below, high, mid)
+        if np.all(high - low <= 4 * np.finfo(float).eps * high):
+            break
+    kappa[solve] = (low + high) / 2
+    return kappa
+
+
+def leave_one_out_logpdf(coords: Any, min_std: float, kappa_max: float) -> np.ndarray:
+    """log p(x_i) under the distribution fitted (as :meth:`CylindricalDistribution.fit`) to all rows but
+    x_i, for every i at once: sums minus the held-out row, so n folds cost O(n), not O(n^2)."""
+    coords = np.asarray(coords, dtype=float)
+    n = len(coords)
+    m = n - 1
+    rh = coords[:, [0, 2]]
+    mean = (rh.sum(axis=0) - rh) / m
+    second = (np.einsum("ni,nj->ij", rh, rh)[None] - np.einsum("ni,nj->nij", rh, rh)) / m
+    cov = second - np.einsum("ni,nj->nij", mean, mean) if m > 1 else np.zeros((n, 2, 2))
+    values, vectors = np.linalg.eigh(cov)
+    cov = np.einsum("nij,nj,nkj->nik", vectors, np.maximum(values, min_std**2), vectors)
+    cov = (cov + np.swapaxes(cov, 1, 2)) / 2
+    d = rh - mean
+    det = cov[:, 0, 0] * cov[:, 1, 1] - cov[:, 0, 1] ** 2
+    maha = (
+        cov[:, 1, 1] * d[:, 0] ** 2 - 2 * cov[:, 0, 1] * d[:, 0] * d[:, 1] + cov[:, 0, 0] * d[:, 1] ** 2
+    ) / det
+    log_rh = -0.5 * maha - math.log(2 * math.pi) - 0.5 * np.log(det)
+
+    phi = coords[:, 1]
+    c, s = np.cos(phi).sum() - np.cos(phi), np.sin(phi).sum() - np.sin(phi)
+    mu = np.angle(np.exp(1j * np.arctan2(s, c)))
+    kappa = _mle_kappa(np.hypot(c, s) / m)
+    if m >= 2:  # best_fisher_correction, vectorised
+        with np.errstate(over="ignore", divide="ignore"):
+            small = np.maximum(kappa - 2.0 / (m * kappa), 0.0)
+        kappa = np.where(kappa < 2.0, small, (m - 1) ** 3 * kappa / (m**3 + m))
+    kappa = np.minimum(kappa, kappa_max)
+    log_norm = log_i0(kappa)
+    log_phi = kappa * np.cos(phi - mu) - math.log(2 * math.pi) - log_norm
+    return log_rh + log_phi
