@@ -103,6 +103,21 @@ def test_bad_input_one_line_exit_2(workspace, tmp_path):
         (("concepts", "fit", steps, "-o", steps), "is also an input"),
         (("concepts", "fit", steps, "-o", tmp_path / "m.npz", "-L", 0), "n_concepts (L) must be"),
         (("concepts", "plot", "-m", model, "-o", tmp_path / "x.txt"), "PNG"),
+        (("concepts", "fit", steps, "-o", "-"), "a concepts model is a binary .npz file"),
+        (("concepts", "fit", steps, "-o", tmp_path / "m.txt"), "a concepts model is a binary .npz file"),
+        (("concepts", "where", "cup", "-m", tmp_path), "is a directory"),
+    ]
+    # Files that are not models, or damaged ones: never an internal error, never a silent answer.
+    (tmp_path / "empty.npz").write_bytes(b"")
+    np.save(tmp_path / "array.npy", np.zeros(3))
+    arrays = dict(np.load(model))
+    np.savez(tmp_path / "cut.npz", **(arrays | {"weights": arrays["weights"][:1]}))
+    np.savez(tmp_path / "nan.npz", **(arrays | {"means": arrays["means"] * np.nan}))
+    cases += [
+        (("concepts", "where", "cup", "-m", tmp_path / "empty.npz"), "empty, truncated or of another format"),
+        (("concepts", "where", "cup", "-m", tmp_path / "array.npy"), "it holds a single array"),
+        (("concepts", "where", "cup", "-m", tmp_path / "cut.npz"), "a damaged model"),
+        (("concepts", "where", "cup", "-m", tmp_path / "nan.npz"), "non-finite values"),
     ]
     empty = tmp_path / "empty.jsonl"
     empty.write_text("")

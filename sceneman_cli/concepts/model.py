@@ -356,16 +356,25 @@ def load_model(path: str | Path) -> SpatialConcepts:
     import zipfile
 
     source = str(path)
+    if Path(path).is_dir():
+        raise InputError(f"{source}: is a directory, expected a model file (.npz from `concepts fit`)")
     if not Path(path).is_file():
         raise InputError(f"{source}: model file not found")
+    not_a_model = f"{source}: not a sceneman concepts model (.npz from `concepts fit`)"
     try:
-        with np.load(path, allow_pickle=False) as archive:
+        archive = np.load(path, allow_pickle=False)
+        if not isinstance(archive, np.lib.npyio.NpzFile):  # a bare .npy array
+            raise InputError(f"{not_a_model}: it holds a single array")
+        with archive:
             arrays = {k: archive[k] for k in archive.files}
         meta = json.loads(str(arrays.pop("metadata")))
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
-        raise InputError(
-            f"{source}: not a sceneman concepts model (.npz from `concepts fit`): {exc}"
-        ) from None
+    except KeyError:
+        raise InputError(f"{not_a_model}: it has no metadata") from None
+    except ValueError as exc:
+        reason = "it holds pickled objects" if "pickle" in str(exc) else "it cannot be read"
+        raise InputError(f"{not_a_model}: {reason}") from None
+    except (OSError, EOFError, zipfile.BadZipFile, json.JSONDecodeError):
+        raise InputError(f"{not_a_model}: it is empty, truncated or of another format") from None
     if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT:
         raise InputError(f"{source}: not a sceneman concepts model (.npz from `concepts fit`)")
     if meta.get("version") != MODEL_VERSION:
@@ -383,4 +392,31 @@ def load_model(path: str | Path) -> SpatialConcepts:
         setattr(model, key + "_", arrays[key])
     model.labels_, model.vocabulary_, model.phrases_ = labels, vocabulary, phrases
     model.provenance_ = meta.get("provenance", {})
+    _check_shapes(model, source)
     return model
+
+
+def _check_shapes(model: SpatialConcepts, source: str) -> None:
+    """Refuse a model whose arrays do not fit together (a damaged or hand-edited file)."""
+    if not all(isinstance(v, list) for v in (model.labels_, model.vocabulary_, model.phrases_)):
+        raise InputError(f"{source}: model metadata is incomplete or unknown (labels, vocabulary, phrases)")
+    k = len(model.weights_)
+    expected = {
+        "weights": (k,),
+        "means": (k, 4),
+        "covariances": (k, 4, 4),
+        "object_probs": (k, len(model.labels_)),
+        "word_probs": (k, len(model.vocabulary_)),
+        "counts": (k,),
+        "concept_ids": (k,),
+        "object_totals": (k,),
+        "word_totals": (k,),
+        "phrase_counts": (len(model.phrases_),),
+    }
+    for key, shape in expected.items():
+        actual = np.shape(getattr(model, key + "_"))
+        if actual != shape:
+            raise InputError(f"{source}: array {key!r} has shape {actual}, expected {shape}: a damaged model")
+    for key in ("weights", "means", "covariances", "object_probs", "word_probs"):
+        if not np.all(np.isfinite(getattr(model, key + "_"))):
+            raise InputError(f"{source}: array {key!r} has non-finite values: a damaged model")

@@ -46,9 +46,12 @@ def fit_cli(
     """
     from sceneman_cli.concepts.model import SpatialConcepts
     from sceneman_cli.concepts.steps import read_steps
+    from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_output_path, check_png_path, display_name
 
     check_output_path(output, (steps_file,))
+    if str(output) == "-" or output.suffix.lower() != ".npz":
+        raise InputError(f"--output {output}: a concepts model is a binary .npz file (e.g. -o concepts.npz)")
     if assignments is not None:
         check_output_path(assignments, (steps_file, output))
     if plot is not None:
