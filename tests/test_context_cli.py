@@ -158,3 +158,12 @@ def test_fit_reads_the_xml_folder_directly(cli, tmp_path):
     assert "skipped" in result.stderr  # the corrupt boxes are reported, not fatal
     model = json.loads((tmp_path / "m.json").read_text())
     assert model["classes"] == ["Keyboard", "Monitor", "Mouse", "Mug"] and model["provenance"]["scenes"] == 2
+
+
+def test_mesh_paths_are_relative_to_the_scene_file_not_the_working_folder(cli, tmp_path, monkeypatch):
+    from tests.conftest import REPO
+
+    monkeypatch.chdir(tmp_path)  # examples/scene.json names ../datasets/meshes/*.obj
+    result = cli("context", "fit", REPO / "examples" / "scene.json", "-o", tmp_path / "m.json")
+    assert result.exit_code == 0, result.stderr
+    assert json.loads((tmp_path / "m.json").read_text())

@@ -82,8 +82,10 @@ def load_desks(path: str | Path, warn: Callable[[str], None]) -> list[Desk]:
     """Validated desks from a KTH XML folder, a JSONL of scenes or one scene (every object but the table)."""
     from sceneman_cli.scene.model import scene_from_data
 
+    # Mesh paths are relative to the file that names them (stdin and XML: the working directory).
+    base_dir = Path.cwd() if str(path) == STDIN or Path(path).is_dir() else Path(path).resolve().parent
     desks = []
     for source, data in scene_dicts(path, warn):
-        scene = scene_from_data(data, source, Path.cwd(), check_meshes=False)
+        scene = scene_from_data(data, source, base_dir, check_meshes=False)
         desks.append(desk_from_scene(scene, source))
     return desks
