@@ -54,8 +54,9 @@ def plot_results(rows: list[dict], path: Path) -> None:
                 ax.errorbar(
                     pa + shift, mean, yerr=err, marker="o", ms=4, capsize=3, color=colour, label=label
                 )
-            if raw is not None:
-                ax.plot(pa, raw, color="black", lw=1.2, ls="--", label="perception alone")
+            if raw is not None:  # a dash marker keeps a single PA visible
+                ax.plot(pa, raw, color="black", lw=1.2, ls="--", marker="_", ms=14, label="perception alone")
+                ax.set_xlim(float(min(pa)) - 5, float(max(pa)) + 5)  # in PA units, whatever the grid
             ax.set(
                 title=f"{protocol.upper()}: {title}", xlabel="PA (%)", ylabel="accuracy", ylim=(-0.02, 1.02)
             )
