@@ -72,10 +72,7 @@ class Demonstration(BaseModel):
 
     @model_validator(mode="after")
     def _reference_count(self) -> Demonstration:
-        problem = RELATIONS[self.relation].reference_count_problem(len(self.references))
-        if problem:
-            raise ValueError(problem)
-        return self
+        return _with_valid_reference_count(self)
 
     @field_validator("relation")
     @classmethod
@@ -83,6 +80,14 @@ class Demonstration(BaseModel):
         if value not in RELATIONS:
             raise ValueError(f"unknown relation {value!r}; known: {', '.join(RELATIONS)}")
         return value
+
+
+def _with_valid_reference_count(record):
+    """``record`` unchanged if its relation accepts its number of references (a validator's result)."""
+    problem = RELATIONS[record.relation].reference_count_problem(len(record.references))
+    if problem:
+        raise ValueError(problem)
+    return record
 
 
 class FitRecord(BaseModel):
@@ -100,10 +105,7 @@ class FitRecord(BaseModel):
 
     @model_validator(mode="after")
     def _reference_count(self) -> FitRecord:
-        problem = RELATIONS[self.relation].reference_count_problem(len(self.references))
-        if problem:
-            raise ValueError(problem)
-        return self
+        return _with_valid_reference_count(self)
 
     @field_validator("relation")
     @classmethod
