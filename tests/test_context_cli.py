@@ -20,6 +20,7 @@ def test_import_reads_corners_yaw_and_names_and_skips_corrupt_boxes(cli, tmp_pat
     warnings = [line for line in result.stderr.splitlines() if "warning" in line]
     assert len(warnings) == 5  # 3 corrupt boxes in Anna's desks, 1 in Bob's, then Bob's empty file
     assert any("Papers_2): corrupt box, length = -1.45964e+37 m" in w for w in warnings)
+    assert sum("skipped an object, the rest of the desk kept" in w for w in warnings) == 4
     assert any("Mouse): corrupt box, height = 4.60057e+35 m" in w for w in warnings)
     assert any("skipped Bob_Table_131102_Eve_seg.xml: no valid object" in w for w in warnings)
     scenes = [json.loads(line) for line in (tmp_path / "desks.jsonl").read_text().splitlines()]

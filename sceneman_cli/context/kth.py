@@ -90,7 +90,7 @@ def read_desk_xml(path: Path, warn: Callable[[str], None]) -> dict | None:
             if off > MAX_OFFSET:
                 raise ValueError(f"{where}: corrupt pose, {off:g} m off the desk")
         except ValueError as exc:
-            warn(f"skipped {exc}")
+            warn(f"skipped an object, the rest of the desk kept: {exc}")
             continue
         c, s = math.cos(pose["yaw"]), math.sin(pose["yaw"])
         half_l, half_w = size[0] / 2, size[1] / 2
