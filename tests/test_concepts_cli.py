@@ -123,6 +123,12 @@ def test_bad_input_one_line_exit_2(workspace, tmp_path):
     empty.write_text("")
     nan = tmp_path / "nan.jsonl"
     nan.write_text('{"t": 1, "x": 0, "y": Infinity}\n')
+    depth = tmp_path / "depth.jsonl"
+    depth.write_text('{"t": 1, "x": 0, "y": 0, "objects": [{"label": "cup", "depth": -1}]}\n')
+    one_line = run("concepts", "fit", depth, "-o", tmp_path / "m.npz")  # only the form the value takes
+    assert one_line.stderr.splitlines() == [
+        f"sceneman: error: {depth}:1: objects.detections[0].depth: must be >= 0 (got -1)"
+    ]
     cases += [
         (("concepts", "fit", empty, "-o", tmp_path / "m.npz"), "no steps"),
         (("concepts", "fit", nan, "-o", tmp_path / "m.npz"), "nan.jsonl:1: y: must be a finite number"),

@@ -11,9 +11,19 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import display_name, parse_json, read_text
@@ -30,6 +40,27 @@ class Detection(BaseModel):
     weight: float = Field(default=1.0, ge=0, description="Confidence or count of this detection.")
 
 
+def _objects_form(value) -> str | None:
+    """Which of the three forms ``objects`` takes, so that an error names only that form's problem."""
+    if isinstance(value, dict):
+        return "weights"
+    if isinstance(value, list):
+        return "detections" if any(isinstance(v, (dict, Detection)) for v in value) else "labels"
+    return None  # anything else fails against every form
+
+
+Objects = Annotated[
+    Annotated[dict[str, float], Tag("weights")]
+    | Annotated[list[str], Tag("labels")]
+    | Annotated[list[Detection], Tag("detections")],
+    Discriminator(
+        _objects_form,
+        custom_error_type="objects_form",
+        custom_error_message="expected {label: weight}, [labels] or [{label, depth}]",
+    ),
+]
+
+
 class Step(BaseModel):
     """One step of a robot's log: its pose, what it saw and what it heard."""
 
@@ -40,7 +71,7 @@ class Step(BaseModel):
     theta: float | None = Field(default=None, description="Heading (rad, 0 along +x, pi/2 along +y).")
     sin: float | None = Field(default=None, description="sin(theta), with cos, instead of theta.")
     cos: float | None = Field(default=None, description="cos(theta), with sin, instead of theta.")
-    objects: dict[str, float] | list[str] | list[Detection] | None = Field(
+    objects: Objects | None = Field(
         default=None, description="{label: weight}, [labels] or [{label, depth, weight}]; null: no camera."
     )
     words: list[str] | None = Field(default=None, description="Utterances heard here; null: none.")
