@@ -174,6 +174,10 @@ def test_demos_check_reports_broken_demonstrations(cli, tmp_path):
     write_json(out / "005_left" / "after_1.json", moved_both)
     write_json(out / "005_left" / "demo.json", spec)
     write_json(out / ".006_left.partial" / "before.json", two_teas(-0.25))
+    write_json(out / "007_left" / "before.json", two_teas(-0.25))
+    write_json(out / "007_left" / "after_1.json", two_teas(-0.1))
+    write_json(out / "007_left" / "after_2.json", two_teas(-0.05))
+    write_json(out / "007_left" / "demo.json", spec | {"relation": "levitating"})
     result = cli("demos", "check", out)
     assert result.exit_code == 2
     err = result.stderr
@@ -183,6 +187,7 @@ def test_demos_check_reports_broken_demonstrations(cli, tmp_path):
     assert "004_left: missing demo.json" in err
     assert "'mint_tea' also moved by 5.0 cm" in err
     assert ".006_left.partial: an interrupted recording" in err
+    assert err.count("007_left: unknown relation 'levitating'") == 1  # named, and said once
     assert "Traceback" not in err
 
 

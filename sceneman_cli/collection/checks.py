@@ -49,7 +49,7 @@ def check_collection(root: Path) -> CollectionReport:
             spec, before_path, afters = read_demo_folder(folder)
             before = load_scene(before_path)
         except InputError as exc:
-            report.problems.extend(exc.problems)
+            report.problems.extend(_naming(folder, exc.problems))
             continue
         strays = sorted(
             p.name
@@ -74,13 +74,19 @@ def check_collection(root: Path) -> CollectionReport:
                     folder,
                 )
             except InputError as exc:
-                report.problems.extend(exc.problems)
+                report.problems.extend(_naming(folder, exc.problems))
                 continue
             report.warnings.extend(notes)
             valid += 1
         if valid:
             report.samples[spec.relation] = report.samples.get(spec.relation, 0) + valid
             report.demonstrations[spec.relation] = report.demonstrations.get(spec.relation, 0) + 1
+    report.problems = list(dict.fromkeys(report.problems))  # a folder-wide problem, once per folder
     if report.folders == 0 and not report.problems:
         report.problems.append(f"{root}: no demonstration folders (NNN_relation/ with demo.json)")
     return report
+
+
+def _naming(folder: Path, problems: tuple[str, ...] | list[str]) -> list[str]:
+    """Problems that say which demonstration folder they are about."""
+    return [p if str(folder) in p else f"{folder}: {p}" for p in problems]
