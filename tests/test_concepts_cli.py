@@ -123,6 +123,10 @@ def test_bad_input_one_line_exit_2(workspace, tmp_path):
     empty.write_text("")
     nan = tmp_path / "nan.jsonl"
     nan.write_text('{"t": 1, "x": 0, "y": Infinity}\n')
+    not_truth = tmp_path / "not_truth.json"
+    not_truth.write_text('{"x": 1}')
+    wrong_truth = ("concepts", "eval", steps, "-m", model, "--truth", not_truth)
+    cases.append((wrong_truth, f"{not_truth}: expected simulator truth"))
     depth = tmp_path / "depth.jsonl"
     depth.write_text('{"t": 1, "x": 0, "y": 0, "objects": [{"label": "cup", "depth": -1}]}\n')
     one_line = run("concepts", "fit", depth, "-o", tmp_path / "m.npz")  # only the form the value takes

@@ -73,8 +73,12 @@ def model_top_objects(model: SpatialConcepts, phrases: list[str], k: int = 3) ->
     return out
 
 
-def evaluate(model: SpatialConcepts, steps: list[Step], truth: dict | None = None) -> dict:
-    """Everything ``concepts eval`` reports; parts that the steps cannot support are null."""
+def evaluate(
+    model: SpatialConcepts, steps: list[Step], truth: dict | None = None, truth_source: str = "truth"
+) -> dict:
+    """Everything ``concepts eval`` reports; parts that the steps cannot support are null.
+
+    ``truth_source`` names the truth in errors (its file)."""
     data = model.arrays(steps)
     report: dict = {"steps": data.n, "word_steps": sum(p is not None for p in data.phrases)}
     if data.ignored:
@@ -92,7 +96,10 @@ def evaluate(model: SpatialConcepts, steps: list[Step], truth: dict | None = Non
         if not isinstance(places, dict) or not all(
             isinstance(v, dict) and "phrase" in v and "objects" in v for v in places.values()
         ):
-            raise InputError("truth: expected {'places': {name: {'phrase': ..., 'objects': [...]}}}")
+            raise InputError(
+                f"{truth_source}: expected simulator truth {{'places': {{name: {{'phrase': ..., "
+                "'objects': [...]}}} (from `concepts simulate --truth`)"
+            )
         wanted = {phrase_key(v["phrase"]): list(v["objects"]) for v in places.values()}
         report["objects_from_words"] = top_k_accuracy(model_top_objects(model, list(wanted)), wanted)
     return report

@@ -33,7 +33,7 @@ def eval_cli(
 
     model = load_model(model_file)
     facts = parse_json(read_text(truth), str(truth)) if truth is not None else None
-    report = evaluate(model, read_steps(steps_file), facts)
+    report = evaluate(model, read_steps(steps_file), facts, str(truth))
     if not quiet:
         lines = []
         for cue, score in (report["word_accuracy"] or {}).items():
