@@ -168,3 +168,14 @@ def test_mesh_paths_are_relative_to_the_scene_file_not_the_working_folder(cli, t
     result = cli("context", "fit", REPO / "examples" / "scene.json", "-o", tmp_path / "m.json")
     assert result.exit_code == 0, result.stderr
     assert json.loads((tmp_path / "m.json").read_text())
+
+
+def test_an_xml_not_named_like_kth_is_imported_with_a_warning(cli, tmp_path):
+    import shutil
+
+    shutil.copy(KTH / "Anna_Table_131101_Mor_seg.xml", tmp_path / "desk.xml")
+    result = cli("context", "import", tmp_path, "-o", tmp_path / "desks.jsonl")
+    assert result.exit_code == 0, result.stderr
+    assert "desk.xml: not named like PERSON_Table_YYMMDD" in result.stderr
+    scene = json.loads((tmp_path / "desks.jsonl").read_text())
+    assert "person" not in scene["context"] and scene["context"]["source"] == "desk.xml"

@@ -63,6 +63,11 @@ def read_desk_xml(path: Path, warn: Callable[[str], None]) -> dict | None:
             date=f"20{yymmdd[:2]}-{yymmdd[2:4]}-{yymmdd[4:]}",
             time_of_day=_TIME_OF_DAY[match["tod"]],
         )
+    else:  # STF then has no desk or time order for this scene
+        warn(
+            f"{path.name}: not named like PERSON_Table_YYMMDD_Mor|Aft|Eve_seg.xml; imported without person, "
+            "date and time of day"
+        )
     try:
         length = _number(root, "dimensions/length", str(path))
         width = _number(root, "dimensions/width", str(path))
