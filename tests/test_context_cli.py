@@ -168,6 +168,7 @@ def test_mesh_paths_are_relative_to_the_scene_file_not_the_working_folder(cli, t
     result = cli("context", "fit", REPO / "examples" / "scene.json", "-o", tmp_path / "m.json")
     assert result.exit_code == 0, result.stderr
     assert json.loads((tmp_path / "m.json").read_text())
+    assert "SM falls back to its shared background mixture" in result.stderr  # one scene: too few examples
 
 
 def test_an_xml_not_named_like_kth_is_imported_with_a_warning(cli, tmp_path):

@@ -93,7 +93,7 @@ def fit_cli(
     Example:
       sceneman context fit desks.jsonl -o context_model.json
     """
-    from sceneman_cli.cli._app import info
+    from sceneman_cli.cli._app import info, warn
     from sceneman_cli.context.experiment import check_dataset
     from sceneman_cli.context.metric import MetricContextModel
     from sceneman_cli.context.modelfile import save_models
@@ -114,6 +114,12 @@ def fit_cli(
         "seed": seed,
     }
     save_models(output, metric, qualitative, provenance)
+    if not metric.object_models_:
+        warn(
+            f"no class has the {metric.min_samples} examples a mixture needs: SM falls back to its shared "
+            "background mixture for every class (give it more scenes)",
+            quiet,
+        )
     info(
         f"{len(desks)} scenes, {len(classes)} classes: {len(metric.object_models_)} class and "
         f"{len(metric.pair_models_)} class-pair mixtures; distance boundaries "
