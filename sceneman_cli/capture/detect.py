@@ -371,6 +371,8 @@ def load_image(path: str | Path) -> np.ndarray:
     import cv2
 
     p = Path(path)
+    if str(path) == "-":
+        raise InputError("-: photos are read from files, not stdin; name the image file")
     if not p.exists():
         raise InputError(f"{p}: file not found")
     if p.is_dir():
