@@ -137,3 +137,4 @@ placement-eval: $(STAMP)
 	$(BIN)/sceneman eval-placement --scenes .placement-eval/scenes --per-relation 25 --seed 1 > placement_eval_layouts.json
 	$(BIN)/sceneman eval-placement datasets/placement_eval/commands.jsonl > placement_eval_commands.json
 	$(BIN)/sceneman eval-placement datasets/placement_eval/holdout.jsonl > placement_eval_holdout.json
+	$(BIN)/sceneman eval-placement datasets/placement_eval/holdout2.jsonl > placement_eval_holdout2.json

@@ -96,13 +96,17 @@ def test_eval_placement_cli_structured_and_end_to_end(cli, tmp_path, scene):
     assert cli("eval-placement").exit_code == 2
 
 
-def test_shipped_placement_cases_are_new_scenes_and_objects():
+@pytest.mark.parametrize(
+    "name, cases_at_least, scenes_at_least",
+    [("commands.jsonl", 100, 3), ("holdout.jsonl", 30, 2), ("holdout2.jsonl", 100, 3)],
+)
+def test_shipped_placement_cases_are_new_scenes_and_objects(name, cases_at_least, scenes_at_least):
     from sceneman_cli.language.templates import load_templates
     from sceneman_cli.placement.evaluation import read_placement_cases
 
-    path = REPO / "datasets" / "placement_eval" / "commands.jsonl"
+    path = REPO / "datasets" / "placement_eval" / name
     cases = read_placement_cases(path)
-    assert len(cases) >= 100 and len({c.scene for c in cases}) >= 3
+    assert len(cases) >= cases_at_least and len({c.scene for c in cases}) >= scenes_at_least
     vocabulary = set(load_templates().names)
     for scene in {c.scene for c in cases}:
         names = {
