@@ -62,7 +62,7 @@ def test_reader_names_line_and_field(tmp_path):
     path = write_lines(tmp_path / "s.jsonl", [good, "", {**good, "t": 1, "x": "NaN"}])
     with pytest.raises(InputError) as err:
         read_steps(path)
-    assert "s.jsonl:3: x: must be a finite number" in err.value.problems[0]
+    assert "s.jsonl:3: x: must be a number (got 'NaN')" in err.value.problems[0]  # strings are not numbers
     nan = tmp_path / "nan.jsonl"
     nan.write_text('{"t": 0, "x": NaN, "y": 0}\n')
     with pytest.raises(InputError, match=r"nan.jsonl:1: x: must be a finite number"):
@@ -74,6 +74,8 @@ def test_reader_names_line_and_field(tmp_path):
         "list": (["[1, 2]"], "a step is a JSON object"),
         "weight": ([{**good, "objects": {"cup": -1}}], "must be >= 0"),
         "missing": ([{"t": 0, "x": 1}], "y: is required"),
+        "string": ([{**good, "y": "1"}], "y: must be a number (got '1')"),
+        "string weight": ([{**good, "objects": {"cup": "0.5"}}], "objects.weights.cup: must be a number"),
     }
     for name, (records, message) in cases.items():
         with pytest.raises(InputError) as err:

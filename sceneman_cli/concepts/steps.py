@@ -1,5 +1,7 @@
 """Robot steps (JSONL, one step per line) and their conversion to the arrays the sampler works on.
 
+Numbers must be JSON numbers (strict: ``"x": "1"`` is refused, not read as 1).
+
 A step is ``{"t", "x", "y", "theta" | "sin"+"cos" | null, "objects", "words", "place"?}``; extra fields are
 ignored. ``objects`` is a ``{label: weight}`` mapping (a classifier's probabilities), a list of labels (a
 detector's bag), a list of ``{"label", "depth", "weight"?}`` detections, or null (no camera). ``words`` is
@@ -19,6 +21,7 @@ from pydantic import (
     ConfigDict,
     Discriminator,
     Field,
+    Strict,
     Tag,
     ValidationError,
     field_validator,
@@ -36,8 +39,10 @@ DEPTH_DAMPING = 0.7
 class Detection(BaseModel):
     model_config = ConfigDict(extra="ignore", allow_inf_nan=False)
     label: str = Field(min_length=1)
-    depth: float | None = Field(default=None, ge=0, description="Distance to the object (m).")
-    weight: float = Field(default=1.0, ge=0, description="Confidence or count of this detection.")
+    depth: float | None = Field(default=None, ge=0, strict=True, description="Distance to the object (m).")
+    weight: float = Field(
+        default=1.0, ge=0, strict=True, description="Confidence or count of this detection."
+    )
 
 
 def _objects_form(value) -> str | None:
@@ -50,7 +55,7 @@ def _objects_form(value) -> str | None:
 
 
 Objects = Annotated[
-    Annotated[dict[str, float], Tag("weights")]
+    Annotated[dict[str, Annotated[float, Strict()]], Tag("weights")]
     | Annotated[list[str], Tag("labels")]
     | Annotated[list[Detection], Tag("detections")],
     Discriminator(
@@ -65,12 +70,18 @@ class Step(BaseModel):
     """One step of a robot's log: its pose, what it saw and what it heard."""
 
     model_config = ConfigDict(extra="ignore", allow_inf_nan=False)
-    t: int = Field(description="Step index; unique within a file.")
-    x: float = Field(description="Position (m, map frame).")
-    y: float = Field(description="Position (m, map frame).")
-    theta: float | None = Field(default=None, description="Heading (rad, 0 along +x, pi/2 along +y).")
-    sin: float | None = Field(default=None, description="sin(theta), with cos, instead of theta.")
-    cos: float | None = Field(default=None, description="cos(theta), with sin, instead of theta.")
+    t: int = Field(strict=True, description="Step index; unique within a file.")
+    x: float = Field(strict=True, description="Position (m, map frame).")
+    y: float = Field(strict=True, description="Position (m, map frame).")
+    theta: float | None = Field(
+        default=None, strict=True, description="Heading (rad, 0 along +x, pi/2 along +y)."
+    )
+    sin: float | None = Field(
+        default=None, strict=True, description="sin(theta), with cos, instead of theta."
+    )
+    cos: float | None = Field(
+        default=None, strict=True, description="cos(theta), with sin, instead of theta."
+    )
     objects: Objects | None = Field(
         default=None, description="{label: weight}, [labels] or [{label, depth, weight}]; null: no camera."
     )
