@@ -138,6 +138,13 @@ def test_bad_images_are_refused_in_one_line(cli, setup, make, message):
     assert not out.exists()
 
 
+def test_a_photo_is_never_read_from_stdin(cli, setup):
+    folder, markers, camera = setup
+    result = cli("capture", "-", "-c", camera, "-m", markers, "-o", folder / "scene.json", input="")
+    assert result.exit_code == 2
+    assert result.stderr == "sceneman: error: -: photos are read from files, not stdin; name the image file\n"
+
+
 def test_capture_never_overwrites_its_inputs(cli, setup):
     folder, markers, camera = setup
     image = photo(folder, "e.png", {"mug": TABLETOP["mug"]})
