@@ -119,3 +119,19 @@ def test_gen_commands_to_stdout_says_no_file(cli):
     result = cli("gen-commands", "-n", "3", "-o", "-")
     assert result.exit_code == 0 and len(result.stdout.splitlines()) == 3
     assert "to -" not in result.stderr and "wrote 3 commands" in result.stderr
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (("concepts", "simulate", "--steps", "0", "-o", "x.jsonl"), "Invalid value for '--steps'"),
+        (("place", "examples/scene.json", "--samples", "abc"), "Invalid value for '--samples'"),
+        (("concepts", "fit"), "Missing argument 'STEPS'"),
+        (("fit", "x.jsonl", "-o", "m.yaml", "--no-such-option"), "No such option: --no-such-option"),
+    ],
+)
+def test_usage_errors_are_one_line_with_where_to_look(cli, args, message):
+    result = cli(*args)
+    assert result.exit_code == 2
+    [line] = result.stderr.splitlines()
+    assert line.startswith("sceneman: error: ") and message in line and line.endswith(" -h')")

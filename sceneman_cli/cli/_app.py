@@ -53,12 +53,27 @@ def _plain_argument(param) -> None:
     param.display_type_rich = lambda ctx: None
 
 
+# typer's own (vendored) click UsageError: bad option values, missing arguments, unknown options.
+_USAGE_ERROR = typer.BadParameter.__mro__[1]
+
+
 class SceneManGroup(typer.core.TyperGroup):
-    """The command group, with conventional metavars on every subcommand's options."""
+    """The command group, with conventional metavars on every subcommand's options, and usage errors of
+    every subcommand as one line, like every other bad input (click's form repeats the usage block)."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         conventional_metavars(self)
+
+    def invoke(self, ctx: Any) -> Any:
+        try:
+            return super().invoke(ctx)
+        except _USAGE_ERROR as exc:
+            if type(exc).__name__ == "NoArgsIsHelpError":  # a bare sub-app: its help, as click shows it
+                raise
+            where = exc.ctx.command_path if exc.ctx is not None else "sceneman"
+            typer.echo(f"sceneman: error: {printable(exc.format_message())} (see '{where} -h')", err=True)
+            raise SystemExit(2) from None
 
 
 CONTEXT = {"help_option_names": ["-h", "--help"]}
