@@ -40,8 +40,9 @@ def median_time(fn, repeat: int) -> float:
     return statistics.median(times)
 
 
-def wall(cmd: list[str], repeat: int = 5) -> float:
-    return median_time(lambda _: subprocess.run(cmd, capture_output=True, check=True), repeat)
+def wall(cmd: list[str], repeat: int = 5, **kwargs) -> float:
+    """Median wall time of running ``cmd`` (``kwargs`` go to ``subprocess.run``)."""
+    return median_time(lambda _: subprocess.run(cmd, capture_output=True, check=True, **kwargs), repeat)
 
 
 def bench_request(scene, models, relation: str, target: str, refs: list[str]) -> tuple[float, ...]:

@@ -23,27 +23,14 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bench_core import median_time, wall  # run as a script: benchmarks/ is on the path
+
+from sceneman_cli.relations.catalog import RELATIONS as BUILTIN_RELATIONS
 
 REPO = Path(__file__).resolve().parents[1]
 SCENES = sorted((REPO / "datasets" / "scenes").glob("*.json"))
 SCENEMAN = str(Path(sys.executable).with_name("sceneman"))
-RELATIONS = [
-    "left", "right", "in_front", "behind", "on_top", "close_to", "far_from",
-    "between", "among", "closer_to", "further_from", "other_side",
-]  # fmt: skip
-
-
-def median_time(fn, repeat: int) -> float:
-    times = []
-    for i in range(repeat):
-        start = time.perf_counter()
-        fn(i)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
-
-
-def wall(cmd: list[str], repeat: int = 3, **kwargs) -> float:
-    return median_time(lambda _: subprocess.run(cmd, capture_output=True, check=True, **kwargs), repeat)
+RELATIONS = list(BUILTIN_RELATIONS)  # the twelve, in the catalogue's order
 
 
 def request_for(scene, relation: str, models=None) -> tuple[str, list[str]]:
