@@ -51,7 +51,7 @@ def read_bytes(path: str | Path, max_bytes: int = MAX_INPUT_BYTES) -> bytes:
         if len(data) > max_bytes:
             raise InputError(f"<stdin>: more than {max_bytes // 2**20} MiB of input; at most that is read")
         return data
-    p = _regular_file(path, max_bytes)
+    p = regular_file(path, max_bytes)
     try:
         with open(p, "rb") as handle:
             data = handle.read(max_bytes + 1)
@@ -62,7 +62,10 @@ def read_bytes(path: str | Path, max_bytes: int = MAX_INPUT_BYTES) -> bytes:
     return data
 
 
-def _regular_file(path: str | Path, max_bytes: int) -> Path:
+def regular_file(path: str | Path, max_bytes: int = MAX_INPUT_BYTES) -> Path:
+    """``path`` if it is a regular file of at most ``max_bytes``; a FIFO, a device, a folder or a missing or
+    larger file is an :class:`InputError` naming it. Call before handing a path to a library that opens it
+    itself (OpenCV, numpy, PIL), so that nothing blocks on a FIFO or reads ``/dev/zero``."""
     p = Path(path)
     try:
         info = os.stat(p)
@@ -79,6 +82,36 @@ def _regular_file(path: str | Path, max_bytes: int) -> Path:
     return p
 
 
+def read_gzip_text(path: str | Path, max_bytes: int = MAX_INPUT_BYTES) -> str:
+    """The UTF-8 text of a gzip file, decompressed in chunks and refused past ``max_bytes`` of *output*
+    (a small file of zeros can decompress to gigabytes)."""
+    import zlib
+
+    p = regular_file(path, max_bytes)
+    inflater = zlib.decompressobj(wbits=31)  # 31: a gzip header and trailer
+    chunks, total = [], 0
+    try:
+        with open(p, "rb") as handle:
+            while block := handle.read(2**16):
+                while block:
+                    piece = inflater.decompress(block, max_bytes + 1 - total)
+                    chunks.append(piece)
+                    total += len(piece)
+                    if total > max_bytes:
+                        raise InputError(f"{p}: decompresses to more than the {max_bytes // 2**20} MiB cap")
+                    block = inflater.unconsumed_tail
+                if inflater.eof:
+                    break
+            piece = inflater.flush()
+    except zlib.error as exc:
+        raise InputError(f"{p}: not a valid gzip file ({exc})") from None
+    except OSError as exc:
+        raise InputError(f"{p}: cannot read ({exc.strerror or exc})") from None
+    if not inflater.eof:
+        raise InputError(f"{p}: not a valid gzip file (the compressed stream is truncated)")
+    return _decoded(b"".join(chunks) + piece, str(p))
+
+
 class LineReader:
     """The lines of a regular file, or of stdin for ``-``, one at a time (never the whole input in
     memory), with the same checks and cap as :func:`read_bytes`; ``sha256`` is of every byte read."""
@@ -87,7 +120,7 @@ class LineReader:
         import hashlib
 
         self.source = display_name(path)
-        self.path = None if str(path) == STDIN else _regular_file(path, max_bytes)
+        self.path = None if str(path) == STDIN else regular_file(path, max_bytes)
         self.max_bytes = max_bytes
         self._hash = hashlib.sha256()
 
@@ -163,12 +196,17 @@ def load_yaml(path: str | Path) -> Any:
         raise InputError(f"{source}: invalid YAML{where}: {getattr(exc, 'problem', None) or exc}") from None
 
 
-def check_output_path(path: str | Path, inputs: tuple[str | Path, ...] = ()) -> None:
-    """Refuse an output that would destroy something: a folder, a device/FIFO, or an input of the command.
+def check_output_path(path: str | Path, inputs: tuple[str | Path, ...] = (), stdout: bool = True) -> None:
+    """Refuse an output that would destroy something: a folder, a device/FIFO, or an input of the command
+    (pass every file the command reads, not the folders they were found in).
 
     Also checks that the output's folder can be written, so that a bad path fails before any work.
+    ``stdout=False`` is for outputs that have no standard-output form: ``-`` is then refused rather than
+    written as a file named ``-``.
     """
     if str(path) == STDIN:
+        if not stdout:
+            raise InputError("-: this output is written to a file, not to standard output; give a file name")
         return
     target = Path(path)
     resolved = os.path.realpath(target)
@@ -190,6 +228,7 @@ def check_output_path(path: str | Path, inputs: tuple[str | Path, ...] = ()) -> 
         )
         if same:
             raise InputError(f"{target}: is also an input of this command; write the output elsewhere")
+
     folder = Path(resolved).parent
     while not folder.exists() and folder != folder.parent:
         folder = folder.parent
@@ -255,6 +294,24 @@ def append_lines(path: str | Path, lines: list[str]) -> None:
         handle.write(payload.encode("utf-8"))
         handle.flush()
         os.fsync(handle.fileno())
+
+
+def write_stdout(text: str) -> None:
+    """Write ``text`` to standard output; a closed standard output (``>&-``) is an :class:`InputError`,
+    never a silent success."""
+    stream = sys.stdout
+    try:
+        if stream is None:
+            raise OSError(9, "Bad file descriptor")
+        stream.write(text)
+        stream.flush()
+    except BrokenPipeError:
+        raise
+    except (OSError, ValueError) as exc:
+        reason = getattr(exc, "strerror", None) or exc
+        raise InputError(
+            f"<stdout>: cannot write the output ({reason}); redirect it or use -o FILE"
+        ) from None
 
 
 def pretty_json(data: Any) -> str:

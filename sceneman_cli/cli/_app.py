@@ -154,15 +154,25 @@ def report_ambiguity(output: dict, strict: bool = False, where: str = "") -> Non
         warn(f"{where}{ambiguity.describe()}")
 
 
+def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:
+    """A library's warning (numpy, scikit-learn, OpenCV's Python layer) as one ``sceneman: warning:`` line,
+    without the source line Python's default format prints."""
+    warn(f"{category.__name__}: {message}")
+
+
 def reports_errors(command: Callable[..., Any]) -> Callable[..., Any]:
     """Map expected failures to their exit status and one line per problem on stderr, no traceback."""
 
     @functools.wraps(command)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        import warnings
+
         from sceneman_cli.errors import SceneManError
 
         try:
-            return command(*args, **kwargs)
+            with warnings.catch_warnings():
+                warnings.showwarning = _warning_line
+                return command(*args, **kwargs)
         except SceneManError as exc:
             for problem in exc.problems:
                 error_line(problem)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import gzip
 import io
 import json
 import math
@@ -15,7 +14,7 @@ import numpy as np
 
 from sceneman_cli.context.qsr.base import Trace
 from sceneman_cli.errors import InputError
-from sceneman_cli.fileio import STDIN, display_name, parse_json, read_text
+from sceneman_cli.fileio import STDIN, display_name, parse_json, read_gzip_text, read_text
 
 _OBJECT_COLUMN = re.compile(r"^o(\d+)$")
 
@@ -32,13 +31,7 @@ class LoadedInput:
 def read_input_text(path: str | Path) -> str:
     """Text of a file (``.gz`` decompressed) or of stdin for ``-``."""
     if str(path) != STDIN and str(path).endswith(".gz"):
-        p = Path(path)
-        if not p.is_file():
-            raise InputError(f"{p}: file not found")
-        try:
-            return gzip.decompress(p.read_bytes()).decode("utf-8")
-        except (OSError, EOFError, UnicodeDecodeError) as exc:
-            raise InputError(f"{p}: not a gzip'd UTF-8 text file ({exc})") from None
+        return read_gzip_text(path)
     return read_text(path)
 
 
