@@ -132,3 +132,12 @@ class Cli:
 @pytest.fixture
 def cli() -> Cli:
     return Cli()
+
+
+def pytest_terminal_summary(terminalreporter):
+    """How many inputs the fuzz tests tried, per family (``make fuzz`` runs a larger campaign)."""
+    from .fuzzing import summary
+
+    line = summary()
+    if line:
+        terminalreporter.write_line(line)
