@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 SEED ?= 0
 
-.PHONY: demo test lint models relation-models ner-model schemas bench bench-speed clean fuzz examples
+.PHONY: demo test test-portable test-quick lint models relation-models ner-model schemas bench bench-speed clean fuzz examples
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -23,6 +23,26 @@ lint: $(STAMP)
 
 test: lint
 	$(BIN)/python -m pytest -q
+
+# The suite on the other floating-point paths of this machine, as another CPU would compute: numpy's SIMD
+# dispatch narrowed to its baseline (numpy >= 2.4 names feature groups: X86_V3 = AVX2 + FMA3, X86_V4 =
+# AVX-512; older numpy reads the single names; names a machine lacks are ignored), then OpenBLAS's
+# Sandybridge kernels (AVX without FMA). Each run first prints the dispatch and kernel it got.
+NARROW_NUMPY := X86_V3 X86_V4 AVX512_ICL AVX512_SPR AVX2 FMA3 AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL
+FLOAT_PATH := $(BIN)/python -c "import numpy, threadpoolctl; \
+	u = getattr(numpy, '_core', None) or numpy.core; f, d = u._multiarray_umath.__cpu_features__, \
+	u._multiarray_umath.__cpu_dispatch__; \
+	print('numpy dispatch:', [k for k in d if f.get(k)] or 'baseline only', '| OpenBLAS:', \
+	[i.get('architecture') for i in threadpoolctl.threadpool_info() if i['internal_api'] == 'openblas'])"
+test-portable: $(STAMP)
+	NPY_DISABLE_CPU_FEATURES="$(NARROW_NUMPY)" OPENBLAS_CORETYPE=Haswell $(FLOAT_PATH)
+	NPY_DISABLE_CPU_FEATURES="$(NARROW_NUMPY)" OPENBLAS_CORETYPE=Haswell $(BIN)/python -m pytest -q $(PYTEST_ARGS)
+	OPENBLAS_CORETYPE=Sandybridge $(FLOAT_PATH)
+	OPENBLAS_CORETYPE=Sandybridge $(BIN)/python -m pytest -q $(PYTEST_ARGS)
+
+# The suite without the tests marked slow (a quick check while working; `make test` runs everything).
+test-quick: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
 
 # Regenerates every shipped artifact from the seed: meshes, tabletop scenes, simulated demonstrations,
 # the JSONL dataset, the default relation model, the NER training commands and the NER model.

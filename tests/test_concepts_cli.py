@@ -6,6 +6,8 @@ import tarfile
 import numpy as np
 import pytest
 
+from tests.same_numbers import assert_same_json_lines
+
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
@@ -33,7 +35,8 @@ def workspace(tmp_path_factory):
 def test_simulate_is_seeded_and_scores_itself(workspace, cli):
     folder, steps, truth, _, _ = workspace
     again = cli("concepts", "simulate", "-n", 600, "--seed", 2, "-o", "-", "-q")
-    assert again.exit_code == 0 and again.stdout == steps.read_text()
+    assert again.exit_code == 0
+    assert_same_json_lines(again.stdout, steps.read_text())
     records = [json.loads(line) for line in steps.read_text().splitlines()]
     assert len(records) == 600 and all(r["objects"] is not None for r in records)
     named = [r for r in records if r["words"]]
@@ -194,7 +197,8 @@ def test_import_emlab_reads_folders_and_the_archive_in_place(cli, tmp_path):
                 info.size = len(text.encode())
                 tar.addfile(info, io.BytesIO(text.encode()))
     result = cli("concepts", "import-emlab", shared, "-o", "-", "-q")
-    assert result.exit_code == 0 and result.stdout == (tmp_path / "a.jsonl").read_text()
+    assert result.exit_code == 0
+    assert_same_json_lines(result.stdout, (tmp_path / "a.jsonl").read_text())
     assert sorted(p.name for p in shared.iterdir()) == ["example_subset.tar.gz", "imagenet_synsets.tsv"]
     result = cli("concepts", "import-emlab", tmp_path, "-o", "-")
     assert result.exit_code == 2 and "no example_subset.tar.gz" in result.stderr

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from tests.desk_fixtures import desk_scenes, write_jsonl
+from tests.same_numbers import assert_same_csv
 
 KTH = Path(__file__).parent / "data" / "kth"
 
@@ -124,7 +125,7 @@ def test_experiment_writes_the_results_table_and_figure(cli, synthetic, tmp_path
     assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     again = tmp_path / "again.csv"
     assert cli(*args, "-o", again, "--jobs", "1").exit_code == 0
-    assert again.read_text() == out.read_text()  # same seed, same table, whatever the parallelism
+    assert_same_csv(again.read_text(), out.read_text())  # same seed, same table, whatever the parallelism
 
 
 @pytest.mark.parametrize(

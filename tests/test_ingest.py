@@ -209,3 +209,22 @@ def test_flat_references_and_scene_outputs_are_refused(cli, tmp_path, tabletop):
     result = cli("ingest", before, after, "-r", "left", "-t", "apple_tea", "--ref", "milk", "-o", before)
     assert result.exit_code == 2 and "is also an input of this command" in result.stderr
     assert json.loads(before.read_text()) == data
+
+
+def test_concurrent_ingests_of_the_same_demonstrations_add_each_once(tmp_path):
+    """Deciding what is new and appending it happen under one lock: four writers, six demonstration folders."""
+    import subprocess
+    import sys
+
+    from .conftest import REPO
+
+    folders = sorted(p for p in (REPO / "datasets" / "demos").iterdir() if p.is_dir())[:6]
+    dataset = tmp_path / "demos.jsonl"
+    command = [sys.executable, "-m", "sceneman_cli", "ingest", *map(str, folders), "-o", str(dataset), "-q"]
+    writers = [subprocess.Popen(command, stderr=subprocess.PIPE, text=True) for _ in range(4)]
+    for writer in writers:
+        _, err = writer.communicate(timeout=600)  # a hang guard only
+        assert writer.returncode == 0, err
+    ids = [record.id for record in read_dataset(dataset)]
+    afters = [p for folder in folders for p in folder.glob("after*.json")]
+    assert len(ids) == len(set(ids)) == len(afters)

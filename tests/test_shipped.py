@@ -2,12 +2,15 @@
 
 import json
 
+import yaml
+
 from sceneman_cli.collection.dataset import dataset_sha256, read_dataset
 from sceneman_cli.relations.fitting import fit_relations
 from sceneman_cli.relations.modelfile import RelationModels, provenance_for
 from sceneman_cli.scene.schema import scene_json_schema_text
 
 from .conftest import REPO, SHIPPED_MODEL
+from .same_numbers import assert_same_numbers
 
 
 def test_checked_in_schema_matches_the_models():
@@ -22,8 +25,12 @@ def test_shipped_model_is_the_fit_of_the_shipped_dataset(monkeypatch):
 
     dataset = Path("datasets/demos.jsonl")
     records = read_dataset(dataset)
-    refit = fit_relations(records, provenance_for(dataset, dataset_sha256(dataset), len(records)))
-    assert refit.to_yaml() == SHIPPED_MODEL.read_text(), "run `make models`"
+    refit = fit_relations(records, provenance_for(dataset, dataset_sha256(dataset), len(records))).to_yaml()
+    shipped = SHIPPED_MODEL.read_text()
+    # The provenance (dataset hash, counts) is exact; the fitted numbers agree to 1e-9 on any CPU.
+    comments = [line for line in refit.splitlines() if line.startswith("#")]
+    assert comments == [line for line in shipped.splitlines() if line.startswith("#")], "run `make models`"
+    assert_same_numbers(yaml.safe_load(refit), yaml.safe_load(shipped))
 
 
 def test_shipped_on_top_height_is_about_one_reference_height():

@@ -10,6 +10,7 @@ from sceneman_cli.placement.feasibility import FeasibilityChecker, Verdict
 from sceneman_cli.scene import load_scene
 
 from .conftest import REPO
+from .same_numbers import assert_same_numbers
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +48,8 @@ def test_simulation_is_reproducible_and_replaces_only_its_own_folder(tmp_path, s
     simulate(shipped_scenes, b, seed=9, counts=counts)
     files_a = sorted(p.relative_to(a) for p in a.rglob("*.json"))
     assert files_a == sorted(p.relative_to(b) for p in b.rglob("*.json"))
-    assert all((a / f).read_text() == (b / f).read_text() for f in files_a)
+    for f in files_a:
+        assert_same_numbers(json.loads((a / f).read_text()), json.loads((b / f).read_text()), where=str(f))
     simulate(shipped_scenes, a, seed=10, counts={"left": 1})  # a rerun replaces the whole folder
     assert len(pairs_from_folders([a])) == 1
     foreign = tmp_path / "mine"

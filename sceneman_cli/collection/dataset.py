@@ -18,7 +18,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from sceneman_cli.errors import InputError
-from sceneman_cli.fileio import append_lines, parse_json, read_text
+from sceneman_cli.fileio import append_lines, folder_lock, parse_json, read_text
 from sceneman_cli.relations.catalog import RELATIONS, get_relation
 from sceneman_cli.scene.model import Scene, SceneObject, Vector3, load_scene
 from sceneman_cli.validation import raise_for
@@ -397,23 +397,28 @@ def ingest(
     ``new_relations`` (user-defined :class:`RelationSpec`, already declared) are written as declaration
     lines ahead of the demonstrations unless the dataset declares them already.
     """
-    declared: list = []
-    known = existing_ids(dataset, declared)  # first: the dataset's own declarations register its relations
+    with folder_lock(dataset):  # a concurrent append is never read half-written
+        existing_ids(dataset)  # first: the dataset's own declarations register its relations
     records, warnings = collect_pairs(pairs, dataset.resolve().parent)
-    declarations = [
-        RelationDeclaration.of(spec).model_dump_json()
-        for spec in new_relations
-        if spec.id not in {d.id for d in declared}
-    ]
     report = IngestReport(warnings=warnings)
-    for record in records:
-        if record.id in known:
-            report.duplicates.append(f"{record.source['before']} -> {record.source['after']}")
-            continue
-        known.add(record.id)
-        report.added.append(record)
-    if report.added or declarations:
-        append_lines(dataset, declarations + [record.model_dump_json() for record in report.added])
+    # Deciding what is new and appending it is one step under a lock: concurrent ingests of the same
+    # demonstrations add each of them once.
+    with folder_lock(dataset):
+        declared: list = []
+        known = existing_ids(dataset, declared)
+        declarations = [
+            RelationDeclaration.of(spec).model_dump_json()
+            for spec in new_relations
+            if spec.id not in {d.id for d in declared}
+        ]
+        for record in records:
+            if record.id in known:
+                report.duplicates.append(f"{record.source['before']} -> {record.source['after']}")
+                continue
+            known.add(record.id)
+            report.added.append(record)
+        if report.added or declarations:
+            append_lines(dataset, declarations + [record.model_dump_json() for record in report.added])
     return report
 
 
