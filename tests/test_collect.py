@@ -46,6 +46,7 @@ def demonstrate(placements, task, dy):
     raise AssertionError(f"no free spot for {task}")
 
 
+@pytest.mark.slow
 def test_collect_replays_photos_with_scripted_keys_then_ingest_and_fit(cli, tmp_path):
     markers, camera = write_setup(tmp_path)
     photos = tmp_path / "photos"

@@ -76,6 +76,7 @@ def test_queries(workspace):
     assert by_word["goal"]["concept"] == where["goal"]["concept"]
 
 
+@pytest.mark.slow
 def test_eval_and_plot(workspace):
     folder, steps, truth, model, run = workspace
     result = run("concepts", "eval", steps, "-m", model, "--truth", truth)

@@ -108,6 +108,7 @@ def test_label_errors(cli, synthetic, tmp_path):
     assert result.exit_code == 2 and "not a sceneman context model" in result.stderr
 
 
+@pytest.mark.slow
 def test_experiment_writes_the_results_table_and_figure(cli, synthetic, tmp_path):
     folder, data = synthetic
     out, fig = tmp_path / "results.csv", tmp_path / "fig.png"

@@ -15,6 +15,8 @@ from sceneman_cli.errors import SceneManError
 from .conftest import REPO, SHIPPED_MODEL, Cli, box, cylinder, table
 from .fuzzing import FAST, SCALE, TRIED, check, hostile_numbers, hostile_values, mutate, mutations, write
 
+pytestmark = pytest.mark.slow
+
 
 def base_scene() -> dict:
     return {

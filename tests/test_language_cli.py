@@ -93,6 +93,7 @@ def test_command_and_structured_options_do_not_mix(cli):
     assert result.exit_code == 2 and "not both" in result.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path, at_least", [(CASES, 100), (HOLDOUT, 30)])
 def test_hand_written_cases_are_new_phrasings_over_unknown_objects(path, at_least):
     cases = read_cases(path)

@@ -2,6 +2,7 @@
 
 import json
 
+import pytest
 import yaml
 
 from .conftest import REPO, SHIPPED_MODEL
@@ -20,6 +21,7 @@ def test_show_lists_every_relation(cli):
     assert shown["relations"] == document["relations"] and shown["provenance"] == document["provenance"]
 
 
+@pytest.mark.slow
 def test_show_plots_from_the_model_file_with_demonstrations(cli, tmp_path):
     alone, with_demos = tmp_path / "alone.png", tmp_path / "demos.png"
     assert cli("show", SHIPPED_MODEL, "--plot", alone).exit_code == 0

@@ -2,12 +2,14 @@
 
 import json
 
+import pytest
 import spacy
 from thinc.api import Config
 
 from sceneman_cli import __version__
 
 
+@pytest.mark.slow
 def test_docbin_commands_train_the_same_model_as_jsonl(cli, tmp_path):
     for fmt, name in (("spacy", "train.spacy"), ("jsonl", "train.jsonl")):
         result = cli("gen-commands", "-n", "60", "--seed", "1", "--format", fmt, "-o", tmp_path / name, "-q")

@@ -17,6 +17,7 @@ def small_sets(tmp_path_factory):
     return folder / "train.jsonl", folder / "dev.jsonl"
 
 
+@pytest.mark.slow
 def test_training_is_deterministic_and_loads_with_spacy(cli, tmp_path, small_sets):
     train, dev = small_sets
     outputs = []

@@ -57,6 +57,7 @@ def workdir(tmp_path, monkeypatch):
     forget_user_relations()
 
 
+@pytest.mark.slow
 def test_the_usage_block_runs_as_written(workdir):
     cli = Cli()
     lines = commands(block("## Using it", "sh"))
