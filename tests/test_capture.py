@@ -50,8 +50,9 @@ def test_objects_are_localised_within_5_mm_and_2_5_degrees(cli, setup, view):
 def test_plane_intersection_beats_the_markers_own_pnp_depth(setup):
     """The reason for intersecting rays with the marker's plane: PnP of a 4.5 cm marker is off in depth."""
     from sceneman_cli.capture.camera import load_camera
-    from sceneman_cli.capture.detect import capture_scene, load_image, marker_pose
+    from sceneman_cli.capture.detect import capture_scene, marker_pose
     from sceneman_cli.capture.markers import load_catalog
+    from sceneman_cli.capture.photos import load_image
 
     folder, markers, camera_file = setup
     image = load_image(photo(folder, "a.png", TABLETOP, seed=3))
@@ -119,8 +120,8 @@ def test_missing_world_marker_is_an_error(cli, setup):
             lambda p: cv2.imwrite(str(p), np.full((720, 1280, 3), 200, np.uint8)),
             "no DICT_4X4_50 markers detected",
         ),
-        (lambda p: p.write_text("not a picture"), "not an image OpenCV can read"),
-        (lambda p: p.write_bytes(b""), "not an image OpenCV can read"),
+        (lambda p: p.write_text("not a picture"), "not an image that can be read (expected PNG, JPEG"),
+        (lambda p: p.write_bytes(b""), "empty file, expected an image"),
         (
             lambda p: cv2.imwrite(str(p), np.zeros((480, 640, 3), np.uint8)),
             "image is 640x480 but the camera was calibrated at 1280x720",

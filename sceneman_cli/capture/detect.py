@@ -364,24 +364,3 @@ def _scene_object(located: Located) -> SceneObject:
         geometry=entry.geometry,
         movable=entry.movable,
     )
-
-
-def load_image(path: str | Path) -> np.ndarray:
-    """A colour image from a file OpenCV can decode; errors name the file."""
-    import cv2
-
-    p = Path(path)
-    if str(path) == "-":
-        raise InputError("-: photos are read from files, not stdin; name the image file")
-    if not p.exists():
-        raise InputError(f"{p}: file not found")
-    if p.is_dir():
-        raise InputError(f"{p}: is a directory, expected an image file")
-    try:
-        data = np.fromfile(p, dtype=np.uint8)
-    except OSError as exc:
-        raise InputError(f"{p}: cannot read ({exc.strerror})") from None
-    image = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
-    if image is None:
-        raise InputError(f"{p}: not an image OpenCV can read (expected PNG, JPEG, TIFF, BMP ...)")
-    return image

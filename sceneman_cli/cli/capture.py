@@ -32,8 +32,9 @@ def capture_cli(
       sceneman capture photo.jpg -c camera.yaml -m markers.yaml -o scene.json --plot detections.png
     """
     from sceneman_cli.capture.camera import load_camera
-    from sceneman_cli.capture.detect import capture_scene, load_image
+    from sceneman_cli.capture.detect import capture_scene
     from sceneman_cli.capture.markers import load_catalog
+    from sceneman_cli.capture.photos import load_image
     from sceneman_cli.capture.scenes import write_scene
     from sceneman_cli.fileio import check_output_path, check_png_path
 
