@@ -12,7 +12,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated
 
+import numpy as np
 from pydantic import (
+    AfterValidator,
     BaseModel,
     ConfigDict,
     Field,
@@ -27,18 +29,41 @@ from sceneman_cli.scene.model import Geometry, SceneObject, Vector3
 from sceneman_cli.validation import raise_for
 
 _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
-MarkerSize = Annotated[PositiveFloat, Field(le=2.0)]  # metres; a larger one is a unit mistake
+# A marker's side in metres: below 5 mm it cannot be printed or seen; above 2 m it is millimetres meant as
+# metres.
+MIN_MARKER_SIZE = 0.005
+MAX_MARKER_SIZE = 2.0
+# How far (m) a marker may seem to overhang its object's top: measuring by hand is not more exact.
+FIT_TOLERANCE = 0.001
+
+
+def _marker_side(value: float) -> float:
+    if value > MAX_MARKER_SIZE:
+        guess = value / 1000
+        advice = f"; did you mean {guess:g}?" if MIN_MARKER_SIZE <= guess <= MAX_MARKER_SIZE else ""
+        raise ValueError(f"a marker's side is in metres, at most {MAX_MARKER_SIZE:g} (got {value:g}{advice})")
+    if value < MIN_MARKER_SIZE:
+        raise ValueError(
+            f"a marker's side is in metres, at least {MIN_MARKER_SIZE:g} ({MIN_MARKER_SIZE * 1000:g} mm) "
+            f"(got {value:g})"
+        )
+    return value
+
+
+MarkerSize = Annotated[PositiveFloat, AfterValidator(_marker_side)]
 
 
 def dictionary_names() -> list[str]:
-    import cv2
+    from sceneman_cli.capture import opencv
 
+    cv2 = opencv()
     return sorted(name for name in dir(cv2.aruco) if name.startswith("DICT_"))
 
 
 def get_dictionary(name: str):
-    import cv2
+    from sceneman_cli.capture import opencv
 
+    cv2 = opencv()
     code = getattr(cv2.aruco, name, None) if name.startswith("DICT_") else None
     if code is None:
         raise ValueError(
@@ -76,6 +101,32 @@ class MarkedObject(BaseModel):
     def marker_height(self, base_dir: Path) -> float:
         """Height of the marker's face above the surface the object stands on."""
         return self.bottom_below_centre(base_dir) - self.centre_offset(base_dir)[2]
+
+    def overhang_problem(self, base_dir: Path) -> str | None:
+        """Why the marker's square cannot lie on the object's top face (where ``offset`` puts it), or None."""
+        half = self.size / 2
+        centre = -np.asarray(self.centre_offset(base_dir)[:2])  # the marker's centre in the object's frame
+        where = " where its offset puts it" if self.offset is not None else ""
+        marker = f"a {self.size * 1000:g} mm marker does not fit on"
+        geometry = self.geometry
+        if geometry.type == "cylinder":
+            corners = centre + half * np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]])
+            if np.max(np.linalg.norm(corners, axis=1)) <= geometry.radius + FIT_TOLERANCE:
+                return None
+            return f"{marker} the {geometry.radius * 2000:g} mm round top of {self.id}{where}"
+        if geometry.type == "box":
+            low, high = -np.asarray(geometry.size[:2]) / 2, np.asarray(geometry.size[:2]) / 2
+            top = f"the {geometry.size[0] * 1000:g} x {geometry.size[1] * 1000:g} mm top of {self.id}"
+        else:
+            from sceneman_cli.scene.meshfile import load_mesh_file
+
+            bounds = load_mesh_file((base_dir / geometry.path).resolve()).bounds
+            low, high = np.asarray(bounds[0][:2]), np.asarray(bounds[1][:2])
+            width, depth = (high - low) * 1000
+            top = f"the top of {self.id} (its mesh is {width:.0f} x {depth:.0f} mm across)"
+        if np.all(centre - half >= low - FIT_TOLERANCE) and np.all(centre + half <= high + FIT_TOLERANCE):
+            return None
+        return f"{marker} {top}{where}"
 
     def _extent(self, base_dir: Path) -> tuple[float, float]:
         """(below, above): how far the geometry reaches down and up from the object's centre."""
@@ -145,14 +196,23 @@ def catalog_from_data(data: object, source: str) -> MarkerCatalog:
 
 def load_catalog(path: str | Path) -> tuple[MarkerCatalog, Path]:
     """Read and check a marker catalog; returns it with the folder its mesh paths are relative to."""
-    from sceneman_cli.fileio import display_name, load_yaml
+    from sceneman_cli.capture import load_yaml_file
+    from sceneman_cli.fileio import display_name
 
     source = display_name(path)
-    catalog = catalog_from_data(load_yaml(path), source)
+    catalog = catalog_from_data(load_yaml_file(path), source)
     base_dir = Path.cwd() if str(path) == "-" else Path(path).resolve().parent
+    problems = []
     for i, obj in enumerate(catalog.objects):
         try:
             obj.marker_height(base_dir)
         except InputError as exc:
             raise InputError(f"{source}: objects[{i}].geometry.path: {exc.problems[0]}") from None
+        overhang = obj.overhang_problem(base_dir)
+        if overhang:
+            problems.append(
+                f"{source}: objects[{i}].size: {overhang}; a marker lies flat on its object's top"
+            )
+    if problems:
+        raise InputError(*problems)
     return catalog, base_dir

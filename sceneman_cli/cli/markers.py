@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors, stderr_console
+from sceneman_cli.cli._app import QUIET_HELP, app, info, printable, reports_errors, stderr_console
 
 markers_app = typer.Typer(
     help="Markers: print a catalog's markers or a calibration board, check a catalog.", no_args_is_help=True
@@ -94,20 +94,30 @@ def check_cli(
       sceneman markers check markers.yaml
     """
     from rich.table import Table
+    from rich.text import Text
 
     from sceneman_cli.capture.markers import load_catalog
 
     loaded, base_dir = load_catalog(catalog)
     if quiet:
         return
-    table = Table(title=f"{catalog}: {loaded.dictionary}")
+
+    def cell(text: object) -> Text:  # names come from the file: no markup, no terminal escapes
+        return Text(printable(str(text)))
+
+    table = Table(title=cell(f"{catalog}: {loaded.dictionary}"))
     for column in ("marker", "size mm", "object", "name", "face height mm", "movable"):
         table.add_column(column)
     table.add_row(str(loaded.world.marker), f"{loaded.world.size * 1000:g}", "(world)", "", "0", "")
     for obj in loaded.objects:
         height = obj.marker_height(base_dir) * 1000
         table.add_row(
-            str(obj.marker), f"{obj.size * 1000:g}", obj.id, obj.name, f"{height:.1f}", str(obj.movable)
+            str(obj.marker),
+            f"{obj.size * 1000:g}",
+            cell(obj.id),
+            cell(obj.name),
+            f"{height:.1f}",
+            str(obj.movable),
         )
     stderr_console().print(table)
     info(f"{catalog}: ok ({len(loaded.objects)} objects, {len(loaded.furniture)} furniture)")
