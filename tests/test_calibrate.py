@@ -61,7 +61,7 @@ def test_too_few_views_with_the_board_are_refused(cli, tmp_path, chessboard_view
     out = tmp_path / "camera.yaml"
     result = cli("calibrate", *chessboard_views[:3], blank, "--board", "chessboard:9x6:0.025", "-o", out)
     assert result.exit_code == 2 and not out.exists()
-    assert "the board was found in 3 of 4 images; calibration needs at least 5" in result.stderr
+    assert "the board was found in 3 of 4 distinct images; calibration needs at least 5" in result.stderr
     assert "blank.png" in result.stderr
     # a board counted in squares instead of inner corners is never found
     result = cli("calibrate", *chessboard_views[:3], "--board", "chessboard:10x7:0.025", "-o", out)
@@ -80,3 +80,25 @@ def test_too_few_views_with_the_board_are_refused(cli, tmp_path, chessboard_view
 def test_bad_board_specifications(cli, tmp_path, chessboard_views, board, message):
     result = cli("calibrate", chessboard_views[0], "--board", board, "-o", tmp_path / "c.yaml")
     assert result.exit_code == 2 and message in result.stderr
+
+
+def test_a_photo_given_many_times_is_one_view(cli, tmp_path, chessboard_views):
+    import shutil
+
+    first = chessboard_views[0]
+    copy = shutil.copy(first, tmp_path / "copy.png")  # the same bytes under another name
+    link = tmp_path / "link.png"
+    link.symlink_to(first)
+    out = tmp_path / "camera.yaml"
+    photos = [first, first, link, copy, chessboard_views[1]]
+    result = cli("calibrate", *photos, "--board", "chessboard:9x6:0.025", "-o", out, "--min-views", 3)
+    assert result.exit_code == 2 and not out.exists()
+    lines = result.stderr.splitlines()
+    assert lines[:3] == [
+        f"sceneman: warning: {first}: given more than once; counted once",
+        f"sceneman: warning: {link}: the same photo as {first}; counted once",
+        f"sceneman: warning: {copy}: the same photo as {first}; counted once",
+    ]
+    assert len(lines) == 4 and lines[3].startswith(
+        "sceneman: error: the board was found in 2 of 2 distinct images; calibration needs at least 3"
+    )

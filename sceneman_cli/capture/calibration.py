@@ -8,6 +8,7 @@ coefficients are estimated by default (k3 fixed at 0: a third one overfits a few
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,32 +44,80 @@ class BoardSpec:
 
 
 BOARD_HELP = "chessboard:COLSxROWS:SQUARE (inner corners) or charuco:SQUARES_XxSQUARES_Y:SQUARE:MARKER:DICT"
+# A printed board's squares: from 2 mm (hardly printable) to 50 cm; sizes are in metres, so 25 means 25 m,
+# which is millimetres meant as metres. More than 50 squares a side is not a board anyone prints.
+MIN_SQUARE = 0.002
+MAX_SQUARE = 0.5
+MAX_BOARD_SIDE = 50
 
 
 def parse_board(text: str) -> BoardSpec:
-    from sceneman_cli.capture.markers import get_dictionary
-
-    number = r"(\d+(?:\.\d*)?|\.\d+)(?:e-?\d+)?"
+    number = r"(\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"
     chess = re.fullmatch(rf"chessboard:(\d+)x(\d+):({number})", text)
     charuco = re.fullmatch(rf"charuco:(\d+)x(\d+):({number}):({number}):(\w+)", text)
     if chess:
-        cols, rows, square = int(chess[1]), int(chess[2]), float(chess[3])
-        if cols < 3 or rows < 3 or square <= 0:
-            raise InputError(f"--board {text!r}: needs at least 3x3 inner corners and a square side > 0")
+        cols, rows = _grid(text, chess[1], chess[2], "inner corners")
+        square = float(chess[3])
+        _check_length(text, "the square size", square)
         return BoardSpec("chessboard", cols, rows, square)
     if charuco:
-        cols, rows = int(charuco[1]), int(charuco[2])
+        cols, rows = _grid(text, charuco[1], charuco[2], "squares")
         square, marker, dictionary = float(charuco[3]), float(charuco[5]), charuco[7]
-        if cols < 3 or rows < 3 or not 0 < marker < square:
+        _check_length(text, "the square size", square)
+        _check_length(text, "the marker size", marker)
+        if not marker < square:
             raise InputError(
-                f"--board {text!r}: needs at least 3x3 squares and 0 < marker side < square side"
+                f"--board {text!r}: needs 0 < marker side < square side (got {marker:g} >= {square:g})"
             )
-        try:
-            get_dictionary(dictionary)
-        except ValueError as exc:
-            raise InputError(f"--board {text!r}: {exc}") from None
+        _check_dictionary(text, cols, rows, dictionary)
         return BoardSpec("charuco", cols, rows, square, marker, dictionary)
     raise InputError(f"--board {text!r}: expected {BOARD_HELP}, e.g. chessboard:9x6:0.025")
+
+
+def _grid(text: str, cols: str, rows: str, counted: str) -> tuple[int, int]:
+    """The board's columns and rows, within bounds (thousands of digits are refused unconverted)."""
+    counts = [int(digits) if len(digits) <= 6 else 10**6 for digits in (cols, rows)]
+    if not all(3 <= count <= MAX_BOARD_SIDE for count in counts):
+        raise InputError(
+            f"--board {text!r}: needs at least 3x3 {counted} and at most {MAX_BOARD_SIDE} a side "
+            f"(got {cols}x{rows})"
+        )
+    return counts[0], counts[1]
+
+
+def _check_length(text: str, what: str, value: float) -> None:
+    """A side of the board in metres; a value far too large is millimetres meant as metres."""
+    if value > MAX_SQUARE:
+        millimetres = value / 1000 <= MAX_SQUARE
+        advice = f"; did you mean {value / 1000:g}?" if millimetres else ""
+        raise InputError(
+            f"--board {text!r}: {what} is in metres, at most {MAX_SQUARE:g} (got {value:g}{advice})"
+        )
+    if not value >= MIN_SQUARE:
+        raise InputError(
+            f"--board {text!r}: {what} is in metres, at least {MIN_SQUARE:g} ({MIN_SQUARE * 1000:g} mm) "
+            f"(got {value:g})"
+        )
+
+
+def _check_dictionary(text: str, cols: int, rows: int, name: str) -> None:
+    """The dictionary exists and holds a marker for every white square of the board."""
+    from sceneman_cli.capture.markers import dictionary_names, get_dictionary
+
+    try:
+        held = len(get_dictionary(name).bytesList)
+    except ValueError as exc:
+        raise InputError(f"--board {text!r}: {exc}") from None
+    needed = cols * rows // 2
+    if needed > held:
+        family = name.rsplit("_", 1)[0]
+        larger = [f"{family}_{n}" for n in (100, 250, 1000) if n >= needed] if family[-1].isdigit() else []
+        larger = [d for d in larger if d in dictionary_names()]
+        advice = f"take {larger[0]} or fewer squares" if larger else "take fewer squares"
+        raise InputError(
+            f"--board {text!r}: a {cols}x{rows} ChArUco board needs {needed} markers but {name} holds "
+            f"{held}; {advice}"
+        )
 
 
 def find_board(gray: np.ndarray, spec: BoardSpec) -> tuple[np.ndarray, np.ndarray] | None:
@@ -118,24 +167,53 @@ class Calibration:
     rejected: list[str] = field(default_factory=list)  # views where the board was not found
 
 
+def distinct_views(paths, on_duplicate=None) -> Iterator[tuple[str, np.ndarray]]:
+    """(source, image) of each photo, read one at a time; a photo named twice (the same file, or a copy
+    with the same bytes) is yielded once: five copies of one view do not calibrate a camera.
+
+    ``on_duplicate(source, first)`` is told of each photo left out.
+    """
+    import hashlib
+    import os
+
+    from sceneman_cli.capture.photos import decode_photo, read_photo
+
+    seen: dict[str, str] = {}  # resolved path or content digest -> the source first seen with it
+    for path in paths:
+        source = str(path)
+        keys = [os.path.realpath(path)]
+        if keys[0] not in seen:
+            data = read_photo(path)
+            keys.append(hashlib.sha256(data).hexdigest())
+        first = next((seen[k] for k in keys if k in seen), None)
+        if first is not None:
+            if on_duplicate:
+                on_duplicate(source, first)
+            continue
+        seen.update(dict.fromkeys(keys, source))
+        yield source, decode_photo(data, source)
+
+
 def calibrate(
-    views: list[tuple[str, np.ndarray]],
+    views: Iterable[tuple[str, np.ndarray]],
     spec: BoardSpec,
     min_views: int = 5,
     k_coefficients: int = 2,
     name: str = "camera",
     on_view=None,
 ) -> Calibration:
-    import cv2
+    """Intrinsics from views of the board; ``views`` is iterated once (photos can be read one at a time)."""
+    from sceneman_cli.capture import opencv
 
-    if not views:
-        raise InputError("no images given")
-    height, width = views[0][1].shape[:2]
+    cv2 = opencv()
+    size = None
     objects, pixels, used, rejected = [], [], [], []
     for source, image in views:
-        if image.shape[:2] != (height, width):
+        if size is None:
+            size = image.shape[:2]
+        if image.shape[:2] != size:
             raise InputError(
-                f"{source}: image is {image.shape[1]}x{image.shape[0]}, the first is {width}x{height}; "
+                f"{source}: image is {image.shape[1]}x{image.shape[0]}, the first is {size[1]}x{size[0]}; "
                 "calibrate one camera mode at a time"
             )
         gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
@@ -148,19 +226,32 @@ def calibrate(
         objects.append(found[0])
         pixels.append(found[1])
         used.append(source)
+    if size is None:
+        raise InputError("no images given")
     if len(used) < min_views:
         raise InputError(
-            f"the board was found in {len(used)} of {len(views)} images; calibration needs at least "
-            f"{min_views} (not found in: {', '.join(rejected) or 'none'}). Check --board (a chessboard is "
-            "counted in inner corners) and take more views with the whole board in the picture"
+            f"the board was found in {len(used)} of {len(used) + len(rejected)} distinct images; calibration "
+            f"needs at least {min_views} (not found in: {', '.join(rejected) or 'none'}). Check --board (a "
+            "chessboard is counted in inner corners) and take more views with the whole board in the picture"
         )
+    height, width = size
     flags = cv2.CALIB_FIX_K3 if k_coefficients == 2 else 0
-    rms, matrix, distortion, rvecs, tvecs = cv2.calibrateCamera(
-        objects, pixels, (width, height), None, None, flags=flags
-    )
+    try:
+        rms, matrix, distortion, rvecs, tvecs = cv2.calibrateCamera(
+            objects, pixels, (width, height), None, None, flags=flags
+        )
+    except cv2.error:
+        raise InputError(
+            f"the {len(used)} views do not determine the camera; take views of the board from more angles "
+            "and distances"
+        ) from None
     errors = {}
     for source, obj, pix, rvec, tvec in zip(used, objects, pixels, rvecs, tvecs, strict=True):
         projected, _ = cv2.projectPoints(obj, rvec, tvec, matrix, distortion)
         errors[source] = float(np.sqrt(np.mean(np.sum((projected.reshape(-1, 2) - pix) ** 2, axis=1))))
     camera = Camera(np.asarray(matrix, float), np.asarray(distortion, float).ravel()[:5], width, height, name)
+    if not (
+        np.all(np.isfinite(camera.matrix)) and np.all(np.isfinite(camera.distortion)) and np.isfinite(rms)
+    ):
+        raise InputError(f"the {len(used)} views do not determine the camera; take views from more angles")
     return Calibration(camera, float(rms), errors, rejected)

@@ -33,9 +33,8 @@ def calibrate_cli(
     Example:
       sceneman calibrate calib/*.jpg --board chessboard:9x6:0.025 -o camera.yaml
     """
-    from sceneman_cli.capture.calibration import calibrate, parse_board
+    from sceneman_cli.capture.calibration import calibrate, distinct_views, parse_board
     from sceneman_cli.capture.camera import save_camera
-    from sceneman_cli.capture.detect import load_image
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_output_path
 
@@ -45,8 +44,13 @@ def calibrate_cli(
     if k_coefficients not in (2, 3):
         raise InputError(f"--k-coefficients: must be 2 or 3 (got {k_coefficients})")
     check_output_path(output, tuple(images))
-    views = [(str(path), load_image(path)) for path in images]
-    with progress("finding the board", len(views), quiet) as advance:
+
+    def duplicate(source: str, first: str) -> None:
+        same = "given more than once" if source == first else f"the same photo as {first}"
+        warn(f"{source}: {same}; counted once", quiet)
+
+    with progress("finding the board", len(images), quiet) as advance:
+        views = distinct_views(images, duplicate)
         result = calibrate(views, spec, min_views, k_coefficients, name, on_view=advance)
     save_camera(result.camera, output)
     for source in result.rejected:
