@@ -1,6 +1,9 @@
 """`sceneman collect` driven by scripted keys over replayed photos and a scene file; `demos check`."""
 
 import json
+import os
+import signal
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,8 +26,9 @@ SIDE = {"left": -0.14, "right": 0.14}
 
 def scene_of(folder, image):
     from sceneman_cli.capture.camera import load_camera
-    from sceneman_cli.capture.detect import capture_scene, load_image
+    from sceneman_cli.capture.detect import capture_scene
     from sceneman_cli.capture.markers import load_catalog
+    from sceneman_cli.capture.photos import load_image
 
     catalog, base = load_catalog(folder / "markers.yaml")
     return capture_scene(
@@ -221,70 +225,202 @@ def test_instructions_only_ask_for_what_moving_one_object_achieves():
     assert max(counts.values()) - min(counts.values()) <= 1
 
 
+class Session:
+    """`sceneman collect` in a process of its own, fed keys one at a time; its stderr is read line by line.
+
+    Nothing waits on the clock: a line is read when it comes. Only a hang is guarded against: after
+    HANG_GUARD seconds the process is killed, which ends its stderr (and so the test, failing).
+    """
+
+    HANG_GUARD = 300
+
+    def __init__(self, *args):
+        import subprocess
+        import sys
+        import threading
+
+        command = [sys.executable, "-m", "sceneman_cli", "collect", *map(str, args)]
+        self.process = subprocess.Popen(
+            command, stdin=subprocess.PIPE, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True
+        )
+        self.guard = threading.Timer(self.HANG_GUARD, self.process.kill)
+        self.guard.start()
+        self.seen: list[str] = []
+
+    def press(self, key: str, until: str) -> None:
+        """Send a key, then read stderr up to the line that contains ``until``."""
+        self.process.stdin.write(key + "\n")
+        self.process.stdin.flush()
+        for line in self.process.stderr:
+            self.seen.append(line)
+            if until in line:
+                return
+        raise AssertionError(f"the session ended without {until!r}: {self.seen}")
+
+    def stop(self, signum: int) -> str:
+        """Send ``signum``; the rest of stderr once the process has ended."""
+        import os
+
+        os.kill(self.process.pid, signum)
+        rest = self.process.stderr.read()
+        self.process.wait()
+        return rest
+
+    def close(self) -> None:
+        self.guard.cancel()
+        if self.process.poll() is None:
+            self.process.kill()
+            self.process.wait()
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="POSIX signals")
 def test_a_killed_session_keeps_everything_it_recorded(tmp_path):
     """A real process, stopped by SIGTERM while it waits for a key after an unfinished initial scene."""
-    import os
-    import select
-    import signal
-    import subprocess
-    import sys
-    import time
-
     scene_file = write_json(tmp_path / "live.json", two_teas(-0.25))
     out = tmp_path / "demos"
-    process = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "sceneman_cli",
-            "collect",
-            "--source",
-            str(scene_file),
-            "--out",
-            str(out),
-            "--relations",
-            "close_to",
-        ],
-        stdin=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        stdout=subprocess.DEVNULL,
-        text=True,
-    )
-    seen = []
-
-    def send_and_wait(key: str, text: str) -> None:
-        process.stdin.write(key + "\n")
-        process.stdin.flush()
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline:
-            ready, _, _ = select.select([process.stderr], [], [], 0.5)
-            if ready:
-                line = process.stderr.readline()
-                seen.append(line)
-                if text in line:
-                    return
-        process.kill()
-        raise AssertionError(f"no {text!r} in {seen}")
-
+    session = Session("--source", scene_file, "--out", out, "--relations", "close_to")
     try:
-        send_and_wait("b", "initial scene recorded")
+        session.press("b", "initial scene recorded")
         moved = two_teas(-0.15)
         moved["objects"][2]["position"][0] += 0.1  # whichever tea is the target, it moved
         write_json(scene_file, moved)
-        send_and_wait("a", "after-scene recorded")
-        send_and_wait("n", "instruction:")
-        send_and_wait("b", "initial scene recorded")
-        os.kill(process.pid, signal.SIGTERM)
-        _, err = process.communicate(timeout=30)
+        session.press("a", "after-scene recorded")
+        session.press("n", "instruction:")
+        session.press("b", "initial scene recorded")
+        err = session.stop(signal.SIGTERM)
     finally:
-        if process.poll() is None:
-            process.kill()
-    assert process.returncode == 130 and "interrupted" in err
+        session.close()
+    assert session.process.returncode == 130 and "interrupted" in err
     [folder] = [p for p in out.iterdir()]
     assert folder.name == "001_close_to"
     assert sorted(p.name for p in folder.iterdir()) == ["after_1.json", "before.json", "demo.json"]
     assert load_scene(folder / "after_1.json").get("mint_tea").position[0] == pytest.approx(0.15)
     assert json.loads((folder / "demo.json").read_text())["relation"] == "close_to"
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="POSIX signals")
+def test_a_staging_folder_left_by_kill_9_is_reported_and_kept(cli, tmp_path):
+    scene_file = write_json(tmp_path / "live.json", two_teas(-0.25))
+    out = tmp_path / "demos"
+    session = Session("--source", scene_file, "--out", out, "--relations", "close_to")
+    try:
+        session.press("b", "initial scene recorded")
+        session.stop(signal.SIGKILL)  # no handler runs: the staging folder stays
+    finally:
+        session.close()
+    [staging] = list(out.iterdir())
+    assert staging.name == ".001_close_to.partial"
+    check = cli("demos", "check", out)
+    assert check.exit_code == 2
+    assert (
+        f"sceneman: warning: {staging}: an interrupted recording with no after-scene (an initial scene "
+        "only); not a demonstration: delete it"
+    ) in check.stderr.splitlines()
+    again = cli("collect", "--source", scene_file, "--out", out, "--relations", "close_to", input="q\n")
+    lines = again.stderr.splitlines()
+    assert lines[0] == (
+        f"sceneman: warning: {staging}: left by an interrupted session before its first after-scene (an "
+        "initial scene only); it is not a demonstration: delete it"
+    )
+    assert again.exit_code == 1 and lines[-1] == f"sceneman: error: {out}: nothing recorded (no after-scene)"
+    assert (staging / "before.json").exists()  # reported, never deleted
+
+
+def test_a_staging_folder_of_a_running_session_is_left_alone(cli, tmp_path):
+    from sceneman_cli.capture.collect import _hold
+
+    out = tmp_path / "demos"
+    live = out / ".003_left.partial"  # complete, about to be renamed by the session that holds it
+    write_json(live / "before.json", two_teas(-0.25))
+    write_json(live / "after_1.json", two_teas(-0.10))
+    write_json(live / "demo.json", {"relation": "left", "target": "apple_tea", "references": ["mint_tea"]})
+    held = _hold(live)
+    try:
+        writer = DemoWriter(out)
+        assert writer.recovered == [] and writer.abandoned == [] and writer.number == 3
+        check = cli("demos", "check", out)
+        assert f"{live}: being recorded by a running `sceneman collect`" in check.stderr
+    finally:
+        os.close(held)
+    assert DemoWriter(out).recovered == [out / "003_left"]  # once nobody holds it
+
+
+def record_demonstrations(out: str, count: int, barrier, results) -> None:
+    """A session (in a process of its own) recording ``count`` demonstrations into ``out``."""
+    try:
+        from sceneman_cli.capture.collect import Frame
+        from sceneman_cli.scene.model import Scene
+
+        writer = DemoWriter(Path(out))  # all sessions start at once: recovery and numbering race
+        picker = InstructionPicker(load_templates(), seed=0, relations=["close_to"])
+
+        class MovingTarget:
+            """The table as it is: the instruction's target has moved once an initial scene is recorded."""
+
+            def take(self):
+                data = two_teas(-0.25)
+                if writer.instruction is not None:
+                    for obj in data["objects"]:
+                        if obj["id"] == writer.instruction.target:
+                            obj["position"][0] += 0.1
+                return Frame(Scene.model_validate(data), "scripted")
+
+            peek = take
+
+        barrier.wait()
+        keys = iter(["b", "a", "n"] * count + ["q"])
+        report = run_session(MovingTarget(), writer, picker, keys, lambda kind, text: None)
+        results.put([str(folder) for folder in report.folders])
+    except BaseException as exc:  # noqa: B036 (the parent must hear of any failure, not wait for it)
+        results.put(f"{type(exc).__name__}: {exc}")
+
+
+def test_concurrent_sessions_into_one_folder_each_claim_their_own_demonstrations(cli, tmp_path):
+    import multiprocessing
+
+    out = tmp_path / "demos"
+    sessions, count = 4, 3
+    context = multiprocessing.get_context("spawn")  # no fork of a process that may run OpenCV threads
+    barrier, results = context.Barrier(sessions), context.Queue()
+    workers = [
+        context.Process(target=record_demonstrations, args=(str(out), count, barrier, results))
+        for _ in range(sessions)
+    ]
+    for worker in workers:
+        worker.start()
+    try:
+        reports = [results.get(timeout=Session.HANG_GUARD) for _ in workers]  # a hang guard only
+    finally:
+        for worker in workers:
+            worker.join(Session.HANG_GUARD)
+    failures = [r for r in reports if isinstance(r, str)]
+    assert not failures, failures
+    reported = [Path(folder) for report in reports for folder in report]
+    assert len(reported) == sessions * count and len(set(reported)) == len(reported)
+    on_disk = sorted(out.iterdir())
+    assert sorted(reported) == on_disk  # every demonstration reported is there, nothing else is
+    numbers = [int(p.name.split("_")[0]) for p in on_disk]
+    assert numbers == list(range(1, sessions * count + 1))
+    for folder in on_disk:
+        assert sorted(p.name for p in folder.iterdir()) == ["after_1.json", "before.json", "demo.json"]
+    check = cli("demos", "check", out)
+    assert check.exit_code == 0, check.stderr
+    assert f"ok ({sessions * count} samples)" in check.stderr
+
+
+def test_a_session_that_records_nothing_fails_and_says_which_keys_did_nothing(cli, tmp_path):
+    scene_file = write_json(tmp_path / "live.json", two_teas(-0.25))
+    out = tmp_path / "demos"
+    result = cli("collect", "--source", scene_file, "--out", out, input="q\n")
+    assert result.exit_code == 1
+    assert result.stderr.splitlines()[-1] == f"sceneman: error: {out}: nothing recorded (no after-scene)"
+    alone = write_json(tmp_path / "alone.json", {"objects": [table(), box("apple_tea", 0.0, 0.5)]})
+    result = cli("collect", "--source", alone, "--out", out, input="b\na\nq\n")
+    assert result.exit_code == 1 and "no instruction fits the objects in view" in result.stderr
+    assert result.stderr.splitlines()[-1] == (
+        f"sceneman: error: {out}: nothing recorded (no after-scene); the 2 key(s) pressed while no "
+        "instruction was shown did nothing"
+    )
 
 
 def test_a_live_camera_source_reads_fresh_frames(tmp_path):

@@ -9,6 +9,10 @@ Recording is interruption-safe: every file is written atomically, and a demonstr
 hidden ``.NNN_relation.partial`` folder that is renamed into place, with its ``demo.json``, once its first
 after-scene exists. ``sceneman ingest`` never sees a half-recorded demonstration; a later session finishes
 the rename of one that was complete when it was interrupted.
+
+Several sessions may record into one folder at once: a session takes a lock on the folder (``flock``) to
+claim the next number and to rename a demonstration into place, and holds a lock on its staging folder for
+as long as it exists. A staging folder nobody holds was left by a session that died (``kill -9``).
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import re
 import shutil
 import time
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -31,6 +36,7 @@ IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp"}
 ON_TOP_FIT = 1.3  # the target's footprint may exceed the reference's top by this factor per axis
 RESTING_TOLERANCE = 0.01  # m: an object whose bottom is this close above another's top rests on it
 FLUSH_FRAMES = 5  # frames a camera delivers from its buffer before the current one
+MAX_DEVICE_INDEX = 199  # OpenCV reads 200 and more as a backend's code plus an index (200: V4L2 camera 0)
 KEYS_HELP = "[b] record the initial scene  [a] record an after-scene  [n] next instruction  [q] quit"
 
 
@@ -70,22 +76,28 @@ class ImageCapture:
         return Frame(result.scene, label, notes)
 
 
+def photo_paths(folder: Path) -> list[Path]:
+    """The photos of a folder in name order (``shot_2`` before ``shot_10``)."""
+    paths = sorted(
+        (p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES),
+        key=lambda p: [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", p.name)],
+    )
+    if not paths:
+        raise InputError(f"{folder}: no images ({', '.join(sorted(IMAGE_SUFFIXES))})")
+    return paths
+
+
 class FolderSource:
     """Replays a folder of photos in name order: every recording takes the next one."""
 
-    def __init__(self, folder: Path, capture: ImageCapture):
-        self.paths = sorted(
-            (p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES),
-            key=lambda p: [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", p.name)],
-        )
-        if not self.paths:
-            raise InputError(f"{folder}: no images ({', '.join(sorted(IMAGE_SUFFIXES))})")
+    def __init__(self, paths: list[Path], capture: ImageCapture):
+        self.paths = paths  # see photo_paths
         self.capture = capture
         self.next = 0
         self._seen: tuple[int, Frame] | None = None  # the last photo captured, as peek and take share it
 
     def _frame(self) -> Frame:
-        from sceneman_cli.capture.detect import load_image
+        from sceneman_cli.capture.photos import load_image
 
         if self.next >= len(self.paths):
             raise SourceExhausted
@@ -110,9 +122,10 @@ class FolderSource:
 class CameraSource:
     """A live camera (OpenCV device index): each recording grabs a fresh frame."""
 
-    def __init__(self, device: int, capture: ImageCapture):
-        import cv2
+    def __init__(self, device: int | str, capture: ImageCapture):
+        from sceneman_cli.capture import opencv
 
+        cv2 = opencv()
         self.video = cv2.VideoCapture(device)
         if not self.video.isOpened():
             raise InputError(f"--device {device}: cannot open the camera")
@@ -246,40 +259,118 @@ def existing_counts(out: Path) -> dict[str, int]:
     return counts
 
 
+def _hold(folder: Path) -> int | None:
+    """An open descriptor of ``folder`` with its exclusive lock taken, or None if a session holds it."""
+    import fcntl
+    import os
+
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        return None
+    return fd
+
+
+def held_by_a_session(staging: Path) -> bool:
+    """Whether a running ``sceneman collect`` is recording into this staging folder."""
+    import os
+
+    fd = _hold(staging)
+    if fd is None:
+        return True
+    os.close(fd)
+    return False
+
+
+@contextmanager
+def _folder_lock(out: Path) -> Iterator[None]:
+    """The output folder's lock: one session at a time claims a number or renames a demonstration."""
+    import fcntl
+    import os
+
+    fd = os.open(out, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)  # held for a directory listing and a mkdir or rename: milliseconds
+        yield
+    finally:
+        os.close(fd)  # closing releases the lock
+
+
+def _highest_number(out: Path) -> int:
+    return max((int(m[1]) for p in out.iterdir() if (m := FOLDER.match(p.name))), default=0)
+
+
 class DemoWriter:
-    """Writes demonstration folders ``NNN_relation/`` under ``out`` (see the module docstring)."""
+    """Writes demonstration folders ``NNN_relation/`` under ``out`` (see the module docstring).
+
+    ``recovered``: complete demonstrations of interrupted sessions, renamed into place; ``abandoned``:
+    staging folders of interrupted sessions that have no after-scene (left for the user to delete).
+    """
 
     def __init__(self, out: Path):
         if out.exists() and not out.is_dir():
             raise InputError(f"{out}: exists and is not a folder")
-        out.mkdir(parents=True, exist_ok=True)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise InputError(f"{out}: cannot create the folder ({exc.strerror or exc})") from None
         self.out = out
-        self.recovered = self._finish_interrupted()
-        numbers = [int(m[1]) for p in out.iterdir() if (m := FOLDER.match(p.name))]
-        self.number = max(numbers, default=0)
         self.staging: Path | None = None
         self.final: Path | None = None
+        self._held: int | None = None  # the staging folder's locked descriptor
         self.afters = 0
         self.instruction: Instruction | None = None
+        with _folder_lock(out):
+            self.recovered, self.abandoned = self._finish_interrupted()
+            self.number = _highest_number(out)
 
-    def _finish_interrupted(self) -> list[Path]:
-        done = []
+    def _finish_interrupted(self) -> tuple[list[Path], list[Path]]:
+        import os
+
+        done, abandoned = [], []
         for partial in sorted(self.out.glob(".*.partial")):
             match = FOLDER.match(partial.name)
-            final = self.out / partial.name[1 : -len(".partial")]
-            if match and (partial / "demo.json").exists() and not final.exists():
-                partial.rename(final)
-                done.append(final)
-        return done
+            if not match or not partial.is_dir():
+                continue
+            fd = _hold(partial)
+            if fd is None:  # a running session's
+                continue
+            try:
+                if (partial / "demo.json").exists():
+                    final = self._free_name(int(match[1]), match[2])
+                    partial.rename(final)
+                    done.append(final)
+                else:
+                    abandoned.append(partial)
+            finally:
+                os.close(fd)
+        return done, abandoned
+
+    def _free_name(self, number: int, relation: str) -> Path:
+        """``NNN_relation`` if no folder has that number, else the next free number (under the lock)."""
+        taken = {int(m[1]) for p in self.out.iterdir() if (m := FOLDER.match(p.name)) and p.name[0] != "."}
+        if number in taken:
+            number = _highest_number(self.out) + 1
+        return self.out / f"{number:03d}_{relation}"
 
     def start(self, instruction: Instruction, before: Frame) -> Path:
         from sceneman_cli.capture.scenes import scene_text
         from sceneman_cli.fileio import write_atomic
 
-        self.number += 1
-        name = f"{self.number:03d}_{instruction.relation}"
-        self.staging, self.final = self.out / f".{name}.partial", self.out / name
-        self.staging.mkdir()
+        with _folder_lock(self.out):
+            number = _highest_number(self.out) + 1
+            while True:  # under the lock nobody else claims a number; a session without it might
+                staging = self.out / f".{number:03d}_{instruction.relation}.partial"
+                try:
+                    staging.mkdir()
+                    break
+                except FileExistsError:
+                    number += 1
+            self._held = _hold(staging)
+        self.number = number
+        self.staging, self.final = staging, self.out / f"{number:03d}_{instruction.relation}"
         write_atomic(self.staging / "before.json", scene_text(before.scene, self.final))
         self.afters, self.instruction = 0, instruction
         return self.final
@@ -301,18 +392,29 @@ class DemoWriter:
                 "instruction": task.text,
             }
             write_atomic(self.staging / "demo.json", pretty_json(spec))
-            self.staging.rename(self.final)  # the whole demonstration appears at once
+            with _folder_lock(self.out):
+                if self.final.exists():  # only a session without the lock could have taken it
+                    self.final = self._free_name(self.number, task.relation)
+                self.staging.rename(self.final)  # the whole demonstration appears at once
+            self._release()
             self.staging = None
         else:
             write_atomic(self.final / path, scene_text(after.scene, self.final))
         return self.final / path
+
+    def _release(self) -> None:
+        import os
+
+        if self._held is not None:
+            os.close(self._held)
+            self._held = None
 
     def finish(self) -> bool:
         """Close the current demonstration; an initial scene without after-scenes is discarded."""
         discarded = self.staging is not None
         if self.staging is not None:
             shutil.rmtree(self.staging, ignore_errors=True)
-            self.number -= 1
+        self._release()
         self.staging = self.final = self.instruction = None
         self.afters = 0
         return discarded
@@ -326,6 +428,7 @@ class SessionReport:
     demonstrations: int = 0
     samples: int = 0
     folders: list[Path] = field(default_factory=list)
+    idle_keys: list[str] = field(default_factory=list)  # pressed while no instruction could be shown
 
 
 def reconcile(before: Scene, after: Frame, target: str) -> tuple[Scene | None, list[str]]:
@@ -396,8 +499,10 @@ def run_session(
                     )
                     say("warn", f"{exc.problems[0]}; {retry}, [q] to quit")
                     frame = None
-                    if next(keys, "q") == "q":
+                    key = next(keys, "q")
+                    if key == "q":
                         break
+                    report.idle_keys.append(key)
                     if hasattr(source, "skip"):
                         source.skip()
                     continue
@@ -415,6 +520,7 @@ def run_session(
             if key == "q":
                 break
             if instruction is None:
+                report.idle_keys.append(key)
                 continue
             if key == "b":
                 if writer.afters:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors
+from sceneman_cli.cli._app import QUIET_HELP, app, info, printable, reports_errors, warn
 
 
 @app.command("collect")
@@ -34,6 +34,7 @@ def collect_cli(
     b records the initial scene, a an after-scene (again for another after-scene of the same
     initial scene), n the next instruction, q quits. Writes NNN_relation/ folders (before.json,
     after_K.json, demo.json) that `sceneman ingest` reads; an interruption loses nothing recorded.
+    Several sessions may record into one folder at once. Exit status 1 when nothing was recorded.
 
     \b
     Example:
@@ -43,26 +44,37 @@ def collect_cli(
     import sys
 
     from sceneman_cli.capture import collect as loop
-    from sceneman_cli.errors import InputError
+    from sceneman_cli.errors import InputError, JobFailed
     from sceneman_cli.language.templates import load_templates
     from sceneman_cli.relations.catalog import get_relation
 
     if (source is None) == (device is None):
         raise InputError("give exactly one of --source (folder of photos or scene JSON) and --device N")
+    if device is not None and not 0 <= device <= loop.MAX_DEVICE_INDEX:
+        raise InputError(f"--device: a camera index from 0 to {loop.MAX_DEVICE_INDEX} (got {device})")
     wanted = None
     if relations:
         wanted = [part.strip() for part in relations.split(",") if part.strip()]
         for rid in wanted:
             get_relation(rid)
-    images = device is not None or (source is not None and source.is_dir())
     if source is not None and not source.exists():
         raise InputError(f"{source}: not found (expected a folder of photos or a scene JSON)")
+    images = device is not None or source.is_dir()
+    if not images:
+        _check_scene_source(source)
     if images and (camera is None or markers is None):
         raise InputError("photos need --camera (intrinsics YAML) and --markers (marker catalog)")
+    photos = loop.photo_paths(source) if device is None and images else []
+    if photos:
+        from sceneman_cli.capture.photos import check_photo
+
+        for path in photos:  # a FIFO or a huge picture among them is refused now, not mid-session
+            check_photo(path)
     if preview is not None:
         from sceneman_cli.fileio import check_png_path
 
-        check_png_path(preview)
+        inputs = [p for p in (camera, markers, source if not images else None) if p is not None]
+        check_png_path(preview, (*inputs, *photos))
     if images:
         from sceneman_cli.capture.camera import load_camera
         from sceneman_cli.capture.markers import load_catalog
@@ -70,13 +82,20 @@ def collect_cli(
         catalog, base_dir = load_catalog(markers)
         capture = loop.ImageCapture(load_camera(camera), catalog, base_dir, preview)
         scene_source = (
-            loop.FolderSource(source, capture) if device is None else loop.CameraSource(device, capture)
+            loop.FolderSource(photos, capture) if device is None else loop.CameraSource(device, capture)
         )
     else:
         scene_source = loop.SceneFileSource(source)
+        scene_source.take()  # a scene file that does not load now is refused before the session starts
     writer = loop.DemoWriter(out)
     for folder in writer.recovered:
         info(f"{folder}: completed a demonstration interrupted in a previous session", quiet)
+    for folder in writer.abandoned:
+        warn(
+            f"{folder}: left by an interrupted session before its first after-scene (an initial scene "
+            "only); it is not a demonstration: delete it",
+            quiet,
+        )
     picker = loop.InstructionPicker(load_templates(), seed, wanted)
 
     def on_term(signum, frame):
@@ -89,13 +108,32 @@ def collect_cli(
         signal.signal(signal.SIGTERM, previous)
         if hasattr(scene_source, "close"):
             scene_source.close()
+    if not report.samples:
+        idle = report.idle_keys
+        keys = f"; the {len(idle)} key(s) pressed while no instruction was shown did nothing" if idle else ""
+        raise JobFailed(f"{out}: nothing recorded (no after-scene){keys}")
     info(f"recorded {report.samples} after-scene(s) in {report.demonstrations} new demonstration(s) in {out}")
+
+
+def _check_scene_source(source: Path) -> None:
+    """A --source that is a file must be a scene JSON: a photo is refused by name, not as invalid JSON."""
+    from sceneman_cli.capture.collect import IMAGE_SUFFIXES
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.fileio import MAX_SCENE_BYTES, read_bytes
+
+    head = read_bytes(source, MAX_SCENE_BYTES)[:16]  # refuses a FIFO or a device before reading
+    signatures = (b"\x89PNG", b"\xff\xd8\xff", b"BM", b"II*\x00", b"MM\x00*", b"GIF8")
+    if source.suffix.lower() in IMAGE_SUFFIXES or head.startswith(signatures) or head[8:12] == b"WEBP":
+        raise InputError(
+            f"{source}: is a photo; --source takes a folder of photos (replayed in name order) or a scene "
+            "JSON"
+        )
 
 
 def _speaker(quiet: bool):
     import sys
 
-    from sceneman_cli.cli._app import stderr_console, warn
+    from sceneman_cli.cli._app import stderr_console
 
     console = stderr_console()
 
@@ -103,10 +141,12 @@ def _speaker(quiet: bool):
         if kind == "instruction":
             if sys.stderr.isatty():
                 from rich.panel import Panel
+                from rich.text import Text
 
                 from sceneman_cli.capture.collect import KEYS_HELP
 
-                console.print(Panel(f"[bold]{text}[/bold]\n\n{KEYS_HELP}", title="instruction"))
+                body = Text.assemble((printable(text), "bold"), "\n\n", KEYS_HELP)  # no markup from names
+                console.print(Panel(body, title="instruction"))
             else:
                 info(f"instruction: {text}", quiet)
         elif kind == "warn":

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors, stderr_console, warn
+from sceneman_cli.cli._app import QUIET_HELP, app, info, printable, reports_errors, stderr_console, warn
 
 demos_app = typer.Typer(help="Collections of recorded demonstrations (folders that `ingest` reads).")
 app.add_typer(demos_app, name="demos")
@@ -31,6 +31,7 @@ def check_cli(
       sceneman demos check recordings/
     """
     from rich.table import Table
+    from rich.text import Text
 
     from sceneman_cli.collection.checks import check_collection
     from sceneman_cli.collection.simulator import PAPER_COUNTS
@@ -41,7 +42,7 @@ def check_cli(
     for note in report.warnings:
         warn(note, quiet)
     if not quiet:
-        table = Table(title=f"{folder}: {report.folders} demonstration folders")
+        table = Table(title=Text(printable(f"{folder}: {report.folders} demonstration folders")))
         for column in ("relation", "demonstrations", "samples", "paper (Table I)"):
             table.add_column(column, justify="left" if column == "relation" else "right")
         for rid in RELATIONS:

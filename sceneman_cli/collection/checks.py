@@ -32,10 +32,7 @@ def check_collection(root: Path) -> CollectionReport:
     candidates = [root] if single else sorted(p for p in root.iterdir() if p.is_dir())
     for folder in candidates:
         if folder.name.endswith(".partial"):
-            report.warnings.append(
-                f"{folder}: an interrupted recording (no after-scene yet); `sceneman collect` completes it "
-                "if it was complete, otherwise delete it"
-            )
+            report.warnings.append(_staging_note(folder))
             continue
         if folder.name.startswith("."):
             continue
@@ -90,3 +87,20 @@ def check_collection(root: Path) -> CollectionReport:
 def _naming(folder: Path, problems: tuple[str, ...] | list[str]) -> list[str]:
     """Problems that say which demonstration folder they are about."""
     return [p if str(folder) in p else f"{folder}: {p}" for p in problems]
+
+
+def _staging_note(folder: Path) -> str:
+    """What a hidden ``.NNN_relation.partial`` staging folder of `sceneman collect` is."""
+    from sceneman_cli.capture.collect import held_by_a_session
+
+    if held_by_a_session(folder):
+        return f"{folder}: being recorded by a running `sceneman collect` (not counted yet)"
+    if (folder / "demo.json").exists():
+        return (
+            f"{folder}: an interrupted recording, complete; the next `sceneman collect` into this folder "
+            "puts it in place"
+        )
+    return (
+        f"{folder}: an interrupted recording with no after-scene (an initial scene only); not a "
+        "demonstration: delete it"
+    )
