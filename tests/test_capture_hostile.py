@@ -1,6 +1,7 @@
 """Hostile inputs of the camera commands (`markers`, `capture`, `calibrate`, `collect`): each is refused in
 one line naming it, with exit status 2, before anything blocks, fills the memory or reaches the terminal."""
 
+import json
 import os
 import struct
 import subprocess
@@ -252,3 +253,40 @@ def test_a_photo_is_not_a_collect_source(cli, tmp_path):
     with fifo_writer(fifo):
         line = one_error_line(cli("collect", "--source", fifo, "-o", tmp_path / "d"))
     assert line == f"sceneman: error: {fifo}: is a FIFO, expected a regular file"
+
+
+@pytest.mark.parametrize(
+    "old, new, message",
+    [
+        (
+            "data: [-0.08, 0.02, 0.0, 0.0, 0.0]",
+            "data: [0, 0, 1.0e+5, 1.0e+5, 0]",
+            "no pose of the world marker 0 fits its corners through this camera; check the camera file",
+        ),
+        (
+            "data: [920.0, 0.0, 639.5, 0.0, 920.0, 359.5, 0.0, 0.0, 1.0]",
+            "data: [920.0, 0.0, 639.5, 0.0, 920.0, 359.5, 0.0, 0.0, 1.0e+300]",
+            "camera_matrix: last row must be [0, 0, 1]",
+        ),
+    ],
+)
+def test_a_wild_camera_file_is_one_line(cli, tmp_path, old, new, message):
+    camera = tmp_path / "camera.yaml"
+    text = (EXAMPLES / "camera.yaml").read_text()
+    assert old in text
+    camera.write_text(text.replace(old, new))
+    markers = REPO / "datasets" / "capture" / "markers.yaml"
+    result = cli("capture", EXAMPLES / "photo.jpg", "-c", camera, "-m", markers, "-o", tmp_path / "s.json")
+    assert message in one_error_line(result) and not (tmp_path / "s.json").exists()
+
+
+def test_objects_a_wild_camera_puts_far_away_are_left_out(cli, tmp_path):
+    camera = tmp_path / "camera.yaml"
+    text = (EXAMPLES / "camera.yaml").read_text()
+    camera.write_text(text.replace("[920.0, 0.0, 639.5, 0.0, 920.0,", "[9.2, 0.0, 639.5, 0.0, 9.2,"))
+    markers = REPO / "datasets" / "capture" / "markers.yaml"
+    out = tmp_path / "s.json"
+    result = cli("capture", EXAMPLES / "photo.jpg", "-c", camera, "-m", markers, "-o", out)
+    assert result.exit_code == 0, result.stderr
+    assert "(mug): located at no plausible place" in result.stderr and "internal error" not in result.stderr
+    assert [o["id"] for o in json.loads(out.read_text())["objects"]] == ["table"]

@@ -86,9 +86,21 @@ def test_a_ros_camera_file_round_trips_and_reads_yaml_1_1_numbers(tmp_path):
     [
         (
             camera_text(matrix="[920, 0, 639.5, 0, 0, 359.5, 0, 0, 1]"),
-            "camera_matrix: not an invertible camera matrix",
+            "camera_matrix: focal lengths must be > 0 and at most 1e+06 pixels (got fx=920, fy=0)",
         ),
-        (camera_text(matrix="[0, 0, 0, 0, 0, 0, 0, 0, 0]"), "camera_matrix: not an invertible camera matrix"),
+        (camera_text(matrix="[0, 0, 0, 0, 0, 0, 0, 0, 0]"), "camera_matrix: focal lengths must be > 0"),
+        (
+            camera_text(matrix="[1e300, 0, 639.5, 0, 1e300, 359.5, 0, 0, 1]"),
+            "camera_matrix: focal lengths must be > 0 and at most 1e+06 pixels (got fx=1e+300, fy=1e+300)",
+        ),
+        (
+            camera_text(matrix="[920, 0, -1e9, 0, 920, 359.5, 0, 0, 1]"),
+            "camera_matrix: the principal point (-1e+09, 359.5) is outside the 1280x720 image",
+        ),
+        (
+            camera_text().replace("image_width: 1280", "image_width: 1000000000000"),
+            "image_width x image_height: 1000000000000x720 is more than the 40 megapixels a photo may have",
+        ),
         (
             camera_text(matrix="[920, 0, 639.5, 0, 920, 359.5]"),
             "camera_matrix: data has 6 numbers, rows x cols is 9",

@@ -13,11 +13,13 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PositiveInt, ValidationError, model_validator
 
+from sceneman_cli.capture.photos import MAX_PHOTO_PIXELS
 from sceneman_cli.errors import InputError
 from sceneman_cli.validation import raise_for
 
 # Distortion models and their coefficient counts (OpenCV accepts 4, 5, 8, 12 or 14 coefficients).
 DISTORTION_LENGTHS = {"plumb_bob": (4, 5), "rational_polynomial": (8, 12, 14)}
+MAX_FOCAL_PX = 1e6  # pixels: a field of view of a thousandth of a degree across a 1920 px image
 
 
 class _Matrix(BaseModel):
@@ -86,6 +88,29 @@ class Camera:
         return yaml.safe_dump(data, sort_keys=False, default_flow_style=None)
 
 
+def _check_matrix(matrix: np.ndarray, width: int, height: int, source: str) -> None:
+    """A pinhole camera matrix: positive focal lengths of at most MAX_FOCAL_PX, the principal point in the
+    image, the last row [0, 0, 1]."""
+    fx, fy, cx, cy = matrix[0, 0], matrix[1, 1], matrix[0, 2], matrix[1, 2]
+    if not (0 < fx <= MAX_FOCAL_PX and 0 < fy <= MAX_FOCAL_PX):
+        raise InputError(
+            f"{source}: camera_matrix: focal lengths must be > 0 and at most {MAX_FOCAL_PX:g} pixels (got "
+            f"fx={fx:g}, fy={fy:g}); expected [fx, 0, cx, 0, fy, cy, 0, 0, 1]"
+        )
+    if not (0 <= cx <= width and 0 <= cy <= height):
+        raise InputError(
+            f"{source}: camera_matrix: the principal point ({cx:g}, {cy:g}) is outside the "
+            f"{width}x{height} image; expected [fx, 0, cx, 0, fy, cy, 0, 0, 1]"
+        )
+    if not np.allclose(matrix[2], [0, 0, 1]):
+        raise InputError(f"{source}: camera_matrix: last row must be [0, 0, 1] (got {matrix[2].tolist()})")
+    if abs(np.linalg.det(matrix)) < 1e-9 or np.linalg.cond(matrix) > 1e12:
+        raise InputError(
+            f"{source}: camera_matrix: not an invertible camera matrix (fx={fx:g}, fy={fy:g}, "
+            f"det={np.linalg.det(matrix):g}); expected [fx, 0, cx, 0, fy, cy, 0, 0, 1] with fx, fy > 0"
+        )
+
+
 def camera_from_data(data: object, source: str) -> Camera:
     try:
         info = _CameraInfoFile.model_validate(data)
@@ -94,15 +119,14 @@ def camera_from_data(data: object, source: str) -> Camera:
     k = info.camera_matrix
     if (k.rows, k.cols) != (3, 3):
         raise InputError(f"{source}: camera_matrix: must be 3x3 (got {k.rows}x{k.cols})")
-    matrix = np.array(k.data, dtype=float).reshape(3, 3)
-    fx, fy = matrix[0, 0], matrix[1, 1]
-    if not (fx > 0 and fy > 0) or abs(np.linalg.det(matrix)) < 1e-9 or np.linalg.cond(matrix) > 1e12:
+    width, height = info.image_width, info.image_height
+    if width * height > MAX_PHOTO_PIXELS:
         raise InputError(
-            f"{source}: camera_matrix: not an invertible camera matrix (fx={fx:g}, fy={fy:g}, "
-            f"det={np.linalg.det(matrix):g}); expected [fx, 0, cx, 0, fy, cy, 0, 0, 1] with fx, fy > 0"
+            f"{source}: image_width x image_height: {width}x{height} is more than the "
+            f"{MAX_PHOTO_PIXELS / 1e6:g} megapixels a photo may have"
         )
-    if not np.allclose(matrix[2], [0, 0, 1]):
-        raise InputError(f"{source}: camera_matrix: last row must be [0, 0, 1] (got {matrix[2].tolist()})")
+    matrix = np.array(k.data, dtype=float).reshape(3, 3)
+    _check_matrix(matrix, width, height, source)
     dist = info.distortion_coefficients
     allowed = DISTORTION_LENGTHS[info.distortion_model]
     if dist.rows != 1 or len(dist.data) not in allowed:
@@ -110,9 +134,7 @@ def camera_from_data(data: object, source: str) -> Camera:
             f"{source}: distortion_coefficients: {info.distortion_model} needs 1 row of "
             f"{' or '.join(map(str, allowed))} numbers (got {dist.rows}x{dist.cols})"
         )
-    return Camera(
-        matrix, np.array(dist.data, dtype=float), info.image_width, info.image_height, info.camera_name
-    )
+    return Camera(matrix, np.array(dist.data, dtype=float), width, height, info.camera_name)
 
 
 def load_camera(path: str | Path) -> Camera:

@@ -224,6 +224,11 @@ def world_pose(detections: list[Detection], catalog: MarkerCatalog, camera: Came
             f"{source}: world marker {catalog.world.marker} seen {len(seen)} times; show it once"
         )
     rotation, translation = marker_pose(seen[0], catalog.world.size, camera)
+    if not (np.all(np.isfinite(rotation)) and np.all(np.isfinite(translation))):
+        raise InputError(
+            f"{source}: no pose of the world marker {catalog.world.marker} fits its corners through this "
+            "camera; check the camera file (camera_matrix, distortion_coefficients)"
+        )
     pose = WorldPose(rotation, translation)
     if pose.camera_centre[2] <= 0:
         raise InputError(f"{source}: the camera is below the world marker's face; is the marker upside down?")
@@ -268,6 +273,12 @@ def capture_scene(
         if result is None:
             warnings.append(
                 f"{source}: marker {detection.marker} ({entry.id}): its corner rays miss its plane"
+            )
+            continue
+        if not _plausible(result):
+            warnings.append(
+                f"{source}: marker {detection.marker} ({entry.id}): located at no plausible place "
+                f"({np.round(result.position, 3).tolist()}); not written: check the camera file"
             )
             continue
         if shortest_side(detection) < SMALL_MARKER_PX:
@@ -337,6 +348,16 @@ def _locate(detection, entry, pnp_height, world, camera, base_dir, placed) -> Lo
         return None
     centre, yaw, error, ratio = fitted
     return _located(entry, centre, height, yaw, "unknown", error, ratio, base_dir)
+
+
+def _plausible(located: Located) -> bool:
+    """A finite pose within the coordinates a scene may have (a wild camera file puts objects anywhere)."""
+    from sceneman_cli.scene.model import MAX_COORDINATE
+
+    position = np.asarray(located.position)
+    return bool(np.all(np.isfinite(position)) and np.isfinite(located.yaw)) and bool(
+        np.all(np.abs(position) <= MAX_COORDINATE)
+    )
 
 
 def shortest_side(detection: Detection) -> float:
