@@ -418,8 +418,8 @@ def test_a_session_that_records_nothing_fails_and_says_which_keys_did_nothing(cl
     result = cli("collect", "--source", alone, "--out", out, input="b\na\nq\n")
     assert result.exit_code == 1 and "no instruction fits the objects in view" in result.stderr
     assert result.stderr.splitlines()[-1] == (
-        f"sceneman: error: {out}: nothing recorded (no after-scene); the 2 key(s) pressed while no "
-        "instruction was shown did nothing"
+        f"sceneman: error: {out}: nothing recorded (no after-scene); keys pressed while no instruction was "
+        "shown did nothing: b, a"
     )
 
 

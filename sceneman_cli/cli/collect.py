@@ -8,6 +8,8 @@ import typer
 
 from sceneman_cli.cli._app import QUIET_HELP, app, info, printable, reports_errors, warn
 
+SHOWN_KEYS = 10  # keys named when a session recorded nothing
+
 
 @app.command("collect")
 @reports_errors
@@ -110,7 +112,10 @@ def collect_cli(
             scene_source.close()
     if not report.samples:
         idle = report.idle_keys
-        keys = f"; the {len(idle)} key(s) pressed while no instruction was shown did nothing" if idle else ""
+        shown = ", ".join(idle[:SHOWN_KEYS]) + (
+            f" and {len(idle) - SHOWN_KEYS} more" if idle[SHOWN_KEYS:] else ""
+        )
+        keys = f"; keys pressed while no instruction was shown did nothing: {shown}" if idle else ""
         raise JobFailed(f"{out}: nothing recorded (no after-scene){keys}")
     info(f"recorded {report.samples} after-scene(s) in {report.demonstrations} new demonstration(s) in {out}")
 
