@@ -21,6 +21,8 @@ LABEL_MM = 4.0  # text height
 SCALE_BAR_MM = 100.0
 SCALE_BAR_SPACE_MM = 2.5 * LABEL_MM + 4  # kept free at the bottom of every page
 BOARD_MARGIN_MM = 6.0
+# A page in memory: A4 at 1200 dpi is 139 megapixels; A2 at that resolution would take 557 MB.
+MAX_PAGE_PIXELS = 150_000_000
 
 
 @dataclass(frozen=True)
@@ -128,6 +130,17 @@ def _layout(items: list[SheetItem], bits: int, pen: _Pen, paper: str) -> list[tu
     return pages
 
 
+def check_page_size(width_mm: float, height_mm: float, dpi: int, paper: str) -> None:
+    """Refuse a page of more than MAX_PAGE_PIXELS, saying the highest resolution that paper allows."""
+    inches = (width_mm / 25.4) * (height_mm / 25.4)
+    if inches * dpi**2 > MAX_PAGE_PIXELS:
+        highest = int((MAX_PAGE_PIXELS / inches) ** 0.5)
+        raise InputError(
+            f"--dpi {dpi}: the {paper.upper()} page would have {inches * dpi**2 / 1e6:.0f} megapixels, more "
+            f"than the {MAX_PAGE_PIXELS / 1e6:g} a page may have; give --dpi {highest} or less"
+        )
+
+
 def _draw_page(placed: list[Placed], paper: str, dictionary, pen: _Pen) -> np.ndarray:
     cv2 = pen.cv2
     width, height = PAPERS_MM[paper]
@@ -157,6 +170,8 @@ def render_sheets(catalog: MarkerCatalog, dpi: int, paper: str) -> list[tuple[np
     dictionary = get_dictionary(catalog.dictionary)
     pen = _Pen(dpi)
     pages = _layout(sheet_items(catalog), dictionary.markerSize, pen, paper)
+    for _, name in pages:
+        check_page_size(*PAPERS_MM[name], dpi, name)
     return [(_draw_page(placed, name, dictionary, pen), name) for placed, name in pages]
 
 
@@ -187,6 +202,7 @@ def render_board(spec, dpi: int, paper: str) -> tuple[np.ndarray, str]:
             break
     else:
         raise InputError(f"the board ({board_mm[0]:g} x {board_mm[1]:g} mm) does not fit on A2 paper")
+    check_page_size(width, height, dpi, name)
     page = np.full((round(height * pen.px), round(width * pen.px)), 255, np.uint8)
     size_px = (round(board_mm[0] * pen.px), round(board_mm[1] * pen.px))
     if spec.kind == "chessboard":
