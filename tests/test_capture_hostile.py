@@ -304,3 +304,18 @@ def test_a_page_too_large_for_memory_is_refused_with_the_resolution_that_fits(cl
         cli("markers", "board", "chessboard:9x12:0.04", "-o", tmp_path / "b.png", "--dpi", 1200)
     )
     assert "the A2 page would have 557 megapixels" in line and not any(tmp_path.glob("*.png"))
+
+
+def test_a_scene_to_a_closed_stdout_is_an_error(tmp_path):
+    markers = REPO / "datasets" / "capture" / "markers.yaml"
+    done = subprocess.run(
+        [sys.executable, "-m", "sceneman_cli", "capture", str(EXAMPLES / "photo.jpg"), "-c"]
+        + [str(EXAMPLES / "camera.yaml"), "-m", str(markers), "-o", "-", "-q"],
+        preexec_fn=lambda: os.close(1),  # `>&-`
+        stderr=subprocess.PIPE,
+        text=True,
+        timeout=300,  # a hang guard only
+    )
+    assert done.returncode == 2
+    reason = "cannot write the output (Bad file descriptor); redirect it or use -o FILE"
+    assert done.stderr == f"sceneman: error: <stdout>: {reason}\n"

@@ -23,11 +23,9 @@ def scene_text(scene: Scene, out_dir: Path) -> str:
 
 
 def write_scene(scene: Scene, path: str | Path) -> None:
-    import sys
-
-    from sceneman_cli.fileio import STDIN, write_atomic
+    from sceneman_cli.fileio import STDIN, write_atomic, write_stdout
 
     if str(path) == STDIN:
-        sys.stdout.write(scene_text(scene, Path.cwd()))
+        write_stdout(scene_text(scene, Path.cwd()))  # a closed stdout is one line, not a silent exit 0
         return
     write_atomic(path, scene_text(scene, Path(path).resolve().parent))
