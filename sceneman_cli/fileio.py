@@ -192,6 +192,8 @@ def load_yaml(path: str | Path) -> Any:
         return yaml.load(text, Loader=NoAliasLoader)  # noqa: S506 (a SafeLoader subclass)
     except RecursionError:
         raise InputError(f"{source}: YAML nested too deeply") from None
+    except ValueError as exc:  # a number of thousands of digits, a date such as 2024-13-45
+        raise InputError(f"{source}: invalid YAML: {str(exc).split(';')[0]}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1} column {mark.column + 1}" if mark else ""

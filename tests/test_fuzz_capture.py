@@ -4,12 +4,15 @@
 
 from __future__ import annotations
 
+import pytest
 import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from .conftest import REPO, Cli
 from .fuzzing import FAST, SCALE, TRIED, check, hostile_numbers, hostile_strings, mutate, mutations, write
+
+pytestmark = pytest.mark.slow
 
 EXAMPLES = REPO / "examples" / "capture"
 CATALOG = REPO / "datasets" / "capture" / "markers.yaml"

@@ -139,10 +139,9 @@ def camera_from_data(data: object, source: str) -> Camera:
 
 def load_camera(path: str | Path) -> Camera:
     """Read a ROS camera_info YAML; errors name the file and the field."""
-    from sceneman_cli.capture import load_yaml_file
-    from sceneman_cli.fileio import display_name
+    from sceneman_cli.fileio import display_name, load_yaml
 
-    return camera_from_data(load_yaml_file(path), display_name(path))
+    return camera_from_data(load_yaml(path), display_name(path))
 
 
 def save_camera(camera: Camera, path: str | Path) -> None:

@@ -196,11 +196,10 @@ def catalog_from_data(data: object, source: str) -> MarkerCatalog:
 
 def load_catalog(path: str | Path) -> tuple[MarkerCatalog, Path]:
     """Read and check a marker catalog; returns it with the folder its mesh paths are relative to."""
-    from sceneman_cli.capture import load_yaml_file
-    from sceneman_cli.fileio import display_name
+    from sceneman_cli.fileio import display_name, load_yaml
 
     source = display_name(path)
-    catalog = catalog_from_data(load_yaml_file(path), source)
+    catalog = catalog_from_data(load_yaml(path), source)
     base_dir = Path.cwd() if str(path) == "-" else Path(path).resolve().parent
     problems = []
     for i, obj in enumerate(catalog.objects):
