@@ -28,6 +28,7 @@ from pydantic import (
     model_validator,
 )
 
+from sceneman_cli.concepts.limits import MAX_COORDINATE, MAX_T, MAX_WEIGHT
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import display_name, parse_json, read_text
 
@@ -36,13 +37,27 @@ DEPTH_HORIZON = 4.0
 DEPTH_DAMPING = 0.7
 
 
+_ON_THE_MAP = {"minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE}
+
+
 class Detection(BaseModel):
     model_config = ConfigDict(extra="ignore", allow_inf_nan=False)
     label: str = Field(min_length=1)
     depth: float | None = Field(default=None, ge=0, strict=True, description="Distance to the object (m).")
     weight: float = Field(
-        default=1.0, ge=0, strict=True, description="Confidence or count of this detection."
+        default=1.0,
+        ge=0,
+        strict=True,
+        description="Confidence or count of this detection.",
+        json_schema_extra={"maximum": MAX_WEIGHT},
     )
+
+    @field_validator("weight")
+    @classmethod
+    def _weight(cls, value: float) -> float:
+        if value > MAX_WEIGHT:
+            raise ValueError(f"must be at most {MAX_WEIGHT:g} (got {value:g})")
+        return value
 
 
 def _objects_form(value) -> str | None:
@@ -70,9 +85,12 @@ class Step(BaseModel):
     """One step of a robot's log: its pose, what it saw and what it heard."""
 
     model_config = ConfigDict(extra="ignore", allow_inf_nan=False)
-    t: int = Field(strict=True, description="Step index; unique within a file.")
-    x: float = Field(strict=True, description="Position (m, map frame).")
-    y: float = Field(strict=True, description="Position (m, map frame).")
+    t: int = Field(
+        strict=True, description="Step index (a 64-bit integer); unique within a file.",
+        json_schema_extra={"minimum": -MAX_T - 1, "maximum": MAX_T},
+    )  # fmt: skip
+    x: float = Field(strict=True, description="Position (m, map frame).", json_schema_extra=_ON_THE_MAP)
+    y: float = Field(strict=True, description="Position (m, map frame).", json_schema_extra=_ON_THE_MAP)
     theta: float | None = Field(
         default=None, strict=True, description="Heading (rad, 0 along +x, pi/2 along +y)."
     )
@@ -88,6 +106,22 @@ class Step(BaseModel):
     words: list[str] | None = Field(default=None, description="Utterances heard here; null: none.")
     place: str | None = Field(default=None, description="True place, when known (used by `eval` only).")
 
+    @field_validator("t")
+    @classmethod
+    def _64_bits(cls, value: int) -> int:
+        if not -MAX_T - 1 <= value <= MAX_T:
+            digits = str(value)
+            shown = digits if len(digits) <= 24 else f"{digits[:20]}... ({len(digits)} digits)"
+            raise ValueError(f"must fit in 64 bits, -2^63 to 2^63-1 (got {shown})")
+        return value
+
+    @field_validator("x", "y")
+    @classmethod
+    def _on_the_map(cls, value: float) -> float:
+        if abs(value) > MAX_COORDINATE:
+            raise ValueError(f"must be within ±{MAX_COORDINATE:g} m (got {value!r})")
+        return value
+
     @field_validator("objects")
     @classmethod
     def _weights(cls, value):
@@ -97,6 +131,8 @@ class Step(BaseModel):
                     raise ValueError("object labels must not be empty")
                 if weight < 0:
                     raise ValueError(f"weight of {label!r} must be >= 0 (got {weight})")
+                if weight > MAX_WEIGHT:
+                    raise ValueError(f"weight of {label!r} must be at most {MAX_WEIGHT:g} (got {weight:g})")
         if isinstance(value, list) and any(isinstance(v, str) and not v for v in value):
             raise ValueError("object labels must not be empty")
         return value
