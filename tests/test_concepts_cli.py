@@ -101,7 +101,7 @@ def test_bad_input_one_line_exit_2(workspace, tmp_path):
         (("concepts", "where", "cup", "--word", "sink", "-m", model), "one of them"),
         (("concepts", "name", "-m", steps, "--at", "1,2"), "not a sceneman concepts model"),
         (("concepts", "fit", steps, "-o", steps), "is also an input"),
-        (("concepts", "fit", steps, "-o", tmp_path / "m.npz", "-L", 0), "n_concepts (L) must be"),
+        (("concepts", "fit", steps, "-o", tmp_path / "m.npz", "-L", 0), "greater than or equal to 1"),
         (("concepts", "plot", "-m", model, "-o", tmp_path / "x.txt"), "PNG"),
         (("concepts", "fit", steps, "-o", "-"), "a concepts model is a binary .npz file"),
         (("concepts", "fit", steps, "-o", tmp_path / "m.txt"), "a concepts model is a binary .npz file"),

@@ -24,6 +24,7 @@ import numpy as np
 DIM = 4  # x, y, sin(theta), cos(theta)
 HEADING = slice(2, 4)
 PLANE = slice(0, 2)
+MIN_CHI_SQUARE = 1e-4
 
 
 @dataclass
@@ -124,6 +125,14 @@ def niw_posterior(stats_n, stats_x, stats_xx, priors: Priors):
     return kappa_n, nu_n, mu_n, (psi_n + np.swapaxes(psi_n, 1, 2)) / 2
 
 
+def inverse_wishart_point(psi: np.ndarray, nu) -> np.ndarray:
+    """A point estimate of Sigma ~ IW(psi, nu): its mean psi / (nu - 5) for nu >= 6 (always, from the
+    default nu0 = 15); below, where the mean is undefined (nu <= 5) or blown up by the tail, psi / 1, the
+    value the mean reaches at nu = 6 (nu0 may be anywhere above 3, where the distribution is proper)."""
+    scale = np.maximum(np.asarray(nu, dtype=float) - DIM - 1, 1.0)
+    return psi / (scale[..., None, None] if scale.ndim else scale)
+
+
 def sample_inverse_wishart(rng: np.random.Generator, psi: np.ndarray, nu: np.ndarray) -> np.ndarray:
     """Batched draws Sigma_l ~ IW(psi_l, nu_l) by Bartlett's decomposition of W = Sigma^-1 ~ W(psi^-1, nu)."""
     n_batch, p, _ = psi.shape
@@ -132,7 +141,12 @@ def sample_inverse_wishart(rng: np.random.Generator, psi: np.ndarray, nu: np.nda
     rows, cols = np.tril_indices(p, -1)
     bartlett[:, rows, cols] = rng.standard_normal((n_batch, len(rows)))
     diag = np.arange(p)
-    bartlett[:, diag, diag] = np.sqrt(rng.chisquare(nu[:, None] - diag[None, :]))
+    # A chi-square of nearly 0 degrees of freedom (nu0 a hair above 3) is all but 0, which would make W
+    # singular and Sigma too ill-conditioned to factor. The draws are floored at MIN_CHI_SQUARE: a direction
+    # of Sigma then has at most 10^4 times the variance psi gives it (a concept that wide holds no step);
+    # with the default nu0 = 15 a draw that small never happens (p < 1e-20).
+    chi2 = rng.chisquare(nu[:, None] - diag[None, :])
+    bartlett[:, diag, diag] = np.sqrt(np.maximum(chi2, MIN_CHI_SQUARE))
     factor = chol @ bartlett
     cov = np.linalg.inv(factor @ np.swapaxes(factor, 1, 2))
     return (cov + np.swapaxes(cov, 1, 2)) / 2
@@ -179,11 +193,13 @@ def impute_headings(rng: np.random.Generator, data: Data, state: State) -> None:
     if len(rows) == 0:
         return
     c = state.assign[rows]
-    s_pp = state.cov[:, PLANE, PLANE]
-    s_hp = state.cov[:, HEADING, PLANE]
-    gain = s_hp @ np.linalg.inv(s_pp)  # (L, 2, 2)
-    cond_cov = state.cov[:, HEADING, HEADING] - gain @ np.swapaxes(s_hp, 1, 2)
-    cond_chol = np.linalg.cholesky((cond_cov + np.swapaxes(cond_cov, 1, 2)) / 2)
+    # From the blocks of Sigma's Cholesky factor [[L11, 0], [L21, L22]] (plane, heading): the gain
+    # Sigma_hp Sigma_pp^-1 = L21 L11^-1 and the conditional covariance's factor is L22 itself. Forming
+    # Sigma_hh - gain Sigma_ph instead loses its positive definiteness to rounding when Sigma is ill
+    # conditioned (an empty concept's draw with nu0 near 3).
+    chol = np.linalg.cholesky(state.cov)
+    gain = chol[:, HEADING, PLANE] @ np.linalg.inv(chol[:, PLANE, PLANE])  # (L, 2, 2)
+    cond_chol = chol[:, HEADING, HEADING]
     offset = data.position[rows][:, PLANE] - state.mean[c][:, PLANE]
     mean = state.mean[c][:, HEADING] + np.einsum("nij,nj->ni", gain[c], offset)
     data.position[rows, HEADING] = mean + np.einsum(

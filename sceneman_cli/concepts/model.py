@@ -11,16 +11,52 @@ from pathlib import Path
 import numpy as np
 
 from sceneman_cli.concepts import gibbs
-from sceneman_cli.concepts.steps import DEPTH_DAMPING, DEPTH_HORIZON, Step, StepArrays, to_arrays, tokens
+from sceneman_cli.concepts.limits import (
+    MAX_CELLS,
+    MAX_CONCEPTS,
+    MAX_COORDINATE,
+    MAX_ITERATIONS,
+    MAX_MODEL_ELEMENTS,
+    MAX_NU0,
+    MAX_OBJECT_WEIGHT,
+    MAX_VARIANCE,
+    MAX_WEIGHT,
+    MIN_VARIANCE,
+    PRIOR_RANGE,
+)
+from sceneman_cli.concepts.steps import (
+    DEPTH_DAMPING,
+    DEPTH_HORIZON,
+    Step,
+    StepArrays,
+    to_arrays,
+    tokens,
+)
 from sceneman_cli.errors import InputError
 
 MODEL_FORMAT = "sceneman-spatial-concepts"
 MODEL_VERSION = 1
 MODALITIES = ("position", "objects", "words")
 INITS = ("positions", "random")
+_INTEGERS = (("n_concepts", "L, --concepts", 1, MAX_CONCEPTS), ("n_iter", "--iterations", 1, MAX_ITERATIONS))
+_REALS = (*((name, f"--{name}", *PRIOR_RANGE) for name in ("alpha", "beta", "gamma", "kappa0", "psi0")),
+          ("object_weight", "--object-weight", 0.0, MAX_OBJECT_WEIGHT))  # fmt: skip
+NUMERICAL_ADVICE = "try a larger --psi0 or --nu0, or positions in a closer frame"
 ARRAYS = ("weights", "means", "covariances", "object_probs", "word_probs", "counts", "concept_ids",
           "object_totals", "word_totals", "phrase_counts", "log_joint", "assignments", "steps_t",
           "mu0")  # fmt: skip
+
+
+def _is_integer(value) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+
+def _is_real(value) -> bool:
+    return (
+        isinstance(value, (int, float, np.integer, np.floating))
+        and not isinstance(value, bool)
+        and (math.isfinite(value))
+    )
 
 
 class SpatialConcepts:
@@ -81,30 +117,62 @@ class SpatialConcepts:
 
     # ------------------------------------------------------------------ fitting
     def _check_hyperparameters(self) -> None:
+        """Every hyperparameter in the range where the sampler's numbers stay finite (one line each)."""
         problems = []
-        if not (isinstance(self.n_concepts, int) and self.n_concepts >= 1):
-            problems.append(f"n_concepts (L) must be an integer >= 1 (got {self.n_concepts})")
-        for name in ("alpha", "beta", "gamma", "kappa0", "psi0", "depth_horizon"):
+        for name, option, low, high in _INTEGERS:
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                problems.append(f"{name} must be a finite number > 0 (got {value})")
-        if not (math.isfinite(self.nu0) and self.nu0 > gibbs.DIM - 1):
-            problems.append(f"nu0 must be > {gibbs.DIM - 1} (got {self.nu0})")
-        if not (math.isfinite(self.depth_damping) and self.depth_damping >= 0):
-            problems.append(f"depth_damping must be >= 0 (got {self.depth_damping})")
-        if not (math.isfinite(self.object_weight) and self.object_weight >= 0):
-            problems.append(f"object_weight must be >= 0 (got {self.object_weight})")
-        if not (isinstance(self.n_iter, int) and self.n_iter >= 1):
-            problems.append(f"n_iter must be an integer >= 1 (got {self.n_iter})")
-        unknown = set(self.modalities) - set(MODALITIES)
-        if unknown or not self.modalities:
+            if not (_is_integer(value) and low <= value <= high):
+                problems.append(f"{name} ({option}) must be an integer from {low} to {high} (got {value!r})")
+        for name, option, low, high in _REALS:
+            value = getattr(self, name)
+            if not (_is_real(value) and low <= value <= high):
+                problems.append(
+                    f"{name} ({option}) must be a number from {low:g} to {high:g} (got {value!r})"
+                )
+        if not (_is_real(self.nu0) and gibbs.DIM - 1 < self.nu0 <= MAX_NU0):
+            problems.append(
+                f"nu0 (--nu0) must be > {gibbs.DIM - 1} and at most {MAX_NU0:g} (got {self.nu0!r})"
+            )
+        if not (_is_real(self.depth_horizon) and self.depth_horizon > 0):
+            problems.append(f"depth_horizon must be a finite number > 0 (got {self.depth_horizon!r})")
+        if not (_is_real(self.depth_damping) and self.depth_damping >= 0):
+            problems.append(f"depth_damping must be a finite number >= 0 (got {self.depth_damping!r})")
+        if not isinstance(self.depth_weighting, bool):
+            problems.append(f"depth_weighting must be true or false (got {self.depth_weighting!r})")
+        names = all(isinstance(m, str) for m in self.modalities)
+        if not names or set(self.modalities) - set(MODALITIES) or not self.modalities:
             problems.append(f"modalities must be a non-empty subset of {MODALITIES} (got {self.modalities})")
-        if self.init not in INITS:
+        if not (isinstance(self.init, str) and self.init in INITS):
             problems.append(f"init must be one of {', '.join(INITS)} (got {self.init!r})")
-        if self.mu0 is not None and (len(self.mu0) != gibbs.DIM or not all(map(math.isfinite, self.mu0))):
+        if self.mu0 is not None and not (
+            isinstance(self.mu0, (list, tuple, np.ndarray)) and len(self.mu0) == gibbs.DIM
+            and all(_is_real(v) and abs(v) <= MAX_COORDINATE for v in self.mu0)
+        ):  # fmt: skip
             problems.append(f"mu0 must be 4 finite numbers (x, y, sin, cos) (got {self.mu0})")
+        if self.random_state is not None and not (_is_integer(self.random_state) and self.random_state >= 0):
+            problems.append(f"random_state (--seed) must be an integer >= 0 (got {self.random_state!r})")
         if problems:
             raise InputError(*problems)
+
+    def _check_sizes(self, data: StepArrays) -> None:
+        """Refuse data whose dense matrices (steps x concepts, concepts x labels or words) would exhaust
+        memory, and positions so far apart that their squares overflow."""
+        for rows, what in ((data.n, "steps"), (len(data.labels), "object labels"),
+                           (len(data.vocabulary), "word tokens")):  # fmt: skip
+            if rows * self.n_concepts > MAX_CELLS:
+                raise InputError(
+                    f"{rows} {what} x L = {self.n_concepts} concepts is more than the sampler's cap of "
+                    f"{MAX_CELLS:,} cells in one matrix; lower --concepts (-L) or learn from fewer {what}"
+                )
+        if not np.all(np.isfinite(data.position)):
+            raise InputError("positions must be finite")
+        far = np.abs(data.position[:, :2]).max(initial=0.0)
+        if far > MAX_COORDINATE:
+            raise InputError(f"positions must be within ±{MAX_COORDINATE:g} m (got {far:g})")
+        if data.objects.nnz and data.objects.data.max() * self.object_weight > MAX_WEIGHT * MAX_OBJECT_WEIGHT:
+            raise InputError(
+                f"object weights times object_weight must stay below {MAX_WEIGHT * MAX_OBJECT_WEIGHT:g}"
+            )
 
     def arrays(self, steps: list[Step]) -> StepArrays:
         """Steps as arrays in this estimator's object weighting (the fitted vocabulary once fitted)."""
@@ -126,8 +194,35 @@ class SpatialConcepts:
         data = steps if isinstance(steps, StepArrays) else self.arrays(steps)
         if data.n == 0:
             raise InputError("no steps to learn from")
-        if not np.all(np.isfinite(data.position)):
-            raise InputError("positions must be finite")
+        self._check_sizes(data)
+        # Within the checked ranges nothing over- or underflows; should a combination of extremes still
+        # do it (a spread of 2,000 km against psi0 = 1e-6), it is a one-line error, never a NaN model.
+        sweep = 0
+        try:
+            with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
+                for sweep, log_joint in self._sample(data):
+                    if not math.isfinite(log_joint):
+                        raise FloatingPointError(f"the log joint is {log_joint}")
+                    if on_sweep is not None:
+                        on_sweep(sweep, log_joint)
+        except (np.linalg.LinAlgError, FloatingPointError) as exc:
+            raise self._numerical_failure(data, sweep + 1, exc) from None
+        self._check_estimates()
+        return self
+
+    def _numerical_failure(self, data: StepArrays, sweep: int, exc: Exception) -> InputError:
+        spread = float(np.ptp(data.position[:, :2], axis=0).max())
+        return InputError(
+            f"the Gibbs sampler failed numerically at sweep {sweep} ({exc}): positions spread over "
+            f"{spread:g} m against psi0 = {self.psi0:g} m^2 and nu0 = {self.nu0:.8g}; {NUMERICAL_ADVICE}"
+        )
+
+    def _check_estimates(self) -> None:
+        """Never keep (or save) a model that :func:`load_model` would refuse, e.g. a non-finite number."""
+        _check_values(self, "the learned model", f" ({NUMERICAL_ADVICE})")
+
+    def _sample(self, data: StepArrays):
+        """Yields (sweep, log joint) after each sweep; the estimates are set after the last one."""
         rng = np.random.default_rng(self.random_state)
         use = set(self.modalities)
         mu0 = np.asarray(self.mu0, dtype=float) if self.mu0 is not None else data.position.mean(axis=0)
@@ -163,11 +258,9 @@ class SpatialConcepts:
         trace = []
         for sweep in range(self.n_iter):
             trace.append(gibbs.sweep(rng, work, state, priors))
-            if on_sweep is not None:
-                on_sweep(sweep + 1, trace[-1])
+            yield sweep + 1, trace[-1]
         self._learn_estimates(data, work, state, priors, mu0)
         self.log_joint_ = np.asarray(trace)
-        return self
 
     def _initial_assignments(self, rng: np.random.Generator, work: gibbs.Data, priors) -> np.ndarray:
         """``random``: uniform over the L concepts (the reference code). ``positions``: L steps drawn at
@@ -176,7 +269,7 @@ class SpatialConcepts:
         if self.init == "random" or not work.use_position:
             return rng.integers(0, self.n_concepts, size=work.n)
         centres = rng.choice(work.n, size=self.n_concepts, replace=work.n < self.n_concepts)
-        cov = np.broadcast_to(priors.psi0 / (priors.nu0 - gibbs.DIM - 1), (self.n_concepts, 4, 4))
+        cov = np.broadcast_to(gibbs.inverse_wishart_point(priors.psi0, priors.nu0), (self.n_concepts, 4, 4))
         return gibbs.sample_categorical(rng, gibbs.position_log_density(work, work.position[centres], cov))
 
     def _learn_estimates(self, data: StepArrays, work: gibbs.Data, state: gibbs.State, priors, mu0) -> None:
@@ -190,7 +283,7 @@ class SpatialConcepts:
         stats_x = members @ work.position
         stats_xx = (members @ gibbs.outer_features(work.position)).reshape(self.n_concepts, 4, 4)
         _, nu_n, mu_n, psi_n = gibbs.niw_posterior(counts, stats_x, stats_xx, priors)
-        covariances = psi_n / (nu_n - gibbs.DIM - 1)[:, None, None]
+        covariances = gibbs.inverse_wishart_point(psi_n, nu_n)
         object_counts = (members @ (data.objects * self.object_weight)).toarray()
         word_counts = (members @ data.words).toarray()
         object_probs = (self.alpha + object_counts) / (self.alpha + object_counts).sum(axis=1, keepdims=True)
@@ -309,8 +402,10 @@ class SpatialConcepts:
 
     def concepts_given_object(self, label: str) -> np.ndarray:
         """p(k | object seen) ∝ pi_k phi_k[object]."""
-        p = self.weights_ * self.object_probs_[:, self.label_index(label)]
-        return p / p.sum()
+        from scipy.special import softmax
+
+        # in log space: the product of two small probabilities may underflow to 0 for every concept
+        return softmax(np.log(self.weights_) + np.log(self.object_probs_[:, self.label_index(label)]))
 
     def objects_given_concepts(self, concept_probs: np.ndarray) -> np.ndarray:
         """Eq. 17: p(o | ...) = sum_k phi_k[o] p(k | ...)."""
@@ -352,57 +447,151 @@ class SpatialConcepts:
 
 
 def load_model(path: str | Path) -> SpatialConcepts:
-    """Read a model written by :meth:`SpatialConcepts.save`; a clear error for anything else."""
-    import zipfile
+    """Read a model written by :meth:`SpatialConcepts.save`; a clear error for anything else.
+
+    Every array's .npy header is checked (type, size) before the array is read, and its values after."""
+    from sceneman_cli.fileio import parse_json, regular_file
 
     source = str(path)
     if Path(path).is_dir():
         raise InputError(f"{source}: is a directory, expected a model file (.npz from `concepts fit`)")
-    if not Path(path).is_file():
+    if not Path(path).exists():
         raise InputError(f"{source}: model file not found")
-    not_a_model = f"{source}: not a sceneman concepts model (.npz from `concepts fit`)"
-    try:
-        archive = np.load(path, allow_pickle=False)
-        if not isinstance(archive, np.lib.npyio.NpzFile):  # a bare .npy array
-            raise InputError(f"{not_a_model}: it holds a single array")
-        with archive:
-            arrays = {k: archive[k] for k in archive.files}
-        meta = json.loads(str(arrays.pop("metadata")))
-    except KeyError:
-        raise InputError(f"{not_a_model}: it has no metadata") from None
-    except ValueError as exc:
-        reason = "it holds pickled objects" if "pickle" in str(exc) else "it cannot be read"
-        raise InputError(f"{not_a_model}: {reason}") from None
-    except (OSError, EOFError, zipfile.BadZipFile, json.JSONDecodeError):
-        raise InputError(f"{not_a_model}: it is empty, truncated or of another format") from None
+    arrays = _read_arrays(regular_file(path), source)
+    meta = parse_json(str(arrays.pop("metadata")), f"{source}: metadata")
     if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT:
         raise InputError(f"{source}: not a sceneman concepts model (.npz from `concepts fit`)")
     if meta.get("version") != MODEL_VERSION:
         raise InputError(
-            f"{source}: model version {meta.get('version')} is not supported (expected {MODEL_VERSION})"
+            f"{source}: model version {_shown(meta.get('version'))} is not supported "
+            f"(expected {MODEL_VERSION})"
         )
     try:
         model = SpatialConcepts(**meta["hyperparameters"])
         labels, vocabulary, phrases = meta["labels"], meta["vocabulary"], meta["phrases"]
     except (TypeError, KeyError) as exc:
         raise InputError(f"{source}: model metadata is incomplete or unknown ({exc})") from None
+    try:
+        model._check_hyperparameters()
+    except InputError as exc:
+        raise InputError(f"{source}: model hyperparameters: {'; '.join(exc.problems)}") from None
     for key in ARRAYS:
         if key not in arrays:
             raise InputError(f"{source}: model is missing the array {key!r}")
         setattr(model, key + "_", arrays[key])
     model.labels_, model.vocabulary_, model.phrases_ = labels, vocabulary, phrases
-    model.provenance_ = meta.get("provenance", {})
+    provenance = meta.get("provenance", {})
+    model.provenance_ = provenance if isinstance(provenance, dict) else {}
     _check_shapes(model, source)
+    _check_values(model, source)
     return model
+
+
+def _shown(value) -> str:
+    """A value from a file, cut short for a one-line message."""
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+_FLOAT_ARRAYS = ("weights", "means", "covariances", "object_probs", "word_probs", "object_totals",
+                 "word_totals", "log_joint", "mu0")  # fmt: skip
+_NPY_MAGIC = b"\x93NUMPY"
+
+
+def _read_arrays(path: Path, source: str) -> dict[str, np.ndarray]:
+    """The model's arrays by name, each member's .npy header checked before its data is read."""
+    import zipfile
+    import zlib
+
+    not_a_model = f"{source}: not a sceneman concepts model (.npz from `concepts fit`)"
+    with open(path, "rb") as handle:
+        if handle.read(len(_NPY_MAGIC)) == _NPY_MAGIC:
+            raise InputError(f"{not_a_model}: it holds a single array")
+    member = None
+    try:
+        with zipfile.ZipFile(path) as archive:
+            wanted, total = {}, 0
+            for info in archive.infolist():
+                member = info.filename
+                key = member.removesuffix(".npy")
+                if not member.endswith(".npy"):
+                    raise InputError(f"{source}: member {member!r} is not a .npy array: a damaged model")
+                if key not in (*ARRAYS, "metadata"):
+                    continue  # not ours: never read
+                with archive.open(info) as stream:
+                    shape, dtype = _npy_header(stream, source, key)
+                total += math.prod(shape)
+                if total > MAX_MODEL_ELEMENTS:
+                    raise InputError(
+                        f"{source}: array {key!r} declares shape {shape}, more than the cap of "
+                        f"{MAX_MODEL_ELEMENTS:,} numbers in a model: a damaged model"
+                    )
+                _check_dtype(key, shape, dtype, source)
+                wanted[key] = info
+            if "metadata" not in wanted:
+                raise InputError(f"{not_a_model}: it has no metadata")
+            arrays = {}
+            for key, info in wanted.items():
+                member = info.filename
+                with archive.open(info) as stream:
+                    arrays[key] = np.lib.format.read_array(stream, allow_pickle=False)
+    except InputError:
+        raise
+    except (zipfile.BadZipFile, zipfile.LargeZipFile):
+        raise InputError(f"{not_a_model}: it is empty, truncated or of another format") from None
+    except (OSError, EOFError, ValueError, zlib.error, NotImplementedError, RuntimeError) as exc:
+        where = f"array {member.removesuffix('.npy')!r}" if member else "the archive"
+        raise InputError(f"{not_a_model}: {where} cannot be read ({exc})") from None
+    return {k: (v.astype(float) if k in _FLOAT_ARRAYS else v) for k, v in arrays.items()}
+
+
+def _npy_header(stream, source: str, key: str) -> tuple[tuple[int, ...], np.dtype]:
+    fmt = np.lib.format
+    try:
+        version = fmt.read_magic(stream)
+        if version == (1, 0):
+            shape, _, dtype = fmt.read_array_header_1_0(stream)
+        elif version == (2, 0):
+            shape, _, dtype = fmt.read_array_header_2_0(stream)
+        else:
+            raise ValueError(f".npy format version {version} is not one numpy writes for plain arrays")
+    except ValueError as exc:
+        raise InputError(
+            f"{source}: array {key!r} is not a readable .npy array ({exc}): a damaged model"
+        ) from None
+    return tuple(int(n) for n in shape), dtype
+
+
+def _check_dtype(key: str, shape: tuple[int, ...], dtype: np.dtype, source: str) -> None:
+    if dtype.hasobject:
+        raise InputError(
+            f"{source}: not a sceneman concepts model (.npz from `concepts fit`): it holds pickled objects"
+        )
+    if key == "metadata":
+        ok, expected = dtype.kind == "U" and shape == (), "one text"
+    elif key in _FLOAT_ARRAYS:
+        ok, expected = dtype.kind in "fiu", "numbers"
+    else:
+        ok, expected = dtype.kind in "iu", "integers"
+    if not ok:
+        raise InputError(
+            f"{source}: array {key!r} holds {dtype} {shape}, expected {expected}: a damaged model"
+        )
 
 
 def _check_shapes(model: SpatialConcepts, source: str) -> None:
     """Refuse a model whose arrays do not fit together (a damaged or hand-edited file)."""
-    if not all(isinstance(v, list) for v in (model.labels_, model.vocabulary_, model.phrases_)):
+    lists = (model.labels_, model.vocabulary_, model.phrases_)
+    if not all(isinstance(v, list) and all(isinstance(item, str) for item in v) for v in lists):
         raise InputError(f"{source}: model metadata is incomplete or unknown (labels, vocabulary, phrases)")
-    k = len(model.weights_)
+    for key in ("weights", "assignments", "log_joint"):
+        if getattr(model, key + "_").ndim != 1:
+            shape = np.shape(getattr(model, key + "_"))
+            raise InputError(f"{source}: array {key!r} has shape {shape}, expected one row: a damaged model")
+    k, steps = len(model.weights_), len(model.assignments_)
+    if k == 0:
+        raise InputError(f"{source}: array 'weights' holds no concept: a damaged model")
     expected = {
-        "weights": (k,),
         "means": (k, 4),
         "covariances": (k, 4, 4),
         "object_probs": (k, len(model.labels_)),
@@ -412,11 +601,61 @@ def _check_shapes(model: SpatialConcepts, source: str) -> None:
         "object_totals": (k,),
         "word_totals": (k,),
         "phrase_counts": (len(model.phrases_),),
+        "steps_t": (steps,),
+        "mu0": (4,),
     }
     for key, shape in expected.items():
         actual = np.shape(getattr(model, key + "_"))
         if actual != shape:
             raise InputError(f"{source}: array {key!r} has shape {actual}, expected {shape}: a damaged model")
-    for key in ("weights", "means", "covariances", "object_probs", "word_probs"):
+
+
+DAMAGED = ": a damaged model"
+
+
+def _check_values(model: SpatialConcepts, source: str, cause: str = DAMAGED) -> None:
+    """Refuse values no fit produces: they would make a query's answer NaN, or divide by zero.
+
+    ``cause`` ends each message (a damaged file, or the advice to a fit that produced such values)."""
+    with np.errstate(all="ignore"):  # a damaged value may overflow a sum; the comparisons still refuse it
+        _check_value_ranges(model, source, cause)
+
+
+def _check_value_ranges(model: SpatialConcepts, source: str, cause: str) -> None:
+    def damaged(key: str, what: str) -> InputError:
+        return InputError(f"{source}: array {key!r} {what}{cause}")
+
+    for key in _FLOAT_ARRAYS:
         if not np.all(np.isfinite(getattr(model, key + "_"))):
-            raise InputError(f"{source}: array {key!r} has non-finite values: a damaged model")
+            raise damaged(key, "has non-finite values")
+    if not (np.all(model.weights_ > 0) and abs(model.weights_.sum() - 1) < 1e-6):
+        raise damaged("weights", "must be positive mixture weights that sum to 1")
+    for key in ("object_probs", "word_probs"):
+        probs = getattr(model, key + "_")
+        if probs.shape[1] and not (np.all(probs > 0) and np.allclose(probs.sum(axis=1), 1, atol=1e-6)):
+            raise damaged(key, "must hold positive probabilities, each row summing to 1")
+    if np.abs(model.means_).max() > MAX_COORDINATE or np.abs(model.mu0_).max() > MAX_COORDINATE:
+        raise damaged("means", f"must lie within ±{MAX_COORDINATE:g} m")
+    covariances = model.covariances_
+    if np.abs(covariances).max() > MAX_VARIANCE:
+        raise damaged("covariances", f"must hold variances of at most {MAX_VARIANCE:g}")
+    if not np.allclose(covariances, np.swapaxes(covariances, 1, 2), rtol=1e-9, atol=0):
+        raise damaged("covariances", "must be symmetric matrices")
+    spreads = np.linalg.eigvalsh(covariances)
+    if not (spreads.min() >= MIN_VARIANCE and spreads.max() <= MAX_VARIANCE):
+        bounds = f"from {MIN_VARIANCE:g} to {MAX_VARIANCE:g} (got {spreads.min():g} to {spreads.max():g})"
+        raise damaged("covariances", f"must be positive definite with variances {bounds}")
+    for key in ("counts", "phrase_counts"):
+        if np.any(getattr(model, key + "_") < 1):
+            raise damaged(key, "must be counts >= 1")
+    if np.any(model.object_totals_ < 0) or np.any(model.word_totals_ < 0):
+        raise damaged("object_totals" if np.any(model.object_totals_ < 0) else "word_totals", "must be >= 0")
+    if len(model.assignments_) and not (
+        0 <= model.assignments_.min() and model.assignments_.max() < len(model.weights_)
+    ):
+        raise damaged("assignments", f"must be concept indices from 0 to {len(model.weights_) - 1}")
+    known = set(model.vocabulary_)
+    unknown = [p for p in model.phrases_ if not set(p.split()) <= known or not p.split()]
+    if unknown:
+        raise InputError(f"{source}: place name {_shown(unknown[0])} has words outside the model's "
+                         f"vocabulary{cause}")  # fmt: skip

@@ -8,6 +8,9 @@ import typer
 
 from sceneman_cli.cli._app import QUIET_HELP, progress, reports_errors, stderr_console, warn
 from sceneman_cli.cli.concepts._app import concepts_app
+from sceneman_cli.concepts.limits import MAX_CONCEPTS, MAX_ITERATIONS, MAX_NU0, MAX_OBJECT_WEIGHT, PRIOR_RANGE
+
+PRIORS = f"{PRIOR_RANGE[0]:g} to {PRIOR_RANGE[1]:g}"
 
 
 @concepts_app.command("fit")
@@ -16,19 +19,23 @@ def fit_cli(
     steps_file: str = typer.Argument(..., metavar="STEPS", help="Step file (JSONL, '-' for stdin)."),
     output: Path = typer.Option(..., "--output", "-o", help="Model file to write (.npz)."),
     assignments: Path | None = typer.Option(None, "--assignments", help="Write t,concept per step (CSV)."),
-    n_concepts: int = typer.Option(50, "--concepts", "-L", help="Truncation level L of the stick."),
-    iterations: int = typer.Option(100, "--iterations", help="Gibbs sweeps."),
+    n_concepts: int = typer.Option(
+        50, "--concepts", "-L", min=1, max=MAX_CONCEPTS, help="Truncation level L of the stick."
+    ),
+    iterations: int = typer.Option(100, "--iterations", min=1, max=MAX_ITERATIONS, help="Gibbs sweeps."),
     seed: int = typer.Option(0, "--seed", min=0, help="Random seed; the same seed learns the same model."),
-    alpha: float = typer.Option(0.1, help="Dirichlet prior over objects."),
-    beta: float = typer.Option(0.1, help="Dirichlet prior over words."),
-    gamma: float = typer.Option(10.0, help="Stick-breaking concentration."),
-    kappa0: float = typer.Option(1.0, help="NIW: prior strength of the mean."),
-    nu0: float = typer.Option(15.0, help="NIW: degrees of freedom (> 3)."),
-    psi0: float = typer.Option(0.05, help="NIW: scale matrix diag(psi0)."),
+    alpha: float = typer.Option(0.1, help=f"Dirichlet prior over objects ({PRIORS})."),
+    beta: float = typer.Option(0.1, help=f"Dirichlet prior over words ({PRIORS})."),
+    gamma: float = typer.Option(10.0, help=f"Stick-breaking concentration ({PRIORS})."),
+    kappa0: float = typer.Option(1.0, help=f"NIW: prior strength of the mean ({PRIORS})."),
+    nu0: float = typer.Option(15.0, help=f"NIW: degrees of freedom (> 3, at most {MAX_NU0:g})."),
+    psi0: float = typer.Option(0.05, help=f"NIW: scale matrix diag(psi0), m^2 ({PRIORS})."),
     depth_weighting: bool = typer.Option(
         True, help="Weight detections by depth (eq. 11, D = 4, zeta = 0.7)."
     ),
-    object_weight: float = typer.Option(1.0, help="Multiply every object count (0 ignores objects)."),
+    object_weight: float = typer.Option(
+        1.0, help=f"Multiply every object count (0 ignores objects; at most {MAX_OBJECT_WEIGHT:g})."
+    ),
     modalities: str = typer.Option("position,objects,words", help="Modalities to learn from (baselines)."),
     init: str = typer.Option("positions", help="Sampler start: 'positions' (seeded Voronoi) or 'random'."),
     plot: Path | None = typer.Option(None, "--plot", help="Also draw the map of concepts to this PNG."),
@@ -45,24 +52,27 @@ def fit_cli(
       sceneman concepts fit train.jsonl -o concepts.npz --assignments train.csv
     """
     from sceneman_cli.concepts.model import SpatialConcepts
-    from sceneman_cli.concepts.steps import read_steps
+    from sceneman_cli.concepts.steps import parse_steps
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path, check_png_path, display_name
+    from sceneman_cli.fileio import check_output_path, check_png_path, display_name, read_text
 
     check_output_path(output, (steps_file,))
     if str(output) == "-" or output.suffix.lower() != ".npz":
         raise InputError(f"--output {output}: a concepts model is a binary .npz file (e.g. -o concepts.npz)")
     if assignments is not None:
-        check_output_path(assignments, (steps_file, output))
+        if str(assignments) == "-":
+            raise InputError("--assignments -: the assignments are written to a CSV file; give a file name")
+        check_output_path(assignments, (steps_file, output), stdout=False)
     if plot is not None:
-        check_png_path(plot, (steps_file, output))
+        check_png_path(plot, tuple(p for p in (steps_file, output, assignments) if p is not None))
     model = SpatialConcepts(
         n_concepts=n_concepts, alpha=alpha, beta=beta, gamma=gamma, kappa0=kappa0, nu0=nu0, psi0=psi0,
         n_iter=iterations, depth_weighting=depth_weighting, object_weight=object_weight,
         modalities=tuple(m.strip() for m in modalities.split(",") if m.strip()), init=init, random_state=seed,
     )  # fmt: skip
     model._check_hyperparameters()
-    steps = read_steps(steps_file)
+    text = read_text(steps_file)
+    steps = parse_steps(text, display_name(steps_file))
     data = model.arrays(steps)
     for problem in input_warnings(data, n_concepts):
         warn(problem, quiet)
@@ -75,7 +85,7 @@ def fit_cli(
                 console.print(f"sweep {sweep:>4}  log joint {log_joint:14.2f}")
 
         model.fit(data, on_sweep=report)
-    model.save(output, provenance=provenance(steps_file, len(steps)))
+    model.save(output, provenance=provenance(steps_file, text, len(steps)))
     if assignments is not None:
         from sceneman_cli.fileio import write_atomic
 
@@ -106,14 +116,15 @@ def input_warnings(data, n_concepts: int) -> list[str]:
     return out
 
 
-def provenance(steps_file: str, n_steps: int) -> dict:
+def provenance(steps_file: str, text: str, n_steps: int) -> dict:
+    """Where the model comes from; the hash is of the bytes that were read (UTF-8 round-trips exactly)."""
     import hashlib
 
     from sceneman_cli import __version__
 
     record = {"steps": n_steps, "source": steps_file, "sceneman": __version__}
     if steps_file != "-":
-        record["sha256"] = hashlib.sha256(Path(steps_file).read_bytes()).hexdigest()
+        record["sha256"] = hashlib.sha256(text.encode("utf-8")).hexdigest()
     return record
 
 
