@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, info, progress, reports_errors
+from sceneman_cli.cli._app import QUIET_HELP, info, progress, reports_errors, warn
 from sceneman_cli.cli.concepts._app import concepts_app, write_jsonl
 
 
@@ -20,16 +20,20 @@ def import_emlab_cli(
 ) -> None:
     """Convert position_data/, feature_vector/ and word/ into one step per line.
 
-    Objects become {ImageNet label: probability}; the archive is read in place, never unpacked.
+    Objects become {ImageNet label: probability}; the archive is read in place, never unpacked. A .txt
+    file in those folders whose name has no step number is skipped with a warning.
 
     \b
     Example:
       sceneman concepts import-emlab ../shared/datasets/spco_emlab -o emlab.jsonl
     """
-    from sceneman_cli.concepts.emlab import read_emlab
+    from sceneman_cli.concepts.emlab import find_run, read_run
+    from sceneman_cli.fileio import check_output_path
 
+    run = find_run(folder, synsets)
+    check_output_path(output, run.inputs)
     with progress("reading the run", None, quiet) as advance:
-        steps = read_emlab(folder, synsets, on_file=advance)
-    write_jsonl(output, steps)
+        steps = read_run(run, on_file=advance, on_warning=lambda text: warn(text, quiet))
+    write_jsonl(output, steps, run.inputs)
     named = sum(1 for s in steps if s["words"])
     info(f"{len(steps)} steps, {named} with words", quiet)
