@@ -92,17 +92,38 @@ def evaluate(
         predicted = model.predict(_subset(data, placed))
         report["clustering"] = clustering_scores([data.places[i] for i in placed], predicted)
     if truth is not None:
-        places = truth.get("places") if isinstance(truth, dict) else None
-        if not isinstance(places, dict) or not all(
-            isinstance(v, dict) and "phrase" in v and "objects" in v for v in places.values()
-        ):
-            raise InputError(
-                f"{truth_source}: expected simulator truth {{'places': {{name: {{'phrase': ..., "
-                "'objects': [...]}}} (from `concepts simulate --truth`)"
-            )
-        wanted = {phrase_key(v["phrase"]): list(v["objects"]) for v in places.values()}
+        wanted = truth_objects(truth, truth_source)
         report["objects_from_words"] = top_k_accuracy(model_top_objects(model, list(wanted)), wanted)
     return report
+
+
+def truth_objects(truth, source: str) -> dict[str, list[str]]:
+    """{place word: its true top objects} from the simulator's truth; errors name the file and field."""
+    places = truth.get("places") if isinstance(truth, dict) else None
+    if not isinstance(places, dict) or not all(
+        isinstance(v, dict) and "phrase" in v and "objects" in v for v in places.values()
+    ):
+        raise InputError(
+            f"{source}: expected simulator truth {{'places': {{name: {{'phrase': ..., "
+            "'objects': [...]}}} (from `concepts simulate --truth`)"
+        )
+    wanted = {}
+    for name, place in places.items():
+        where = f"{source}: places.{name[:40]}"
+        phrase, objects = place["phrase"], place["objects"]
+        if not (isinstance(phrase, str) and phrase_key(phrase)):
+            raise InputError(f"{where}.phrase: expected a place word (got {_shown(phrase)})")
+        if not (isinstance(objects, list) and objects and all(isinstance(o, str) for o in objects)):
+            raise InputError(
+                f"{where}.objects: expected a non-empty list of object labels (got {_shown(objects)})"
+            )
+        wanted[phrase_key(phrase)] = list(objects)
+    return wanted
+
+
+def _shown(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 # ---------------------------------------------------------------------- nearest labelled step baseline

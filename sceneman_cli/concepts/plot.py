@@ -8,29 +8,64 @@ from pathlib import Path
 
 import numpy as np
 
+from sceneman_cli.concepts.limits import MAX_COORDINATE
 from sceneman_cli.concepts.model import SpatialConcepts
 from sceneman_cli.errors import InputError
+
+# A ROS map of 10 km x 10 km at 5 cm a pixel is 4e10 pixels; real ones are a few million (EMLab's 0.3
+# million). The image is decoded only when its header declares at most this many pixels.
+MAX_MAP_PIXELS = 50_000_000
+
+
+def read_map_yaml(path: Path) -> tuple[Path, float, float, float]:
+    """(image path, resolution in m/pixel, origin x, origin y) of a ROS map YAML."""
+    from sceneman_cli.fileio import load_yaml
+
+    meta = load_yaml(path)
+    expected = f"{path}: expected a ROS map YAML with image, resolution and origin"
+    if not (isinstance(meta, dict) and isinstance(meta.get("image"), str) and meta["image"].strip()):
+        raise InputError(expected)
+    try:
+        resolution = float(meta["resolution"])
+        origin_x, origin_y = float(meta["origin"][0]), float(meta["origin"][1])
+    except (TypeError, KeyError, ValueError, IndexError, OverflowError):
+        raise InputError(expected) from None
+    if not (math.isfinite(resolution) and resolution > 0):
+        raise InputError(f"{path}: resolution must be a finite number > 0 (m per pixel; got {resolution})")
+    if not (math.isfinite(origin_x) and math.isfinite(origin_y)):
+        raise InputError(f"{path}: origin must be finite numbers (got {origin_x}, {origin_y})")
+    return (Path(path).parent / meta["image"]).resolve(), resolution, origin_x, origin_y
 
 
 def read_occupancy_map(path: Path) -> tuple[np.ndarray, list[float]]:
     """A ROS map (``.yaml`` naming a ``.pgm``/``.png``) as an image and its extent in metres."""
     from PIL import Image
 
-    from sceneman_cli.fileio import load_yaml
+    from sceneman_cli.fileio import MAX_INPUT_BYTES, regular_file
 
-    meta = load_yaml(path)
+    image_path, resolution, origin_x, origin_y = read_map_yaml(path)
+    regular_file(image_path, MAX_INPUT_BYTES)
+    pil_cap, Image.MAX_IMAGE_PIXELS = Image.MAX_IMAGE_PIXELS, None  # ours, below, is tighter and says more
     try:
-        image_path = (Path(path).parent / meta["image"]).resolve()
-        resolution = float(meta["resolution"])
-        origin_x, origin_y = float(meta["origin"][0]), float(meta["origin"][1])
-    except (TypeError, KeyError, ValueError, IndexError):
-        raise InputError(f"{path}: expected a ROS map YAML with image, resolution and origin") from None
-    try:
-        image = np.asarray(Image.open(image_path).convert("L"))
-    except OSError as exc:
+        with Image.open(image_path) as picture:  # reads the header only
+            width, height = picture.size
+            if width * height > MAX_MAP_PIXELS:
+                raise InputError(
+                    f"{image_path}: the map image declares {width} x {height} pixels, more than the cap "
+                    f"of {MAX_MAP_PIXELS:,}"
+                )
+            image = np.asarray(picture.convert("L"))
+    except (OSError, ValueError, SyntaxError) as exc:
         raise InputError(f"{image_path}: cannot read the map image ({exc})") from None
-    height, width = image.shape
-    return image, [origin_x, origin_x + width * resolution, origin_y, origin_y + height * resolution]
+    finally:
+        Image.MAX_IMAGE_PIXELS = pil_cap
+    extent = [origin_x, origin_x + width * resolution, origin_y, origin_y + height * resolution]
+    if not all(abs(v) <= MAX_COORDINATE for v in extent):  # also catches an overflow to infinity
+        raise InputError(
+            f"{path}: the map spans {extent[0]:g}..{extent[1]:g} x {extent[2]:g}..{extent[3]:g} m; "
+            f"it must lie within ±{MAX_COORDINATE:g} m, as positions do (check resolution and origin)"
+        )
+    return image, extent
 
 
 def plot_concepts(

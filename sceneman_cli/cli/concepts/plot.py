@@ -29,11 +29,14 @@ def plot_cli(
       sceneman concepts plot -m concepts.npz --steps train.jsonl -o map.png
     """
     from sceneman_cli.concepts.model import load_model
-    from sceneman_cli.concepts.plot import plot_concepts
+    from sceneman_cli.concepts.plot import plot_concepts, read_map_yaml
     from sceneman_cli.concepts.steps import read_steps
     from sceneman_cli.fileio import check_png_path
 
-    check_png_path(output, tuple(p for p in (steps_file, model_file) if p is not None))
+    inputs = [steps_file, model_file]
+    if occupancy is not None:
+        inputs += [occupancy, read_map_yaml(occupancy)[0]]  # the map image may be a PNG too
+    check_png_path(output, tuple(p for p in inputs if p is not None))
     model = load_model(model_file)
     positions = assignments = None
     if steps_file is not None:

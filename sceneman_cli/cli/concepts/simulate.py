@@ -37,8 +37,13 @@ def simulate_cli(
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_output_path, write_atomic
 
+    check_output_path(output)
     if truth is not None:
-        check_output_path(truth)
+        if str(truth) == "-":
+            raise InputError(
+                "--truth -: the truth is written to a file, not to standard output; give a file name"
+            )
+        check_output_path(truth, stdout=False)
         if output != "-" and Path(output).resolve() == truth.resolve():
             raise InputError(f"{truth}: --truth and --output must be different files")
     records, facts = simulate_home(steps, seed, word_rate)
