@@ -197,7 +197,7 @@ class SpatialConcepts:
         self._check_sizes(data)
         # Within the checked ranges nothing over- or underflows; should a combination of extremes still
         # do it (a spread of 2,000 km against psi0 = 1e-6), it is a one-line error, never a NaN model.
-        sweep = 0
+        done = 0
         try:
             with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
                 for sweep, log_joint in self._sample(data):
@@ -205,8 +205,9 @@ class SpatialConcepts:
                         raise FloatingPointError(f"the log joint is {log_joint}")
                     if on_sweep is not None:
                         on_sweep(sweep, log_joint)
+                    done = sweep
         except (np.linalg.LinAlgError, FloatingPointError) as exc:
-            raise self._numerical_failure(data, sweep + 1, exc) from None
+            raise self._numerical_failure(data, done + 1, exc) from None
         self._check_estimates()
         return self
 
