@@ -505,3 +505,14 @@ def test_outputs_naming_an_input_are_refused(cli, fitted, tmp_path):
         "concepts", "fit", steps, "-o", tmp_path / "m.npz", "--assignments", out, "--plot", out, "-q"
     )
     assert "is also an input" in one_error_line(result)
+
+
+def test_split_outputs_that_are_one_file_under_two_names(cli, fitted, tmp_path):
+    steps, _, _ = fitted
+    (tmp_path / "train.jsonl").write_text("kept\n")
+    (tmp_path / "test.jsonl").symlink_to(tmp_path / "train.jsonl")
+    result = cli(
+        "concepts", "split", steps, "--train", tmp_path / "train.jsonl", "--test", tmp_path / "test.jsonl"
+    )
+    assert "--train and --test must be two different files" in one_error_line(result)
+    assert (tmp_path / "train.jsonl").read_text() == "kept\n"

@@ -32,12 +32,13 @@ def split_cli(
       sceneman concepts split steps.jsonl --train train.jsonl --test held_out.jsonl
     """
     import json
+    import os
 
     from sceneman_cli.concepts.steps import parse_steps, split_steps
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_output_path, display_name, read_text
 
-    if "-" in (train, test) or train == test:
+    if "-" in (train, test) or os.path.realpath(train) == os.path.realpath(test):  # a link to it too
         raise InputError("--train and --test must be two different files (not '-')")
     for output in (train, test):
         check_output_path(output, (steps_file,))
