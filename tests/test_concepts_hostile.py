@@ -516,3 +516,14 @@ def test_split_outputs_that_are_one_file_under_two_names(cli, fitted, tmp_path):
     )
     assert "--train and --test must be two different files" in one_error_line(result)
     assert (tmp_path / "train.jsonl").read_text() == "kept\n"
+
+
+def test_fit_caps_the_sampler_matrices(cli, fitted, tmp_path, monkeypatch):
+    """steps x L cells in one dense matrix (the cap is 2e7; lowered here so that a small file reaches it)."""
+    from sceneman_cli.concepts import model
+
+    steps, _, _ = fitted
+    monkeypatch.setattr(model, "MAX_CELLS", 1000)
+    line = one_error_line(cli("concepts", "fit", steps, "-o", tmp_path / "m.npz", "-L", 10, "-q"))
+    assert "150 steps x L = 10 concepts is more than the sampler's cap of 1,000 cells" in line
+    assert "lower --concepts (-L)" in line and not (tmp_path / "m.npz").exists()
