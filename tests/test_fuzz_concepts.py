@@ -25,6 +25,8 @@ from .fuzzing import (
     write,
 )
 
+pytestmark = pytest.mark.slow
+
 FIT = ("--iterations", "2", "-L", "5", "-q")
 
 
