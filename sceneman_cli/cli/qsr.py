@@ -8,6 +8,11 @@ import typer
 
 from sceneman_cli.cli._app import app, reports_errors
 
+# Relations computed and written in one run by default: each takes about 250 bytes of memory while the
+# output is formatted (2 million: about 0.5 GB). QSRlib's test traces give 60,000.
+MAX_RELATIONS = 2_000_000
+MAX_RELATIONS_LIMIT = 10**9
+
 
 @app.command("qsr")
 @reports_errors
@@ -23,7 +28,14 @@ def qsr_cli(
     into_scene: bool = typer.Option(
         False, "--into-scene", help="Scene input only: write the scene with the relations in its list."
     ),
-    output: Path | None = typer.Option(None, "--output", "-o", help="File to write (default: stdout)."),
+    max_relations: int = typer.Option(
+        MAX_RELATIONS,
+        "--max-relations",
+        help="Refuse an input giving more relations than this (states x tuples x calculi, ~250 bytes each).",
+    ),
+    output: Path | None = typer.Option(
+        None, "--output", "-o", help="File to write (default or '-': stdout)."
+    ),
 ) -> None:
     """Compute qualitative relations over every ordered pair (triple for tpcc) at every time step.
 
@@ -34,22 +46,25 @@ def qsr_cli(
     Example:
       sceneman qsr trace.csv -c tpcc -c rcc8 --format tsv
     """
-    import sys
-
     from sceneman_cli.context.qsr import compute, get_calculus
     from sceneman_cli.context.qsr_output import jsonl_text, relation_facts, tsv_text
     from sceneman_cli.context.traces import load_input, parse_thresholds
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path, pretty_json, write_atomic
+    from sceneman_cli.fileio import check_output_path, display_name, pretty_json, write_atomic, write_stdout
 
     if output_format not in ("jsonl", "tsv"):
         raise InputError(f"--format: must be jsonl or tsv (got {output_format!r})")
+    if not 1 <= max_relations <= MAX_RELATIONS_LIMIT:
+        raise InputError(
+            f"--max-relations: must be within 1 to {MAX_RELATIONS_LIMIT:,} (got {max_relations})"
+        )
     thresholds = parse_thresholds(argd_thresholds) if argd_thresholds is not None else None
     calculi = list(dict.fromkeys(calculi))
     engines = [get_calculus(c, thresholds=thresholds) if c == "argd" else get_calculus(c) for c in calculi]
-    if output is not None:
-        check_output_path(output, (source,))
-    loaded = load_input(source)
+    to_stdout = output is None or str(output) == "-"
+    if not to_stdout:
+        check_output_path(output, (source,))  # type: ignore[arg-type]
+    loaded = load_input(source, _relation_cap(engines, max_relations, display_name(source)))
     if into_scene and loaded.kind != "scene":
         raise InputError(f"--into-scene needs a single scene as INPUT (got a {loaded.kind} trace)")
     results = [compute(loaded.trace, engine) for engine in engines]
@@ -60,8 +75,26 @@ def qsr_cli(
         text = pretty_json(scene)
     else:
         text = tsv_text(results) if output_format == "tsv" else jsonl_text(results)
-    if output is None:
-        sys.stdout.write(text)
-        sys.stdout.flush()
+    if to_stdout:
+        write_stdout(text)
     else:
-        write_atomic(output, text)
+        write_atomic(output, text)  # type: ignore[arg-type]
+
+
+def _relation_cap(engines: list, max_relations: int, source: str):
+    """A size check for the trace reader: refuse, before any state is read, an input that would give more
+    than ``max_relations`` relations."""
+    from sceneman_cli.context.qsr.base import tuples_per_state
+    from sceneman_cli.errors import InputError
+
+    def check(n_states: int, n_objects: int) -> None:
+        per_state = sum(tuples_per_state(n_objects, engine.arity) for engine in engines)
+        if n_states * per_state > max_relations:
+            raise InputError(
+                f"{source}: {n_states:,} state{'s' * (n_states != 1)} of {n_objects:,} objects give "
+                f"{n_states * per_state:,} "
+                f"relations ({per_state:,} a state), more than the cap of {max_relations:,}; "
+                "raise it with --max-relations"
+            )
+
+    return check

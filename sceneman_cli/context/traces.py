@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import io
 import json
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,6 +18,20 @@ from sceneman_cli.fileio import STDIN, display_name, parse_json, read_gzip_text,
 
 _OBJECT_COLUMN = re.compile(r"^o(\d+)$")
 
+# Caps on what a trace may hold, checked before its states are parsed. A trace of QSRlib's test data is
+# 10,000 states of 3 objects (0.5 MiB); the relations a trace gives are capped by `sceneman qsr
+# --max-relations`, these bound the reading itself.
+MAX_TRACE_BYTES = 64 * 2**20  # of text, after decompression for .gz
+MAX_STATES = 1_000_000
+MAX_OBJECTS = 1000  # per state: their ordered pairs alone are a million per state
+# Coordinates and sizes beyond this overflow the calculi's arithmetic (squared distances, box corners).
+MAX_COORDINATE = 1e100
+_ROW_CHUNK = 20_000  # rows checked at a time, so that the check holds one chunk's cells, not the trace's
+
+# Called with (states, objects) once they are known and before the states are read, e.g. to refuse a
+# trace that would give more relations than wanted.
+SizeCheck = Callable[[int, int], None]
+
 
 @dataclass
 class LoadedInput:
@@ -29,34 +43,61 @@ class LoadedInput:
 
 
 def read_input_text(path: str | Path) -> str:
-    """Text of a file (``.gz`` decompressed) or of stdin for ``-``."""
+    """Text of a file (``.gz`` decompressed) or of stdin for ``-``, of at most ``MAX_TRACE_BYTES``."""
     if str(path) != STDIN and str(path).endswith(".gz"):
-        return read_gzip_text(path)
-    return read_text(path)
+        return read_gzip_text(path, MAX_TRACE_BYTES)
+    return read_text(path, MAX_TRACE_BYTES)
 
 
-def load_input(path: str | Path) -> LoadedInput:
-    """Detect the kind from the content: a JSON object, JSON lines, or a CSV with an ``o1,...`` header."""
+def numbered_lines(text: str, source: str) -> list[tuple[int, str]]:
+    """(line number in the file, line) of every non-blank line, at most ``MAX_STATES + 1`` of them.
+
+    Lines end at ``\n`` only: a JSON string may hold U+2028, which ``str.splitlines`` would break at.
+    """
+    if text.count("\n") > MAX_STATES + 1:
+        raise InputError(
+            f"{source}: more than {MAX_STATES + 1:,} lines; a trace holds at most {MAX_STATES:,} states"
+        )
+    return [(n, line) for n, line in enumerate(text.split("\n"), 1) if line.strip()]
+
+
+def parse_json_line(line: str, source: str, number: int) -> Any:
+    """One line of a JSONL file; an error names the file's line and the column in it."""
+    try:
+        return json.loads(line)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{source}: line {number}: invalid JSON at column {exc.colno}: {exc.msg}") from None
+    except (RecursionError, ValueError):  # too deep, or an integer beyond Python's digit limit
+        return parse_json(line, f"{source}: line {number}")  # raises with its message
+
+
+def load_input(path: str | Path, check_size: SizeCheck | None = None) -> LoadedInput:
+    """Detect the kind from the content: a JSON object, JSON lines, or a CSV with an ``o1,...`` header.
+
+    ``check_size(states, objects)`` runs before the states are read.
+    """
     source = display_name(path)
     text = read_input_text(path)
     base_dir = Path.cwd() if str(path) == STDIN else Path(path).resolve().parent
     stripped = text.lstrip()
     if not stripped:
         raise InputError(f"{source}: empty input, expected a scene, a JSONL trace or a CSV trace")
+    check_size = check_size or (lambda states, objects: None)
     if stripped.startswith("{"):
-        lines = [line for line in text.splitlines() if line.strip()]
-        if len(lines) > 1 and all(line.lstrip().startswith("{") for line in lines):
+        lines = numbered_lines(text, source)
+        if len(lines) > 1 and all(line.lstrip().startswith("{") for _, line in lines):
             try:
-                json.loads(lines[0])
+                json.loads(lines[0][1])
                 one_per_line = True
-            except json.JSONDecodeError:
+            except (json.JSONDecodeError, RecursionError, ValueError):
                 one_per_line = False  # a pretty-printed scene
             if one_per_line:
-                states = [parse_json(line, f"{source}: line {n}") for n, line in enumerate(lines, 1)]
-                return LoadedInput("jsonl", trace_from_scenes(states, source, base_dir))
+                states = ((source, n, line) for n, line in lines)
+                return LoadedInput("jsonl", trace_from_scenes(states, len(lines), base_dir, check_size))
         data = parse_json(text, source)
-        return LoadedInput("scene", trace_from_scenes([data], source, base_dir), scene_data=data)
-    return LoadedInput("csv", trace_from_csv(text, source))
+        trace = trace_from_scenes([(source, None, data)], 1, base_dir, check_size)
+        return LoadedInput("scene", trace, scene_data=data)
+    return LoadedInput("csv", trace_from_csv(text, source, check_size))
 
 
 def extents(obj: Any, scene: Any) -> tuple[float, float, float]:
@@ -85,22 +126,29 @@ def extents(obj: Any, scene: Any) -> tuple[float, float, float]:
     return float(size[0]), float(size[1]), float(size[2])
 
 
-def trace_from_scenes(states: list[Any], source: str, base_dir: Path) -> Trace:
-    """One state per scene; every scene must hold the same object ids (the first scene's order is kept)."""
+def trace_from_scenes(states, n_states: int, base_dir: Path, check_size: SizeCheck | None = None) -> Trace:
+    """One state per scene, from ``(source, line number, JSONL line)`` or ``(source, None, scene data)``;
+    every scene must hold the same object ids (the first scene's order is kept)."""
     from sceneman_cli.scene.model import scene_from_data
 
     columns: list[list[list[float]]] = []
     names: tuple[str, ...] = ()
-    for t, data in enumerate(states, 1):
-        where = source if len(states) == 1 else f"{source}: line {t}"
+    first = ""
+    for t, (source, number, data) in enumerate(states, 1):
+        where = source if number is None else f"{source}: line {number}"
+        if number is not None:  # a JSONL line, parsed only once the earlier states passed
+            data = parse_json_line(data, source, number)
         scene = scene_from_data(data, where, base_dir, check_meshes=False)
         ids = tuple(scene.ids())
         if t == 1:
-            names = ids
+            names, first = ids, f"line {number}"
+            _check_object_count(len(names), where)
+            if check_size is not None:
+                check_size(n_states, len(names))
         elif set(ids) != set(names):
             missing = sorted(set(names) - set(ids))
             extra = sorted(set(ids) - set(names))
-            what = f"lacks object {missing[0]!r}" if missing else f"has object {extra[0]!r} not in line 1"
+            what = f"lacks object {missing[0]!r}" if missing else f"has object {extra[0]!r} not in {first}"
             raise InputError(f"{where}: {what}; every state of a trace must hold the same objects")
         row = []
         for oid in names:
@@ -111,71 +159,131 @@ def trace_from_scenes(states: list[Any], source: str, base_dir: Path) -> Trace:
     return Trace(names, values[..., 0], values[..., 1], values[..., 2], values[..., 3], values[..., 4])
 
 
-def trace_from_csv(text: str, source: str) -> Trace:
-    """A trace in the layout of QSRlib's test data: header ``o1,x1,y1[,w1,l1],o2,...``, one state a row."""
-    lines = [line for line in text.splitlines() if line.strip()]
-    header = [h.strip() for h in lines[0].split(",")]
+def _check_object_count(n_objects: int, where: str) -> None:
+    if n_objects > MAX_OBJECTS:
+        raise InputError(
+            f"{where}: {n_objects:,} objects, more than the {MAX_OBJECTS:,} a state of a trace may hold "
+            "(MAX_OBJECTS in sceneman_cli/context/traces.py)"
+        )
+
+
+def _csv_header(line: str, number: int, source: str) -> tuple[list[str], list[int], int]:
+    """The header's cells, the column of each object's ``oK`` and the columns per object (3 or 5)."""
+    if line.count(",") >= 5 * MAX_OBJECTS:  # refused before splitting a huge header
+        _check_object_count(line.count(",") // 5 + 1, f"{source}: line {number}")
+    header = [h.strip() for h in line.split(",")]
     starts = [k for k, h in enumerate(header) if _OBJECT_COLUMN.match(h)]
     if not starts or starts[0] != 0:
         raise InputError(
-            f"{source}: line 1: expected a CSV header 'o1,x1,y1[,w1,l1],o2,...' (got {lines[0][:60]!r})"
+            f"{source}: line {number}: expected a CSV header 'o1,x1,y1[,w1,l1],o2,...' (got {line[:60]!r})"
         )
+    _check_object_count(len(starts), f"{source}: line {number}")
     width = len(header) // len(starts)
-    for number, k in enumerate(starts):
+    for index, k in enumerate(starts):
         suffix = _OBJECT_COLUMN.match(header[k]).group(1)  # type: ignore[union-attr]
         expected = [f"{c}{suffix}" for c in ("o", "x", "y", "w", "l")[:width]]
-        if width not in (3, 5) or header[k : k + width] != expected or k != number * width:
+        if width not in (3, 5) or header[k : k + width] != expected or k != index * width:
             raise InputError(
-                f"{source}: line 1: columns of object {header[k]!r} must be {','.join(expected[:3])} "
+                f"{source}: line {number}: columns of object {header[k]!r} must be {','.join(expected[:3])} "
                 f"or {','.join(f'{c}{suffix}' for c in 'oxywl')}, the same layout for every object"
             )
-    if len(lines) < 2:
-        raise InputError(f"{source}: the trace has a header but no states")
-    body = lines[1:]
-    if sum(line.count(",") for line in body) != len(body) * (len(header) - 1):
-        for t, line in enumerate(body, 2):
-            if line.count(",") != len(header) - 1:
-                raise InputError(
-                    f"{source}: line {t}: {line.count(',') + 1} fields, the header has {len(header)} "
-                    "(every state of a trace must hold the same objects)"
+    return header, starts, width
+
+
+def _check_rows(rows: list[tuple[int, str]], header: list[str], width: int, source: str) -> tuple[str, ...]:
+    """The objects' names (from the first state); every row has the header's fields and the same names."""
+    columns = len(header)
+    n = columns // width
+    first_number, first = rows[0]
+    cells = first.split(",")
+    names = tuple(cell.strip() for cell in cells[::width]) if len(cells) == columns else ()
+    for start in range(0, len(rows), _ROW_CHUNK):
+        chunk = rows[start : start + _ROW_CHUNK]
+        if sum(line.count(",") for _, line in chunk) != len(chunk) * (columns - 1):
+            for number, line in chunk:
+                if line.count(",") != columns - 1:
+                    raise InputError(
+                        f"{source}: line {number}: {line.count(',') + 1} fields, the header has {columns} "
+                        "(every state of a trace must hold the same objects)"
+                    )
+        if start == 0 and (len(set(names)) != n or not all(names)):
+            raise InputError(
+                f"{source}: line {first_number}: object names must be distinct and non-empty "
+                f"(got {list(names)[:8]})"
+            )
+        flat = ",".join(line for _, line in chunk).split(",")
+        for k, name in enumerate(names):
+            column = flat[k * width :: columns]
+            if column.count(name) != len(chunk) and any(cell.strip() != name for cell in column):
+                t = next(t for t, cell in enumerate(column) if cell.strip() != name)
+                got = [flat[t * columns + j * width].strip() for j in range(n)]
+                missing = [m for m in names if m not in got]
+                what = (
+                    f"lacks object {missing[0]!r}" if missing else f"holds objects {got}, not {list(names)}"
                 )
-    n_rows, n = len(body), len(starts)
-    flat = ",".join(body).split(",")
-    names = tuple(flat[k * width].strip() for k in range(n))
-    if len(set(names)) != n or not all(names):
-        raise InputError(f"{source}: line 2: object names must be distinct and non-empty (got {list(names)})")
-    for k, name in enumerate(names):
-        column = flat[k * width :: len(header)]
-        if column.count(name) != n_rows and any(cell.strip() != name for cell in column):
-            t = next(t for t, cell in enumerate(column) if cell.strip() != name)
-            got = [flat[t * len(header) + j * width].strip() for j in range(n)]
-            missing = [m for m in names if m not in got]
-            what = f"lacks object {missing[0]!r}" if missing else f"holds objects {got}, not {list(names)}"
-            raise InputError(f"{source}: line {t + 2}: {what}; every state must hold the same objects")
-    value_columns = [k * width + c for k in range(n) for c in range(1, width)]
+                raise InputError(
+                    f"{source}: line {chunk[t][0]}: {what}; every state must hold the same objects"
+                )
+    return names
+
+
+def _csv_values(rows: list[tuple[int, str]], header: list[str], value_columns: list[int], source: str):
+    """The value columns as a (T, columns) array; a cell that is not a finite number, or beyond
+    ``MAX_COORDINATE``, is an error naming its line and column."""
     try:
-        values = np.loadtxt(io.StringIO("\n".join(body)), delimiter=",", usecols=value_columns, ndmin=2)
+        values = np.loadtxt(
+            (line for _, line in rows), delimiter=",", usecols=value_columns, ndmin=2, comments=None
+        )
     except ValueError:
         values = None
     if values is None or not np.isfinite(values).all():
-        for t in range(n_rows):
+        for number, line in rows:
+            cells = line.split(",")
             for column in value_columns:
-                cell = flat[t * len(header) + column].strip()
+                cell = cells[column].strip()
                 try:
                     ok = math.isfinite(float(cell))
                 except ValueError:
                     ok = False
                 if not ok:
                     raise InputError(
-                        f"{source}: line {t + 2}: {header[column]} must be a finite number (got {cell!r})"
+                        f"{source}: line {number}: {header[column]} must be a finite number (got {cell!r})"
                     )
-    values = values.reshape(n_rows, n, width - 1)  # type: ignore[union-attr]
+    beyond = np.argwhere(np.abs(values) > MAX_COORDINATE)  # type: ignore[arg-type]
+    if len(beyond):
+        t, c = beyond[0]
+        raise InputError(
+            f"{source}: line {rows[t][0]}: {header[value_columns[c]]} = {values[t, c]:g} is beyond "  # type: ignore[index]
+            f"±{MAX_COORDINATE:g}, where the calculi's arithmetic overflows"
+        )
+    return values
+
+
+def trace_from_csv(text: str, source: str, check_size: SizeCheck | None = None) -> Trace:
+    """A trace in the layout of QSRlib's test data: header ``o1,x1,y1[,w1,l1],o2,...``, one state a row.
+
+    ``check_size(states, objects)`` runs once the header is read, before the states are.
+    """
+    lines = numbered_lines(text, source)
+    if not lines:
+        raise InputError(f"{source}: empty input, expected a CSV header 'o1,x1,y1[,w1,l1],o2,...'")
+    header, starts, width = _csv_header(lines[0][1], lines[0][0], source)
+    rows = lines[1:]
+    if not rows:
+        raise InputError(f"{source}: the trace has a header but no states")
+    n_rows, n = len(rows), len(starts)
+    if check_size is not None:
+        check_size(n_rows, n)
+    names = _check_rows(rows, header, width, source)
+    value_columns = [k * width + c for k in range(n) for c in range(1, width)]
+    values = _csv_values(rows, header, value_columns, source).reshape(n_rows, n, width - 1)
     if width == 5:
         negative = np.argwhere(values[..., 2:] < 0)
         if len(negative):
             t, k, c = negative[0]
+            column = header[k * 5 + 3 + c]
             raise InputError(
-                f"{source}: line {t + 2}: {'wl'[c]}{k + 1} must be >= 0 (got {values[t, k, 2 + c]:g})"
+                f"{source}: line {rows[t][0]}: {column} must be >= 0 (got {values[t, k, 2 + c]:g})"
             )
         return Trace(names, values[..., 0], values[..., 1], None, values[..., 2], values[..., 3])
     return Trace(names, values[..., 0], values[..., 1])

@@ -133,9 +133,18 @@ def libm_sin(x: np.ndarray) -> np.ndarray:
 
 
 def ordered_tuples(n: int, arity: int) -> np.ndarray:
-    """Every ordered tuple of distinct objects, in QSRlib's order (itertools.permutations)."""
-    rows = list(itertools.permutations(range(n), arity))
-    return np.asarray(rows, dtype=np.intp).reshape(len(rows), arity)
+    """Every ordered tuple of distinct objects, in QSRlib's order (itertools.permutations: lexicographic),
+    built in numpy rather than as a list of Python tuples."""
+    grid = np.indices((n,) * arity, dtype=np.intp).reshape(arity, -1).T  # lexicographic
+    distinct = np.ones(len(grid), dtype=bool)
+    for a, b in itertools.combinations(range(arity), 2):
+        distinct &= grid[:, a] != grid[:, b]
+    return np.ascontiguousarray(grid[distinct])
+
+
+def tuples_per_state(n_objects: int, arity: int) -> int:
+    """How many ordered tuples of distinct objects a calculus of ``arity`` relates at each time step."""
+    return math.perm(n_objects, arity)
 
 
 def compute(trace: Trace, calculus: Calculus) -> QSRResult:
