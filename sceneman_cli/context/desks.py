@@ -59,23 +59,29 @@ def desk_from_scene(scene, source: str) -> Desk:
 def scene_dicts(path: str | Path, warn: Callable[[str], None]) -> list[tuple[str, dict]]:
     """(source, scene data) for a KTH XML folder, a JSONL of scenes, or one scene JSON."""
     from sceneman_cli.context.kth import read_desk_folder
+    from sceneman_cli.context.traces import parse_json_line
 
     if str(path) != STDIN and Path(path).is_dir():
         return [(s["context"]["source"], s) for s in read_desk_folder(Path(path), warn)]
     source = display_name(path)
     text = read_text(path)
-    lines = [line for line in text.splitlines() if line.strip()]
+    # Lines end at "\n" only (a JSON string may hold U+2028); numbered as in the file, blank ones too.
+    lines = [(n, line) for n, line in enumerate(text.split("\n"), 1) if line.strip()]
     if not lines:
         raise InputError(f"{source}: empty file, expected scenes (JSONL) or a KTH XML folder")
-    if text.lstrip().startswith("{") and len(lines) > 1:
-        try:
-            return [
-                (f"{source}: line {n}", parse_json(line, f"{source}: line {n}"))
-                for n, line in enumerate(lines, 1)
-            ]
-        except InputError:
-            pass  # a pretty-printed single scene
+    if len(lines) > 1 and _is_json(lines[0][1]):  # JSONL; else a pretty-printed single scene
+        return [(f"{source}: line {n}", parse_json_line(line, source, n)) for n, line in lines]
     return [(source, parse_json(text, source))]
+
+
+def _is_json(text: str) -> bool:
+    import json
+
+    try:
+        json.loads(text)
+    except (ValueError, RecursionError):  # JSONDecodeError is a ValueError
+        return False
+    return True
 
 
 def load_desks(path: str | Path, warn: Callable[[str], None]) -> list[Desk]:
@@ -89,3 +95,17 @@ def load_desks(path: str | Path, warn: Callable[[str], None]) -> list[Desk]:
         scene = scene_from_data(data, source, base_dir, check_meshes=False)
         desks.append(desk_from_scene(scene, source))
     return desks
+
+
+# Labelling a desk scores every pair of objects under every pair of classes: (n, n, m, m) floats, a few
+# copies of them. 8 million scores (about 250 MB at peak) is 100 objects under 28 classes.
+MAX_PAIR_SCORES = 8_000_000
+
+
+def check_label_size(desk: Desk, n_classes: int, source: str) -> None:
+    scores = desk.n_objects**2 * n_classes**2
+    if scores > MAX_PAIR_SCORES:
+        raise InputError(
+            f"{source}: {desk.n_objects:,} objects under {n_classes} classes need {scores:,} pair scores, "
+            f"more than the {MAX_PAIR_SCORES:,} a labelling computes; label fewer objects at once"
+        )

@@ -19,7 +19,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 from sceneman_cli.errors import InputError
+from sceneman_cli.fileio import MAX_SCENE_BYTES, read_bytes
 
+MAX_DESK_FILES = 10_000  # the whole KTH-3D-TOTAL dataset is about 400
 MAX_OBJECT_SIZE = 3.0  # metres: nothing on a desk is larger
 MAX_OFFSET = 3.0  # metres beyond the table's edges
 _FILE_NAME = re.compile(r"^(?P<person>[A-Za-z]+)_Table_(?P<date>\d{6})_(?P<tod>Mor|Aft|Eve)[_-]seg\.xml$")
@@ -48,12 +50,23 @@ def _yaw_quaternion(yaw: float) -> list[float]:
 
 def read_desk_xml(path: Path, warn: Callable[[str], None]) -> dict | None:
     """One desk file as scene data (None, with a warning, when no valid object is left)."""
+    from sceneman_cli.scene.model import MAX_NAME_LENGTH
+    from sceneman_cli.scene.model import MAX_OBJECTS as MAX_SCENE_OBJECTS
+
+    data = read_bytes(path, MAX_SCENE_BYTES)  # a regular file only: a FIFO named *.xml would block
     try:
-        root = ElementTree.parse(path).getroot()
+        root = ElementTree.fromstring(data)
     except ElementTree.ParseError as exc:
+        raise InputError(f"{path}: invalid XML: {exc}") from None
+    except (LookupError, ValueError) as exc:  # an encoding Python does not know, or expat cannot read
         raise InputError(f"{path}: invalid XML: {exc}") from None
     if root.tag != "scenario" or root.find("allObjects") is None:
         raise InputError(f"{path}: expected a KTH-3D-TOTAL <scenario> with <allObjects>")
+    elements = root.find("allObjects").findall("object")  # type: ignore[union-attr]
+    if len(elements) > MAX_SCENE_OBJECTS:
+        raise InputError(
+            f"{path}: {len(elements):,} objects, more than the {MAX_SCENE_OBJECTS} a scene may hold"
+        )
     match = _FILE_NAME.match(path.name)
     context: dict = {"source": path.name}
     if match:
@@ -76,12 +89,14 @@ def read_desk_xml(path: Path, warn: Callable[[str], None]) -> dict | None:
     if all(math.isfinite(v) and 0 < v <= 10 for v in (length, width)):
         context["table_size"] = [length, width]
     objects, seen = [], set()
-    for k, element in enumerate(root.find("allObjects").findall("object")):  # type: ignore[union-attr]
+    for k, element in enumerate(elements):
         raw_name = (element.findtext("name") or "").strip()
-        where = f"{path.name}: object {k} ({raw_name or 'no name'})"
+        where = f"{path.name}: object {k} ({raw_name[:40] or 'no name'})"
         try:
             if not raw_name:
                 raise ValueError(f"{where}: missing <name>")
+            if len(raw_name) > MAX_NAME_LENGTH:
+                raise ValueError(f"{where}: <name> of {len(raw_name)} characters (at most {MAX_NAME_LENGTH})")
             pose = {key: _number(element, f"pose/{key}", where) for key in ("x", "y", "z", "yaw")}
             size = [_number(element, f"dimensions/{key}", where) for key in ("length", "width", "height")]
             for key, value in zip(("length", "width", "height"), size, strict=True):
@@ -104,13 +119,13 @@ def read_desk_xml(path: Path, warn: Callable[[str], None]) -> dict | None:
             pose["y"] + s * half_l + c * half_w,
             pose["z"] + size[2] / 2,
         ]
-        oid = raw_name
-        while oid in seen:  # two objects under one name: keep both
+        oid = re.sub(r"\s+", "_", raw_name)  # an id has no spaces: "Mug 1" and "Mug_1" are then one id
+        while oid in seen:  # two objects under one id: keep both
             oid += "_dup"
         seen.add(oid)
         objects.append(
             {
-                "id": re.sub(r"\s+", "_", oid),
+                "id": oid,
                 "name": normalise_class(raw_name),
                 "position": [round(v, 6) for v in centre],
                 "orientation": _yaw_quaternion(pose["yaw"]),
@@ -123,12 +138,21 @@ def read_desk_xml(path: Path, warn: Callable[[str], None]) -> dict | None:
     return {"version": 1, "objects": objects, "context": context}
 
 
-def read_desk_folder(folder: Path, warn: Callable[[str], None]) -> list[dict]:
-    """Every ``*.xml`` of a folder, sorted by person, date and time of day (morning, afternoon, evening)."""
+def desk_files(folder: Path) -> list[Path]:
+    """The ``*.xml`` files of a folder, sorted by name: what :func:`read_desk_folder` reads."""
     files = sorted(folder.glob("*.xml"))
     if not files:
         raise InputError(f"{folder}: no .xml desk files in this folder")
-    scenes = [scene for scene in (read_desk_xml(f, warn) for f in files) if scene is not None]
+    if len(files) > MAX_DESK_FILES:
+        raise InputError(
+            f"{folder}: {len(files):,} .xml files, more than the {MAX_DESK_FILES:,} read at once"
+        )
+    return files
+
+
+def read_desk_folder(folder: Path, warn: Callable[[str], None]) -> list[dict]:
+    """Every ``*.xml`` of a folder, sorted by person, date and time of day (morning, afternoon, evening)."""
+    scenes = [scene for scene in (read_desk_xml(f, warn) for f in desk_files(folder)) if scene is not None]
     order = {"morning": 0, "afternoon": 1, "evening": 2}
     scenes.sort(
         key=lambda s: (
