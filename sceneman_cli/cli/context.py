@@ -15,6 +15,30 @@ context_app = typer.Typer(
 app.add_typer(context_app, name="context")
 
 DATA_HELP = "KTH-3D-TOTAL XML folder, or a JSONL of desk scenes (`sceneman context import`)."
+# Seeds go to numpy's and scikit-learn's generators, which take 0 <= seed < 2**32.
+SEED_MAX = 2**32 - 1
+SEED_HELP_RANGE = f" (0 to {SEED_MAX})"
+MAX_GRID_VALUES = 101  # values of --pa or --tp: every percent from 0 to 100
+
+
+def _check_seed(seed: int) -> None:
+    from sceneman_cli.errors import InputError
+
+    if not 0 <= seed <= SEED_MAX:
+        raise InputError(f"--seed: must be within 0 to {SEED_MAX} (got {seed})")
+
+
+def _max_jobs() -> int:
+    import os
+
+    return 4 * (os.cpu_count() or 1)
+
+
+def _data_files(data: Path) -> tuple[Path, ...]:
+    """Every file a command reads from DATA: the desk XMLs of a folder, or the file itself."""
+    from sceneman_cli.context.kth import desk_files
+
+    return tuple(desk_files(data)) if data.is_dir() else (data,)
 
 
 @context_app.command("import")
@@ -37,17 +61,17 @@ def import_cli(
     import json
 
     from sceneman_cli.cli._app import info, warn
-    from sceneman_cli.context.kth import read_desk_folder
+    from sceneman_cli.context.kth import desk_files, read_desk_folder
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path, write_atomic
+    from sceneman_cli.fileio import check_output_path, write_atomic, write_stdout
 
     if not xml_dir.is_dir():
         raise InputError(f"{xml_dir}: not a folder of desk XML files")
-    check_output_path(output)
+    check_output_path(output, tuple(desk_files(xml_dir)))  # never one of the desk files it reads
     scenes = read_desk_folder(xml_dir, lambda text: warn(text, quiet))
     text = "".join(json.dumps(scene) + "\n" for scene in scenes)
     if str(output) == "-":
-        typer.echo(text, nl=False)
+        write_stdout(text)
     else:
         write_atomic(output, text)
     n_objects = sum(len(scene["objects"]) for scene in scenes)
@@ -60,6 +84,8 @@ def _numbers(text: str, option: str) -> list[float]:
     from sceneman_cli.errors import InputError
 
     values = []
+    if text.count(",") >= MAX_GRID_VALUES:
+        raise InputError(f"{option}: {text.count(',') + 1} values, at most {MAX_GRID_VALUES}")
     for item in text.split(","):
         try:
             value = float(item)
@@ -84,7 +110,11 @@ def fit_cli(
     data: Path = typer.Argument(..., help=DATA_HELP),
     output: Path = typer.Option(..., "--output", "-o", help="Context model file to write (JSON)."),
     relations: str = typer.Option("TDRC", "--relations", help="QSR predicates: T, TD, TDR or TDRC."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the mixtures' and k-means' initialisation."),
+    seed: int = typer.Option(
+        0,
+        "--seed",
+        help="Seed of the mixtures' and k-means' initialisation" + SEED_HELP_RANGE,
+    ),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
     """Fit the metric model (SM) and the qualitative model (QSR) on labelled desk scenes.
@@ -100,7 +130,8 @@ def fit_cli(
     from sceneman_cli.context.qualitative import QualitativeContextModel
     from sceneman_cli.fileio import check_output_path
 
-    check_output_path(output, (data,))
+    _check_seed(seed)
+    check_output_path(output, _data_files(data), stdout=False)
     desks = _load(data, quiet)
     classes = check_dataset(desks, [])
     qualitative = QualitativeContextModel(relations=relations, random_state=seed)
@@ -136,8 +167,10 @@ def label_cli(
     ),
     model: Path = typer.Option(..., "--model", "-m", help="Context model written by `sceneman context fit`."),
     method: str = typer.Option("sm", "--method", help="sm (metric model) or qsr (qualitative model)."),
-    output: Path | None = typer.Option(None, "--output", "-o", help="Scene JSON to write (default: stdout)."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the QSR search's restarts."),
+    output: Path | None = typer.Option(
+        None, "--output", "-o", help="Scene JSON to write (default or '-': stdout)."
+    ),
+    seed: int = typer.Option(0, "--seed", help="Seed of the QSR search's restarts" + SEED_HELP_RANGE),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
     """Relabel a scene's objects from context: each gets its most probable class as name, and the posterior.
@@ -151,23 +184,26 @@ def label_cli(
     import numpy as np
 
     from sceneman_cli.cli._app import info
-    from sceneman_cli.context.desks import SUPPORT_NAMES, desk_from_scene
+    from sceneman_cli.context.desks import SUPPORT_NAMES, check_label_size, desk_from_scene
     from sceneman_cli.context.modelfile import load_models
     from sceneman_cli.context.perception import confidences_from_labels, log_confidences
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path, display_name, pretty_json, write_atomic
+    from sceneman_cli.fileio import check_output_path, display_name, pretty_json, write_atomic, write_stdout
     from sceneman_cli.scene import load_scene
 
     if method not in ("sm", "qsr"):
         raise InputError(f"--method: must be sm or qsr (got {method!r})")
-    if output is not None:
-        check_output_path(output, (scene, model))
+    _check_seed(seed)
+    to_stdout = output is None or str(output) == "-"
+    if not to_stdout:
+        check_output_path(output, (scene, model))  # type: ignore[arg-type]
     metric, qualitative = load_models(model, random_state=seed)
     loaded = load_scene(scene, check_meshes=False)
     desk = desk_from_scene(loaded, display_name(scene))
     if desk.n_objects == 0:
         raise InputError(f"{display_name(scene)}: no object to label (only the table)")
     classes = metric.classes_
+    check_label_size(desk, len(classes), display_name(scene))
     confidences = confidences_from_labels(desk.confidences, classes, display_name(scene), desk.ids)
     chosen_model = metric if method == "sm" else qualitative
     labels, posterior = chosen_model.label(desk, log_confidences(confidences))
@@ -183,10 +219,10 @@ def label_cli(
             classes[c]: round(float(posterior[k, c]), 6) for c in ranked if posterior[k, c] >= 1e-6
         }
     text = pretty_json(result)
-    if output is None:
-        typer.echo(text, nl=False)
+    if to_stdout:
+        write_stdout(text)
     else:
-        write_atomic(output, text)
+        write_atomic(output, text)  # type: ignore[arg-type]
     changed = sum(1 for k in range(desk.n_objects) if desk.classes[k] != classes[labels[k]])
     info(f"{desk.n_objects} objects labelled with {method.upper()}, {changed} names changed", quiet)
 
@@ -199,11 +235,15 @@ def experiment_cli(
     pa: str = typer.Option("0,25,50,75,100", "--pa", help="Perception accuracies, % (0 to 100)."),
     tp: str = typer.Option("10,60,100", "--tp", help="Shares of the training set used, %."),
     folds: int = typer.Option(4, "--folds", help="LOOF folds (each leaves out 30 % of the desks)."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the foldings, perception draws and model fits."),
+    seed: int = typer.Option(
+        0,
+        "--seed",
+        help="Seed of the foldings, perception draws and model fits" + SEED_HELP_RANGE,
+    ),
     search: str = typer.Option(
         "restarts", "--search", help="QSR labelling search: local (paper's) or restarts."
     ),
-    jobs: int = typer.Option(2, "--jobs", "-j", help="Parallel folds (joblib)."),
+    jobs: int = typer.Option(2, "--jobs", "-j", help="Parallel folds (joblib), 1 to 4 x the CPUs."),
     output: Path = typer.Option(..., "--output", "-o", help="results.csv to write."),
     plot: Path | None = typer.Option(None, "--plot", help="Also draw Fig. 2/3-like panels to this PNG."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
@@ -216,7 +256,7 @@ def experiment_cli(
     Example:
       sceneman context experiment desks.jsonl --protocol loof --pa 0,50,100 -o results.csv --plot fig.png
     """
-    from sceneman_cli.cli._app import info, progress
+    from sceneman_cli.cli._app import info, progress, warn
     from sceneman_cli.context.experiment import PROTOCOLS, plan_experiment, results_csv, run_experiment
     from sceneman_cli.context.qualitative import SEARCHES
     from sceneman_cli.errors import InputError
@@ -227,16 +267,18 @@ def experiment_cli(
             raise InputError(f"--protocol: must be loof or stf (got {name!r})")
     if search not in SEARCHES:
         raise InputError(f"--search: must be one of {', '.join(SEARCHES)} (got {search!r})")
-    if jobs < 1:
-        raise InputError(f"--jobs: must be >= 1 (got {jobs})")
-    check_output_path(output, (data,))
+    _check_seed(seed)
+    if not 1 <= jobs <= _max_jobs():
+        raise InputError(f"--jobs: must be within 1 to {_max_jobs()} (4 x the CPUs; got {jobs})")
+    inputs = _data_files(data)
+    check_output_path(output, inputs, stdout=False)
     if plot is not None:
-        check_png_path(plot, (data, output))
+        check_png_path(plot, (*inputs, output))
     pas, tps = _numbers(pa, "--pa"), _numbers(tp, "--tp")
     desks = _load(data, quiet)
     tasks = plan_experiment(desks, list(dict.fromkeys(protocol)), pas, tps, folds, seed, search)
     with progress("folds", len(tasks), quiet) as step:
-        rows = run_experiment(tasks, jobs, step)
+        rows = run_experiment(tasks, jobs, step, on_warning=lambda text: warn(text, quiet))
     write_atomic(output, results_csv(rows))
     if plot is not None:
         from sceneman_cli.context.plots import plot_results

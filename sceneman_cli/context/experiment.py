@@ -15,6 +15,11 @@ from sceneman_cli.errors import InputError
 MODELS = ("SM", *COMBINATIONS)
 COLUMNS = ("protocol", "model", "pa", "tp", "fold", "accuracy", "raw_accuracy", "n_objects")
 PROTOCOLS = ("loof", "stf")
+# Caps on the work a dataset asks for. The 210 KTH scenes used by the paper hold 25 classes and 19,116
+# ordered object pairs (a fit: 6 s); every class pair with enough samples gets its own mixture.
+MAX_CLASSES = 100
+MAX_TRAINING_PAIRS = 500_000
+MAX_FOLDS = 100
 LEAVE_OUT = 0.3  # LOOF: share of the desks left out per fold
 STF_TRAIN = 0.6  # STF: share of each desk's scenes, in time order, used for training
 _TIME_ORDER = {"morning": 0, "afternoon": 1, "evening": 2}
@@ -36,6 +41,17 @@ def check_dataset(desks: list[Desk], protocols: list[str]) -> list[str]:
     if not desks:
         raise InputError("the dataset holds no scene")
     classes = sorted({c for d in desks for c in d.classes})
+    if len(classes) > MAX_CLASSES:
+        raise InputError(
+            f"the dataset has {len(classes):,} classes, more than the {MAX_CLASSES} a context model learns "
+            f"(first ones: {', '.join(classes[:5])})"
+        )
+    pairs = sum(d.n_objects * (d.n_objects - 1) for d in desks)
+    if pairs > MAX_TRAINING_PAIRS:
+        raise InputError(
+            f"the dataset's {len(desks):,} scenes hold {pairs:,} ordered object pairs, more than the "
+            f"{MAX_TRAINING_PAIRS:,} a fit uses; use fewer scenes"
+        )
     if len(classes) < 2:
         raise InputError(
             f"the dataset has {len(classes)} class ({', '.join(classes) or 'none'}); "
@@ -143,6 +159,20 @@ def evaluate(
     return rows
 
 
+def evaluate_collecting_warnings(*args) -> tuple[list[dict], list[str]]:
+    """:func:`evaluate`, and the library warnings it raised as ``Category: message`` lines.
+
+    A joblib worker is another process: its warnings would be printed there in Python's multi-line
+    format, once per worker; they go back to the command with the rows instead.
+    """
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        rows = evaluate(*args)
+    return rows, [f"{w.category.__name__}: {w.message}" for w in caught]
+
+
 def _number(value: float) -> int | float:
     return int(value) if float(value).is_integer() else value
 
@@ -160,8 +190,8 @@ def plan_experiment(
     for tp in tps:
         if not (math.isfinite(tp) and 0 < tp <= 100):
             raise InputError(f"--tp: training share must be within (0, 100] (got {tp:g})")
-    if folds < 1:
-        raise InputError(f"--folds: must be >= 1 (got {folds})")
+    if not 1 <= folds <= MAX_FOLDS:
+        raise InputError(f"--folds: must be within 1 to {MAX_FOLDS} (got {folds})")
     classes = check_dataset(desks, protocols)
     desks = chronological(desks)
     tasks = []
@@ -169,17 +199,29 @@ def plan_experiment(
         splits = loof_splits(desks, folds, seed) if protocol == "loof" else stf_splits(desks)
         for fold_index, split in enumerate(splits):
             for tp in tps:
-                tasks.append(delayed(evaluate)(protocol, split, tp, pas, classes, seed, search, fold_index))
+                task = delayed(evaluate_collecting_warnings)
+                tasks.append(task(protocol, split, tp, pas, classes, seed, search, fold_index))
     return tasks
 
 
-def run_experiment(tasks: list, n_jobs: int = 2, on_task: Callable[[], None] | None = None) -> list[dict]:
-    """Run the tasks in parallel (joblib); the rows sorted by protocol, model, PA, TP and fold."""
+def run_experiment(
+    tasks: list, n_jobs: int = 2, on_task: Callable[[], None] | None = None,
+    on_warning: Callable[[str], None] | None = None,
+) -> list[dict]:  # fmt: skip
+    """Run the tasks in parallel (joblib); the rows sorted by protocol, model, PA, TP and fold.
+
+    ``on_warning`` gets each distinct warning the tasks raised, once.
+    """
     from joblib import Parallel
 
     rows: list[dict] = []
-    for result in Parallel(n_jobs=n_jobs, return_as="generator_unordered")(tasks):
+    seen: set[str] = set()
+    for result, warned in Parallel(n_jobs=n_jobs, return_as="generator_unordered")(tasks):
         rows.extend(result)
+        for text in warned:
+            if text not in seen and on_warning is not None:
+                on_warning(text)
+            seen.add(text)
         if on_task is not None:
             on_task()
     order = {m: i for i, m in enumerate(MODELS)}
