@@ -114,14 +114,25 @@ def predicate_values(desk: Desk, distance_boundaries: np.ndarray) -> dict[str, n
 def learn_distance_boundaries(distances: np.ndarray, random_state: int | None) -> np.ndarray:
     """Two boundaries between very-close / close / distant: 1-D k-means (k = 3) on observed pair
     distances; each boundary is the midpoint between neighbouring cluster centres."""
+    import warnings
+
     from sklearn.cluster import KMeans
+    from sklearn.exceptions import ConvergenceWarning
     from threadpoolctl import threadpool_limits
 
     distances = np.asarray(distances, dtype=float).reshape(-1, 1)
+    if len(distances) == 0:
+        return np.array([0.1, 0.3])
+    terciles = np.quantile(distances, [1 / 3, 2 / 3])
     if len(np.unique(distances)) < 3:
-        # Too few distinct distances to cluster: split at the terciles.
-        return np.quantile(distances, [1 / 3, 2 / 3]) if len(distances) else np.array([0.1, 0.3])
-    with threadpool_limits(1):
-        kmeans = KMeans(n_clusters=3, n_init=10, random_state=random_state).fit(distances)
+        return terciles  # too few distinct distances to cluster: split at the terciles
+    # Distances distinct as floats may still be one point to k-means (0 and 1e-300): it then finds fewer
+    # than 3 clusters and says so in a warning; the terciles are the answer then too.
+    with threadpool_limits(1), warnings.catch_warnings():
+        warnings.simplefilter("error", ConvergenceWarning)
+        try:
+            kmeans = KMeans(n_clusters=3, n_init=10, random_state=random_state).fit(distances)
+        except ConvergenceWarning:
+            return terciles
     centres = np.sort(kmeans.cluster_centers_.ravel())
     return (centres[:-1] + centres[1:]) / 2
