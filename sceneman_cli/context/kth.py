@@ -19,7 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from sceneman_cli.errors import InputError
-from sceneman_cli.fileio import MAX_SCENE_BYTES, read_bytes
+from sceneman_cli.fileio import MAX_SCENE_BYTES, read_bytes, regular_file
 
 MAX_DESK_FILES = 10_000  # the whole KTH-3D-TOTAL dataset is about 400
 MAX_OBJECT_SIZE = 3.0  # metres: nothing on a desk is larger
@@ -147,6 +147,8 @@ def desk_files(folder: Path) -> list[Path]:
         raise InputError(
             f"{folder}: {len(files):,} .xml files, more than the {MAX_DESK_FILES:,} read at once"
         )
+    for path in files:  # before any is read: a FIFO or a folder named *.xml fails the command at once
+        regular_file(path, MAX_SCENE_BYTES)
     return files
 
 

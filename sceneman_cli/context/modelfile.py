@@ -74,17 +74,21 @@ def _field(data: dict, key: str, kind: type | tuple[type, ...], where: str = "")
     if key not in data:
         raise Damaged(f"{name}: missing")
     value = data[key]
-    if not isinstance(value, kind) or (
-        isinstance(value, bool) and kind is not bool
-    ):  # JSON true is no number
-        expected = kind.__name__ if isinstance(kind, type) else " or ".join(k.__name__ for k in kind)
-        raise Damaged(f"{name}: must be {_article(expected)} (got {type(value).__name__})")
+    if not isinstance(value, kind) or isinstance(value, bool):  # JSON's true is no number
+        raise Damaged(
+            f"{name}: must be {_KINDS[kind]} (got {_JSON_KINDS.get(type(value), 'something else')})"
+        )
     return value
 
 
-def _article(kind: str) -> str:
-    names = {"dict": "an object", "list": "a list", "str": "a string", "int": "an integer"}
-    return names.get(kind, f"a {kind}")
+_KINDS = {
+    dict: "an object", list: "a list", int: "an integer", (int, float): "a number",
+    (dict, type(None)): "an object or null",
+}  # fmt: skip
+_JSON_KINDS = {
+    dict: "an object", list: "a list", str: "a string", int: "an integer", float: "a number",
+    bool: "a boolean", type(None): "null",
+}  # fmt: skip
 
 
 def _integer(data: dict, key: str, where: str, low: int, high: int) -> int:
@@ -120,7 +124,7 @@ def _array(value, where: str, shape: tuple[int, ...], low: float = -math.inf, hi
 
 
 def _shape(shape) -> str:
-    return "(" + ", ".join("k" if s == -1 else str(s) for s in shape) + ")"
+    return "(" + ", ".join("k" if s == -1 else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
 
 
 def check_classes(classes) -> list[str]:

@@ -23,10 +23,22 @@ def _interleave(n_steps: int, step_prefix: list[str], suffixes: list[np.ndarray]
 
 
 def _line_ends(result: QSRResult, formatted_tuples: list[str], formatted_relations: list[str]) -> np.ndarray:
-    """``formatted_tuples[k] + formatted_relations[code]`` for every (t, k), gathered from a small table."""
+    """``formatted_tuples[k] + formatted_relations[code]`` for every (t, k), gathered from a small table.
+
+    The table holds every (tuple, relation) when that is smaller than the output (long traces); otherwise
+    only the pairs that occur: a state of 1,000 objects under ra's 169 relations would be 169 million.
+    """
     n_relations = len(result.relations)
-    table = np.asarray([m + r for m in formatted_tuples for r in formatted_relations], dtype=object)
-    return table[np.arange(len(formatted_tuples)) * n_relations + result.codes]
+    keys = np.arange(len(formatted_tuples)) * n_relations + result.codes
+    if len(formatted_tuples) * n_relations <= keys.size:
+        table = np.asarray([m + r for m in formatted_tuples for r in formatted_relations], dtype=object)
+        return table[keys]
+    used, where = np.unique(keys, return_inverse=True)
+    table = np.asarray(
+        [formatted_tuples[k // n_relations] + formatted_relations[k % n_relations] for k in used.tolist()],
+        dtype=object,
+    )
+    return table[where.reshape(keys.shape)]
 
 
 def tsv_text(results: list[QSRResult]) -> str:

@@ -26,6 +26,8 @@ MAX_STATES = 1_000_000
 MAX_OBJECTS = 1000  # per state: their ordered pairs alone are a million per state
 # Coordinates and sizes beyond this overflow the calculi's arithmetic (squared distances, box corners).
 MAX_COORDINATE = 1e100
+MAX_ARGD_LABELS = 100
+MAX_NAME_LENGTH = 200  # of an object's name, as of a scene's ids
 _ROW_CHUNK = 20_000  # rows checked at a time, so that the check holds one chunk's cells, not the trace's
 
 # Called with (states, objects) once they are known and before the states are read, e.g. to refuse a
@@ -211,6 +213,8 @@ def _check_rows(rows: list[tuple[int, str]], header: list[str], width: int, sour
                 f"{source}: line {first_number}: object names must be distinct and non-empty "
                 f"(got {list(names)[:8]})"
             )
+        if start == 0:
+            _check_names(names, f"{source}: line {first_number}")
         flat = ",".join(line for _, line in chunk).split(",")
         for k, name in enumerate(names):
             column = flat[k * width :: columns]
@@ -225,6 +229,17 @@ def _check_rows(rows: list[tuple[int, str]], header: list[str], width: int, sour
                     f"{source}: line {chunk[t][0]}: {what}; every state must hold the same objects"
                 )
     return names
+
+
+def _check_names(names: tuple[str, ...], where: str) -> None:
+    """Names go into every output line: a tab or newline would forge TSV columns or rows, a space would make
+    the ``objects`` column ambiguous, and a long name is copied into every relation it takes part in."""
+    for name in names:
+        if len(name) > MAX_NAME_LENGTH or not name.isprintable() or any(ch.isspace() for ch in name):
+            raise InputError(
+                f"{where}: object name {name[:40]!r} must be at most {MAX_NAME_LENGTH} printable characters "
+                "without spaces"
+            )
 
 
 def _csv_values(rows: list[tuple[int, str]], header: list[str], value_columns: list[int], source: str):
@@ -291,6 +306,8 @@ def trace_from_csv(text: str, source: str, check_size: SizeCheck | None = None) 
 
 def parse_thresholds(text: str) -> dict[str, float]:
     """``close=10,near=20`` as {label: distance}; labels unique, distances finite and >= 0."""
+    if text.count(",") >= MAX_ARGD_LABELS:  # each label is a relation every pair may take
+        raise InputError(f"--argd-thresholds: {text.count(',') + 1:,} labels, at most {MAX_ARGD_LABELS}")
     thresholds: dict[str, float] = {}
     for item in text.split(","):
         label, sep, value = item.partition("=")
@@ -299,10 +316,10 @@ def parse_thresholds(text: str) -> dict[str, float]:
             number = float(value) if sep else math.nan
         except ValueError:
             number = math.nan
-        if not label or not math.isfinite(number) or number < 0:
+        if not label or not label.isprintable() or not math.isfinite(number) or number < 0:
             raise InputError(
-                f"--argd-thresholds: {item.strip()!r} must be LABEL=DISTANCE with a distance >= 0 "
-                "(e.g. close=10,near=20,far=30,veryfar=40)"
+                f"--argd-thresholds: {item.strip()!r} must be LABEL=DISTANCE, a printable label and a "
+                "distance >= 0 (e.g. close=10,near=20,far=30,veryfar=40)"
             )
         if label in thresholds:
             raise InputError(f"--argd-thresholds: label {label!r} given twice")
