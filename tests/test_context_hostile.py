@@ -560,3 +560,26 @@ def test_csv_object_names_that_would_forge_output_columns_are_refused(cli, name,
 def test_argd_thresholds_are_bounded(cli, thresholds, message):
     result = cli("qsr", "-", "-c", "argd", "--argd-thresholds", thresholds, input=CSV)
     one_error_line(result, "--argd-thresholds: ", message)
+
+
+def test_outputs_never_replace_a_mesh_the_scene_was_measured_from(cli, tmp_path, mesh_file, model):
+    scene = detected_scene()
+    scene["objects"][0]["geometry"] = {"type": "mesh", "path": "meshes/cube.obj"}
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps(scene))
+    (tmp_path / "m.json").write_text(json.dumps(model))
+    before = mesh_file.read_bytes()
+    for args in (
+        ["qsr", path, "-c", "rcc8", "--into-scene", "-o", mesh_file],
+        ["context", "label", path, "-m", tmp_path / "m.json", "-o", mesh_file],
+        ["context", "fit", path, "-o", mesh_file],
+    ):
+        one_error_line(cli(*args), "cube.obj: is also an input")
+    assert mesh_file.read_bytes() == before
+
+
+def test_fit_names_the_relations_option(cli, tmp_path, desks):
+    one_error_line(
+        cli("context", "fit", desks, "-o", tmp_path / "m.json", "--relations", "XYZ"),
+        "--relations: must be one of",
+    )

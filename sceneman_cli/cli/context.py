@@ -28,6 +28,11 @@ def _check_seed(seed: int) -> None:
         raise InputError(f"--seed: must be within 0 to {SEED_MAX} (got {seed})")
 
 
+def _meshes(desks) -> tuple[Path, ...]:
+    """The mesh files the desks' objects were measured from (also inputs, never to be overwritten)."""
+    return tuple(sorted({path for desk in desks for path in desk.meshes}))
+
+
 def _max_jobs() -> int:
     import os
 
@@ -125,17 +130,21 @@ def fit_cli(
     """
     from sceneman_cli.cli._app import info, warn
     from sceneman_cli.context.experiment import check_dataset
+    from sceneman_cli.context.features import COMBINATIONS
     from sceneman_cli.context.metric import MetricContextModel
     from sceneman_cli.context.modelfile import save_models
     from sceneman_cli.context.qualitative import QualitativeContextModel
+    from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_output_path
 
     _check_seed(seed)
+    if relations not in COMBINATIONS:
+        raise InputError(f"--relations: must be one of {', '.join(COMBINATIONS)} (got {relations!r})")
     check_output_path(output, _data_files(data), stdout=False)
     desks = _load(data, quiet)
+    check_output_path(output, _data_files(data) + _meshes(desks))
     classes = check_dataset(desks, [])
     qualitative = QualitativeContextModel(relations=relations, random_state=seed)
-    qualitative._validate()
     metric = MetricContextModel(random_state=seed).fit(desks, classes)
     qualitative.fit(desks, classes)
     provenance = {
@@ -200,6 +209,8 @@ def label_cli(
     metric, qualitative = load_models(model, random_state=seed)
     loaded = load_scene(scene, check_meshes=False)
     desk = desk_from_scene(loaded, display_name(scene))
+    if not to_stdout and desk.meshes:
+        check_output_path(output, (scene, model, *desk.meshes))  # type: ignore[arg-type]
     if desk.n_objects == 0:
         raise InputError(f"{display_name(scene)}: no object to label (only the table)")
     classes = metric.classes_
@@ -276,6 +287,9 @@ def experiment_cli(
         check_png_path(plot, (*inputs, output))
     pas, tps = _numbers(pa, "--pa"), _numbers(tp, "--tp")
     desks = _load(data, quiet)
+    check_output_path(output, inputs + _meshes(desks))
+    if plot is not None:
+        check_png_path(plot, (*inputs, *_meshes(desks), output))
     tasks = plan_experiment(desks, list(dict.fromkeys(protocol)), pas, tps, folds, seed, search)
     with progress("folds", len(tasks), quiet) as step:
         rows = run_experiment(tasks, jobs, step, on_warning=lambda text: warn(text, quiet))

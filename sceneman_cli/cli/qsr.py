@@ -65,6 +65,8 @@ def qsr_cli(
     if not to_stdout:
         check_output_path(output, (source,))  # type: ignore[arg-type]
     loaded = load_input(source, _relation_cap(engines, max_relations, display_name(source)))
+    if not to_stdout and loaded.meshes:
+        check_output_path(output, (source, *loaded.meshes))  # type: ignore[arg-type]
     if into_scene and loaded.kind != "scene":
         raise InputError(f"--into-scene needs a single scene as INPUT (got a {loaded.kind} trace)")
     results = [compute(loaded.trace, engine) for engine in engines]

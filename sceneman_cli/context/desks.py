@@ -29,6 +29,7 @@ class Desk:
     extent: np.ndarray  # (n, 3): projected lengths along x, y, z
     table_size: tuple[float, float] | None = None
     confidences: list[dict[str, float] | None] = field(default_factory=list)
+    meshes: tuple[Path, ...] = ()  # mesh files the extents were measured from: inputs of the command too
 
     @property
     def n_objects(self) -> int:
@@ -53,6 +54,7 @@ def desk_from_scene(scene, source: str) -> Desk:
         extent=extent,
         table_size=tuple(ctx.table_size) if ctx and ctx.table_size else None,
         confidences=[obj.labels for obj in objects],
+        meshes=tuple(scene.mesh_path(obj) for obj in scene.objects if obj.geometry.type == "mesh"),
     )
 
 

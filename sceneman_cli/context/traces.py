@@ -42,6 +42,7 @@ class LoadedInput:
     kind: str  # "scene", "jsonl" or "csv"
     trace: Trace
     scene_data: dict | None = None
+    meshes: tuple[Path, ...] = ()  # the mesh files the scenes' objects were measured from: inputs too
 
 
 def read_input_text(path: str | Path) -> str:
@@ -85,6 +86,7 @@ def load_input(path: str | Path, check_size: SizeCheck | None = None) -> LoadedI
     if not stripped:
         raise InputError(f"{source}: empty input, expected a scene, a JSONL trace or a CSV trace")
     check_size = check_size or (lambda states, objects: None)
+    meshes: set[Path] = set()
     if stripped.startswith("{"):
         lines = numbered_lines(text, source)
         if len(lines) > 1 and all(line.lstrip().startswith("{") for _, line in lines):
@@ -95,10 +97,11 @@ def load_input(path: str | Path, check_size: SizeCheck | None = None) -> LoadedI
                 one_per_line = False  # a pretty-printed scene
             if one_per_line:
                 states = ((source, n, line) for n, line in lines)
-                return LoadedInput("jsonl", trace_from_scenes(states, len(lines), base_dir, check_size))
+                trace = trace_from_scenes(states, len(lines), base_dir, check_size, meshes)
+                return LoadedInput("jsonl", trace, meshes=tuple(sorted(meshes)))
         data = parse_json(text, source)
-        trace = trace_from_scenes([(source, None, data)], 1, base_dir, check_size)
-        return LoadedInput("scene", trace, scene_data=data)
+        trace = trace_from_scenes([(source, None, data)], 1, base_dir, check_size, meshes)
+        return LoadedInput("scene", trace, scene_data=data, meshes=tuple(sorted(meshes)))
     return LoadedInput("csv", trace_from_csv(text, source, check_size))
 
 
@@ -128,9 +131,12 @@ def extents(obj: Any, scene: Any) -> tuple[float, float, float]:
     return float(size[0]), float(size[1]), float(size[2])
 
 
-def trace_from_scenes(states, n_states: int, base_dir: Path, check_size: SizeCheck | None = None) -> Trace:
+def trace_from_scenes(
+    states, n_states: int, base_dir: Path, check_size: SizeCheck | None = None, meshes: set | None = None
+) -> Trace:
     """One state per scene, from ``(source, line number, JSONL line)`` or ``(source, None, scene data)``;
-    every scene must hold the same object ids (the first scene's order is kept)."""
+    every scene must hold the same object ids (the first scene's order is kept). The mesh files read for
+    the objects' extents are added to ``meshes``."""
     from sceneman_cli.scene.model import scene_from_data
 
     columns: list[list[list[float]]] = []
@@ -141,6 +147,8 @@ def trace_from_scenes(states, n_states: int, base_dir: Path, check_size: SizeChe
         if number is not None:  # a JSONL line, parsed only once the earlier states passed
             data = parse_json_line(data, source, number)
         scene = scene_from_data(data, where, base_dir, check_meshes=False)
+        if meshes is not None:
+            meshes.update(scene.mesh_path(obj) for obj in scene.objects if obj.geometry.type == "mesh")
         ids = tuple(scene.ids())
         if t == 1:
             names, first = ids, f"line {number}"
