@@ -52,7 +52,9 @@ HEADER = "o1,x1,y1,w1,l1,o2,x2,y2,w2,l2,o3,x3,y3,w3,l3"
 
 # A cell of a CSV trace: a hostile number as Python writes it, or any hostile text (commas and newlines too).
 cells = st.one_of(
-    hostile_numbers.map(str), hostile_strings, st.sampled_from(["o1", "o2", "o3", "1e100", "-0"])
+    hostile_numbers.map(str),
+    hostile_strings,
+    st.sampled_from(["o1", "o2", "o3", "1e100", "-0", "1_0", " 2 "]),
 )
 
 

@@ -55,7 +55,7 @@ def read_input_text(path: str | Path) -> str:
 def numbered_lines(text: str, source: str) -> list[tuple[int, str]]:
     """(line number in the file, line) of every non-blank line, at most ``MAX_STATES + 1`` of them.
 
-    Lines end at ``\n`` only: a JSON string may hold U+2028, which ``str.splitlines`` would break at.
+    Lines end at newlines only: a JSON string may hold U+2028, which ``str.splitlines`` would break at.
     """
     if text.count("\n") > MAX_STATES + 1:
         raise InputError(
@@ -260,26 +260,37 @@ def _csv_values(rows: list[tuple[int, str]], header: list[str], value_columns: l
     except ValueError:
         values = None
     if values is None or not np.isfinite(values).all():
-        for number, line in rows:
-            cells = line.split(",")
-            for column in value_columns:
-                cell = cells[column].strip()
-                try:
-                    ok = math.isfinite(float(cell))
-                except ValueError:
-                    ok = False
-                if not ok:
-                    raise InputError(
-                        f"{source}: line {number}: {header[column]} must be a finite number (got {cell!r})"
-                    )
-    beyond = np.argwhere(np.abs(values) > MAX_COORDINATE)  # type: ignore[arg-type]
+        values = _values_cell_by_cell(rows, header, value_columns, source)
+    beyond = np.argwhere(np.abs(values) > MAX_COORDINATE)
     if len(beyond):
         t, c = beyond[0]
         raise InputError(
-            f"{source}: line {rows[t][0]}: {header[value_columns[c]]} = {values[t, c]:g} is beyond "  # type: ignore[index]
+            f"{source}: line {rows[t][0]}: {header[value_columns[c]]} = {values[t, c]:g} is beyond "
             f"±{MAX_COORDINATE:g}, where the calculi's arithmetic overflows"
         )
     return values
+
+
+def _values_cell_by_cell(rows, header: list[str], value_columns: list[int], source: str) -> np.ndarray:
+    """The slow path, for a trace numpy could not read: Python's float() cell by cell, raising at the first
+    cell that is not a finite number (numpy refuses some that float() reads, such as ``1_0``)."""
+    values = []
+    for number, line in rows:
+        cells = line.split(",")
+        row = []
+        for column in value_columns:
+            cell = cells[column].strip()
+            try:
+                value = float(cell)
+            except ValueError:
+                value = math.nan
+            if not math.isfinite(value):
+                raise InputError(
+                    f"{source}: line {number}: {header[column]} must be a finite number (got {cell!r})"
+                )
+            row.append(value)
+        values.append(row)
+    return np.array(values, dtype=float).reshape(len(rows), len(value_columns))
 
 
 def trace_from_csv(text: str, source: str, check_size: SizeCheck | None = None) -> Trace:
