@@ -27,6 +27,8 @@ from .fuzzing import (
     write,
 )
 
+pytestmark = pytest.mark.slow
+
 KTH = Path(__file__).parent / "data" / "kth"
 # Every calculus in one run: each computes on the same trace, any of them failing fails the run.
 CALCULI = (
