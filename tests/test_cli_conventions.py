@@ -135,3 +135,20 @@ def test_usage_errors_are_one_line_with_where_to_look(cli, args, message):
     assert result.exit_code == 2
     [line] = result.stderr.splitlines()
     assert line.startswith("sceneman: error: ") and message in line and line.endswith(" -h')")
+
+
+def test_library_warnings_are_one_line_and_quiet_silences_them(capsys):
+    import warnings
+
+    from sceneman_cli.cli._app import reports_errors
+
+    @reports_errors
+    def noisy(quiet: bool = False) -> None:
+        warnings.simplefilter("always")
+        warnings.warn("overflow encountered in multiply\nsecond line", RuntimeWarning, stacklevel=1)
+
+    noisy()
+    err = capsys.readouterr().err
+    assert err == "sceneman: warning: RuntimeWarning: overflow encountered in multiply\\x0asecond line\n"
+    noisy(quiet=True)
+    assert capsys.readouterr().err == ""

@@ -154,10 +154,10 @@ def report_ambiguity(output: dict, strict: bool = False, where: str = "") -> Non
         warn(f"{where}{ambiguity.describe()}")
 
 
-def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:
+def _warning_line(message, category, filename, lineno, file=None, line=None, quiet=False) -> None:
     """A library's warning (numpy, scikit-learn, OpenCV's Python layer) as one ``sceneman: warning:`` line,
-    without the source line Python's default format prints."""
-    warn(f"{category.__name__}: {message}")
+    without the source line Python's default format prints; nothing with ``--quiet``."""
+    warn(f"{category.__name__}: {message}", quiet)
 
 
 def reports_errors(command: Callable[..., Any]) -> Callable[..., Any]:
@@ -169,9 +169,10 @@ def reports_errors(command: Callable[..., Any]) -> Callable[..., Any]:
 
         from sceneman_cli.errors import SceneManError
 
+        quiet = bool(kwargs.get("quiet"))
         try:
             with warnings.catch_warnings():
-                warnings.showwarning = _warning_line
+                warnings.showwarning = functools.partial(_warning_line, quiet=quiet)
                 return command(*args, **kwargs)
         except SceneManError as exc:
             for problem in exc.problems:
