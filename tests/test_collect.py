@@ -376,6 +376,7 @@ def record_demonstrations(out: str, count: int, barrier, results) -> None:
         results.put(f"{type(exc).__name__}: {exc}")
 
 
+@pytest.mark.slow
 def test_concurrent_sessions_into_one_folder_each_claim_their_own_demonstrations(cli, tmp_path):
     import multiprocessing
 

@@ -325,6 +325,7 @@ def near_duplicate_distances() -> list[dict]:
     return scenes
 
 
+@pytest.mark.slow
 def test_fit_and_experiment_on_near_duplicate_distances_warn_nothing(cli, tmp_path):
     data = write_jsonl(tmp_path / "desks.jsonl", near_duplicate_distances())
     result = cli("context", "fit", data, "-o", tmp_path / "m.json", "-q")  # -q: none of its own warnings

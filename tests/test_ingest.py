@@ -211,6 +211,7 @@ def test_flat_references_and_scene_outputs_are_refused(cli, tmp_path, tabletop):
     assert json.loads(before.read_text()) == data
 
 
+@pytest.mark.slow
 def test_concurrent_ingests_of_the_same_demonstrations_add_each_once(tmp_path):
     """Deciding what is new and appending it is one step under a lock: four writers, six folders."""
     import subprocess
