@@ -6,9 +6,7 @@ import os
 import struct
 import subprocess
 import sys
-import threading
 import zlib
-from contextlib import contextmanager
 
 import cv2
 import numpy as np
@@ -16,29 +14,9 @@ import pytest
 
 from .capture_setup import CATALOG, write_setup
 from .conftest import REPO
+from .hostile import fifo_that_cannot_hang, one_error_line
 
 EXAMPLES = REPO / "examples" / "capture"
-
-
-def one_error_line(result) -> str:
-    assert result.exit_code == 2, (result.exit_code, result.stderr)
-    lines = result.stderr.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("sceneman: error: "), result.stderr
-    return lines[0]
-
-
-@contextmanager
-def fifo_writer(fifo):
-    """Should a command open the FIFO after all (a regression), a writer that closes at once gives it an end
-    of file instead of a hang."""
-    thread = threading.Thread(target=lambda: open(fifo, "wb").close(), daemon=True)
-    thread.start()
-    try:
-        yield
-    finally:
-        while thread.is_alive():  # a reader that opens and closes releases the writer
-            os.close(os.open(fifo, os.O_RDONLY | os.O_NONBLOCK))
-            thread.join(0.05)
 
 
 def png_header(width: int, height: int) -> bytes:
@@ -103,7 +81,7 @@ def test_photos_are_checked_before_they_are_read(cli, tmp_path, command, kind):
     out.mkdir()
     args = photo_command(command, path, markers, camera, out)
     if kind == "fifo":
-        with fifo_writer(path):
+        with fifo_that_cannot_hang(path):
             line = one_error_line(cli(*args, input="b\nq\n"))
     else:
         line = one_error_line(cli(*args, input="b\nq\n"))
@@ -250,7 +228,7 @@ def test_a_photo_is_not_a_collect_source(cli, tmp_path):
     assert "is a photo" in one_error_line(cli("collect", "--source", renamed, "-o", tmp_path / "d"))
     fifo = tmp_path / "live.json"
     os.mkfifo(fifo)
-    with fifo_writer(fifo):
+    with fifo_that_cannot_hang(fifo):
         line = one_error_line(cli("collect", "--source", fifo, "-o", tmp_path / "d"))
     assert line == f"sceneman: error: {fifo}: is a FIFO, expected a regular file"
 

@@ -5,56 +5,18 @@ import io
 import json
 import math
 import os
-import stat
 import subprocess
 import sys
 import tarfile
-import threading
 import zipfile
-from contextlib import contextmanager
 
 import numpy as np
 import pytest
 
 from .conftest import REPO
+from .hostile import character_device, fifo_that_cannot_hang, one_error_line
 
 SYNSETS = "index\twnid\tnames\n0\tn1\tcup, mug\n1\tn2\trefrigerator, icebox\n"
-
-
-def one_error_line(result, status: int = 2) -> str:
-    assert result.exit_code == status, (result.stdout, result.stderr)
-    lines = result.stderr.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("sceneman: error: "), result.stderr
-    assert "internal error" not in lines[0] and "Traceback" not in result.stderr
-    return lines[0]
-
-
-@contextmanager
-def fifo_that_cannot_hang(path):
-    """A FIFO at ``path``. Should the command under test open it after all (a regression), a writer gives
-    it end-of-file at once, so that the test fails instead of hanging."""
-    os.mkfifo(path)
-
-    def writer():
-        with open(path, "wb"):  # blocks until a reader opens the FIFO
-            pass
-
-    thread = threading.Thread(target=writer, daemon=True)
-    thread.start()
-    try:
-        yield path
-    finally:
-        reader = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # releases the writer if nobody opened it
-        thread.join(timeout=10)
-        os.close(reader)
-
-
-def character_device() -> str:
-    """A device that ends at once if read (the defect was /dev/zero, which never ends: the same check)."""
-    for path in ("/dev/null", "/dev/full"):
-        if os.path.exists(path) and stat.S_ISCHR(os.stat(path).st_mode):
-            return path
-    pytest.skip("no character device found")
 
 
 @pytest.fixture(scope="module")

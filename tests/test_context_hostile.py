@@ -9,8 +9,6 @@ import os
 import shutil
 import subprocess
 import sys
-import threading
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +16,8 @@ import pytest
 
 from tests.conftest import REPO, box, table
 from tests.desk_fixtures import desk_scenes, write_jsonl
+
+from .hostile import fifo_that_cannot_hang, one_error_line
 
 KTH = Path(__file__).parent / "data" / "kth"
 CSV = "o1,x1,y1,w1,l1,o2,x2,y2,w2,l2\na,0,0,2,2,b,5,0,2,2\na,1,0,2,2,b,2,0,2,2\n"
@@ -28,37 +28,6 @@ CALCULI = [
     ["-c", "cardir"],
     ["-c", "argd", "--argd-thresholds", "near=5"],
 ]
-
-
-def one_error_line(result, *expected: str) -> str:
-    """The single `sceneman: error:` line of a failed command (exit 2), holding every ``expected`` text."""
-    assert result.exit_code == 2, (result.exit_code, result.stdout[:300], result.stderr)
-    lines = result.stderr.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("sceneman: error: "), result.stderr
-    assert "internal error" not in lines[0] and "Traceback" not in result.stderr
-    for text in expected:
-        assert text in lines[0], lines[0]
-    return lines[0]
-
-
-@contextmanager
-def fifo(path: Path):
-    """A FIFO at ``path``. Should a command open it after all, a writer that connects and closes at once
-    gives it an empty file rather than blocking it forever; at the end the writer is released if it is
-    still waiting."""
-    os.mkfifo(path)
-
-    def connect_and_close() -> None:
-        os.close(os.open(path, os.O_WRONLY))
-
-    writer = threading.Thread(target=connect_and_close, daemon=True)
-    writer.start()
-    try:
-        yield path
-    finally:
-        reader = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # never blocks; lets a waiting writer go
-        writer.join()
-        os.close(reader)
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
@@ -195,14 +164,14 @@ def test_a_corrupt_gzip_trace_is_one_line(cli, tmp_path, damage):
 
 def test_import_refuses_a_fifo_named_xml_in_its_folder(cli, tmp_path):
     shutil.copy(KTH / "Anna_Table_131101_Mor_seg.xml", tmp_path)
-    with fifo(tmp_path / "Zed_Table_131101_Mor_seg.xml") as pipe:
+    with fifo_that_cannot_hang(tmp_path / "Zed_Table_131101_Mor_seg.xml") as pipe:
         result = cli("context", "import", tmp_path, "-o", tmp_path / "out.jsonl")
     one_error_line(result, str(pipe), "is a FIFO, expected a regular file")
     assert not (tmp_path / "out.jsonl").exists()
 
 
 def test_qsr_refuses_a_fifo(cli, tmp_path):
-    with fifo(tmp_path / "trace.csv") as pipe:
+    with fifo_that_cannot_hang(tmp_path / "trace.csv") as pipe:
         one_error_line(cli("qsr", pipe, "-c", "rcc8"), "is a FIFO")
 
 

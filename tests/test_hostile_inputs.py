@@ -8,25 +8,10 @@ import pytest
 import yaml
 
 from .conftest import REPO, SHIPPED_MODEL, box, table, write_json
+from .hostile import character_device, one_error_line
 
 DATASET = REPO / "datasets" / "demos.jsonl"
 STRUCTURED = ["-r", "left", "-t", "apple_tea", "--ref", "mint_tea", "--samples", "50"]
-
-
-def one_error_line(result, status: int = 2) -> str:
-    assert result.exit_code == status, (result.stdout, result.stderr)
-    lines = result.stderr.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("sceneman: error: "), result.stderr
-    assert "internal error" not in lines[0] and "Traceback" not in result.stderr
-    return lines[0]
-
-
-def character_device() -> str:
-    """A character device to aim outputs at (on a shared machine /dev/null itself may have been clobbered)."""
-    for path in ("/dev/null", "/dev/zero", "/dev/full"):
-        if os.path.exists(path) and stat.S_ISCHR(os.stat(path).st_mode):
-            return path
-    pytest.skip("no character device found")
 
 
 def test_outputs_never_replace_devices_or_fifos(cli, tmp_path):
