@@ -452,3 +452,27 @@ def test_a_live_camera_source_reads_fresh_frames(tmp_path):
         source.close()
     with pytest.raises(InputError, match="cannot open the camera"):
         CameraSource(str(tmp_path / "nothing" / "%03d.png"), capture)
+
+
+def test_instructions_follow_the_simulators_rule_of_what_fits_on_top():
+    """A 9 cm mug is never asked onto a 4 cm stapler; a tea box onto a wide book is (one rule for both)."""
+    from sceneman_cli.relations.tasks import makes_sense
+    from sceneman_cli.scene.model import Scene
+
+    scene = Scene.model_validate(
+        {
+            "objects": [
+                table(),
+                box("mug", -0.3, 0.5, size=(0.09, 0.09, 0.10)),
+                box("stapler", 0.0, 0.5, size=(0.04, 0.15, 0.05)),
+                box("book", 0.3, 0.5, size=(0.20, 0.28, 0.03)),
+                box("apple_tea", 0.3, 0.8),
+            ]
+        }
+    )
+    assert not makes_sense(scene, "on_top", "mug", ["stapler"])
+    assert makes_sense(scene, "on_top", "apple_tea", ["book"])
+    picker = InstructionPicker(load_templates(), seed=0, relations=["on_top"])
+    asked = {(task.target, task.references[0]) for task in (picker.pick(scene, {}) for _ in range(40))}
+    assert ("mug", "stapler") not in asked and ("apple_tea", "book") in asked
+    assert all(makes_sense(scene, "on_top", target, [reference]) for target, reference in asked)

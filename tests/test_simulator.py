@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from sceneman_cli.collection.dataset import pairs_from_folders
-from sceneman_cli.collection.simulator import PAPER_COUNTS, simulate
+from sceneman_cli.collection.simulator import simulate
 from sceneman_cli.errors import InputError
 from sceneman_cli.placement.feasibility import FeasibilityChecker, Verdict
+from sceneman_cli.relations.catalog import paper_counts
 from sceneman_cli.scene import load_scene
 
 from .conftest import REPO
@@ -65,7 +66,7 @@ def test_shipped_demonstrations_have_three_times_the_paper_counts():
     found = {}
     for _, _, relation, _, _ in pairs:
         found[relation] = found.get(relation, 0) + 1
-    assert found == {relation: 3 * n for relation, n in PAPER_COUNTS.items()}  # `make relation-models`
+    assert found == {relation: 3 * n for relation, n in paper_counts().items()}  # `make relation-models`
     specs = [json.loads(p.read_text()) for p in (REPO / "datasets" / "demos").glob("*/demo.json")]
     assert {len(s["references"]) for s in specs if s["relation"] == "among"} == {2, 3}
 

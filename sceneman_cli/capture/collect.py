@@ -33,7 +33,6 @@ from sceneman_cli.relations.catalog import RELATIONS
 from sceneman_cli.scene.model import Scene
 
 IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp"}
-ON_TOP_FIT = 1.3  # the target's footprint may exceed the reference's top by this factor per axis
 RESTING_TOLERANCE = 0.01  # m: an object whose bottom is this close above another's top rests on it
 FLUSH_FRAMES = 5  # frames a camera delivers from its buffer before the current one
 MAX_DEVICE_INDEX = 199  # OpenCV reads 200 and more as a backend's code plus an index (200: V4L2 camera 0)
@@ -197,6 +196,7 @@ class InstructionPicker:
         self.relations = list(relations or RELATIONS)
 
     def pick(self, scene: Scene, counts: dict[str, int]) -> Instruction | None:
+        from sceneman_cli.relations.tasks import makes_sense
         from sceneman_cli.scene.geometry import aabb_of
 
         movable = [o for o in scene.objects if o.movable]
@@ -216,9 +216,9 @@ class InstructionPicker:
                 target = self.rng.choice(targets)
                 others = [o.id for o in movable if o.id != target]
                 references = self.rng.sample(others, wanted)
-                if relation == "on_top" and not _fits_on_top(
-                    boxes[target], boxes[references[0]], references[0], carrying
-                ):
+                if relation == "on_top" and references[0] in carrying:  # its top is taken
+                    continue
+                if not makes_sense(scene, relation, target, references):
                     continue
                 names = {o.id: o.name for o in scene.objects}
                 command = self.generator.command_for(relation, names[target], [names[r] for r in references])
@@ -231,11 +231,6 @@ def _rests_on(upper, lower) -> bool:
     touching = abs(upper.lower[2] - lower.upper[2]) < RESTING_TOLERANCE
     overlap = np.all(upper.lower[:2] < lower.upper[:2]) and np.all(lower.lower[:2] < upper.upper[:2])
     return bool(touching and overlap)
-
-
-def _fits_on_top(target, reference, reference_id: str, carrying: set[str]) -> bool:
-    free = reference_id not in carrying
-    return free and bool(np.all(target.size[:2] <= ON_TOP_FIT * reference.size[:2]))
 
 
 # ---------------------------------------------------------------------------------------------- writing

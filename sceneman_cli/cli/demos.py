@@ -34,9 +34,8 @@ def check_cli(
     from rich.text import Text
 
     from sceneman_cli.collection.checks import check_collection
-    from sceneman_cli.collection.simulator import PAPER_COUNTS
     from sceneman_cli.errors import InputError
-    from sceneman_cli.relations.catalog import RELATIONS
+    from sceneman_cli.relations.catalog import RELATIONS, paper_counts
 
     report = check_collection(folder)
     for note in report.warnings:
@@ -50,7 +49,7 @@ def check_cli(
                 rid,
                 str(report.demonstrations.get(rid, 0)),
                 str(report.samples.get(rid, 0)),
-                str(PAPER_COUNTS.get(rid, "-")),  # user-defined relations have no paper count,
+                str(paper_counts().get(rid, "-")),  # user-defined relations have no paper count,
             )
         stderr_console().print(table)
     if report.problems:

@@ -30,8 +30,9 @@ def simulate_demos_cli(
     Example:
       sceneman simulate-demos --scenes datasets/scenes -o my_demos --seed 0
     """
-    from sceneman_cli.collection.simulator import PAPER_COUNTS, simulate
+    from sceneman_cli.collection.simulator import simulate
     from sceneman_cli.errors import InputError
+    from sceneman_cli.relations.catalog import paper_counts
     from sceneman_cli.scene import load_scene
 
     if not 1 <= scale <= 1000:  # 1000 x the paper's 131 demonstrations: hours of simulation already
@@ -41,7 +42,7 @@ def simulate_demos_cli(
     scene_list = [(p.stem, load_scene(p)) for p in sorted(scenes.glob("*.json"))]
     if not scene_list:
         raise InputError(f"{scenes}: no *.json scene files")
-    counts = {relation: n * scale for relation, n in PAPER_COUNTS.items()}
+    counts = {relation: n * scale for relation, n in paper_counts().items()}
     with progress("demonstrating", sum(counts.values()), quiet) as advance:
         folders = simulate(scene_list, output, seed, counts, on_demo=advance)
     info(f"recorded {sum(counts.values())} demonstrations in {len(folders)} folders under {output}", quiet)

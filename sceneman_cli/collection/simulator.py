@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import shutil
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -40,30 +39,16 @@ import numpy as np
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import pretty_json, write_atomic
 from sceneman_cli.placement.feasibility import FeasibilityChecker, Verdict
-from sceneman_cli.relations.catalog import RELATIONS
+from sceneman_cli.relations.catalog import FAR_DISTANCE, RELATIONS, paper_counts
+from sceneman_cli.relations.tasks import Task, eligible_task
 from sceneman_cli.scene.geometry import AABB, aabb_of, reference_aabb
 from sceneman_cli.scene.model import Scene
 
-# The paper's sample counts (Table I).
-PAPER_COUNTS = {
-    "left": 9, "right": 10, "in_front": 9, "behind": 9, "on_top": 13, "close_to": 3, "far_from": 6,
-    "between": 10, "among": 8, "closer_to": 19, "further_from": 10, "other_side": 15,
-}  # fmt: skip
 MARKER = ".sceneman-demos"  # marks a folder this command made and may replace
 PROPOSALS_PER_SCENE = 200
 TASK_ATTEMPTS = 5000  # drawn tasks per relation before the scenes are declared unfit for it
-DIRECTIONS = {"left": np.pi, "right": 0.0, "in_front": -np.pi / 2, "behind": np.pi / 2}
-ON_TOP_MAX_FOOTPRINT = 0.9  # target footprint must be smaller than this share of the reference top
 LOOSE_SHARE = 0.1  # directional demonstrations read loosely ("left, a bit in front")
 RECORDING_NOISE_XY, RECORDING_NOISE_Z = 0.002, 0.004  # camera pose noise (m, one standard deviation)
-FAR_MIN = 0.35  # m: nobody calls nearer than this "far"
-
-
-@dataclass
-class Task:
-    relation: str
-    target: str
-    references: list[str]
 
 
 def _extent_along(box: AABB, direction: np.ndarray) -> float:
@@ -117,12 +102,13 @@ class Demonstrator:
         start = target_box.bottom_centroid[:2]
         r0, phi0 = np.linalg.norm(start - centre), np.arctan2(*(start - centre)[::-1])
         relation = task.relation
-        if relation in DIRECTIONS:
+        aim = RELATIONS[relation].direction
+        if aim is not None:
             # aim errors are bounded: a proposal that fails the checks is redrawn, and an unbounded error
             # would let a crowded side select the tail ("left" 70 degrees off)
-            angle = DIRECTIONS[relation] + np.deg2rad(np.clip(rng.normal(0, 12), -25, 25))
+            angle = aim + np.deg2rad(np.clip(rng.normal(0, 12), -25, 25))
             if rng.random() < LOOSE_SHARE:
-                angle = DIRECTIONS[relation] + rng.choice([-1, 1]) * np.deg2rad(rng.uniform(25, 40))
+                angle = aim + rng.choice([-1, 1]) * np.deg2rad(rng.uniform(25, 40))
             direction = _unit(angle)
             distance = self._gap(refs, target_box, direction, 0.01, 0.3, 0.15)
             return np.array([*(centre + distance * direction), table_top])
@@ -140,7 +126,7 @@ class Demonstrator:
             free = [_free_distance(table, centre, _unit(a), margin) if table else 0.6 for a in angles]
             angle = angles[int(np.argmax(free))] + rng.normal(0, np.deg2rad(15))
             room = _free_distance(table, centre, _unit(angle), margin) if table else 0.6
-            distance = max(FAR_MIN, rng.uniform(0.6, 0.95) * room)
+            distance = max(FAR_DISTANCE, rng.uniform(0.6, 0.95) * room)
             return np.array([*(centre + distance * _unit(angle)), table_top])
         if relation == "between":
             a, b = (aabb_of(scene, scene.get(r)).bottom_centroid[:2] for r in task.references)
@@ -171,43 +157,6 @@ class Demonstrator:
         return np.asarray(position, dtype=float) + noise
 
 
-def eligible_task(scene: Scene, relation: str, count: int, rng: np.random.Generator) -> Task | None:
-    """A random target and ``count`` references that make sense for the relation (or None)."""
-    movable = [o.id for o in scene.objects if o.movable]
-    if len(movable) < count + 1:
-        return None
-    chosen = [str(x) for x in rng.choice(movable, size=count + 1, replace=False)]
-    target, references = chosen[0], chosen[1:]
-    if relation == "among":  # people say "among" of a group: the first reference and its nearest neighbours
-        anchor = aabb_of(scene, scene.get(references[0])).bottom_centroid[:2]
-        others = sorted(
-            (o for o in movable if o not in (target, references[0])),
-            key=lambda oid: np.linalg.norm(aabb_of(scene, scene.get(oid)).bottom_centroid[:2] - anchor),
-        )
-        references = [references[0], *others[: count - 1]]
-    target_box = aabb_of(scene, scene.get(target))
-    refs = reference_aabb(scene, references)
-    distance = np.linalg.norm(target_box.bottom_centroid[:2] - refs.bottom_centroid[:2])
-    if relation == "on_top":
-        ref = scene.get(references[0])
-        flat = ref.geometry.type in ("box", "cylinder")
-        fits = np.all(target_box.size[:2] <= ON_TOP_MAX_FOOTPRINT * refs.size[:2])
-        tall_enough = target_box.size[2] <= 0.2
-        if not (flat and fits and tall_enough):
-            return None
-    if relation == "between":
-        a, b = (aabb_of(scene, scene.get(r)) for r in references)
-        span = np.linalg.norm(a.bottom_centroid[:2] - b.bottom_centroid[:2])
-        needed = (max(a.size[:2]) + max(b.size[:2])) / 2 + max(target_box.size[:2]) + 0.03
-        if span < needed or span > 0.5:
-            return None
-    if relation in ("closer_to", "further_from", "other_side") and not 0.15 <= distance <= 0.45:
-        return None
-    if relation == "among" and max(refs.size[:2]) > 0.45:
-        return None
-    return Task(relation, target, references)
-
-
 def demonstrate(
     scene: Scene, task: Task, demonstrator: Demonstrator, checker: FeasibilityChecker
 ) -> np.ndarray | None:
@@ -235,7 +184,7 @@ def simulate(
     """Record simulated demonstrations as folders under ``out`` (replaced atomically); returns them."""
     if not scenes:
         raise InputError("no scenes to demonstrate on")
-    counts = dict(PAPER_COUNTS if counts is None else counts)
+    counts = dict(paper_counts() if counts is None else counts)
     if out.exists() and not (out / MARKER).exists() and any(out.iterdir()):
         raise InputError(f"{out}: exists and was not made by simulate-demos; refusing to replace it")
     staging = out.parent / f".{out.name}.staging"

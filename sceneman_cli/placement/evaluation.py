@@ -21,6 +21,7 @@ from sceneman_cli.fileio import read_text
 from sceneman_cli.placement.judge import READABLE, has_room, judge
 from sceneman_cli.placement.placer import place
 from sceneman_cli.relations.catalog import RELATIONS
+from sceneman_cli.relations.tasks import eligible_task
 from sceneman_cli.scene.model import RelationId, Scene
 from sceneman_cli.validation import raise_for
 
@@ -156,8 +157,6 @@ def evaluate_placements(
 
 def generated_cases(scenes: dict[str, Scene], per_relation: int, seed: int) -> list[PlacementCase]:
     """Random structured requests that make sense on these scenes (the demonstrator's eligibility rules)."""
-    from sceneman_cli.collection.simulator import eligible_task
-
     rng = np.random.default_rng(seed)
     names = sorted(scenes)
     cases = []

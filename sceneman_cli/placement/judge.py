@@ -28,10 +28,11 @@ import numpy as np
 
 from sceneman_cli.errors import InputError
 from sceneman_cli.placement.feasibility import FeasibilityChecker, FeasibilityParams, Verdict
+from sceneman_cli.relations.catalog import FAR_DISTANCE, directions
 from sceneman_cli.scene.geometry import AABB, aabb_of
 from sceneman_cli.scene.model import Scene
 
-DIRECTIONS = {"left": np.pi, "right": 0.0, "in_front": -np.pi / 2, "behind": np.pi / 2}
+DIRECTIONS = directions()
 # The relations this judge has a plain reading of (a user-declared relation has none).
 READABLE = frozenset(
     [
@@ -50,7 +51,6 @@ MAX_ANGLE = np.deg2rad(45)
 SAME_LEVEL = 0.02
 NEAR, NEAR_SIZES = 0.40, 3.0
 CLOSE_GAP = 0.10
-FAR = 0.35
 ON_TOP_HEIGHT = 0.015
 BETWEEN_MIDDLE, BETWEEN_OFF, BETWEEN_OFF_MIN = 0.70, 0.30, 0.05
 CHANGE = 0.10
@@ -154,7 +154,10 @@ def reading(scene: Scene, relation: str, target: str, references: list[str], pos
     elif relation == "far_from":
         nearest = min(float(np.linalg.norm(c1 - _centre(b))) for b in boxes)
         measures["nearest"] = nearest
-        need(nearest >= FAR, f"{nearest * 100:.0f} cm from a reference (far is at least {FAR * 100:.0f} cm)")
+        need(
+            nearest >= FAR_DISTANCE,
+            f"{nearest * 100:.0f} cm from a reference (far is at least {FAR_DISTANCE * 100:.0f} cm)",
+        )
     elif relation == "on_top":
         resting = [
             b for b in boxes if abs(after.lower[2] - b.upper[2]) <= ON_TOP_HEIGHT

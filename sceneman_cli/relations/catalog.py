@@ -7,6 +7,7 @@ it here, after which it is learned, placed and grounded like the built-in ones.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from enum import Enum
@@ -22,6 +23,10 @@ class RelationType(str, Enum):
 
 @dataclass(frozen=True)
 class RelationSpec:
+    """Everything sceneman knows of a relation apart from what it learns: how it is said, how many
+    references it takes, the frame it is fitted in when there are too few demonstrations to choose one, and
+    the plain reading the simulated demonstrator, the recording session and the geometric judge share."""
+
     id: str
     type: RelationType
     phrase: str
@@ -29,6 +34,10 @@ class RelationSpec:
     max_references: int | None = None
     phrases: tuple[str, ...] = ()  # further ways to say it (user-defined relations; built-ins use templates/)
     user_defined: bool = False
+    default_frame: str | None = None  # a FrameKind value; None: the paper's frame for the relation's type
+    direction: float | None = None  # radians about +z from +x (the agent's right), for directional relations
+    min_distance: float | None = None  # metres from every reference ("far" starts here)
+    paper_count: int | None = None  # demonstrations in the paper's Table I
 
     def declaration(self) -> dict:
         """What a dataset line or a model file records to declare this relation again elsewhere."""
@@ -56,27 +65,46 @@ class RelationSpec:
 
 
 _S, _D = RelationType.STATIC, RelationType.DYNAMIC
+# Default frames (see relations/frames.py): a gap between the two objects for the directional and proximity
+# relations, the references' box for on top / between / among, metres for far from.
+_GAP, _BOX, _METRES, _DYN = "size_aware", "reference", "metric", "dynamic"
+FAR_DISTANCE = 0.35  # m: nobody calls nearer than this "far"
+HALF_PI = math.pi / 2
 
 RELATIONS: dict[str, RelationSpec] = {
     spec.id: spec
     for spec in [
-        RelationSpec("left", _S, "left of"),
-        RelationSpec("right", _S, "right of"),
-        RelationSpec("in_front", _S, "in front of"),
-        RelationSpec("behind", _S, "behind"),
-        RelationSpec("on_top", _S, "on top of"),
-        RelationSpec("close_to", _S, "close to"),
-        RelationSpec("far_from", _S, "far from"),
-        RelationSpec("between", _S, "between", min_references=2, max_references=2),
-        RelationSpec("among", _S, "among", min_references=2),
-        RelationSpec("closer_to", _D, "closer to"),
-        RelationSpec("further_from", _D, "further from"),
-        RelationSpec("other_side", _D, "on the other side of"),
+        RelationSpec("left", _S, "left of", default_frame=_GAP, direction=math.pi, paper_count=9),
+        RelationSpec("right", _S, "right of", default_frame=_GAP, direction=0.0, paper_count=10),
+        RelationSpec("in_front", _S, "in front of", default_frame=_GAP, direction=-HALF_PI, paper_count=9),
+        RelationSpec("behind", _S, "behind", default_frame=_GAP, direction=HALF_PI, paper_count=9),
+        RelationSpec("on_top", _S, "on top of", default_frame=_BOX, paper_count=13),
+        RelationSpec("close_to", _S, "close to", default_frame=_GAP, paper_count=3),
+        RelationSpec(
+            "far_from", _S, "far from", default_frame=_METRES, min_distance=FAR_DISTANCE, paper_count=6
+        ),
+        RelationSpec("between", _S, "between", 2, 2, default_frame=_BOX, paper_count=10),
+        RelationSpec("among", _S, "among", 2, default_frame=_BOX, paper_count=8),
+        RelationSpec("closer_to", _D, "closer to", default_frame=_DYN, paper_count=19),
+        RelationSpec("further_from", _D, "further from", default_frame=_DYN, paper_count=10),
+        RelationSpec("other_side", _D, "on the other side of", default_frame=_DYN, paper_count=15),
     ]
 }
 
 
 BUILTIN = frozenset(RELATIONS)
+
+
+def directions() -> dict[str, float]:
+    """The directional relations and their angles (radians about +z from +x)."""
+    return {rid: spec.direction for rid, spec in RELATIONS.items() if spec.direction is not None}
+
+
+def paper_counts() -> dict[str, int]:
+    """The paper's demonstration counts (Table I) of the built-in relations."""
+    return {rid: spec.paper_count for rid, spec in RELATIONS.items() if spec.paper_count is not None}
+
+
 USER_ID = re.compile(r"^[a-z][a-z0-9_]{0,39}$")
 
 

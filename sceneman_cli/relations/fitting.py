@@ -6,7 +6,7 @@ relations keep the paper's ``dynamic`` frame) and keeps the frame with the best 
 log-likelihood per demonstration. The frames' densities live in different units, so each held-out
 demonstration is scored in scene metres: the frame's log density plus log|det J| of the map from scene
 coordinates to the frame's (see ``frames.py``). With fewer than ``MIN_DEMOS_FOR_CHOICE`` demonstrations the
-scores are still recorded but the relation keeps its default frame (``DEFAULT_FRAMES``).
+scores are still recorded but the relation keeps its default frame (``RelationSpec.default_frame``).
 """
 
 from __future__ import annotations
@@ -40,15 +40,6 @@ def floor_for(kind: FrameKind, min_std: float) -> float:
 
 # Leave-one-out over fewer demonstrations than this is too noisy to choose a frame on.
 MIN_DEMOS_FOR_CHOICE = 5
-_R, _S, _M = FrameKind.REFERENCE, FrameKind.SIZE_AWARE, FrameKind.METRIC
-# Defaults for relations with too few demonstrations: the plain reading of each relation (a gap between
-# the two objects for the directional and proximity relations, the references' box for on top / between /
-# among, a distance in metres for far from).
-DEFAULT_FRAMES: dict[str, FrameKind] = {
-    "left": _S, "right": _S, "in_front": _S, "behind": _S, "on_top": _R, "close_to": _S, "far_from": _M,
-    "between": _R, "among": _R, "closer_to": FrameKind.DYNAMIC, "further_from": FrameKind.DYNAMIC,
-    "other_side": FrameKind.DYNAMIC,
-}  # fmt: skip
 
 
 @dataclass
@@ -147,7 +138,7 @@ def choose_frame(
         return FrameChoice(override, scores, "override"), data[override]
     usable = {k: v for k, v in scores.items() if v is not None}
     if len(demos) < MIN_DEMOS_FOR_CHOICE or not usable or spec.type is RelationType.DYNAMIC:
-        kind = DEFAULT_FRAMES.get(relation, paper_frame(spec.type))  # user-defined: the paper's frame
+        kind = FrameKind(spec.default_frame) if spec.default_frame else paper_frame(spec.type)
         if data[kind] is None:  # the default needs target sizes the dataset lacks
             kind = FrameKind.REFERENCE
         method = (
