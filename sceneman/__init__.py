@@ -197,10 +197,12 @@ def place(
     target: str | None = None,
     references: list[str] | None = None,
     models: RelationModels | str | Path | None = None,
-    samples: int = 1000,
+    samples: int | None = None,
     seed: int = 0,
-    clearance: float = 0.005,
-    settle_tolerance: float = 0.03,
+    clearance: float | None = None,
+    settle_tolerance: float | None = None,
+    stability_margin: float | None = None,
+    min_support: float | None = None,
     ner: str | Path | None = None,
     templates: str | Path | None = None,
     strict: bool = False,
@@ -211,24 +213,29 @@ def place(
     scene, or ``relation``, ``target`` and ``references`` (object ids). ``models`` is a loaded model set,
     a YAML path, or ``None`` for the shipped one. The same ``seed`` gives the same position. With
     ``strict=True`` an ambiguous grounding raises :class:`JobFailed` instead of picking a candidate.
+    ``samples`` (the number of candidates) and the feasibility options (``clearance``,
+    ``settle_tolerance``, ``stability_margin``, ``min_support``, in metres but the last, a share of the
+    footprint) default, when ``None``, to what ``sceneman place`` uses (see ``sceneman place -h``).
     """
-    from sceneman_cli.placement.feasibility import FeasibilityParams
+    from sceneman_cli.placement.options import DEFAULT_SAMPLES, FeasibilityParams, request_form_problem
     from sceneman_cli.placement.requests import PlaceOptions, place_request
     from sceneman_cli.relations.modelfile import RelationModels
 
-    structured = relation is not None or target is not None or references is not None
-    if command is not None and structured:
-        raise InputError("give either a command or relation/target/references, not both")
-    if command is None and not (relation and target and references):
-        raise InputError("give a command, or relation, target and references")
+    problem = request_form_problem(
+        command, relation, target, references, ("a command", "relation", "target", "references")
+    )
+    if problem:
+        raise InputError(problem)
     if isinstance(references, str):
         references = [references]
     if not _is_scene(scene):
         scene = load_scene(scene)
     if not isinstance(models, RelationModels):
         models = load_models(models)
-    params = FeasibilityParams(clearance=clearance, settle_tolerance=settle_tolerance)
-    options = PlaceOptions(samples, seed, params)
+    chosen = {"clearance": clearance, "settle_tolerance": settle_tolerance,
+              "stability_margin": stability_margin, "min_support": min_support}  # fmt: skip
+    params = FeasibilityParams(**{name: value for name, value in chosen.items() if value is not None})
+    options = PlaceOptions(DEFAULT_SAMPLES if samples is None else samples, seed, params)
     parser = _parser(ner, templates) if command is not None else None
     if strict and command is not None:
         from sceneman_cli.language.ambiguity import ambiguities

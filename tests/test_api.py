@@ -79,3 +79,22 @@ def test_fit_and_round_trip(tmp_path):
     for rid, dist in models.distributions.items():
         assert np.array_equal(loaded.distributions[rid].cov_rh_, dist.cov_rh_)
         assert loaded.distributions[rid].kappa_ == dist.kappa_
+
+
+def test_the_api_takes_every_feasibility_option_with_the_command_lines_defaults(tmp_path):
+    import sceneman
+    from sceneman_cli.placement.options import DEFAULT_SAMPLES, FeasibilityParams
+
+    from .conftest import SHIPPED_SCENE
+
+    request = {"relation": "left", "target": "apple_tea", "references": ["mint_tea"], "seed": 3}
+    default = sceneman.place(SHIPPED_SCENE, **request)
+    defaults = FeasibilityParams()
+    options = {name: getattr(defaults, name) for name in ("clearance", "settle_tolerance", "stability_margin",
+                                                          "min_support")}  # fmt: skip
+    spelled = sceneman.place(SHIPPED_SCENE, samples=DEFAULT_SAMPLES, **options, **request)
+    assert default.to_dict() == spelled.to_dict()
+    with pytest.raises(sceneman.InputError, match="min-support"):
+        sceneman.place(SHIPPED_SCENE, min_support=1.5, **request)
+    with pytest.raises(sceneman.InputError, match="give either a command or relation/target/references"):
+        sceneman.place(SHIPPED_SCENE, "put the apple tea left of the mint tea", **request)

@@ -132,7 +132,7 @@ def test_scene_or_batch_is_required(cli, scene_file, tmp_path):
     result = cli("place", "--batch", batch)
     lines = [json.loads(line) for line in result.stdout.splitlines()]
     assert result.exit_code == 2 and [line.get("status", 0) for line in lines] == [2, 2, 2, 2, 2, 2, 0]
-    assert 'needs "command", or "relation", "target" and "references"' in lines[0]["error"]
+    assert 'give "command", or "relation", "target", "references"' in lines[0]["error"]
     assert "invalid JSON" in lines[1]["error"]
     assert "q.jsonl:3: references: input should be a valid list" in lines[2]["error"]
     assert "q.jsonl:4: seed: must be >= 0 (got -1)" in lines[3]["error"]

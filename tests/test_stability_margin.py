@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from sceneman_cli.errors import JobFailed
-from sceneman_cli.placement.feasibility import FeasibilityChecker, FeasibilityParams, Verdict
+from sceneman_cli.placement.feasibility import FeasibilityChecker, Verdict
+from sceneman_cli.placement.options import FeasibilityParams
 from sceneman_cli.placement.placer import place
 from sceneman_cli.relations.modelfile import RelationModels
 from sceneman_cli.scene.model import scene_from_data

@@ -8,6 +8,9 @@ from pathlib import Path
 import typer
 
 from sceneman_cli.cli._app import STRICT_HELP, app, info, report_ambiguity, reports_errors
+from sceneman_cli.placement.options import DEFAULT_SAMPLES, FeasibilityParams
+
+DEFAULTS = FeasibilityParams()
 
 
 class Emit(str, Enum):
@@ -40,16 +43,21 @@ def place_cli(
     templates: Path | None = typer.Option(
         None, "--templates", help="Template folder whose relation phrases ground commands [default: shipped]."
     ),
-    samples: int = typer.Option(1000, "--samples", "-k", help="Number of candidates to sample."),
+    samples: int = typer.Option(DEFAULT_SAMPLES, "--samples", "-k", help="Number of candidates to sample."),
     seed: int = typer.Option(0, "--seed", min=0, help="Random seed; the same seed gives the same placement."),
-    clearance: float = typer.Option(0.005, help="Minimum free distance to every other object (m)."),
+    clearance: float = typer.Option(
+        DEFAULTS.clearance, help="Minimum free distance to every other object (m)."
+    ),
     settle_tolerance: float = typer.Option(
-        0.03, help="How far a candidate may drop or rise onto a surface (m)."
+        DEFAULTS.settle_tolerance, help="How far a candidate may drop or rise onto a surface (m)."
     ),
     stability_margin: float = typer.Option(
-        0.01, help="How far inside the support the centre of mass must lie (m; at most 1/4 of the footprint)."
+        DEFAULTS.stability_margin,
+        help="How far inside the support the centre of mass must lie (m; at most 1/4 of the footprint).",
     ),
-    min_support: float = typer.Option(0.6, help="Share of the footprint that must rest on the support."),
+    min_support: float = typer.Option(
+        DEFAULTS.min_support, help="Share of the footprint that must rest on the support."
+    ),
     check_all: bool = typer.Option(False, "--check-all", help="Check every candidate (full counts)."),
     emit: Emit = typer.Option(Emit.placement, "--emit", help="Print the placement, or the whole new scene."),
     plot: Path | None = typer.Option(
@@ -74,8 +82,7 @@ def place_cli(
 
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_png_path, pretty_json
-    from sceneman_cli.placement.feasibility import FeasibilityParams
-    from sceneman_cli.placement.placer import check_samples
+    from sceneman_cli.placement.options import check_samples, request_form_problem
     from sceneman_cli.placement.requests import PlaceOptions, place_request, run_batch
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
     from sceneman_cli.scene import load_scene
@@ -95,14 +102,11 @@ def place_cli(
     if batch is None:
         if scene_path is None:
             raise InputError("give a SCENE (or --batch FILE)")
-        if command is not None and structured:
-            raise InputError("give either a COMMAND or --relation/--target/--ref, not both")
-        if command is None:
-            missing = [
-                f for f, v in (("--relation", relation), ("--target", target), ("--ref", refs)) if not v
-            ]
-            if missing:
-                raise InputError(f"give a COMMAND, or {', '.join(missing)}")
+        problem = request_form_problem(
+            command, relation, target, refs, ("a COMMAND", "--relation", "--target", "--ref")
+        )
+        if problem:
+            raise InputError(problem)
     model_path = model or default_model_path()
     if model is None and not model_path.exists():
         raise InputError(f"no default model at {model_path}; run `make models` or pass --model")

@@ -28,11 +28,11 @@ the tests prove against the original checker in ``tests/exact_feasibility.py``):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
 
+from sceneman_cli.placement.options import FeasibilityParams
 from sceneman_cli.scene.geometry import (
     centre_of_mass_offset,
     local_mesh,
@@ -59,45 +59,6 @@ class Verdict(str, Enum):
 
 
 REJECTIONS = [v for v in Verdict if v is not Verdict.FEASIBLE]
-
-
-# A clearance or settle distance beyond a metre is no longer a tolerance: with --clearance 1e300 the
-# broad phase overflowed and collision checking silently stopped.
-MAX_TOLERANCE = 1.0
-
-
-@dataclass(frozen=True)
-class FeasibilityParams:
-    clearance: float = 0.005
-    settle_tolerance: float = 0.03
-    contact_tolerance: float = 0.002
-    stability_margin: float = 0.01
-    min_support: float = 0.6
-
-    def margin_for(self, footprint_width: float) -> float:
-        """The centre-of-mass margin for a footprint this wide: the set margin, at most a quarter of it."""
-        return min(self.stability_margin, footprint_width / 4.0)
-
-    def __post_init__(self) -> None:
-        import math
-
-        from sceneman_cli.errors import InputError
-
-        for name, zero_allowed in (
-            ("clearance", True),
-            ("settle_tolerance", False),
-            ("contact_tolerance", True),
-        ):
-            value = getattr(self, name)
-            positive = value >= 0 if zero_allowed else value > 0
-            if not (math.isfinite(value) and positive and value <= MAX_TOLERANCE):
-                rule = f"{'>=' if zero_allowed else '>'} 0 and <= {MAX_TOLERANCE:g} m"
-                raise InputError(f"--{name.replace('_', '-')}: must be {rule} (got {value})")
-        margin = self.stability_margin
-        if not (math.isfinite(margin) and 0 <= margin <= MAX_TOLERANCE):
-            raise InputError(f"--stability-margin: must be >= 0 and <= {MAX_TOLERANCE:g} m (got {margin})")
-        if not (math.isfinite(self.min_support) and 0 <= self.min_support <= 1):
-            raise InputError(f"--min-support: must be in [0, 1] (got {self.min_support})")
 
 
 def _convex_hull_2d(points: np.ndarray) -> np.ndarray | None:

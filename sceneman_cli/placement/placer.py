@@ -16,6 +16,7 @@ from sceneman_cli.placement.feasibility import (
     Verdict,
     scene_geometry,
 )
+from sceneman_cli.placement.options import DEFAULT_SAMPLES, check_samples
 from sceneman_cli.relations.catalog import RelationSpec, get_relation
 from sceneman_cli.relations.frames import RelationFrame
 from sceneman_cli.relations.modelfile import RelationModels
@@ -25,16 +26,10 @@ from sceneman_cli.scene.model import Scene
 BEST_FRACTION = 0.9  # eq. (29): keep hypotheses with pdf >= 0.9 * max feasible pdf
 FIRST_CHUNK = 8  # candidates settled per batch of ray casts; the batch doubles each round
 UNCHECKED = "unchecked"
-MAX_SAMPLES = 1_000_000
 # A settled candidate whose height coordinate lies further than this many standard deviations from the
 # model's mean height is not where the relation was demonstrated (settling lifted it onto something).
 LEVEL_SIGMAS = 4.0
 LEVEL_SLACK = 0.025  # m: settling onto something thinner (a plate, a mat, a book) is never off level
-
-
-def check_samples(samples: int) -> None:
-    if not 1 <= samples <= MAX_SAMPLES:
-        raise InputError(f"--samples: must be from 1 to {MAX_SAMPLES} (got {samples})")
 
 
 @dataclass
@@ -115,7 +110,7 @@ def place(
     target: str,
     references: list[str],
     models: RelationModels,
-    samples: int = 1000,
+    samples: int = DEFAULT_SAMPLES,
     seed: int | None = 0,
     params: FeasibilityParams | None = None,
     check_all: bool = False,

@@ -9,15 +9,20 @@ from pathlib import Path
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from sceneman_cli.errors import ExitStatus, InputError, SceneManError
-from sceneman_cli.placement.feasibility import FeasibilityParams
-from sceneman_cli.placement.placer import MAX_SAMPLES, Placement, place
+from sceneman_cli.placement.options import (
+    DEFAULT_SAMPLES,
+    MAX_SAMPLES,
+    FeasibilityParams,
+    request_form_problem,
+)
+from sceneman_cli.placement.placer import Placement, place
 from sceneman_cli.relations.modelfile import RelationModels
 from sceneman_cli.scene.model import Scene
 
 
 @dataclass(frozen=True)
 class PlaceOptions:
-    samples: int = 1000
+    samples: int = DEFAULT_SAMPLES
     seed: int = 0
     params: FeasibilityParams = field(default_factory=FeasibilityParams)
     check_all: bool = False
@@ -68,11 +73,10 @@ class BatchQuery(BaseModel):
 
     @model_validator(mode="after")
     def _one_form(self) -> BatchQuery:
-        structured = [self.relation, self.target, self.references]
-        if self.command is None and any(v is None for v in structured):
-            raise ValueError('needs "command", or "relation", "target" and "references"')
-        if self.command is not None and any(v is not None for v in structured):
-            raise ValueError('give either "command" or "relation"/"target"/"references", not both')
+        names = ('"command"', '"relation"', '"target"', '"references"')
+        problem = request_form_problem(self.command, self.relation, self.target, self.references, names)
+        if problem:
+            raise ValueError(problem)
         return self
 
 
