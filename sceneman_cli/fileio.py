@@ -335,10 +335,21 @@ def write_stdout(text: str) -> None:
 
 
 def pretty_json(data: Any) -> str:
-    """Indented JSON with short lists of numbers kept on one line (readable scene files)."""
-    import re
+    """Indented JSON with lists of numbers kept on one line (readable scene files); strings are untouched."""
+    import math
 
-    text = json.dumps(data, indent=2)
-    number = r"-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?"
-    pattern = re.compile(r"\[\s*(" + number + r"(?:,\s*" + number + r")*)\s*\]")
-    return pattern.sub(lambda m: "[" + ", ".join(p.strip() for p in m.group(1).split(",")) + "]", text) + "\n"
+    def plain_number(value: Any) -> bool:
+        return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+    def encode(value: Any, pad: str) -> str:
+        inner = pad + "  "
+        if isinstance(value, dict) and value:
+            items = (f"{inner}{json.dumps(str(k))}: {encode(v, inner)}" for k, v in value.items())
+            return "{\n" + ",\n".join(items) + "\n" + pad + "}"
+        if isinstance(value, (list, tuple)) and value:
+            if all(plain_number(v) for v in value):
+                return "[" + ", ".join(json.dumps(v) for v in value) + "]"
+            return "[\n" + ",\n".join(inner + encode(v, inner) for v in value) + "\n" + pad + "]"
+        return json.dumps(value)
+
+    return encode(data, "") + "\n"

@@ -237,9 +237,6 @@ class Scene(_OmitsUnsetOptionals):
         new._base_dir = base_dir if base_dir is not None else self._base_dir
         return new
 
-    def to_json(self) -> str:
-        return self.model_dump_json(indent=2, exclude_defaults=False)
-
 
 def relative_path(path: Path, base: Path) -> str:
     """``path`` relative to the folder ``base`` (POSIX separators)."""

@@ -1,0 +1,30 @@
+"""Reading and writing files: the pretty scene JSON, outputs without a standard-output form."""
+
+import json
+
+import pytest
+
+from sceneman_cli.errors import InputError
+from sceneman_cli.fileio import check_output_path, pretty_json
+
+from .conftest import REPO
+
+
+def test_pretty_json_keeps_number_lists_on_one_line_and_strings_as_they_are():
+    data = {"name": "[1,2]", "note": "a [0.5,  1] b", "position": [0.0, -0.6, 1e-05], "nested": [[1, 2], [3]]}
+    text = pretty_json(data)
+    assert json.loads(text) == data
+    assert '"name": "[1,2]"' in text and '"note": "a [0.5,  1] b"' in text
+    assert '"position": [0.0, -0.6, 1e-05]' in text and "    [1, 2],\n" in text
+
+
+def test_pretty_json_writes_the_shipped_scenes_as_they_are():
+    for path in sorted((REPO / "datasets" / "scenes").glob("*.json")):
+        assert pretty_json(json.loads(path.read_text())) == path.read_text(), path.name
+
+
+def test_dash_is_refused_for_an_output_with_no_stdout_form(tmp_path):
+    check_output_path("-")  # an output that can be standard output
+    with pytest.raises(InputError, match="not to standard output"):
+        check_output_path("-", stdout=False)
+    assert not (tmp_path / "-").exists()
