@@ -282,19 +282,18 @@ def write_atomic_bytes(path: str | Path, data: bytes) -> None:
 
 
 @contextmanager
-def folder_lock(path: str | Path) -> Iterator[None]:
-    """Hold an exclusive lock on the folder of ``path`` (``flock``), so that several processes that read a
-    file, decide and append to it (e.g. deduplicating ingests) take turns. No lock file is left behind."""
+def folder_lock(folder: str | Path) -> Iterator[None]:
+    """Hold an exclusive lock (``flock``) on ``folder`` itself, so that several processes that read, decide
+    and write in it (deduplicating ingests, recording sessions claiming numbers) take turns. No lock file
+    is left behind; closing the descriptor releases the lock, whatever ends the process."""
     import fcntl
 
-    folder = Path(os.path.realpath(path)).parent
-    folder.mkdir(parents=True, exist_ok=True)
     fd = os.open(folder, os.O_RDONLY)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX)
         yield
     finally:
-        os.close(fd)  # closing releases the lock
+        os.close(fd)
 
 
 def append_lines(path: str | Path, lines: list[str]) -> None:

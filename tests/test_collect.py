@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sceneman_cli.capture.collect import DemoWriter, InstructionPicker, SceneFileSource, run_session
 from sceneman_cli.capture.synthetic import Placement
+from sceneman_cli.collection.recording import DemoWriter, InstructionPicker, SceneFileSource, run_session
 from sceneman_cli.language.templates import load_templates
 from sceneman_cli.scene import load_scene
 
@@ -328,7 +328,7 @@ def test_a_staging_folder_left_by_kill_9_is_reported_and_kept(cli, tmp_path):
 
 
 def test_a_staging_folder_of_a_running_session_is_left_alone(cli, tmp_path):
-    from sceneman_cli.capture.collect import _hold
+    from sceneman_cli.collection.recording import _hold
 
     out = tmp_path / "demos"
     live = out / ".003_left.partial"  # complete, about to be renamed by the session that holds it
@@ -349,7 +349,7 @@ def test_a_staging_folder_of_a_running_session_is_left_alone(cli, tmp_path):
 def record_demonstrations(out: str, count: int, barrier, results) -> None:
     """A session (in a process of its own) recording ``count`` demonstrations into ``out``."""
     try:
-        from sceneman_cli.capture.collect import Frame
+        from sceneman_cli.collection.recording import Frame
         from sceneman_cli.scene.model import Scene
 
         writer = DemoWriter(Path(out))  # all sessions start at once: recovery and numbering race
@@ -430,8 +430,8 @@ def test_a_live_camera_source_reads_fresh_frames(tmp_path):
     import shutil
 
     from sceneman_cli.capture.camera import load_camera
-    from sceneman_cli.capture.collect import FLUSH_FRAMES, CameraSource, ImageCapture
     from sceneman_cli.capture.markers import load_catalog
+    from sceneman_cli.collection.recording import FLUSH_FRAMES, CameraSource, ImageCapture
     from sceneman_cli.errors import InputError
 
     markers, camera = write_setup(tmp_path)

@@ -45,7 +45,7 @@ def collect_cli(
     import signal
     import sys
 
-    from sceneman_cli.capture import collect as loop
+    from sceneman_cli.collection import recording as loop
     from sceneman_cli.errors import InputError, JobFailed
     from sceneman_cli.language.templates import load_templates
     from sceneman_cli.relations.catalog import get_relation
@@ -122,7 +122,7 @@ def collect_cli(
 
 def _check_scene_source(source: Path) -> None:
     """A --source that is a file must be a scene JSON: a photo is refused by name, not as invalid JSON."""
-    from sceneman_cli.capture.collect import IMAGE_SUFFIXES
+    from sceneman_cli.collection.recording import IMAGE_SUFFIXES
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import MAX_SCENE_BYTES, read_bytes
 
@@ -148,7 +148,7 @@ def _speaker(quiet: bool):
                 from rich.panel import Panel
                 from rich.text import Text
 
-                from sceneman_cli.capture.collect import KEYS_HELP
+                from sceneman_cli.collection.recording import KEYS_HELP
 
                 body = Text.assemble((printable(text), "bold"), "\n\n", KEYS_HELP)  # no markup from names
                 console.print(Panel(body, title="instruction"))

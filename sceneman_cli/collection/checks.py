@@ -91,7 +91,7 @@ def _naming(folder: Path, problems: tuple[str, ...] | list[str]) -> list[str]:
 
 def _staging_note(folder: Path) -> str:
     """What a hidden ``.NNN_relation.partial`` staging folder of `sceneman collect` is."""
-    from sceneman_cli.capture.collect import held_by_a_session
+    from sceneman_cli.collection.recording import held_by_a_session
 
     if held_by_a_session(folder):
         return f"{folder}: being recorded by a running `sceneman collect` (not counted yet)"

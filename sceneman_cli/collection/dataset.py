@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -397,13 +398,15 @@ def ingest(
     ``new_relations`` (user-defined :class:`RelationSpec`, already declared) are written as declaration
     lines ahead of the demonstrations unless the dataset declares them already.
     """
-    with folder_lock(dataset):  # a concurrent append is never read half-written
+    folder = Path(os.path.realpath(dataset)).parent
+    folder.mkdir(parents=True, exist_ok=True)
+    with folder_lock(folder):  # a concurrent append is never read half-written
         existing_ids(dataset)  # first: the dataset's own declarations register its relations
     records, warnings = collect_pairs(pairs, dataset.resolve().parent)
     report = IngestReport(warnings=warnings)
     # Deciding what is new and appending it is one step under a lock: concurrent ingests of the same
     # demonstrations add each of them once.
-    with folder_lock(dataset):
+    with folder_lock(folder):
         declared: list = []
         known = existing_ids(dataset, declared)
         declarations = [

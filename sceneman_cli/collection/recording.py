@@ -22,13 +22,13 @@ import re
 import shutil
 import time
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from sceneman_cli.errors import InputError
+from sceneman_cli.fileio import folder_lock
 from sceneman_cli.relations.catalog import RELATIONS
 from sceneman_cli.scene.model import Scene
 
@@ -279,20 +279,6 @@ def held_by_a_session(staging: Path) -> bool:
     return False
 
 
-@contextmanager
-def _folder_lock(out: Path) -> Iterator[None]:
-    """The output folder's lock: one session at a time claims a number or renames a demonstration."""
-    import fcntl
-    import os
-
-    fd = os.open(out, os.O_RDONLY)
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX)  # held for a directory listing and a mkdir or rename: milliseconds
-        yield
-    finally:
-        os.close(fd)  # closing releases the lock
-
-
 def _highest_number(out: Path) -> int:
     return max((int(m[1]) for p in out.iterdir() if (m := FOLDER.match(p.name))), default=0)
 
@@ -317,7 +303,7 @@ class DemoWriter:
         self._held: int | None = None  # the staging folder's locked descriptor
         self.afters = 0
         self.instruction: Instruction | None = None
-        with _folder_lock(out):
+        with folder_lock(out):
             self.recovered, self.abandoned = self._finish_interrupted()
             self.number = _highest_number(out)
 
@@ -354,7 +340,7 @@ class DemoWriter:
         from sceneman_cli.capture.scenes import scene_text
         from sceneman_cli.fileio import write_atomic
 
-        with _folder_lock(self.out):
+        with folder_lock(self.out):
             number = _highest_number(self.out) + 1
             while True:  # under the lock nobody else claims a number; a session without it might
                 staging = self.out / f".{number:03d}_{instruction.relation}.partial"
@@ -387,7 +373,7 @@ class DemoWriter:
                 "instruction": task.text,
             }
             write_atomic(self.staging / "demo.json", pretty_json(spec))
-            with _folder_lock(self.out):
+            with folder_lock(self.out):
                 if self.final.exists():  # only a session without the lock could have taken it
                     self.final = self._free_name(self.number, task.relation)
                 self.staging.rename(self.final)  # the whole demonstration appears at once
