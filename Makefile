@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 SEED ?= 0
 
-.PHONY: demo test test-portable test-quick lint models relation-models ner-model schemas bench bench-speed clean fuzz examples
+.PHONY: demo test test-portable test-quick lint cli-docs models relation-models ner-model schemas bench bench-speed clean fuzz examples
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -61,6 +61,11 @@ ner-model: $(STAMP)
 	$(BIN)/sceneman gen-commands -n 800 --seed 2 --split dev -o datasets/commands/dev.jsonl --quiet
 	$(BIN)/sceneman train-ner datasets/commands/train.jsonl --dev datasets/commands/dev.jsonl -o datasets/ner \
 		--seed 0 --quiet
+
+# The command reference, generated from the commands' own help (a test keeps it current).
+cli-docs: $(STAMP)
+	$(BIN)/python -m sceneman_cli.cli.reference > docs/cli.md.new
+	mv docs/cli.md.new docs/cli.md
 
 schemas: $(STAMP)
 	$(BIN)/python -m sceneman_cli.scene.schema > schemas/scene.schema.json.new
