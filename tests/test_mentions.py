@@ -5,7 +5,7 @@ import pytest
 from sceneman_cli.errors import InputError
 from sceneman_cli.language.mentions import singular
 from sceneman_cli.language.pipeline import CommandParser
-from sceneman_cli.language.relations import RelationMatcher
+from sceneman_cli.language.relation_phrases import RelationMatcher
 from sceneman_cli.language.templates import load_templates
 from sceneman_cli.scene import load_scene
 

@@ -6,7 +6,12 @@ import json
 
 from rapidfuzz.distance import OSA
 
-from sceneman_cli.language.relations import RelationMatch, RelationMatcher, _edit_bound, words_with_spans
+from sceneman_cli.language.relation_phrases import (
+    RelationMatch,
+    RelationMatcher,
+    _edit_bound,
+    words_with_spans,
+)
 from sceneman_cli.language.templates import load_templates
 
 from .conftest import REPO

@@ -58,7 +58,7 @@ class CommandParser:
 
     def __init__(self, ner_path: Path | None = None, templates_dir: Path | None = None, seed: int = 0):
         from sceneman_cli.language.mentions import protected_words
-        from sceneman_cli.language.relations import RelationMatcher
+        from sceneman_cli.language.relation_phrases import RelationMatcher
 
         self.nlp = load_ner(ner_path)
         templates = load_templates(templates_dir)
