@@ -128,3 +128,22 @@ def test_only_relations_with_a_reading_are_judged(scene, tmp_path):
         json.dumps({"scene": "s.json", "relation": "left", "target": "cup", "references": ["jar"]})
     )
     assert len(read_placement_cases(cases)) == 1
+
+
+@pytest.mark.slow
+def test_eval_placement_on_scenes_judges_sensible_generated_requests(cli):
+    from sceneman_cli.placement.evaluation import generated_cases
+    from sceneman_cli.relations.catalog import BUILTIN
+    from sceneman_cli.relations.tasks import makes_sense
+    from sceneman_cli.scene import load_scene
+
+    folder = REPO / "datasets" / "scenes"
+    result = cli("eval-placement", "--scenes", folder, "--per-relation", "1", "--samples", "100", "-q")
+    assert result.exit_code == 0, result.stderr
+    structured = json.loads(result.stdout)["modes"]["structured"]
+    assert {r: v["total"] for r, v in structured["relations"].items()} == dict.fromkeys(BUILTIN, 1)
+    assert structured["all"]["total"] == len(BUILTIN)
+    scenes = {p.stem: load_scene(p) for p in sorted(folder.glob("*.json"))}
+    cases = generated_cases(scenes, 2, seed=5)
+    assert cases == generated_cases(scenes, 2, seed=5) != generated_cases(scenes, 2, seed=6)
+    assert all(makes_sense(scenes[c.scene], c.relation, c.target, c.references) for c in cases)

@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 
 from sceneman_cli.cli._app import QUIET_HELP, app, progress, reports_errors, stderr_console
+from sceneman_cli.placement.options import DEFAULT_SAMPLES
 
 
 @app.command("eval-placement")
@@ -23,7 +24,7 @@ def eval_placement_cli(
     ),
     model: Path | None = typer.Option(None, "--model", "-m", help="Relation models YAML [default: shipped]."),
     ner: Path | None = typer.Option(None, "--ner", help="NER model folder [default: shipped]."),
-    samples: int = typer.Option(1000, "--samples", "-k", help="Candidates per placement."),
+    samples: int = typer.Option(DEFAULT_SAMPLES, "--samples", "-k", help="Candidates per placement."),
     seed: int = typer.Option(0, "--seed", min=0, help="Seed of the placements (and of --scenes requests)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:

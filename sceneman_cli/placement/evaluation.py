@@ -19,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from sceneman_cli.errors import InputError, SceneManError
 from sceneman_cli.fileio import read_text
 from sceneman_cli.placement.judge import READABLE, has_room, judge
+from sceneman_cli.placement.options import DEFAULT_SAMPLES
 from sceneman_cli.placement.placer import place
 from sceneman_cli.relations.catalog import RELATIONS
 from sceneman_cli.relations.tasks import eligible_task
@@ -123,7 +124,7 @@ def evaluate_placements(
     cases: list[PlacementCase],
     scene_loader: Callable[[str], Scene],
     models,
-    samples: int = 1000,
+    samples: int = DEFAULT_SAMPLES,
     seed: int = 0,
     parser=None,
     on_case: Callable[[], None] | None = None,
