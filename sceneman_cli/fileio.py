@@ -250,6 +250,15 @@ def write_atomic(path: str | Path, text: str) -> None:
     write_atomic_bytes(path, text.encode("utf-8"))
 
 
+def check_output_format(path: str | Path, suffixes: tuple[str, ...], what: str) -> None:
+    """An output written as ``what`` (e.g. "YAML") goes to a file named for it (``suffixes``, lower case), so
+    that ``-o camera.json`` does not quietly hold YAML; ``-`` (standard output) is the caller's to allow."""
+    if str(path) == STDIN:
+        return
+    if Path(path).suffix.lower() not in suffixes:
+        raise InputError(f"{path}: this output is {what}; give a file name ending in {' or '.join(suffixes)}")
+
+
 def check_png_path(path: str | Path, inputs: tuple[str | Path, ...] = ()) -> None:
     """A picture goes to a ``.png`` file that is new or already a PNG, so no other file is overwritten."""
     target = Path(path)

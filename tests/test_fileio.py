@@ -28,3 +28,16 @@ def test_dash_is_refused_for_an_output_with_no_stdout_form(tmp_path):
     with pytest.raises(InputError, match="not to standard output"):
         check_output_path("-", stdout=False)
     assert not (tmp_path / "-").exists()
+
+
+@pytest.mark.parametrize(
+    ("command", "wrong"),
+    [
+        (["fit", REPO / "examples" / "demos.jsonl"], "model.json"),
+        (["calibrate", REPO / "examples/capture/calib/view_0.jpg", "--board", "chessboard:9x6:0.025"], "cam.json"),
+    ],
+)  # fmt: skip
+def test_an_output_named_for_another_format_is_refused(cli, tmp_path, command, wrong):
+    result = cli(*command, "-o", tmp_path / wrong)
+    assert result.exit_code == 2 and "give a file name ending in .yaml or .yml" in result.stderr
+    assert not (tmp_path / wrong).exists()

@@ -36,7 +36,7 @@ def calibrate_cli(
     from sceneman_cli.capture.calibration import calibrate, distinct_views, parse_board
     from sceneman_cli.capture.camera import save_camera
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path
+    from sceneman_cli.fileio import check_output_format, check_output_path
 
     spec = parse_board(board)
     if min_views < 3:
@@ -44,6 +44,7 @@ def calibrate_cli(
     if k_coefficients not in (2, 3):
         raise InputError(f"--k-coefficients: must be 2 or 3 (got {k_coefficients})")
     check_output_path(output, tuple(images))
+    check_output_format(output, (".yaml", ".yml"), "a camera_info YAML")
 
     def duplicate(source: str, first: str) -> None:
         same = "given more than once" if source == first else f"the same photo as {first}"

@@ -46,7 +46,13 @@ def fit_cli(
 
     from sceneman_cli.collection.dataset import stream_fit_records
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import LineReader, check_output_path, check_png_path, display_name
+    from sceneman_cli.fileio import (
+        LineReader,
+        check_output_format,
+        check_output_path,
+        check_png_path,
+        display_name,
+    )
     from sceneman_cli.relations.cylindrical import MAX_KAPPA, MAX_MIN_STD
     from sceneman_cli.relations.fitting import fit_grouped, group_demonstrations
     from sceneman_cli.relations.modelfile import provenance_for
@@ -66,6 +72,7 @@ def fit_cli(
         raise InputError("--json prints the report on stdout; write the model to a file with -o FILE")
     frames = frame_overrides(frame or [])
     check_output_path(output, (dataset,))
+    check_output_format(output, (".yaml", ".yml"), "a YAML model file")
     if plot is not None:
         if str(output) != "-" and os.path.realpath(plot) == os.path.realpath(output):
             raise InputError(f"{plot}: --plot and --output name the same file")
