@@ -34,7 +34,8 @@ def test_dash_is_refused_for_an_output_with_no_stdout_form(tmp_path):
     ("command", "wrong"),
     [
         (["fit", REPO / "examples" / "demos.jsonl"], "model.json"),
-        (["calibrate", REPO / "examples/capture/calib/view_0.jpg", "--board", "chessboard:9x6:0.025"], "cam.json"),
+        (["calibrate", REPO / "examples/capture/calib/view_0.jpg", "--board", "chessboard:9x6:0.025"],
+         "cam.json"),
     ],
 )  # fmt: skip
 def test_an_output_named_for_another_format_is_refused(cli, tmp_path, command, wrong):
