@@ -36,6 +36,7 @@ class Priors:
     nu0: float
     psi0: np.ndarray  # (4, 4)
     mu0: np.ndarray  # (4,) (zero in the centred frame the sampler uses)
+    background: bool = False  # words: a background distribution shared by all concepts, token by token
 
 
 @dataclass
@@ -63,6 +64,11 @@ class State:
     cov: np.ndarray  # (L, 4, 4)
     log_phi: np.ndarray  # (L, I)
     log_eta: np.ndarray  # (L, V)
+    # the background variant: log eta_0 (V,), log (lambda, 1 - lambda), and the tokens that the concepts
+    # (not the background) said, a CSR (N, V) with the pattern of the words
+    log_eta0: np.ndarray | None = None
+    log_share: np.ndarray | None = None
+    concept_words: object = None
 
 
 def multinomial_constant(bags) -> float:
@@ -232,8 +238,45 @@ def sample_parameters(rng: np.random.Generator, data: Data, state: State, priors
         state.mean = mu_n + noise / np.sqrt(kappa_n)[:, None]
     if data.objects is not None:
         state.log_phi = log_dirichlet_sample(rng, priors.alpha + (members @ data.objects).toarray())
-    if data.words is not None:
+    if data.words is not None and priors.background:
+        said = data.words * 0.5 if state.concept_words is None else state.concept_words  # start half and half
+        by_background = np.asarray((data.words - said).sum(axis=0)).ravel()
+        state.log_eta = log_dirichlet_sample(rng, priors.beta + (members @ said).toarray())
+        state.log_eta0 = log_dirichlet_sample(rng, priors.beta + by_background[None])[0]
+        n_background = by_background.sum()
+        share = rng.beta(1.0 + n_background, 1.0 + said.sum())
+        state.log_share = np.log(np.clip([share, 1.0 - share], 1e-300, 1.0))
+    elif data.words is not None:
         state.log_eta = log_dirichlet_sample(rng, priors.beta + (members @ data.words).toarray())
+
+
+def background_word_terms(words, log_eta: np.ndarray, log_eta0: np.ndarray, log_share: np.ndarray):
+    """Per nonzero (step, token) of ``words``: (nnz, L) log p(token | concept l), each token said by the
+    background (probability lambda) or by the concept; and the background's own log term (nnz,)."""
+    by_background = log_share[0] + log_eta0[words.indices]
+    by_concept = log_share[1] + log_eta[:, words.indices].T
+    return np.logaddexp(by_background[:, None], by_concept), by_background
+
+
+def background_word_log_likelihood(words, log_eta, log_eta0, log_share) -> np.ndarray:
+    """(N, L) sum over a step's tokens of log p(token | concept), the switch summed out."""
+    import scipy.sparse as sp
+
+    mixed, _ = background_word_terms(words, log_eta, log_eta0, log_share)
+    rows = np.repeat(np.arange(words.shape[0]), np.diff(words.indptr))
+    weights = sp.csr_matrix((words.data, (rows, np.arange(words.nnz))), shape=(words.shape[0], words.nnz))
+    return np.asarray(weights @ mixed)
+
+
+def sample_switches(rng: np.random.Generator, data: Data, state: State) -> None:
+    """Which of each step's tokens its concept said (the rest the background), given the assignments."""
+    words = data.words
+    mixed, by_background = background_word_terms(words, state.log_eta, state.log_eta0, state.log_share)
+    rows = np.repeat(np.arange(words.shape[0]), np.diff(words.indptr))
+    p_concept = 1.0 - np.exp(by_background - mixed[np.arange(words.nnz), state.assign[rows]])
+    said = words.copy()
+    said.data = rng.binomial(np.rint(words.data).astype(np.int64), np.clip(p_concept, 0.0, 1.0)).astype(float)
+    state.concept_words = said
 
 
 def assignment_log_probs(data: Data, state: State) -> np.ndarray:
@@ -245,7 +288,9 @@ def assignment_log_probs(data: Data, state: State) -> np.ndarray:
         log_p = np.broadcast_to(state.log_pi, (data.n, len(state.log_pi))).copy()
     if data.objects is not None:
         log_p += data.objects @ state.log_phi.T
-    if data.words is not None:
+    if data.words is not None and state.log_eta0 is not None:
+        log_p += background_word_log_likelihood(data.words, state.log_eta, state.log_eta0, state.log_share)
+    elif data.words is not None:
         log_p += data.words @ state.log_eta.T
     return log_p
 
@@ -258,6 +303,8 @@ def sweep(rng: np.random.Generator, data: Data, state: State, priors: Priors) ->
     chosen = log_p[np.arange(data.n), state.assign]
     if data.use_position:
         impute_headings(rng, data, state)
+    if data.words is not None and priors.background:
+        sample_switches(rng, data, state)
     return log_joint(data, state, priors, chosen)
 
 
@@ -278,7 +325,12 @@ def log_joint(data: Data, state: State, priors: Priors, chosen: np.ndarray) -> f
         nu, p = priors.nu0, DIM
         total += n_concepts * (nu / 2 * log_det_psi0 - nu * p / 2 * np.log(2) - multigammaln(nu / 2, p))
         total += float((-(nu + p + 1) / 2 * log_det - trace / 2).sum())
-    for log_probs, conc in ((state.log_phi, priors.alpha), (state.log_eta, priors.beta)):
+    background = None if state.log_eta0 is None else state.log_eta0[None]
+    for log_probs, conc in (
+        (state.log_phi, priors.alpha),
+        (state.log_eta, priors.beta),
+        (background, priors.beta),
+    ):
         if log_probs is None or log_probs.shape[1] == 0:
             continue
         k = log_probs.shape[1]

@@ -38,6 +38,10 @@ MODEL_FORMAT = "sceneman-spatial-concepts"
 MODEL_VERSION = 1
 MODALITIES = ("position", "objects", "words")
 INITS = ("positions", "random")
+WORD_MODELS = ("background", "concept")
+# `--model paper`: the paper's eq. 1-15 with its hyperparameters (sec. 3.1); the other defaults are the same.
+PAPER = {"gamma": 10.0, "word_model": "concept", "place_spread": 0.0}
+MAX_PLACE_SPREAD = 10.0
 _INTEGERS = (("n_concepts", "L, --concepts", 1, MAX_CONCEPTS), ("n_iter", "--iterations", 1, MAX_ITERATIONS))
 _REALS = (*((name, f"--{name}", *PRIOR_RANGE) for name in ("alpha", "beta", "gamma", "kappa0", "psi0")),
           ("object_weight", "--object-weight", 0.0, MAX_OBJECT_WEIGHT))  # fmt: skip
@@ -62,6 +66,13 @@ def _is_real(value) -> bool:
 class SpatialConcepts:
     """Spatial concepts tying positions, bags of objects and place words (seed 002, eq. 1-15).
 
+    Two departures from the paper by default (``**PAPER`` restores it): each token of an utterance is said
+    either by a background distribution shared by all concepts (probability lambda, Beta(1, 1) prior) or
+    by its step's concept (``word_model="background"``), so that words said at every place ("ここ", "です")
+    stop deciding the concept; and the NIW prior's plane scale follows the steps' spread
+    (``place_spread``, see :meth:`_psi0`), with gamma = 1 rather than 10, so that a place is metres wide
+    rather than centimetres and the number of concepts stays near the number of places.
+
     ``__init__`` stores the hyperparameters (the paper's values by default); :meth:`fit` runs ``n_iter``
     blocked Gibbs sweeps (:mod:`sceneman_cli.concepts.gibbs`) and learns, for the concepts that hold at
     least one step after the last sweep (``n_concepts`` is only the truncation level L of the stick):
@@ -84,7 +95,7 @@ class SpatialConcepts:
         n_concepts: int = 50,
         alpha: float = 0.1,
         beta: float = 0.1,
-        gamma: float = 10.0,
+        gamma: float = 1.0,
         kappa0: float = 1.0,
         nu0: float = 15.0,
         psi0: float = 0.05,
@@ -96,6 +107,8 @@ class SpatialConcepts:
         object_weight: float = 1.0,
         modalities: Sequence[str] = MODALITIES,
         init: str = "positions",
+        word_model: str = "background",
+        place_spread: float = 0.15,
         random_state: int | None = 0,
     ):
         self.n_concepts = n_concepts
@@ -113,6 +126,8 @@ class SpatialConcepts:
         self.object_weight = object_weight
         self.modalities = tuple(modalities)
         self.init = init
+        self.word_model = word_model
+        self.place_spread = place_spread
         self.random_state = random_state
 
     # ------------------------------------------------------------------ fitting
@@ -142,6 +157,12 @@ class SpatialConcepts:
         names = all(isinstance(m, str) for m in self.modalities)
         if not names or set(self.modalities) - set(MODALITIES) or not self.modalities:
             problems.append(f"modalities must be a non-empty subset of {MODALITIES} (got {self.modalities})")
+        if not (isinstance(self.word_model, str) and self.word_model in WORD_MODELS):
+            problems.append(f"word_model must be one of {', '.join(WORD_MODELS)} (got {self.word_model!r})")
+        if not (_is_real(self.place_spread) and 0 <= self.place_spread <= MAX_PLACE_SPREAD):
+            problems.append(
+                f"place_spread must be a number from 0 to {MAX_PLACE_SPREAD:g} (got {self.place_spread!r})"
+            )
         if not (isinstance(self.init, str) and self.init in INITS):
             problems.append(f"init must be one of {', '.join(INITS)} (got {self.init!r})")
         if self.mu0 is not None and not (
@@ -244,7 +265,7 @@ class SpatialConcepts:
         work.position[work.missing, 2:] = np.column_stack([np.sin(angles), np.cos(angles)]) - mu0[2:]
         priors = gibbs.Priors(
             alpha=self.alpha, beta=self.beta, gamma=self.gamma, kappa0=self.kappa0, nu0=self.nu0,
-            psi0=np.eye(gibbs.DIM) * self.psi0, mu0=np.zeros(gibbs.DIM),
+            psi0=self._psi0(data), mu0=np.zeros(gibbs.DIM), background=self.word_model == "background",
         )  # fmt: skip
         n_concepts = self.n_concepts
         state = gibbs.State(
@@ -262,6 +283,17 @@ class SpatialConcepts:
             yield sweep + 1, trace[-1]
         self._learn_estimates(data, work, state, priors, mu0)
         self.log_joint_ = np.asarray(trace)
+
+    def _psi0(self, data: StepArrays) -> np.ndarray:
+        """The NIW scale: psi0 I (the paper's), or with ``place_spread`` > 0 a plane block that gives a
+        concept a prior mean spread of ``place_spread`` times the steps' own spread in (x, y), so that the
+        prior suits a flat of 5 m and a building of 100 m alike (the heading block stays psi0 I)."""
+        psi0 = np.eye(gibbs.DIM) * self.psi0
+        if self.place_spread > 0 and data.n > 1:
+            spread = float(np.mean(np.var(data.position[:, gibbs.PLANE], axis=0)))
+            scale = max(self.nu0 - gibbs.DIM - 1, 1.0)
+            psi0[gibbs.PLANE, gibbs.PLANE] = np.eye(2) * max(scale * self.place_spread**2 * spread, 1e-6)
+        return psi0
 
     def _initial_assignments(self, rng: np.random.Generator, work: gibbs.Data, priors) -> np.ndarray:
         """``random``: uniform over the L concepts (the reference code). ``positions``: L steps drawn at
@@ -288,7 +320,15 @@ class SpatialConcepts:
         object_counts = (members @ (data.objects * self.object_weight)).toarray()
         word_counts = (members @ data.words).toarray()
         object_probs = (self.alpha + object_counts) / (self.alpha + object_counts).sum(axis=1, keepdims=True)
-        word_probs = (self.beta + word_counts) / (self.beta + word_counts).sum(axis=1, keepdims=True)
+        if state.concept_words is not None:
+            said = (members @ state.concept_words).toarray()
+            heard = word_counts.sum(axis=0) - said.sum(axis=0)
+            share = (1.0 + heard.sum()) / (2.0 + word_counts.sum())
+            background = (self.beta + heard) / (self.beta + heard).sum()
+            own = (self.beta + said) / (self.beta + said).sum(axis=1, keepdims=True)
+            word_probs = share * background + (1.0 - share) * own  # p(token | concept), the switch summed out
+        else:
+            word_probs = (self.beta + word_counts) / (self.beta + word_counts).sum(axis=1, keepdims=True)
         relabel = np.full(self.n_concepts, -1)
         relabel[used] = np.arange(len(used))
         phrases = Counter(p for p in data.phrases if p)
@@ -423,7 +463,8 @@ class SpatialConcepts:
                 "mu0": None if self.mu0 is None else [float(v) for v in self.mu0], "n_iter": self.n_iter,
                 "depth_weighting": self.depth_weighting, "depth_horizon": self.depth_horizon,
                 "depth_damping": self.depth_damping, "object_weight": self.object_weight,
-                "modalities": list(self.modalities), "init": self.init, "random_state": self.random_state,
+                "modalities": list(self.modalities), "init": self.init, "word_model": self.word_model,
+                "place_spread": self.place_spread, "random_state": self.random_state,
             },
             "labels": self.labels_,
             "vocabulary": self.vocabulary_,

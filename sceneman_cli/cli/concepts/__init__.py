@@ -4,6 +4,7 @@ from sceneman_cli.cli.concepts import (  # noqa: F401  (importing a module regis
     evaluate,
     fit,
     import_emlab,
+    import_spco,
     name,
     plot,
     simulate,

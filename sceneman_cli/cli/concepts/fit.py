@@ -26,7 +26,9 @@ def fit_cli(
     seed: int = typer.Option(0, "--seed", min=0, help="Random seed; the same seed learns the same model."),
     alpha: float = typer.Option(0.1, help=f"Dirichlet prior over objects ({PRIORS})."),
     beta: float = typer.Option(0.1, help=f"Dirichlet prior over words ({PRIORS})."),
-    gamma: float = typer.Option(10.0, help=f"Stick-breaking concentration ({PRIORS})."),
+    gamma: float | None = typer.Option(
+        None, help=f"Stick-breaking concentration ({PRIORS}); default 1, the paper's 10 with --model paper."
+    ),
     kappa0: float = typer.Option(1.0, help=f"NIW: prior strength of the mean ({PRIORS})."),
     nu0: float = typer.Option(15.0, help=f"NIW: degrees of freedom (> 3, at most {MAX_NU0:g})."),
     psi0: float = typer.Option(0.05, help=f"NIW: scale matrix diag(psi0), m^2 ({PRIORS})."),
@@ -38,12 +40,17 @@ def fit_cli(
     ),
     modalities: str = typer.Option("position,objects,words", help="Modalities to learn from (baselines)."),
     init: str = typer.Option("positions", help="Sampler start: 'positions' (seeded Voronoi) or 'random'."),
+    variant: str = typer.Option(
+        "default", "--model", help="'default' (background words, data-scaled prior) or 'paper' (eq. 1-15)."
+    ),
     plot: Path | None = typer.Option(None, "--plot", help="Also draw the map of concepts to this PNG."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
     """Learn spatial concepts from STEPS with a blocked Gibbs sampler over all steps at once.
 
-    The model of the paper's eq. 1-15; the paper's hyperparameters are the defaults.
+    The paper's model (eq. 1-15), with words said everywhere explained by a background distribution
+    shared by all concepts and a position prior scaled to the steps' spread; --model paper learns the
+    paper's model with its hyperparameters.
 
     Prints the log joint every 10 sweeps and a table of the largest concepts on stderr.
 
@@ -65,8 +72,15 @@ def fit_cli(
         check_output_path(assignments, (steps_file, output), stdout=False)
     if plot is not None:
         check_png_path(plot, tuple(p for p in (steps_file, output, assignments) if p is not None))
+    from sceneman_cli.concepts.model import PAPER
+
+    if variant not in ("default", "paper"):
+        raise InputError(f"--model must be 'default' or 'paper' (got {variant[:40]!r})")
+    preset = dict(PAPER) if variant == "paper" else {}
+    if gamma is not None:
+        preset["gamma"] = gamma
     model = SpatialConcepts(
-        n_concepts=n_concepts, alpha=alpha, beta=beta, gamma=gamma, kappa0=kappa0, nu0=nu0, psi0=psi0,
+        **preset, n_concepts=n_concepts, alpha=alpha, beta=beta, kappa0=kappa0, nu0=nu0, psi0=psi0,
         n_iter=iterations, depth_weighting=depth_weighting, object_weight=object_weight,
         modalities=tuple(m.strip() for m in modalities.split(",") if m.strip()), init=init, random_state=seed,
     )  # fmt: skip

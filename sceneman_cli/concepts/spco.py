@@ -1,0 +1,226 @@
+"""Read a SpCoDataset folder (Taniguchi et al.) in its original layout, as labelled steps.
+
+Three layouts are recognised by the files they hold, never by the folder's name:
+
+* ``Data_position_Xt.csv`` (``x,y``), ``Data_words_morphological_segment_jp.csv`` (or
+  ``Data_words_phrase_segment_jp.csv``), ``img_feature/places365/ft<t>.csv`` (a real robot's log);
+* ``Data_position_X_To.csv`` (``index,x,y``, the robot's estimate) and ``Data_words_jp.csv`` (a SIGVerse 2
+  home);
+* ``position/position_AURO.csv`` (``x,y``) and ``googlenet_prob_AURO/<a> (<b>).csv``, with the utterances
+  ``SpCoSLAM_human.csv`` and the truth ``Ct_correct.csv`` in the folder or its parent (one home of a set
+  of similar SIGVerse 3 homes sharing one teaching script).
+
+The true category of every step (``Correct_categorize_Ct.csv`` or ``Ct_correct.csv``: one line of
+comma-separated values) becomes ``place``; one utterance per line becomes ``words`` (UTF-8 or Shift-JIS,
+whichever decodes); image features become the ``objects`` bag, each step's probabilities normalised to
+sum 1 (several views of one step are averaged). Positions are multiplied by ``scale`` (the SIGVerse 2
+simulator counts about centimetres: ``scale=0.01`` gives metres).
+
+Only regular files within a size cap are read and every number must be finite; a step count that the
+files do not agree on is an error naming them.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from sceneman_cli.concepts.limits import MAX_COORDINATE
+from sceneman_cli.errors import InputError
+from sceneman_cli.fileio import read_bytes
+
+MAX_TABLE_BYTES = 16 * 2**20  # a position, word or truth file (the real ones are a few KB)
+MAX_FEATURE_BYTES = 2**20  # one feature vector: 1000 numbers
+MAX_STEPS = 100_000
+MAX_FEATURE_FILES = 200_000
+POSITIONS = ("Data_position_Xt.csv", "Data_position_X_To.csv", "position/position_AURO.csv")
+WORDS = ("Data_words_morphological_segment_jp.csv", "Data_words_phrase_segment_jp.csv",
+         "Data_words_jp.csv", "SpCoSLAM_human.csv")  # fmt: skip
+TRUTH = ("Correct_categorize_Ct.csv", "Ct_correct.csv")
+FEATURES = (("img_feature/places365", "places365"), ("googlenet_prob_AURO", "googlenet"))
+CATEGORY_NAMES = "categories_places365.txt"
+_FEATURE_NAME = re.compile(r"(?:ft)?([0-9]+)(?: \(([0-9]+)\))?\.csv")
+
+
+@dataclass
+class Folder:
+    """The files found for one SpCoDataset log (nothing read yet)."""
+
+    root: Path
+    positions: Path
+    words: Path | None = None
+    truth: Path | None = None
+    features: list[tuple[tuple[int, int], Path]] = field(default_factory=list)
+    feature_kind: str = ""
+    category_names: Path | None = None
+
+    @property
+    def inputs(self) -> tuple[Path, ...]:
+        found = [self.positions, self.words, self.truth, self.category_names]
+        return tuple(p for p in found if p is not None) + tuple(p for _, p in self.features)
+
+
+def _first(root: Path, names: tuple[str, ...], parents: bool = False) -> Path | None:
+    for base in (root, root.parent) if parents else (root,):
+        for name in names:
+            if (base / name).exists():
+                return base / name
+    return None
+
+
+def find_folder(root: str | Path) -> Folder:
+    """Locate a log's files under ``root``; the words and truth may sit one level up (a set of homes)."""
+    root = Path(root)
+    if not root.is_dir():
+        raise InputError(f"{root}: {'not a folder' if root.exists() else 'not found'} (expected a "
+                         "SpCoDataset folder such as albertB/)")  # fmt: skip
+    positions = _first(root, POSITIONS)
+    if positions is None:
+        raise InputError(f"{root}: no {', '.join(POSITIONS)} here (expected a SpCoDataset folder)")
+    folder = Folder(root=root, positions=positions, words=_first(root, WORDS, parents=True),
+                    truth=_first(root, TRUTH, parents=True))  # fmt: skip
+    for sub, kind in FEATURES:
+        if (root / sub).is_dir():
+            folder.feature_kind = kind
+            for path in sorted((root / sub).iterdir()):
+                match = _FEATURE_NAME.fullmatch(path.name)
+                if match is None:
+                    continue
+                folder.features.append(((int(match[1]), int(match[2] or 0)), path))
+                if len(folder.features) > MAX_FEATURE_FILES:
+                    raise InputError(f"{root / sub}: more than {MAX_FEATURE_FILES:,} feature files")
+            folder.features.sort()
+            folder.category_names = _first(root, (CATEGORY_NAMES, f"{sub}/{CATEGORY_NAMES}"))
+            break
+    return folder
+
+
+def decode(data: bytes, source: str) -> str:
+    """UTF-8 (with or without a byte-order mark), else Shift-JIS (cp932), else a one-line error."""
+    for encoding in ("utf-8-sig", "cp932"):
+        try:
+            return data.decode(encoding)
+        except UnicodeDecodeError:
+            continue
+    raise InputError(f"{source}: neither UTF-8 nor Shift-JIS text")
+
+
+def _text(path: Path, max_bytes: int = MAX_TABLE_BYTES) -> str:
+    return decode(read_bytes(path, max_bytes), str(path))
+
+
+def _number(text: str, where: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"{where}: expected a number (got {text.strip()[:30]!r})") from None
+    if not math.isfinite(value):
+        raise InputError(f"{where}: expected a finite number (got {text.strip()[:30]!r})")
+    return value
+
+
+def read_positions(path: Path, scale: float) -> list[tuple[float, float]]:
+    """``x,y`` or ``index,x,y`` per line (commas or blanks), times ``scale``; blank lines are skipped."""
+    out = []
+    for number, line in enumerate(_text(path).splitlines(), start=1):
+        fields = [f for f in re.split(r"[,\s]+", line.strip()) if f]
+        if not fields:
+            continue
+        where = f"{path}:{number}"
+        if len(fields) not in (2, 3):
+            raise InputError(f"{where}: expected x,y or index,x,y (got {len(fields)} fields)")
+        x, y = (_number(f, where) * scale for f in fields[-2:])
+        if max(abs(x), abs(y)) > MAX_COORDINATE:
+            raise InputError(f"{where}: a position must be within ±{MAX_COORDINATE:g} m after --scale "
+                             f"(got {x:g}, {y:g})")  # fmt: skip
+        out.append((x, y))
+        if len(out) > MAX_STEPS:
+            raise InputError(f"{path}: more than {MAX_STEPS:,} steps")
+    if not out:
+        raise InputError(f"{path}: no positions")
+    return out
+
+
+def read_truth(path: Path) -> list[str]:
+    """The one-line category file: one comma-separated value per step (a trailing comma is allowed)."""
+    values = [v.strip() for v in _text(path).replace("\n", ",").split(",")]
+    while values and not values[-1]:
+        values.pop()
+    if not values or any(not v for v in values):
+        raise InputError(f"{path}: expected one comma-separated category per step")
+    return values
+
+
+def read_utterances(path: Path) -> list[str]:
+    return [" ".join(line.split()) for line in _text(path).splitlines() if line.strip()]
+
+
+def read_feature(path: Path) -> list[float]:
+    """One classifier output: numbers separated by commas, blanks or newlines, all finite and >= 0."""
+    fields = [f for f in re.split(r"[,\s]+", _text(path, MAX_FEATURE_BYTES)) if f]
+    values = [_number(f, f"{path}: value {i + 1}") for i, f in enumerate(fields)]
+    if any(v < 0 for v in values):
+        raise InputError(f"{path}: probabilities must be >= 0")
+    return values
+
+
+def _feature_groups(folder: Folder, n_steps: int) -> list[list[Path]]:
+    """The feature files of each step: ``ft<t>``/``<t> (<view>)`` name step t, or, when the files are
+    exactly one per step under other numbers (``<place> (<k>)``), they follow the steps in name order."""
+    by_step: dict[int, list[Path]] = {}
+    for (first, _), path in folder.features:
+        by_step.setdefault(first, []).append(path)
+    if sorted(by_step) == list(range(1, n_steps + 1)):
+        return [by_step[t] for t in range(1, n_steps + 1)]
+    if len(folder.features) == n_steps:
+        return [[path] for _, path in folder.features]
+    raise InputError(
+        f"{folder.root}: {len(folder.features)} {folder.feature_kind} feature files for {n_steps} steps "
+        "(expected one per step, or files numbered 1 to the number of steps)"
+    )
+
+
+def _labels(folder: Folder, size: int) -> list[str]:
+    if folder.category_names is not None:
+        names = [line.split()[0].lstrip("/") for line in _text(folder.category_names).splitlines() if line]
+        if len(names) == size:
+            return names
+    return [f"{folder.feature_kind}:{i}" for i in range(size)]
+
+
+def read_folder(folder: Folder, scale: float = 1.0, features: bool = True) -> list[dict]:
+    """The log as step dictionaries (t from 1, x, y, objects, words, place)."""
+    if not (math.isfinite(scale) and scale > 0):
+        raise InputError(f"--scale must be a finite number > 0 (got {scale:g})")
+    positions = read_positions(folder.positions, scale)
+    n = len(positions)
+    utterances = read_utterances(folder.words) if folder.words is not None else []
+    truth = read_truth(folder.truth) if folder.truth is not None else []
+    for path, found in ((folder.words, len(utterances)), (folder.truth, len(truth))):
+        if path is not None and found != n:
+            raise InputError(f"{path}: {found} entries for the {n} steps of {folder.positions}")
+    bags: list[dict | None] = [None] * n
+    if features and folder.features:
+        groups = _feature_groups(folder, n)
+        size, labels = None, []
+        for t, paths in enumerate(groups):
+            total: list[float] = []
+            for path in paths:
+                values = read_feature(path)
+                if size is None:
+                    size = len(values)
+                if len(values) != size or not size:
+                    raise InputError(f"{path}: {len(values)} values, expected {size} as in the other files")
+                total = values if not total else [a + b for a, b in zip(total, values, strict=True)]
+            labels = labels or _labels(folder, size)
+            mass = sum(total)
+            if mass > 0:
+                bags[t] = {labels[i]: v / mass for i, v in enumerate(total) if v > 0}
+    return [
+        {"t": t + 1, "x": x, "y": y, "objects": bags[t],
+         "words": [utterances[t]] if utterances and utterances[t] else None,
+         **({"place": truth[t]} if truth else {})}
+        for t, (x, y) in enumerate(positions)
+    ]  # fmt: skip
