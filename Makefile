@@ -89,6 +89,7 @@ examples: $(STAMP)
 
 # Spatial concepts (seed 002). EMLAB is the shared real run, read in place (never copied here).
 EMLAB ?= ../shared/datasets/spco_emlab
+SPCO ?= ../shared/datasets/spcodataset
 CONCEPTS := build/concepts
 .PHONY: concepts-schema concepts-figures concepts-tables bench-concepts
 
@@ -107,9 +108,15 @@ concepts-figures: $(STAMP)
 	$(BIN)/sceneman concepts plot -m $(CONCEPTS)/emlab.npz --steps $(CONCEPTS)/emlab.jsonl \
 		--map $(EMLAB)/map/emlab.yaml -o docs/concepts/emlab_map.png -q
 
-# The README's tables (about 1 min for the simulated home, 5-10 min for EMLab on this machine).
+# The README's tables (about 1 min for the simulated home, 5-10 min for EMLab, 4 min for SpCoDataset).
 concepts-tables: $(STAMP)
-	mkdir -p docs/concepts
+	mkdir -p docs/concepts $(CONCEPTS)/spco
+	$(BIN)/sceneman concepts import-spco $(SPCO)/albertB -o $(CONCEPTS)/spco/albertB.jsonl -q
+	$(BIN)/sceneman concepts import-spco $(SPCO)/SIGVerseV2 --scale 0.01 -o $(CONCEPTS)/spco/SIGVerseV2.jsonl -q
+	for home in $(SPCO)/SIGVerseV3/similar/3LDK_small/3LDK_*; do \
+		$(BIN)/sceneman concepts import-spco $$home -o $(CONCEPTS)/spco/$$(basename $$home).jsonl -q || exit 1; done
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m sceneman_cli.concepts.experiments spco $(CONCEPTS)/spco/*.jsonl \
+		--seeds 5 --json docs/concepts/spco_results.json
 	$(BIN)/python -m sceneman_cli.concepts.experiments sim --seeds 3 --json docs/concepts/sim_results.json
 	$(BIN)/python -m sceneman_cli.concepts.experiments emlab --steps $(EMLAB) --seeds 3 \
 		--json docs/concepts/emlab_results.json

@@ -97,7 +97,6 @@ def test_eval_and_plot(workspace):
 def test_bad_input_one_line_exit_2(workspace, tmp_path):
     folder, steps, _, model, run = workspace
     cases = [
-        (("concepts", "what", "zzz", "-m", model), "no word of 'zzz' was ever heard"),
         (("concepts", "where", "cupboard", "-m", model), "unknown object label 'cupboard'"),
         (("concepts", "name", "-m", model, "--objects", "cup,unicorn"), "unknown object label 'unicorn'"),
         (("concepts", "name", "-m", model, "--at", "1,nan"), "--at: expected x,y or x,y,theta"),
@@ -161,7 +160,7 @@ def test_documented_behaviour_of_odd_inputs(workspace, tmp_path):
     small = run("concepts", "fit", steps, "-o", tmp_path / "small.npz", "-L", 4, "--iterations", 3)
     assert small.exit_code == 0 and "L = 4 is smaller than the 8 distinct true places" in small.stderr
     heard = run("concepts", "what", "the front of the purple sink", "-m", tmp_path / "small.npz")
-    assert heard.exit_code == 0 and "never heard, ignored: purple" in heard.stderr
+    assert heard.exit_code == 0 and "ignored: the, front, of, the, purple" in heard.stderr
 
 
 def _emlab_files():
@@ -233,7 +232,10 @@ def test_experiment_tables_run_small():
         if name.startswith("_"):
             continue
         assert 0 <= scores["word_from_position_objects"] <= 1 and -1 <= scores["ari"] <= 1, name
-    assert run[NEAREST]["word_from_objects"] is None and run["words + position only"]["top3_objects"] is None
+    assert (
+        run[NEAREST]["word_from_objects"] is None
+        and run["paper, words + position only"]["top3_objects"] is None
+    )
 
 
 def test_split_holds_out_word_steps_and_keeps_every_field(cli, tmp_path):

@@ -5,7 +5,7 @@ from sceneman_cli.concepts.evaluation import evaluate, word_accuracy
 from sceneman_cli.concepts.model import SpatialConcepts, load_model
 from sceneman_cli.concepts.simulate import simulate_home
 from sceneman_cli.concepts.steps import Step
-from sceneman_cli.errors import InputError
+from sceneman_cli.errors import InputError, JobFailed
 
 
 @pytest.fixture(scope="module")
@@ -75,11 +75,11 @@ def test_missing_modalities(home):
 
 
 def test_unknown_words_and_labels(fitted):
-    with pytest.raises(InputError, match="no word of 'zzz qqq' was ever heard"):
+    with pytest.raises(JobFailed, match="no known place word in 'zzz qqq'"):
         fitted.concepts_given_words("zzz qqq")
     name = fitted.phrases_[0].split()
     probs, unknown = fitted.concepts_given_words(" ".join(name[:-1] + ["shiny"] + name[-1:]))
-    assert unknown == ["shiny"] and np.isclose(probs.sum(), 1)
+    assert "shiny" in unknown and np.isclose(probs.sum(), 1)
     with pytest.raises(InputError, match="unknown object label 'cupboard'"):
         fitted.concepts_given_object("cupboard")
 

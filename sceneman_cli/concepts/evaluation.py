@@ -10,7 +10,7 @@ import numpy as np
 
 from sceneman_cli.concepts.model import SpatialConcepts
 from sceneman_cli.concepts.steps import Step, StepArrays, phrase_key
-from sceneman_cli.errors import InputError
+from sceneman_cli.errors import InputError, SceneManError
 
 CUES = {
     "position+objects": ("position", "objects"),
@@ -66,7 +66,7 @@ def model_top_objects(model: SpatialConcepts, phrases: list[str], k: int = 3) ->
     for text in phrases:
         try:
             concepts, _ = model.concepts_given_words(text)
-        except InputError:
+        except SceneManError:  # no place word in it
             continue
         probs = model.objects_given_concepts(concepts)
         out[text] = [model.labels_[i] for i in np.argsort(-probs, kind="stable")[:k]]

@@ -33,15 +33,29 @@ from sceneman_cli.concepts.evaluation import (
     top_k_accuracy,
     word_accuracy,
 )
-from sceneman_cli.concepts.model import SpatialConcepts
-from sceneman_cli.concepts.steps import Step, to_arrays
+from sceneman_cli.concepts.model import PAPER, SpatialConcepts
+from sceneman_cli.concepts.steps import Step, split_steps, to_arrays
 
 MODELS = {
-    "proposed, BoO": {"depth_weighting": False},
-    "proposed, weighted BoO": {"depth_weighting": True},
-    "words + position only": {"modalities": ("position", "words")},
-    "objects + words, no position": {"modalities": ("objects", "words"), "depth_weighting": False},
+    "default": {"depth_weighting": False},
+    "default, words + position only": {"modalities": ("position", "words")},
+    "paper, BoO": {**PAPER, "depth_weighting": False},
+    "paper, weighted BoO": {**PAPER, "depth_weighting": True},
+    "paper, words + position only": {**PAPER, "modalities": ("position", "words")},
+    "paper, objects + words, no position": {
+        **PAPER,
+        "modalities": ("objects", "words"),
+        "depth_weighting": False,
+    },
 }
+# On SpCoDataset logs: the concept models against k-means (told the true number of places) and a
+# words-only mixture of multinomials (the paper's word model without positions or objects).
+SPCO_MODELS = {
+    "default": {},
+    "paper": dict(PAPER),
+    "words-only mixture": {**PAPER, "modalities": ("words",)},
+}
+KMEANS = "k-means on positions, true K"
 NEAREST = "nearest labelled step"
 CLUSTERING = ("ari", "nmi", "clusters")
 
@@ -111,7 +125,7 @@ def emlab_run(steps: list[Step], seed: int, folds: int = 4) -> dict:
         train_phrases = {" ".join(s.words[0].casefold().split()) for s in train if s.words}
         learnable += [" ".join(s.words[0].casefold().split()) in train_phrases for s in test]
         for name, options in MODELS.items():
-            if name == "proposed, weighted BoO":
+            if name == "paper, weighted BoO":
                 continue  # the EMLab objects have no depth
             model = SpatialConcepts(random_state=seed, **options).fit(train)
             use = tuple(m for m in model.modalities if m != "words")
@@ -134,6 +148,87 @@ def emlab_run(steps: list[Step], seed: int, folds: int = 4) -> dict:
     return result
 
 
+def spco_run(steps: list[Step], seed: int, hidden_share: float = 0.25, n_iter: int = 100) -> dict:
+    """One seed on a labelled log: ARI / NMI / number of concepts of every model against the true
+    places, and the held-out name accuracy (a seeded ``hidden_share`` of the steps lose their words; a
+    predicted utterance is right when the training steps that said it were mostly at the step's true
+    place, so that "ここ が げんかん" and "げんかん です" both name the entrance)."""
+    from sklearn.cluster import KMeans
+
+    places = [s.place for s in steps]
+    out: dict[str, dict] = {}
+    for name, options in SPCO_MODELS.items():
+        model = SpatialConcepts(random_state=seed, n_iter=n_iter, **options).fit(steps)
+        out[name] = clustering_scores(places, model.assignments_)
+    xy = np.array([[s.x, s.y] for s in steps])
+    kmeans = KMeans(n_clusters=len(set(places)), n_init=10, random_state=seed).fit(xy)
+    out[KMEANS] = clustering_scores(places, kmeans.labels_)
+    records = [s.model_dump() for s in steps]
+    train_records, test_records = split_steps(records, hidden_share, seed, keep_steps=True)
+    train = [Step.model_validate(r) for r in train_records]
+    test = [Step.model_validate(r) for r in test_records]
+    place_of = _majority_place(train)
+    truth = [s.place for s in test]
+    for name in ("default", "paper"):
+        model = SpatialConcepts(random_state=seed, n_iter=n_iter, **SPCO_MODELS[name]).fit(train)
+        result = word_accuracy(model, model.arrays(test), ("position", "objects"))
+        out[name]["name_accuracy"] = _place_hits(result["predictions"], place_of, truth)
+    train_arrays = to_arrays(train)
+    test_arrays = to_arrays(test, labels=train_arrays.labels, vocabulary=train_arrays.vocabulary)
+    predicted = nearest_labelled_phrases(train_arrays, test_arrays)
+    out[NEAREST] = {
+        "name_accuracy": float(np.mean([place_of.get(p) == t for p, t in zip(predicted, truth, strict=True)]))
+    }
+    return out
+
+
+def _majority_place(steps: list[Step]) -> dict[str, str]:
+    from collections import Counter
+
+    from sceneman_cli.concepts.steps import phrase_key
+
+    said: dict[str, Counter] = {}
+    for s in steps:
+        if s.words:
+            said.setdefault(phrase_key(s.words[0]), Counter())[s.place] += 1
+    return {phrase: counts.most_common(1)[0][0] for phrase, counts in said.items()}
+
+
+def _place_hits(predictions: list[dict], place_of: dict[str, str], truth: list) -> float:
+    return float(
+        np.mean([place_of.get(p["predicted"]) == t for p, t in zip(predictions, truth, strict=True)])
+    )
+
+
+def _median(values: list) -> str:
+    values = [v for v in values if v is not None]
+    if not values:
+        return "—"
+    low, mid, high = np.percentile(values, [0, 50, 100])
+    return f"{mid:.2f} [{low:.2f}, {high:.2f}]"
+
+
+def spco_table(logs: dict[str, list[Step]], seeds: int) -> tuple[str, dict]:
+    """Markdown: per log, median [min, max] over the seeds of every model's figures."""
+    names = [*SPCO_MODELS, KMEANS, NEAREST]
+    lines = [
+        "| log (true places) | model | ARI | NMI | concepts | held-out name accuracy |",
+        "|---" * 6 + "|",
+    ]
+    results = {}
+    for log, steps in logs.items():
+        runs = [spco_run(steps, seed) for seed in range(seeds)]
+        results[log] = runs
+        places = len({s.place for s in steps})
+        for name in names:
+            cells = [
+                _median([r[name].get(key) for r in runs])
+                for key in ("ari", "nmi", "clusters", "name_accuracy")
+            ]
+            lines.append(f"| {log} ({places}) | {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines), results
+
+
 def _cell(values: list) -> str:
     values = [v for v in values if v is not None]
     if not values:
@@ -145,7 +240,8 @@ def _cell(values: list) -> str:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("which", choices=["sim", "emlab"])
+    parser.add_argument("which", choices=["sim", "emlab", "spco"])
+    parser.add_argument("logs", nargs="*", help="spco: step files from `concepts import-spco` (with places)")
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument(
         "--steps", default="../shared/datasets/spco_emlab", help="EMLab folder or steps JSONL"
@@ -153,7 +249,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--json", default=None, help="Also write every figure to this JSON file.")
     args = parser.parse_args(argv)
     start = time.time()
-    if args.which == "sim":
+    if args.which == "spco":
+        from pathlib import Path
+
+        from sceneman_cli.concepts.steps import read_steps
+
+        logs = {Path(p).stem: read_steps(p) for p in args.logs}
+        table, runs = spco_table(logs, args.seeds)
+        print(table)
+    elif args.which == "sim":
         runs = [simulated_run(seed) for seed in range(args.seeds)]
         names = [*MODELS, NEAREST]
         columns = [("word_from_objects", "place word from objects (Table 2)"),

@@ -29,6 +29,7 @@ from sceneman_cli.concepts.steps import (
     DEPTH_HORIZON,
     Step,
     StepArrays,
+    phrase_key,
     to_arrays,
     tokens,
 )
@@ -408,30 +409,47 @@ class SpatialConcepts:
         return np.exp(concept_log_post) @ self.word_probs_
 
     def word_bag(self, text: str) -> tuple[np.ndarray, list[str]]:
-        """Counts of ``text``'s tokens over the vocabulary and the tokens the model never heard."""
+        """Counts of ``text``'s place words over the vocabulary, and the tokens left out: those never heard
+        and those that point to no concept (said about as often everywhere, e.g. "the", "ここ").
+
+        No place word left is a :class:`JobFailed` (exit 1) with a did-you-mean, never a confident answer
+        drawn from the prior."""
+        import difflib
+
+        from sceneman_cli.errors import JobFailed
+
         if not self.vocabulary_:
             raise InputError("the model has no place words: none of its training steps had `words`")
         index = {w: i for i, w in enumerate(self.vocabulary_)}
-        bag, unknown = np.zeros(len(self.vocabulary_)), []
+        informative = self.informative_tokens()
+        bag, left_out = np.zeros(len(self.vocabulary_)), []
         for token in tokens(text):
-            if token in index:
+            if token in index and informative[index[token]]:
                 bag[index[token]] += 1
             else:
-                unknown.append(token)
+                left_out.append(token)
         if not bag.any():
-            raise InputError(
-                f"no word of {text!r} was ever heard; "
-                f"known place names: {', '.join(self.phrases_) or '(none)'}"
-            )
-        return bag, unknown
+            close = difflib.get_close_matches(phrase_key(text), self.phrases_, n=3, cutoff=0.4)
+            hint = f"did you mean: {', '.join(close)}?" if close else f"known: {', '.join(self.phrases_[:8])}"
+            raise JobFailed(f"no known place word in {text!r}; {hint}")
+        return bag, left_out
+
+    def informative_tokens(self, min_ratio: float = 2.0) -> np.ndarray:
+        """(V,) bool: the tokens that some concept says at least ``min_ratio`` times as often as the
+        concepts do on average, max_k p(w | k) / mean_j p(w | j) >= min_ratio (the plain mean: the stick
+        weights favour the first concepts whatever their counts). With one concept every token counts."""
+        if len(self.weights_) == 1:
+            return np.ones(len(self.vocabulary_), dtype=bool)
+        return (self.word_probs_ / self.word_probs_.mean(axis=0)).max(axis=0) >= min_ratio
 
     def concepts_given_words(self, text: str) -> tuple[np.ndarray, list[str]]:
-        """p(k | words) ∝ pi_k prod_w eta_k[w]; the tokens never heard are left out (and returned)."""
+        """p(k | words) ∝ pi_k prod_w eta_k[w] over the place words (:meth:`word_bag`); the tokens left out
+        are returned."""
         from scipy.special import logsumexp
 
-        bag, unknown = self.word_bag(text)
+        bag, left_out = self.word_bag(text)
         log_p = np.log(self.weights_) + np.log(self.word_probs_) @ bag
-        return np.exp(log_p - logsumexp(log_p)), unknown
+        return np.exp(log_p - logsumexp(log_p)), left_out
 
     def label_index(self, label: str) -> int:
         try:

@@ -19,7 +19,8 @@ def what_cli(
 ) -> None:
     """Objects usually at the place WORDS names, most probable first; JSON on stdout.
 
-    Eq. 17 of the paper. Words never heard are ignored with a warning.
+    Eq. 17 of the paper. Words never heard or said at every place are ignored with a warning;
+    with no place word left, exit 1.
 
     \b
     Example:
@@ -30,5 +31,6 @@ def what_cli(
 
     result = objects_at(load_model(model_file), words, top)
     if result["ignored_words"]:
-        warn(f"never heard, ignored: {', '.join(result['ignored_words'])}")
+        ignored = ", ".join(result["ignored_words"])
+        warn(f"not place words (never heard, or said everywhere), ignored: {ignored}")
     emit(result)

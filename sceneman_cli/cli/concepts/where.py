@@ -29,5 +29,6 @@ def where_cli(
 
     result = where(load_model(model_file), label, words, top)
     if result["ignored_words"]:
-        warn(f"never heard, ignored: {', '.join(result['ignored_words'])}")
+        ignored = ", ".join(result["ignored_words"])
+        warn(f"not place words (never heard, or said everywhere), ignored: {ignored}")
     emit(result)
