@@ -149,10 +149,11 @@ def test_the_default_model_groups_by_the_place_name_where_the_paper_model_splits
     lets them, and its centimetre-sized position prior, split the places."""
     rows = teaching_log()
     steps = [Step(t=i, x=x, y=y, words=[w]) for i, (x, y, w, _) in enumerate(rows)]
-    default = [_ari(SpatialConcepts(n_iter=40, random_state=seed).fit(steps), rows) for seed in (0, 1)]
+    models = [SpatialConcepts(random_state=seed).fit(steps) for seed in (0, 1)]
+    default = [_ari(model, rows) for model in models]
     paper = [_ari(SpatialConcepts(n_iter=40, random_state=seed, **PAPER).fit(steps), rows) for seed in (0, 1)]
     assert min(default) > 0.8 and max(paper) < min(default) - 0.2
-    model = SpatialConcepts(n_iter=40, random_state=0).fit(steps)
+    model = models[0]
     informative = dict(zip(model.vocabulary_, model.informative_tokens(), strict=True))
     assert all(informative[name] for name in NAMES) and not informative["ここ"]
 

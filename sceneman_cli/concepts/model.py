@@ -13,6 +13,7 @@ import numpy as np
 from sceneman_cli.concepts import gibbs
 from sceneman_cli.concepts.limits import (
     MAX_CELLS,
+    MAX_CHAINS,
     MAX_CONCEPTS,
     MAX_COORDINATE,
     MAX_ITERATIONS,
@@ -41,9 +42,10 @@ MODALITIES = ("position", "objects", "words")
 INITS = ("positions", "random")
 WORD_MODELS = ("background", "concept")
 # `--model paper`: the paper's eq. 1-15 with its hyperparameters (sec. 3.1); the other defaults are the same.
-PAPER = {"gamma": 10.0, "word_model": "concept", "place_spread": 0.0}
+PAPER = {"gamma": 10.0, "kappa0": 1.0, "word_model": "concept", "place_spread": 0.0, "n_chains": 1}
 MAX_PLACE_SPREAD = 10.0
-_INTEGERS = (("n_concepts", "L, --concepts", 1, MAX_CONCEPTS), ("n_iter", "--iterations", 1, MAX_ITERATIONS))
+_INTEGERS = (("n_concepts", "L, --concepts", 1, MAX_CONCEPTS), ("n_iter", "--iterations", 1, MAX_ITERATIONS),
+             ("n_chains", "--chains", 1, MAX_CHAINS))  # fmt: skip
 _REALS = (*((name, f"--{name}", *PRIOR_RANGE) for name in ("alpha", "beta", "gamma", "kappa0", "psi0")),
           ("object_weight", "--object-weight", 0.0, MAX_OBJECT_WEIGHT))  # fmt: skip
 NUMERICAL_ADVICE = "try a larger --psi0 or --nu0, or positions in a closer frame"
@@ -71,8 +73,12 @@ class SpatialConcepts:
     either by a background distribution shared by all concepts (probability lambda, Beta(1, 1) prior) or
     by its step's concept (``word_model="background"``), so that words said at every place ("ここ", "です")
     stop deciding the concept; and the NIW prior's plane scale follows the steps' spread
-    (``place_spread``, see :meth:`_psi0`), with gamma = 1 rather than 10, so that a place is metres wide
-    rather than centimetres and the number of concepts stays near the number of places.
+    (``place_spread``, see :meth:`_psi0`), with gamma = 1 rather than 10 and kappa0 = 0.1 rather than 1,
+    so that a place is metres wide rather than centimetres, an empty concept's centre is drawn anywhere on
+    the map (not only near mu0, where it could never take over a far place) and the number of concepts
+    stays near the number of places; and ``n_chains`` = 4 chains from seeds derived from
+    ``random_state``, keeping the one with the highest log joint (a single chain can settle in a mode that
+    splits places by the phrasing of their utterances).
 
     ``__init__`` stores the hyperparameters (the paper's values by default); :meth:`fit` runs ``n_iter``
     blocked Gibbs sweeps (:mod:`sceneman_cli.concepts.gibbs`) and learns, for the concepts that hold at
@@ -97,7 +103,7 @@ class SpatialConcepts:
         alpha: float = 0.1,
         beta: float = 0.1,
         gamma: float = 1.0,
-        kappa0: float = 1.0,
+        kappa0: float = 0.1,
         nu0: float = 15.0,
         psi0: float = 0.05,
         mu0: Sequence[float] | None = None,
@@ -109,7 +115,8 @@ class SpatialConcepts:
         modalities: Sequence[str] = MODALITIES,
         init: str = "positions",
         word_model: str = "background",
-        place_spread: float = 0.15,
+        place_spread: float = 0.25,
+        n_chains: int = 4,
         random_state: int | None = 0,
     ):
         self.n_concepts = n_concepts
@@ -129,6 +136,7 @@ class SpatialConcepts:
         self.init = init
         self.word_model = word_model
         self.place_spread = place_spread
+        self.n_chains = n_chains
         self.random_state = random_state
 
     # ------------------------------------------------------------------ fitting
@@ -219,17 +227,23 @@ class SpatialConcepts:
         self._check_sizes(data)
         # Within the checked ranges nothing over- or underflows; should a combination of extremes still
         # do it (a spread of 2,000 km against psi0 = 1e-6), it is a one-line error, never a NaN model.
-        done = 0
+        done, best, best_score = 0, None, -math.inf
         try:
             with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
-                for sweep, log_joint in self._sample(data):
-                    if not math.isfinite(log_joint):
-                        raise FloatingPointError(f"the log joint is {log_joint}")
-                    if on_sweep is not None:
-                        on_sweep(sweep, log_joint)
-                    done = sweep
+                for chain in range(self.n_chains):
+                    for sweep, log_joint in self._sample(data, chain):
+                        if not math.isfinite(log_joint):
+                            raise FloatingPointError(f"the log joint is {log_joint}")
+                        if on_sweep is not None:
+                            on_sweep(chain * self.n_iter + sweep, log_joint)
+                        done = sweep
+                    # the chain that ends highest in log joint (mean of its last 10 sweeps) is kept
+                    score = float(self.log_joint_[-10:].mean())
+                    if score > best_score:
+                        best, best_score = {a: v for a, v in vars(self).items() if a.endswith("_")}, score
         except (np.linalg.LinAlgError, FloatingPointError) as exc:
             raise self._numerical_failure(data, done + 1, exc) from None
+        vars(self).update(best)
         self._check_estimates()
         return self
 
@@ -244,9 +258,11 @@ class SpatialConcepts:
         """Never keep (or save) a model that :func:`load_model` would refuse, e.g. a non-finite number."""
         _check_values(self, "the learned model", f" ({NUMERICAL_ADVICE})")
 
-    def _sample(self, data: StepArrays):
-        """Yields (sweep, log joint) after each sweep; the estimates are set after the last one."""
-        rng = np.random.default_rng(self.random_state)
+    def _sample(self, data: StepArrays, chain: int = 0):
+        """Yields (sweep, log joint) after each sweep; the estimates are set after the last one. Chain 0
+        draws from ``random_state`` itself, chain c > 0 from the seed (random_state, c)."""
+        seed = self.random_state if chain == 0 or self.random_state is None else [self.random_state, chain]
+        rng = np.random.default_rng(seed)
         use = set(self.modalities)
         mu0 = np.asarray(self.mu0, dtype=float) if self.mu0 is not None else data.position.mean(axis=0)
         if self.mu0 is None and (~data.has_heading).any() and data.has_heading.any():
@@ -482,7 +498,8 @@ class SpatialConcepts:
                 "depth_weighting": self.depth_weighting, "depth_horizon": self.depth_horizon,
                 "depth_damping": self.depth_damping, "object_weight": self.object_weight,
                 "modalities": list(self.modalities), "init": self.init, "word_model": self.word_model,
-                "place_spread": self.place_spread, "random_state": self.random_state,
+                "place_spread": self.place_spread, "n_chains": self.n_chains,
+                "random_state": self.random_state,
             },
             "labels": self.labels_,
             "vocabulary": self.vocabulary_,

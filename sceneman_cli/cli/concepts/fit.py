@@ -8,7 +8,14 @@ import typer
 
 from sceneman_cli.cli._app import QUIET_HELP, progress, reports_errors, stderr_console, warn
 from sceneman_cli.cli.concepts._app import concepts_app
-from sceneman_cli.concepts.limits import MAX_CONCEPTS, MAX_ITERATIONS, MAX_NU0, MAX_OBJECT_WEIGHT, PRIOR_RANGE
+from sceneman_cli.concepts.limits import (
+    MAX_CHAINS,
+    MAX_CONCEPTS,
+    MAX_ITERATIONS,
+    MAX_NU0,
+    MAX_OBJECT_WEIGHT,
+    PRIOR_RANGE,
+)
 
 PRIORS = f"{PRIOR_RANGE[0]:g} to {PRIOR_RANGE[1]:g}"
 
@@ -29,9 +36,25 @@ def fit_cli(
     gamma: float | None = typer.Option(
         None, help=f"Stick-breaking concentration ({PRIORS}); default 1, the paper's 10 with --model paper."
     ),
-    kappa0: float = typer.Option(1.0, help=f"NIW: prior strength of the mean ({PRIORS})."),
+    kappa0: float | None = typer.Option(
+        None,
+        help=f"NIW: prior strength of the mean ({PRIORS}); default 0.1, the paper's 1 with --model paper.",
+    ),
     nu0: float = typer.Option(15.0, help=f"NIW: degrees of freedom (> 3, at most {MAX_NU0:g})."),
-    psi0: float = typer.Option(0.05, help=f"NIW: scale matrix diag(psi0), m^2 ({PRIORS})."),
+    psi0: float = typer.Option(
+        0.05, help=f"NIW: scale matrix diag(psi0), m^2 ({PRIORS}); the default model scales its (x, y) block."
+    ),
+    chains: int | None = typer.Option(
+        None,
+        "--chains",
+        min=1,
+        max=MAX_CHAINS,
+        help="Chains; the highest log joint is kept (default 4; paper 1).",
+    ),
+    place_spread: float | None = typer.Option(
+        None,
+        help="Prior spread of a place as a share of the steps' spread (default 0.25; 0: psi0 everywhere).",
+    ),
     depth_weighting: bool = typer.Option(
         True, help="Weight detections by depth (eq. 11, D = 4, zeta = 0.7)."
     ),
@@ -77,10 +100,16 @@ def fit_cli(
     if variant not in ("default", "paper"):
         raise InputError(f"--model must be 'default' or 'paper' (got {variant[:40]!r})")
     preset = dict(PAPER) if variant == "paper" else {}
-    if gamma is not None:
-        preset["gamma"] = gamma
+    for key, value in (
+        ("gamma", gamma),
+        ("kappa0", kappa0),
+        ("place_spread", place_spread),
+        ("n_chains", chains),
+    ):
+        if value is not None:
+            preset[key] = value
     model = SpatialConcepts(
-        **preset, n_concepts=n_concepts, alpha=alpha, beta=beta, kappa0=kappa0, nu0=nu0, psi0=psi0,
+        **preset, n_concepts=n_concepts, alpha=alpha, beta=beta, nu0=nu0, psi0=psi0,
         n_iter=iterations, depth_weighting=depth_weighting, object_weight=object_weight,
         modalities=tuple(m.strip() for m in modalities.split(",") if m.strip()), init=init, random_state=seed,
     )  # fmt: skip
@@ -91,7 +120,7 @@ def fit_cli(
     for problem in input_warnings(data, n_concepts):
         warn(problem, quiet)
     console = stderr_console()
-    with progress("Gibbs sweeps", iterations, quiet) as advance:
+    with progress("Gibbs sweeps", iterations * model.n_chains, quiet) as advance:
 
         def report(sweep: int, log_joint: float) -> None:
             advance()
