@@ -116,7 +116,7 @@ concepts-tables: $(STAMP)
 	for home in $(SPCO)/SIGVerseV3/similar/3LDK_small/3LDK_*; do \
 		$(BIN)/sceneman concepts import-spco $$home -o $(CONCEPTS)/spco/$$(basename $$home).jsonl -q || exit 1; done
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m sceneman_cli.concepts.experiments spco $(CONCEPTS)/spco/*.jsonl \
-		--seeds 5 --json docs/concepts/spco_results.json
+		--seeds 5 --json docs/concepts/spco_results.json --png docs/concepts/spco_ari.png
 	$(BIN)/python -m sceneman_cli.concepts.experiments sim --seeds 3 --json docs/concepts/sim_results.json
 	$(BIN)/python -m sceneman_cli.concepts.experiments emlab --steps $(EMLAB) --seeds 3 \
 		--json docs/concepts/emlab_results.json

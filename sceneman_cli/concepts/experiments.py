@@ -200,32 +200,39 @@ def _place_hits(predictions: list[dict], place_of: dict[str, str], truth: list) 
     )
 
 
-def _median(values: list) -> str:
+def _median(values: list, digits: int = 2) -> str:
+    """median [min, max]"""
     values = [v for v in values if v is not None]
     if not values:
         return "—"
     low, mid, high = np.percentile(values, [0, 50, 100])
-    return f"{mid:.2f} [{low:.2f}, {high:.2f}]"
+    return f"{mid:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+
+
+SPCO_COLUMNS = (
+    ("ari", "default"), ("ari", "paper"), ("ari", "words-only mixture"), ("ari", KMEANS),
+    ("nmi", "default"), ("nmi", "paper"), ("nmi", KMEANS),
+    ("clusters", "default"), ("clusters", "paper"),
+    ("name_accuracy", "default"), ("name_accuracy", "paper"), ("name_accuracy", NEAREST),
+)  # fmt: skip
+SPCO_HEADERS = ("ARI default", "ARI paper", "ARI words-only", "ARI k-means (true K)", "NMI default",
+                "NMI paper", "NMI k-means", "concepts default", "concepts paper", "names default",
+                "names paper", "names nearest step")  # fmt: skip
 
 
 def spco_table(logs: dict[str, list[Step]], seeds: int) -> tuple[str, dict]:
-    """Markdown: per log, median [min, max] over the seeds of every model's figures."""
-    names = [*SPCO_MODELS, KMEANS, NEAREST]
+    """Markdown, one row per log: median [min, max] over the seeds of every model's figures."""
     lines = [
-        "| log (true places) | model | ARI | NMI | concepts | held-out name accuracy |",
-        "|---" * 6 + "|",
+        "| log (true places) | " + " | ".join(SPCO_HEADERS) + " |",
+        "|---" * (len(SPCO_HEADERS) + 1) + "|",
     ]
     results = {}
     for log, steps in logs.items():
         runs = [spco_run(steps, seed) for seed in range(seeds)]
         results[log] = runs
-        places = len({s.place for s in steps})
-        for name in names:
-            cells = [
-                _median([r[name].get(key) for r in runs])
-                for key in ("ari", "nmi", "clusters", "name_accuracy")
-            ]
-            lines.append(f"| {log} ({places}) | {name} | " + " | ".join(cells) + " |")
+        cells = [_median([r[name].get(key) for r in runs], digits=0 if key == "clusters" else 2)
+                 for key, name in SPCO_COLUMNS]  # fmt: skip
+        lines.append(f"| {log} ({len({s.place for s in steps})}) | " + " | ".join(cells) + " |")
     return "\n".join(lines), results
 
 
@@ -247,6 +254,7 @@ def main(argv: list[str] | None = None) -> None:
         "--steps", default="../shared/datasets/spco_emlab", help="EMLab folder or steps JSONL"
     )
     parser.add_argument("--json", default=None, help="Also write every figure to this JSON file.")
+    parser.add_argument("--png", default=None, help="spco: also draw the ARI per log to this PNG.")
     args = parser.parse_args(argv)
     start = time.time()
     if args.which == "spco":
@@ -257,6 +265,10 @@ def main(argv: list[str] | None = None) -> None:
         logs = {Path(p).stem: read_steps(p) for p in args.logs}
         table, runs = spco_table(logs, args.seeds)
         print(table)
+        if args.png:
+            from sceneman_cli.concepts.plot import plot_log_scores
+
+            plot_log_scores(runs, [n for n in (*SPCO_MODELS, KMEANS)], args.png)
     elif args.which == "sim":
         runs = [simulated_run(seed) for seed in range(args.seeds)]
         names = [*MODELS, NEAREST]

@@ -157,3 +157,35 @@ def _histogram(model: SpatialConcepts, k: int, n_words: int = 3, n_objects: int 
             names.append(model.labels_[i][:34])
             values.append(probs[i])
     return names, values
+
+
+def plot_log_scores(results: dict[str, list[dict]], models: list[str], path: str | Path) -> None:
+    """ARI per labelled log: each model's median over the seeds as a bar, min to max as a line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from sceneman_cli.fileio import write_atomic_bytes
+
+    logs = list(results)
+    width = 0.8 / len(models)
+    figure, axes = plt.subplots(figsize=(max(6.0, 0.9 * len(logs)), 3.6))
+    for m, name in enumerate(models):
+        scores = np.array([[run[name]["ari"] for run in results[log]] for log in logs])
+        centre = np.arange(len(logs)) + (m - (len(models) - 1) / 2) * width
+        median = np.median(scores, axis=1)
+        axes.bar(centre, median, width, label=name)
+        axes.vlines(centre, scores.min(axis=1), scores.max(axis=1), color="black", linewidth=0.8)
+    axes.set_xticks(np.arange(len(logs)), logs, rotation=30, ha="right")
+    axes.set_ylabel("ARI against the true places")
+    axes.set_ylim(-0.15, 1.05)
+    axes.axhline(0, color="grey", linewidth=0.5)
+    axes.legend(fontsize=8, ncol=len(models), loc="lower center", bbox_to_anchor=(0.5, 1.0))
+    figure.tight_layout()
+    import io
+
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=110)
+    plt.close(figure)
+    write_atomic_bytes(path, buffer.getvalue())
