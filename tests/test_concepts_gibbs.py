@@ -70,3 +70,29 @@ def test_missing_headings_are_imputed_from_the_concepts_conditional():
     gibbs.impute_headings(rng, data, state)
     assert data.position[:, 2].mean() == pytest.approx(0.8, abs=0.02)  # E[s | x = 1] = 0.8
     assert data.position[:, 2].var() == pytest.approx(1 - 0.64, abs=0.02)
+
+
+def test_background_word_likelihood_sums_each_token_over_its_two_sources():
+    rng = np.random.default_rng(3)
+    words = sp.csr_matrix(rng.poisson(0.7, size=(6, 5)).astype(float))
+    log_eta = np.log(rng.dirichlet(np.ones(5), size=3))
+    log_eta0 = np.log(rng.dirichlet(np.ones(5)))
+    log_share = np.log([0.7, 0.3])
+    got = gibbs.background_word_log_likelihood(words, log_eta, log_eta0, log_share)
+    dense = words.toarray()
+    mixed = np.log(0.7 * np.exp(log_eta0)[None] + 0.3 * np.exp(log_eta))  # (L, V)
+    assert np.allclose(got, dense @ mixed.T, rtol=0, atol=1e-12)
+
+
+def test_switches_give_the_concept_the_tokens_the_background_rarely_says():
+    words = sp.csr_matrix(np.array([[50.0, 50.0]]))
+    state = gibbs.State(
+        assign=np.array([0]), log_sticks=np.zeros(1), log_pi=np.zeros(1), mean=np.zeros((1, 4)),
+        cov=np.eye(4)[None], log_phi=None, log_eta=np.log([[0.5, 0.5]]),
+        log_eta0=np.log([0.999, 0.001]), log_share=np.log([0.5, 0.5]),
+    )  # fmt: skip
+    data = gibbs.Data(position=np.zeros((1, 4)), missing=np.zeros(1, bool), objects=None, words=words)
+    gibbs.sample_switches(np.random.default_rng(0), data, state)
+    said = state.concept_words.toarray()[0]
+    # p(concept | token 0) = 0.25 / (0.25 + 0.4995) = 1/3; p(concept | token 1) = 0.25 / 0.2505
+    assert 5 <= said[0] <= 30 and said[1] >= 47 and said.sum() <= 100

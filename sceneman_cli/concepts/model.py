@@ -85,7 +85,8 @@ class SpatialConcepts:
     least one step after the last sweep (``n_concepts`` is only the truncation level L of the stick):
 
     ``weights_`` (pi), ``means_`` / ``covariances_`` over (x, y, sin, cos), ``object_probs_`` (phi),
-    ``word_probs_`` (eta), ``counts_``, ``concept_ids_`` (their index among the L), ``labels_`` (object
+    ``word_probs_`` (eta; with background words p(w | k) = lambda eta0[w] + (1 - lambda) eta_k[w], the
+    switch summed out), ``counts_``, ``concept_ids_`` (their index among the L), ``labels_`` (object
     vocabulary), ``vocabulary_`` (word tokens), ``phrases_`` / ``phrase_counts_`` (the utterances heard),
     ``object_totals_`` / ``word_totals_`` (the counts behind phi and eta), ``log_joint_`` (one value per
     sweep), ``assignments_`` (each step's concept, index into the learned
