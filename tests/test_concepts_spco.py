@@ -103,12 +103,25 @@ def test_a_simulated_home_in_centimetres_and_a_set_of_homes_sharing_one_script(c
     assert steps[-1]["words"] == ["しんしつ です"] and steps[-1]["place"] == "1"
 
 
+def test_headings_and_features_counted_from_zero(cli, tmp_path):
+    folder = write_real_robot_log(tmp_path / "robot", teaching_log(per_place=1), features=False)
+    (folder / "Data_position_Xt.csv").write_text("1.5,2.0,0.5\n0.5,2.0,-1.0\n3.0,1.0,3.1\n")
+    (folder / "img_feature" / "places205").mkdir(parents=True)
+    for t in range(3):
+        (folder / "img_feature" / "places205" / f"ft{t}.csv").write_text("0,1" if t == 2 else "1,0")
+    out = tmp_path / "steps.jsonl"
+    assert cli("concepts", "import-spco", folder, "-o", out).exit_code == 0
+    steps = read_jsonl(out)
+    assert [s["theta"] for s in steps] == pytest.approx([0.5, -1.0, 3.1]) and steps[0]["x"] == 1.5
+    assert [s["objects"] for s in steps] == [{"places205:0": 1.0}, {"places205:0": 1.0}, {"places205:1": 1.0}]
+
+
 @pytest.mark.parametrize(
     ("damage", "expected"),
     [
         (lambda f: (f / "Correct_categorize_Ct.csv").write_text("0,1"), "2 entries for the 12 steps"),
         (lambda f: (f / "Data_position_Xt.csv").write_text("1,nan\n"), "expected a finite number"),
-        (lambda f: (f / "Data_position_Xt.csv").write_text("1,2,3,4\n"), "expected x,y or index,x,y"),
+        (lambda f: (f / "Data_position_Xt.csv").write_text("1,2,3,4\n"), "or x,y,theta (got 4"),
         (lambda f: (f / "Data_position_Xt.csv").write_text("1e300,2\n"), "within ±1e+06 m"),
         (lambda f: (f / "Data_words_morphological_segment_jp.csv").write_bytes(b"\x82\xff\n" * 12),
          "neither UTF-8 nor Shift-JIS"),

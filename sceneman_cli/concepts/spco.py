@@ -2,7 +2,7 @@
 
 Three layouts are recognised by the files they hold, never by the folder's name:
 
-* ``Data_position_Xt.csv`` (``x,y``), ``Data_words_morphological_segment_jp.csv`` (or
+* ``Data_position_Xt.csv`` (``x,y``, or ``x,y,theta``), ``Data_words_morphological_segment_jp.csv`` (or
   ``Data_words_phrase_segment_jp.csv``), ``img_feature/places365/ft<t>.csv`` (a real robot's log);
 * ``Data_position_X_To.csv`` (``index,x,y``, the robot's estimate) and ``Data_words_jp.csv`` (a SIGVerse 2
   home);
@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass, field
+from itertools import pairwise
 from pathlib import Path
 
 from sceneman_cli.concepts.limits import MAX_COORDINATE
@@ -39,7 +40,8 @@ POSITIONS = ("Data_position_Xt.csv", "Data_position_X_To.csv", "position/positio
 WORDS = ("Data_words_morphological_segment_jp.csv", "Data_words_phrase_segment_jp.csv",
          "Data_words_jp.csv", "SpCoSLAM_human.csv")  # fmt: skip
 TRUTH = ("Correct_categorize_Ct.csv", "Ct_correct.csv")
-FEATURES = (("img_feature/places365", "places365"), ("googlenet_prob_AURO", "googlenet"))
+FEATURES = (("img_feature/places365", "places365"), ("img_feature/places205", "places205"),
+            ("googlenet_prob_AURO", "googlenet"))  # fmt: skip
 CATEGORY_NAMES = "categories_places365.txt"
 _FEATURE_NAME = re.compile(r"(?:ft)?([0-9]+)(?: \(([0-9]+)\))?\.csv")
 
@@ -121,25 +123,37 @@ def _number(text: str, where: str) -> float:
     return value
 
 
-def read_positions(path: Path, scale: float) -> list[tuple[float, float]]:
-    """``x,y`` or ``index,x,y`` per line (commas or blanks), times ``scale``; blank lines are skipped."""
-    out = []
+def read_positions(path: Path, scale: float) -> list[tuple[float, float, float | None]]:
+    """(x, y, theta or None) per line: ``x,y``, ``index,x,y`` (a first column of increasing integers) or
+    ``x,y,theta`` (rad), commas or blanks; x and y times ``scale``; blank lines are skipped."""
+    rows = []
     for number, line in enumerate(_text(path).splitlines(), start=1):
         fields = [f for f in re.split(r"[,\s]+", line.strip()) if f]
         if not fields:
             continue
         where = f"{path}:{number}"
         if len(fields) not in (2, 3):
-            raise InputError(f"{where}: expected x,y or index,x,y (got {len(fields)} fields)")
-        x, y = (_number(f, where) * scale for f in fields[-2:])
+            raise InputError(f"{where}: expected x,y, index,x,y or x,y,theta (got {len(fields)} fields)")
+        rows.append((where, [_number(f, where) for f in fields]))
+        if len(rows) > MAX_STEPS:
+            raise InputError(f"{path}: more than {MAX_STEPS:,} steps")
+    if not rows:
+        raise InputError(f"{path}: no positions")
+    first = [values[0] for _, values in rows]
+    indexed = (
+        all(len(v) == 3 for _, v in rows)
+        and all(f.is_integer() for f in first)
+        and all(a < b for a, b in pairwise(first))
+    )
+    out = []
+    for where, values in rows:
+        x, y = values[1:3] if indexed else values[:2]
+        theta = values[2] if len(values) == 3 and not indexed else None
+        x, y = x * scale, y * scale
         if max(abs(x), abs(y)) > MAX_COORDINATE:
             raise InputError(f"{where}: a position must be within ±{MAX_COORDINATE:g} m after --scale "
                              f"(got {x:g}, {y:g})")  # fmt: skip
-        out.append((x, y))
-        if len(out) > MAX_STEPS:
-            raise InputError(f"{path}: more than {MAX_STEPS:,} steps")
-    if not out:
-        raise InputError(f"{path}: no positions")
+        out.append((x, y, theta))
     return out
 
 
@@ -167,13 +181,15 @@ def read_feature(path: Path) -> list[float]:
 
 
 def _feature_groups(folder: Folder, n_steps: int) -> list[list[Path]]:
-    """The feature files of each step: ``ft<t>``/``<t> (<view>)`` name step t, or, when the files are
-    exactly one per step under other numbers (``<place> (<k>)``), they follow the steps in name order."""
+    """The feature files of each step: ``ft<t>``/``<t> (<view>)`` name step t (counted from 1 or 0), or,
+    when the files are exactly one per step under other numbers (``<place> (<k>)``), they follow the
+    steps in name order."""
     by_step: dict[int, list[Path]] = {}
     for (first, _), path in folder.features:
         by_step.setdefault(first, []).append(path)
-    if sorted(by_step) == list(range(1, n_steps + 1)):
-        return [by_step[t] for t in range(1, n_steps + 1)]
+    for first in (1, 0):
+        if sorted(by_step) == list(range(first, first + n_steps)):
+            return [by_step[t] for t in range(first, first + n_steps)]
     if len(folder.features) == n_steps:
         return [[path] for _, path in folder.features]
     raise InputError(
@@ -219,8 +235,8 @@ def read_folder(folder: Folder, scale: float = 1.0, features: bool = True) -> li
             if mass > 0:
                 bags[t] = {labels[i]: v / mass for i, v in enumerate(total) if v > 0}
     return [
-        {"t": t + 1, "x": x, "y": y, "objects": bags[t],
+        {"t": t + 1, "x": x, "y": y, **({"theta": theta} if theta is not None else {}), "objects": bags[t],
          "words": [utterances[t]] if utterances and utterances[t] else None,
          **({"place": truth[t]} if truth else {})}
-        for t, (x, y) in enumerate(positions)
+        for t, (x, y, theta) in enumerate(positions)
     ]  # fmt: skip
