@@ -13,6 +13,7 @@ import numpy as np
 from sceneman_cli.concepts import gibbs
 from sceneman_cli.concepts.limits import (
     MAX_CELLS,
+    MAX_CHAINS,
     MAX_CONCEPTS,
     MAX_COORDINATE,
     MAX_ITERATIONS,
@@ -29,6 +30,7 @@ from sceneman_cli.concepts.steps import (
     DEPTH_HORIZON,
     Step,
     StepArrays,
+    phrase_key,
     to_arrays,
     tokens,
 )
@@ -38,7 +40,12 @@ MODEL_FORMAT = "sceneman-spatial-concepts"
 MODEL_VERSION = 1
 MODALITIES = ("position", "objects", "words")
 INITS = ("positions", "random")
-_INTEGERS = (("n_concepts", "L, --concepts", 1, MAX_CONCEPTS), ("n_iter", "--iterations", 1, MAX_ITERATIONS))
+WORD_MODELS = ("background", "concept")
+# `--model paper`: the paper's eq. 1-15 with its hyperparameters (sec. 3.1); the other defaults are the same.
+PAPER = {"gamma": 10.0, "kappa0": 1.0, "word_model": "concept", "place_spread": 0.0, "n_chains": 1}
+MAX_PLACE_SPREAD = 10.0
+_INTEGERS = (("n_concepts", "L, --concepts", 1, MAX_CONCEPTS), ("n_iter", "--iterations", 1, MAX_ITERATIONS),
+             ("n_chains", "--chains", 1, MAX_CHAINS))  # fmt: skip
 _REALS = (*((name, f"--{name}", *PRIOR_RANGE) for name in ("alpha", "beta", "gamma", "kappa0", "psi0")),
           ("object_weight", "--object-weight", 0.0, MAX_OBJECT_WEIGHT))  # fmt: skip
 NUMERICAL_ADVICE = "try a larger --psi0 or --nu0, or positions in a closer frame"
@@ -62,12 +69,24 @@ def _is_real(value) -> bool:
 class SpatialConcepts:
     """Spatial concepts tying positions, bags of objects and place words (seed 002, eq. 1-15).
 
+    Two departures from the paper by default (``**PAPER`` restores it): each token of an utterance is said
+    either by a background distribution shared by all concepts (probability lambda, Beta(1, 1) prior) or
+    by its step's concept (``word_model="background"``), so that words said at every place ("ここ", "です")
+    stop deciding the concept; and the NIW prior's plane scale follows the steps' spread
+    (``place_spread``, see :meth:`_psi0`), with gamma = 1 rather than 10 and kappa0 = 0.1 rather than 1,
+    so that a place is metres wide rather than centimetres, an empty concept's centre is drawn anywhere on
+    the map (not only near mu0, where it could never take over a far place) and the number of concepts
+    stays near the number of places; and ``n_chains`` = 4 chains from seeds derived from
+    ``random_state``, keeping the one with the highest log joint (a single chain can settle in a mode that
+    splits places by the phrasing of their utterances).
+
     ``__init__`` stores the hyperparameters (the paper's values by default); :meth:`fit` runs ``n_iter``
     blocked Gibbs sweeps (:mod:`sceneman_cli.concepts.gibbs`) and learns, for the concepts that hold at
     least one step after the last sweep (``n_concepts`` is only the truncation level L of the stick):
 
     ``weights_`` (pi), ``means_`` / ``covariances_`` over (x, y, sin, cos), ``object_probs_`` (phi),
-    ``word_probs_`` (eta), ``counts_``, ``concept_ids_`` (their index among the L), ``labels_`` (object
+    ``word_probs_`` (eta; with background words p(w | k) = lambda eta0[w] + (1 - lambda) eta_k[w], the
+    switch summed out), ``counts_``, ``concept_ids_`` (their index among the L), ``labels_`` (object
     vocabulary), ``vocabulary_`` (word tokens), ``phrases_`` / ``phrase_counts_`` (the utterances heard),
     ``object_totals_`` / ``word_totals_`` (the counts behind phi and eta), ``log_joint_`` (one value per
     sweep), ``assignments_`` (each step's concept, index into the learned
@@ -84,8 +103,8 @@ class SpatialConcepts:
         n_concepts: int = 50,
         alpha: float = 0.1,
         beta: float = 0.1,
-        gamma: float = 10.0,
-        kappa0: float = 1.0,
+        gamma: float = 1.0,
+        kappa0: float = 0.1,
         nu0: float = 15.0,
         psi0: float = 0.05,
         mu0: Sequence[float] | None = None,
@@ -96,6 +115,9 @@ class SpatialConcepts:
         object_weight: float = 1.0,
         modalities: Sequence[str] = MODALITIES,
         init: str = "positions",
+        word_model: str = "background",
+        place_spread: float = 0.25,
+        n_chains: int = 4,
         random_state: int | None = 0,
     ):
         self.n_concepts = n_concepts
@@ -113,6 +135,9 @@ class SpatialConcepts:
         self.object_weight = object_weight
         self.modalities = tuple(modalities)
         self.init = init
+        self.word_model = word_model
+        self.place_spread = place_spread
+        self.n_chains = n_chains
         self.random_state = random_state
 
     # ------------------------------------------------------------------ fitting
@@ -142,6 +167,12 @@ class SpatialConcepts:
         names = all(isinstance(m, str) for m in self.modalities)
         if not names or set(self.modalities) - set(MODALITIES) or not self.modalities:
             problems.append(f"modalities must be a non-empty subset of {MODALITIES} (got {self.modalities})")
+        if not (isinstance(self.word_model, str) and self.word_model in WORD_MODELS):
+            problems.append(f"word_model must be one of {', '.join(WORD_MODELS)} (got {self.word_model!r})")
+        if not (_is_real(self.place_spread) and 0 <= self.place_spread <= MAX_PLACE_SPREAD):
+            problems.append(
+                f"place_spread must be a number from 0 to {MAX_PLACE_SPREAD:g} (got {self.place_spread!r})"
+            )
         if not (isinstance(self.init, str) and self.init in INITS):
             problems.append(f"init must be one of {', '.join(INITS)} (got {self.init!r})")
         if self.mu0 is not None and not (
@@ -197,17 +228,23 @@ class SpatialConcepts:
         self._check_sizes(data)
         # Within the checked ranges nothing over- or underflows; should a combination of extremes still
         # do it (a spread of 2,000 km against psi0 = 1e-6), it is a one-line error, never a NaN model.
-        done = 0
+        done, best, best_score = 0, None, -math.inf
         try:
             with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
-                for sweep, log_joint in self._sample(data):
-                    if not math.isfinite(log_joint):
-                        raise FloatingPointError(f"the log joint is {log_joint}")
-                    if on_sweep is not None:
-                        on_sweep(sweep, log_joint)
-                    done = sweep
+                for chain in range(self.n_chains):
+                    for sweep, log_joint in self._sample(data, chain):
+                        if not math.isfinite(log_joint):
+                            raise FloatingPointError(f"the log joint is {log_joint}")
+                        if on_sweep is not None:
+                            on_sweep(chain * self.n_iter + sweep, log_joint)
+                        done = sweep
+                    # the chain that ends highest in log joint (mean of its last 10 sweeps) is kept
+                    score = float(self.log_joint_[-10:].mean())
+                    if score > best_score:
+                        best, best_score = {a: v for a, v in vars(self).items() if a.endswith("_")}, score
         except (np.linalg.LinAlgError, FloatingPointError) as exc:
             raise self._numerical_failure(data, done + 1, exc) from None
+        vars(self).update(best)
         self._check_estimates()
         return self
 
@@ -222,9 +259,11 @@ class SpatialConcepts:
         """Never keep (or save) a model that :func:`load_model` would refuse, e.g. a non-finite number."""
         _check_values(self, "the learned model", f" ({NUMERICAL_ADVICE})")
 
-    def _sample(self, data: StepArrays):
-        """Yields (sweep, log joint) after each sweep; the estimates are set after the last one."""
-        rng = np.random.default_rng(self.random_state)
+    def _sample(self, data: StepArrays, chain: int = 0):
+        """Yields (sweep, log joint) after each sweep; the estimates are set after the last one. Chain 0
+        draws from ``random_state`` itself, chain c > 0 from the seed (random_state, c)."""
+        seed = self.random_state if chain == 0 or self.random_state is None else [self.random_state, chain]
+        rng = np.random.default_rng(seed)
         use = set(self.modalities)
         mu0 = np.asarray(self.mu0, dtype=float) if self.mu0 is not None else data.position.mean(axis=0)
         if self.mu0 is None and (~data.has_heading).any() and data.has_heading.any():
@@ -244,7 +283,7 @@ class SpatialConcepts:
         work.position[work.missing, 2:] = np.column_stack([np.sin(angles), np.cos(angles)]) - mu0[2:]
         priors = gibbs.Priors(
             alpha=self.alpha, beta=self.beta, gamma=self.gamma, kappa0=self.kappa0, nu0=self.nu0,
-            psi0=np.eye(gibbs.DIM) * self.psi0, mu0=np.zeros(gibbs.DIM),
+            psi0=self._psi0(data), mu0=np.zeros(gibbs.DIM), background=self.word_model == "background",
         )  # fmt: skip
         n_concepts = self.n_concepts
         state = gibbs.State(
@@ -262,6 +301,17 @@ class SpatialConcepts:
             yield sweep + 1, trace[-1]
         self._learn_estimates(data, work, state, priors, mu0)
         self.log_joint_ = np.asarray(trace)
+
+    def _psi0(self, data: StepArrays) -> np.ndarray:
+        """The NIW scale: psi0 I (the paper's), or with ``place_spread`` > 0 a plane block that gives a
+        concept a prior mean spread of ``place_spread`` times the steps' own spread in (x, y), so that the
+        prior suits a flat of 5 m and a building of 100 m alike (the heading block stays psi0 I)."""
+        psi0 = np.eye(gibbs.DIM) * self.psi0
+        if self.place_spread > 0 and data.n > 1:
+            spread = float(np.mean(np.var(data.position[:, gibbs.PLANE], axis=0)))
+            scale = max(self.nu0 - gibbs.DIM - 1, 1.0)
+            psi0[gibbs.PLANE, gibbs.PLANE] = np.eye(2) * max(scale * self.place_spread**2 * spread, 1e-6)
+        return psi0
 
     def _initial_assignments(self, rng: np.random.Generator, work: gibbs.Data, priors) -> np.ndarray:
         """``random``: uniform over the L concepts (the reference code). ``positions``: L steps drawn at
@@ -288,7 +338,15 @@ class SpatialConcepts:
         object_counts = (members @ (data.objects * self.object_weight)).toarray()
         word_counts = (members @ data.words).toarray()
         object_probs = (self.alpha + object_counts) / (self.alpha + object_counts).sum(axis=1, keepdims=True)
-        word_probs = (self.beta + word_counts) / (self.beta + word_counts).sum(axis=1, keepdims=True)
+        if state.concept_words is not None:
+            said = (members @ state.concept_words).toarray()
+            heard = word_counts.sum(axis=0) - said.sum(axis=0)
+            share = (1.0 + heard.sum()) / (2.0 + word_counts.sum())
+            background = (self.beta + heard) / (self.beta + heard).sum()
+            own = (self.beta + said) / (self.beta + said).sum(axis=1, keepdims=True)
+            word_probs = share * background + (1.0 - share) * own  # p(token | concept), the switch summed out
+        else:
+            word_probs = (self.beta + word_counts) / (self.beta + word_counts).sum(axis=1, keepdims=True)
         relabel = np.full(self.n_concepts, -1)
         relabel[used] = np.arange(len(used))
         phrases = Counter(p for p in data.phrases if p)
@@ -368,30 +426,47 @@ class SpatialConcepts:
         return np.exp(concept_log_post) @ self.word_probs_
 
     def word_bag(self, text: str) -> tuple[np.ndarray, list[str]]:
-        """Counts of ``text``'s tokens over the vocabulary and the tokens the model never heard."""
+        """Counts of ``text``'s place words over the vocabulary, and the tokens left out: those never heard
+        and those that point to no concept (said about as often everywhere, e.g. "the", "ここ").
+
+        No place word left is a :class:`JobFailed` (exit 1) with a did-you-mean, never a confident answer
+        drawn from the prior."""
+        import difflib
+
+        from sceneman_cli.errors import JobFailed
+
         if not self.vocabulary_:
             raise InputError("the model has no place words: none of its training steps had `words`")
         index = {w: i for i, w in enumerate(self.vocabulary_)}
-        bag, unknown = np.zeros(len(self.vocabulary_)), []
+        informative = self.informative_tokens()
+        bag, left_out = np.zeros(len(self.vocabulary_)), []
         for token in tokens(text):
-            if token in index:
+            if token in index and informative[index[token]]:
                 bag[index[token]] += 1
             else:
-                unknown.append(token)
+                left_out.append(token)
         if not bag.any():
-            raise InputError(
-                f"no word of {text!r} was ever heard; "
-                f"known place names: {', '.join(self.phrases_) or '(none)'}"
-            )
-        return bag, unknown
+            close = difflib.get_close_matches(phrase_key(text), self.phrases_, n=3, cutoff=0.4)
+            hint = f"did you mean: {', '.join(close)}?" if close else f"known: {', '.join(self.phrases_[:8])}"
+            raise JobFailed(f"no known place word in {text!r}; {hint}")
+        return bag, left_out
+
+    def informative_tokens(self, min_ratio: float = 2.0) -> np.ndarray:
+        """(V,) bool: the tokens that some concept says at least ``min_ratio`` times as often as the
+        concepts do on average, max_k p(w | k) / mean_j p(w | j) >= min_ratio (the plain mean: the stick
+        weights favour the first concepts whatever their counts). With one concept every token counts."""
+        if len(self.weights_) == 1:
+            return np.ones(len(self.vocabulary_), dtype=bool)
+        return (self.word_probs_ / self.word_probs_.mean(axis=0)).max(axis=0) >= min_ratio
 
     def concepts_given_words(self, text: str) -> tuple[np.ndarray, list[str]]:
-        """p(k | words) ∝ pi_k prod_w eta_k[w]; the tokens never heard are left out (and returned)."""
+        """p(k | words) ∝ pi_k prod_w eta_k[w] over the place words (:meth:`word_bag`); the tokens left out
+        are returned."""
         from scipy.special import logsumexp
 
-        bag, unknown = self.word_bag(text)
+        bag, left_out = self.word_bag(text)
         log_p = np.log(self.weights_) + np.log(self.word_probs_) @ bag
-        return np.exp(log_p - logsumexp(log_p)), unknown
+        return np.exp(log_p - logsumexp(log_p)), left_out
 
     def label_index(self, label: str) -> int:
         try:
@@ -423,7 +498,9 @@ class SpatialConcepts:
                 "mu0": None if self.mu0 is None else [float(v) for v in self.mu0], "n_iter": self.n_iter,
                 "depth_weighting": self.depth_weighting, "depth_horizon": self.depth_horizon,
                 "depth_damping": self.depth_damping, "object_weight": self.object_weight,
-                "modalities": list(self.modalities), "init": self.init, "random_state": self.random_state,
+                "modalities": list(self.modalities), "init": self.init, "word_model": self.word_model,
+                "place_spread": self.place_spread, "n_chains": self.n_chains,
+                "random_state": self.random_state,
             },
             "labels": self.labels_,
             "vocabulary": self.vocabulary_,
