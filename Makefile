@@ -145,9 +145,11 @@ bench-qsr: $(STAMP)
 KTH ?= ../shared/datasets/kth3d_subset/xml
 context-experiment: $(STAMP)
 	$(BIN)/sceneman context experiment $(KTH) --protocol loof --protocol stf --seed $(SEED) \
-		-o docs/figures/context_results.csv --plot docs/figures/context_experiment.png
+		--pa 0,25,50,75,90 --tp 60,100 --fusion calibrated --fusion paper -j 1 \
+		-o docs/figures/context_results.csv --plot docs/figures/context_experiment.png \
+		--reliability docs/figures/context_reliability.png
 	$(BIN)/sceneman context experiment $(KTH) --protocol loof --protocol stf --tp 10,60 --search local \
-		--seed $(SEED) -o docs/figures/context_results_local_search.csv
+		--fusion paper --seed $(SEED) -o docs/figures/context_results_local_search.csv
 
 # Placement judged by geometry alone (see README "Placements people accept"): structured requests on six
 # new layouts of the shipped objects, then the hand-written commands (structured and end to end).

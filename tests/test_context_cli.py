@@ -113,17 +113,31 @@ def test_experiment_writes_the_results_table_and_figure(cli, synthetic, tmp_path
     folder, data = synthetic
     out, fig = tmp_path / "results.csv", tmp_path / "fig.png"
     args = ["context", "experiment", data, "--protocol", "loof", "--protocol", "stf", "--pa", "0,100",
-            "--tp", "100", "--folds", "2", "--seed", "3", "-q"]  # fmt: skip
-    result = cli(*args, "-o", out, "--plot", fig)
+            "--tp", "100", "--folds", "2", "--seed", "3",
+            "--fusion", "calibrated", "--fusion", "paper"]  # fmt: skip
+    result = cli(*args, "-o", out, "--plot", fig, "--reliability", tmp_path / "reliability.png")
     assert result.exit_code == 0, result.stderr
     rows = list(csv.DictReader(out.open()))
-    assert list(rows[0]) == ["protocol", "model", "pa", "tp", "fold", "accuracy", "raw_accuracy", "n_objects"]
-    # LOOF: 2 folds; STF: one fold per desk (3); x 5 models x 2 PA
-    assert len(rows) == (2 + 3) * 5 * 2
+    assert list(rows[0]) == [
+        "protocol", "fusion", "model", "pa", "tp", "fold", "accuracy", "raw_accuracy", "ece", "n_objects"
+    ]  # fmt: skip
+    # LOOF: 2 folds; STF: one fold per desk (3); x 2 fusions x 5 models x 2 PA
+    assert len(rows) == (2 + 3) * 2 * 5 * 2
     assert {r["model"] for r in rows} == {"SM", "T", "TD", "TDR", "TDRC"}
+    assert {r["fusion"] for r in rows} == {"calibrated", "paper"}
     assert all(float(r["accuracy"]) == 1.0 for r in rows if r["pa"] == "100")
     assert all(float(r["raw_accuracy"]) == 0.0 for r in rows if r["pa"] == "0")
+    assert all(0 <= float(r["ece"]) <= 1 for r in rows)
     assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "reliability.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # The summary table on stderr: a line per protocol x fusion x TP x PA under a header.
+    table = [line.split() for line in result.stderr.splitlines() if line.startswith(("loof", "stf"))]
+    assert len(table) == 2 * 2 * 1 * 2
+    loof_calibrated_pa0 = [row for row in table if row[:2] == ["loof", "calibrated"] and row[3] == "0"][0]
+    accuracies = [float(r["accuracy"]) for r in rows if r["protocol"] == "loof"
+                  and r["fusion"] == "calibrated" and r["model"] == "SM" and r["pa"] == "0"]  # fmt: skip
+    assert float(loof_calibrated_pa0[5]) == pytest.approx(sum(accuracies) / len(accuracies), abs=0.006)
+    args.append("-q")
     again = tmp_path / "again.csv"
     assert cli(*args, "-o", again, "--jobs", "1").exit_code == 0
     assert_same_csv(again.read_text(), out.read_text())  # same seed, same table, whatever the parallelism

@@ -254,21 +254,39 @@ def experiment_cli(
     search: str = typer.Option(
         "restarts", "--search", help="QSR labelling search: local (paper's) or restarts."
     ),
+    fusion: list[str] = typer.Option(
+        ["calibrated"],
+        "--fusion",
+        help="calibrated (context weights fitted on held-out training desks) or paper (the paper's "
+        "products); repeat for both.",
+    ),
     jobs: int = typer.Option(2, "--jobs", "-j", help="Parallel folds (joblib), 1 to 4 x the CPUs."),
     output: Path = typer.Option(..., "--output", "-o", help="results.csv to write."),
     plot: Path | None = typer.Option(None, "--plot", help="Also draw Fig. 2/3-like panels to this PNG."),
+    reliability: Path | None = typer.Option(
+        None, "--reliability", help="Also draw a reliability diagram per model to this PNG."
+    ),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
     """Reproduce the paper's experiments: relabel simulated perception with SM, T, TD, TDR and TDRC.
 
-    results.csv: a row per (protocol, model, pa, tp, fold); LOOF folds are numbered, STF folds named by desk.
+    results.csv: a row per (protocol, fusion, model, pa, tp, fold) with accuracy and the expected
+    calibration error (ECE) of the fused posterior; LOOF folds are numbered, STF folds named by desk. The
+    mean over folds is printed as a table on stderr.
 
     \b
     Example:
       sceneman context experiment desks.jsonl --protocol loof --pa 0,50,100 -o results.csv --plot fig.png
     """
     from sceneman_cli.cli._app import info, progress, warn
-    from sceneman_cli.context.experiment import PROTOCOLS, plan_experiment, results_csv, run_experiment
+    from sceneman_cli.context.experiment import (
+        FUSIONS,
+        PROTOCOLS,
+        plan_experiment,
+        results_csv,
+        run_experiment,
+        summary_table,
+    )
     from sceneman_cli.context.qualitative import SEARCHES
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_output_path, check_png_path, write_atomic
@@ -276,6 +294,9 @@ def experiment_cli(
     for name in protocol:
         if name not in PROTOCOLS:
             raise InputError(f"--protocol: must be loof or stf (got {name!r})")
+    for name in fusion:
+        if name not in FUSIONS:
+            raise InputError(f"--fusion: must be calibrated or paper (got {name!r})")
     if search not in SEARCHES:
         raise InputError(f"--search: must be one of {', '.join(SEARCHES)} (got {search!r})")
     _check_seed(seed)
@@ -283,14 +304,16 @@ def experiment_cli(
         raise InputError(f"--jobs: must be within 1 to {_max_jobs()} (4 x the CPUs; got {jobs})")
     inputs = _data_files(data)
     check_output_path(output, inputs, stdout=False)
-    if plot is not None:
-        check_png_path(plot, (*inputs, output))
+    pictures = [p for p in (plot, reliability) if p is not None]
+    for picture in pictures:
+        check_png_path(picture, (*inputs, output, *(p for p in pictures if p is not picture)))
     pas, tps = _numbers(pa, "--pa"), _numbers(tp, "--tp")
     desks = _load(data, quiet)
     check_output_path(output, inputs + _meshes(desks))
-    if plot is not None:
-        check_png_path(plot, (*inputs, *_meshes(desks), output))
-    tasks = plan_experiment(desks, list(dict.fromkeys(protocol)), pas, tps, folds, seed, search)
+    for picture in pictures:
+        check_png_path(picture, (*inputs, *_meshes(desks), output))
+    fusions = tuple(f for f in FUSIONS if f in fusion)
+    tasks = plan_experiment(desks, list(dict.fromkeys(protocol)), pas, tps, folds, seed, search, fusions)
     with progress("folds", len(tasks), quiet) as step:
         rows = run_experiment(tasks, jobs, step, on_warning=lambda text: warn(text, quiet))
     write_atomic(output, results_csv(rows))
@@ -298,4 +321,10 @@ def experiment_cli(
         from sceneman_cli.context.plots import plot_results
 
         plot_results(rows, plot)
+    if reliability is not None:
+        from sceneman_cli.context.plots import plot_reliability
+
+        plot_reliability(rows, reliability)
+    for line in summary_table(rows).splitlines():
+        info(line, quiet)
     info(f"{len(rows)} rows from {len(tasks)} fold x TP tasks -> {output}", quiet)

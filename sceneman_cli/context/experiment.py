@@ -13,7 +13,9 @@ from sceneman_cli.context.features import COMBINATIONS
 from sceneman_cli.errors import InputError
 
 MODELS = ("SM", *COMBINATIONS)
-COLUMNS = ("protocol", "model", "pa", "tp", "fold", "accuracy", "raw_accuracy", "n_objects")
+COLUMNS = ("protocol", "fusion", "model", "pa", "tp", "fold", "accuracy", "raw_accuracy", "ece", "n_objects")
+FUSIONS = ("calibrated", "paper")
+CONFUSION_DRAWS = 5  # simulated detections per training object when learning the detector's confusion
 PROTOCOLS = ("loof", "stf")
 # Caps on the work a dataset asks for. The 210 KTH scenes used by the paper hold 25 classes and 19,116
 # ordered object pairs (a fit: 6 s); every class pair with enough samples gets its own mixture.
@@ -22,6 +24,7 @@ MAX_TRAINING_PAIRS = 500_000
 MAX_FOLDS = 100
 LEAVE_OUT = 0.3  # LOOF: share of the desks left out per fold
 STF_TRAIN = 0.6  # STF: share of each desk's scenes, in time order, used for training
+_FRACTIONS = ("accuracy", "raw_accuracy", "ece")
 _TIME_ORDER = {"morning": 0, "afternoon": 1, "evening": 2}
 
 
@@ -108,9 +111,14 @@ def training_share(train: list[Desk], tp: float) -> list[Desk]:
 
 def evaluate(
     protocol: str, split: Split, tp: float, pas: list[float], classes: list[str], seed: int, search: str,
-    fold_index: int,
+    fold_index: int, fusions: tuple[str, ...] = FUSIONS,
 ) -> list[dict]:  # fmt: skip
-    """Fit SM and the QSR model on the training share, label every test scene at every PA."""
+    """Fit SM and the QSR model on the training share, label every test scene at every PA with each fusion.
+
+    Rows carry ``_confidence`` and ``_correct`` (the fused posterior's top probability per object and
+    whether that label is right) for reliability diagrams; they are not written to the CSV.
+    """
+    from sceneman_cli.context.fusion import expected_calibration_error
     from sceneman_cli.context.metric import MetricContextModel
     from sceneman_cli.context.perception import log_confidences, simulate
     from sceneman_cli.context.qualitative import QualitativeContextModel
@@ -123,40 +131,136 @@ def evaluate(
     metric = MetricContextModel(random_state=model_seed).fit(train, classes)
     qualitative = QualitativeContextModel(search=search, random_state=model_seed).fit(train, classes)
     index = {c: i for i, c in enumerate(classes)}
-    prepared = []
-    for desk in split.test:
-        truth = np.array([index[c] for c in desk.classes], dtype=np.intp)
-        potentials = {v: qualitative.pair_potentials(desk, v) for v in COMBINATIONS}
-        prepared.append((desk, truth, metric.log_tables(desk), potentials))
-    rows = []
+    truths = [np.array([index[c] for c in desk.classes], dtype=np.intp) for desk in split.test]
+    # The same perception draws for every model, fusion and TP of this fold: paired comparisons.
+    draws = []
     for pa_index, pa in enumerate(pas):
-        # The same perception draws for every model and every TP of this fold: paired comparisons.
         rng = np.random.default_rng(np.random.SeedSequence([seed, protocol_index, fold_index, pa_index, 7]))
-        correct = dict.fromkeys(MODELS, 0)
-        raw = total = 0
-        for desk, truth, tables, potentials in prepared:
-            reported, confidences = simulate(truth, len(classes), pa / 100, rng)
-            log_conf = log_confidences(confidences)
-            raw += int((reported == truth).sum())
-            total += len(truth)
-            correct["SM"] += int((metric.label(desk, log_conf, tables)[0] == truth).sum())
-            for variant in COMBINATIONS:
-                labels = qualitative.label(desk, log_conf, potentials[variant])[0]
-                correct[variant] += int((labels == truth).sum())
-        for model in MODELS:
-            rows.append(
-                {
-                    "protocol": protocol,
-                    "model": model,
-                    "pa": _number(pa),
-                    "tp": _number(tp),
-                    "fold": split.fold,
-                    "accuracy": correct[model] / total,
-                    "raw_accuracy": raw / total,
-                    "n_objects": total,
-                }  # fmt: skip
-            )
+        draws.append([simulate(truth, len(classes), pa / 100, rng) for truth in truths])
+    outcomes: dict[tuple, list] = {(f, m, k): [] for f in fusions for m in MODELS for k in range(len(pas))}
+    calibrated = None
+    if "calibrated" in fusions:
+        calibrated = Calibration(train, classes, pas, model_seed, search)
+    for t, (desk, truth) in enumerate(zip(split.test, truths, strict=True)):
+        if "paper" in fusions:
+            tables = metric.log_tables(desk)
+            potentials = {v: qualitative.pair_potentials(desk, v) for v in COMBINATIONS}
+            for k in range(len(pas)):
+                log_conf = log_confidences(draws[k][t][1])
+                outcomes["paper", "SM", k].append((*metric.label(desk, log_conf, tables), truth))
+                for variant in COMBINATIONS:
+                    labelled = qualitative.label(desk, log_conf, potentials[variant])
+                    outcomes["paper", variant, k].append((*labelled, truth))
+            del tables, potentials
+        if calibrated is not None:
+            for k, posteriors in enumerate(calibrated.posteriors(metric, qualitative, desk, draws, t)):
+                for model, posterior in posteriors.items():
+                    outcomes["calibrated", model, k].append((posterior.argmax(axis=1), posterior, truth))
+    rows = []
+    for (fusion, model, k), labelled in outcomes.items():
+        predicted, posterior, truth = (np.concatenate(parts) for parts in zip(*labelled, strict=True))
+        reported = np.concatenate([d[0] for d in draws[k]])
+        confidence = posterior[np.arange(len(predicted)), predicted]
+        correct = predicted == truth
+        rows.append(
+            {
+                "protocol": protocol,
+                "fusion": fusion,
+                "model": model,
+                "pa": _number(pas[k]),
+                "tp": _number(tp),
+                "fold": split.fold,
+                "accuracy": float(correct.mean()),
+                "raw_accuracy": float((reported == truth).mean()),
+                "ece": expected_calibration_error(confidence, correct),
+                "n_objects": len(truth),
+                "_confidence": confidence,
+                "_correct": correct,
+            }  # fmt: skip
+        )
     return rows
+
+
+class Calibration:
+    """The calibrated fusion's weights for each PA and model, fitted on held-out groups of the training
+    scenes (:func:`fusion.inner_groups`), and the detector's confusion learned on the training scenes."""
+
+    def __init__(self, train: list[Desk], classes: list[str], pas: list[float], seed: int, search: str):
+        from sceneman_cli.context.fusion import (
+            class_log_prior,
+            fit_weights,
+            inner_groups,
+            learn_confusion,
+        )
+        from sceneman_cli.context.metric import MetricContextModel
+        from sceneman_cli.context.perception import simulate
+        from sceneman_cli.context.qualitative import QualitativeContextModel
+
+        m = len(classes)
+        index = {c: i for i, c in enumerate(classes)}
+        self.log_prior = class_log_prior(train, classes)
+        truth_all = np.concatenate([[index[c] for c in d.classes] for d in train]).astype(np.intp)
+        self.confusions = []
+        for k, pa in enumerate(pas):
+            rng = np.random.default_rng(np.random.SeedSequence([seed, k, 11]))
+            truth = np.tile(truth_all, CONFUSION_DRAWS)
+            self.confusions.append(learn_confusion(truth, simulate(truth, m, pa / 100, rng)[0], m))
+        collected = {(model, k): ([], [], []) for model in MODELS for k in range(len(pas))}
+        for g, held_out in enumerate(inner_groups(train)):
+            rest = [d for d in train if not any(d is h for h in held_out)]
+            inner_seed = int(np.random.SeedSequence([seed, g, 13]).generate_state(1)[0])
+            metric = MetricContextModel(random_state=inner_seed).fit(rest, classes)
+            qualitative = QualitativeContextModel(search=search, random_state=inner_seed).fit(rest, classes)
+            prior = class_log_prior(rest, classes)
+            for h, desk in enumerate(held_out):
+                truth = np.array([index[c] for c in desk.classes], dtype=np.intp)
+                detectors = []
+                for k, pa in enumerate(pas):
+                    rng = np.random.default_rng(np.random.SeedSequence([seed, g, h, k, 17]))
+                    detectors.append(self.confusions[k][:, simulate(truth, m, pa / 100, rng)[0]].T)
+                for k, features in enumerate(self._features(metric, qualitative, prior, desk, detectors)):
+                    for model, x in features.items():
+                        collected[model, k][0].append(x)
+                        collected[model, k][1].append(detectors[k])
+                        collected[model, k][2].append(truth)
+        self.weights = {}
+        for (model, k), (xs, detectors, truths) in collected.items():
+            if xs:
+                self.weights[model, k] = fit_weights(
+                    np.concatenate(xs), np.concatenate(detectors), np.concatenate(truths)
+                )
+
+    @staticmethod
+    def _features(metric, qualitative, log_prior, desk, detectors) -> list[dict[str, np.ndarray]]:
+        """Per detector (one per PA): model -> features (n, m, F)."""
+        from sceneman_cli.context.fusion import metric_features, qualitative_features, qualitative_tables
+
+        tables = metric.log_tables(desk)
+        families = qualitative_tables(qualitative, desk)
+        out = []
+        for detector in detectors:
+            features = {"SM": metric_features(tables, detector, log_prior)}
+            tdrc = qualitative_features(families, "TDRC", detector, log_prior)
+            for variant, used in COMBINATIONS.items():
+                columns = [0] + [1 + COMBINATIONS["TDRC"].index(f) for f in used]
+                features[variant] = tdrc[:, :, columns]
+            out.append(features)
+        return out
+
+    def posteriors(self, metric, qualitative, desk, draws, t) -> list[dict[str, np.ndarray]]:
+        """Per PA: model -> fused posterior (n, m) of test scene ``t`` given the perception draws."""
+        from sceneman_cli.context.fusion import fuse
+
+        detectors = [self.confusions[k][:, draws[k][t][0]].T for k in range(len(draws))]
+        out = []
+        for k, features in enumerate(self._features(metric, qualitative, self.log_prior, desk, detectors)):
+            fused = {}
+            for model, x in features.items():
+                # No held-out scene to fit on (one training scene): the detector alone.
+                weights = self.weights.get((model, k), np.eye(1 + x.shape[2])[0])
+                fused[model] = fuse(x, detectors[k], weights)
+            out.append(fused)
+        return out
 
 
 def evaluate_collecting_warnings(*args) -> tuple[list[dict], list[str]]:
@@ -179,7 +283,7 @@ def _number(value: float) -> int | float:
 
 def plan_experiment(
     desks: list[Desk], protocols: list[str], pas: list[float], tps: list[float], folds: int, seed: int,
-    search: str = "restarts",
+    search: str = "restarts", fusions: tuple[str, ...] = FUSIONS,
 ) -> list:  # fmt: skip
     """One joblib task per (protocol, fold, TP), after checking the grid and the dataset."""
     from joblib import delayed
@@ -200,7 +304,7 @@ def plan_experiment(
         for fold_index, split in enumerate(splits):
             for tp in tps:
                 task = delayed(evaluate_collecting_warnings)
-                tasks.append(task(protocol, split, tp, pas, classes, seed, search, fold_index))
+                tasks.append(task(protocol, split, tp, pas, classes, seed, search, fold_index, fusions))
     return tasks
 
 
@@ -226,7 +330,14 @@ def run_experiment(
             on_task()
     order = {m: i for i, m in enumerate(MODELS)}
     rows.sort(
-        key=lambda r: (PROTOCOLS.index(r["protocol"]), order[r["model"]], r["pa"], r["tp"], str(r["fold"]))
+        key=lambda r: (
+            PROTOCOLS.index(r["protocol"]),
+            FUSIONS.index(r["fusion"]),
+            order[r["model"]],
+            r["pa"],
+            r["tp"],
+            str(r["fold"]),
+        )  # fmt: skip
     )
     return rows
 
@@ -234,6 +345,36 @@ def run_experiment(
 def results_csv(rows: list[dict]) -> str:
     lines = [",".join(COLUMNS)]
     for row in rows:
-        cells = [f"{row[c]:.6f}" if c in ("accuracy", "raw_accuracy") else str(row[c]) for c in COLUMNS]
+        cells = [f"{row[c]:.6f}" if c in _FRACTIONS else str(row[c]) for c in COLUMNS]
         lines.append(",".join(cells))
     return "\n".join(lines) + "\n"
+
+
+def summary_table(rows: list[dict]) -> str:
+    """Mean accuracy over folds per protocol x fusion x TP x PA (a column per model, raw perception first),
+    and the ECE of each model's posterior pooled over the folds' objects."""
+    from sceneman_cli.context.fusion import expected_calibration_error
+
+    groups: dict[tuple, dict[str, list[dict]]] = {}
+    for row in rows:
+        key = (row["protocol"], row["fusion"], row["tp"], row["pa"])
+        groups.setdefault(key, {}).setdefault(row["model"], []).append(row)
+    models = [m for m in MODELS if any(r["model"] == m for r in rows)]
+    header = f"{'protocol':8} {'fusion':10} {'TP':>5} {'PA':>5} {'raw':>5} " + " ".join(
+        f"{m:>5} {'ECE':>5}" for m in models
+    )
+    lines = [header]
+    for key in sorted(groups, key=lambda k: (PROTOCOLS.index(k[0]), FUSIONS.index(k[1]), k[2], k[3])):
+        by_model = groups[key]
+        first = next(iter(by_model.values()))
+        raw = np.mean([r["raw_accuracy"] for r in first])
+        cells = []
+        for model in models:
+            chosen = by_model.get(model, [])
+            accuracy = np.mean([r["accuracy"] for r in chosen]) if chosen else float("nan")
+            confidence = np.concatenate([r["_confidence"] for r in chosen]) if chosen else np.array([])
+            correct = np.concatenate([r["_correct"] for r in chosen]) if chosen else np.array([])
+            cells.append(f"{accuracy:5.2f} {expected_calibration_error(confidence, correct):5.3f}")
+        protocol, fusion, tp, pa = key
+        lines.append(f"{protocol:8} {fusion:10} {tp:>5g} {pa:>5g} {raw:5.2f} " + " ".join(cells))
+    return "\n".join(lines)

@@ -1,0 +1,175 @@
+"""Calibrated fusion of a detector with the scene context: per-object evidence, weights fitted held out.
+
+The paper multiplies every pair's evidence (n(n - 1) pairs, 7 predicate families, 5-D and 7-D densities),
+so the context term grows with the number of objects and overrules a good detector. Here each object gets,
+per class c, a few evidence features:
+
+- the detector's log-likelihood of what it reported, log p(reported | c), from a confusion model learned
+  on the training desks;
+- the log class frequency on the training desks;
+- SM: the object's own log-density under c's mixture; QSR: nothing of its own;
+- per partner j, the pair evidence marginalised over j's class q, weighted by what j's own detector and
+  unary evidence say about q, then **averaged** over the partners (so it does not grow with n); SM has one
+  such term, the QSR models one per predicate family.
+
+The fused log posterior is a weighted sum of the features, softmax over classes: a conditional-logit
+model whose non-negative weights (a temperature per feature) maximise the log-likelihood of the true labels
+on desks held out of the fit (an inner leave-one-desk-out on the training desks only).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sceneman_cli.context.features import COMBINATIONS, predicate_values
+
+# A single pair or density may say at most this many nats against a class: one odd box (a GMM far in its
+# tail) must not outweigh everything else an object's evidence says.
+EVIDENCE_FLOOR = 10.0
+CONFUSION_SHRINKAGE = 10.0  # pseudo-objects per class pulling the confusion towards a pooled accuracy
+WEIGHT_PENALTY = 1e-3  # L2 on the weights: keeps collinear features (SM's unary and prior) finite
+INNER_FOLDS = 4  # at most this many held-out groups of training desks
+
+
+def _logsumexp(x: np.ndarray, axis: int) -> np.ndarray:
+    top = np.max(x, axis=axis, keepdims=True)
+    top = np.where(np.isfinite(top), top, 0.0)
+    with np.errstate(divide="ignore"):
+        return np.squeeze(top, axis) + np.log(np.exp(x - top).sum(axis=axis))
+
+
+def _relative(x: np.ndarray) -> np.ndarray:
+    """Evidence against each class relative to the best one on the last axis, at most EVIDENCE_FLOOR nats."""
+    top = x.max(axis=-1, keepdims=True)
+    top = np.where(np.isfinite(top), top, 0.0)
+    return np.maximum(np.nan_to_num(x - top, nan=-EVIDENCE_FLOOR, neginf=-EVIDENCE_FLOOR), -EVIDENCE_FLOOR)
+
+
+def learn_confusion(truth: np.ndarray, reported: np.ndarray, n_classes: int) -> np.ndarray:
+    """log p(reported | true) (m, m) from a detector's outputs on training objects, each class's row shrunk
+    towards the pooled model 'right with the pooled accuracy, otherwise uniformly wrong'."""
+    m = n_classes
+    counts = np.zeros((m, m))
+    np.add.at(counts, (truth, reported), 1)
+    accuracy = float(np.trace(counts) / max(1, counts.sum()))
+    pooled = np.full((m, m), (1 - accuracy) / (m - 1))
+    np.fill_diagonal(pooled, accuracy)
+    pooled = np.clip(pooled, 1e-4, None)
+    pooled /= pooled.sum(axis=1, keepdims=True)
+    totals = counts.sum(axis=1, keepdims=True)
+    return np.log((counts + CONFUSION_SHRINKAGE * pooled) / (totals + CONFUSION_SHRINKAGE))
+
+
+def class_log_prior(desks, classes: list[str]) -> np.ndarray:
+    index = {c: i for i, c in enumerate(classes)}
+    counts = np.ones(len(classes))  # add-one: a class unseen in training stays possible
+    for desk in desks:
+        np.add.at(counts, [index[c] for c in desk.classes], 1)
+    return np.log(counts / counts.sum())
+
+
+def _partner_average(pair_terms: np.ndarray) -> np.ndarray:
+    """(n, n, m) evidence of partner j about object i's class -> (n, m) mean over j != i."""
+    n = pair_terms.shape[0]
+    if n == 1:
+        return np.zeros(pair_terms.shape[1:])
+    terms = _relative(pair_terms)
+    terms[np.arange(n), np.arange(n)] = 0.0
+    return terms.sum(axis=1) / (n - 1)
+
+
+def metric_features(tables, detector: np.ndarray, log_prior: np.ndarray) -> np.ndarray:
+    """(n, m, 3) SM features: log prior, own log-density, partner-averaged pair evidence.
+
+    ``tables`` are :meth:`MetricContextModel.log_tables`; ``detector`` (n, m) the detector's log-likelihoods.
+    """
+    so, op = tables
+    unary = _relative(so)
+    partner = unary + detector  # what j's own evidence says about its class q
+    with np.errstate(invalid="ignore"):
+        pair = _logsumexp(op + partner[None, :, None, :], axis=3)  # (i, j, c)
+    n, m = so.shape
+    return np.stack([np.broadcast_to(log_prior, (n, m)), unary, _partner_average(pair)], axis=2)
+
+
+def qualitative_tables(model, desk) -> dict[str, np.ndarray]:
+    """Per predicate family, phi[i, j, c, q] = log p(R_ij | c, q) + log p(R_ji | q, c), (n, n, m, m)."""
+    values = predicate_values(desk, model.distance_boundaries_)
+    tables = {}
+    for family in COMBINATIONS["TDRC"]:
+        table = model.log_probabilities(family)  # (m, m, K)
+        forward = np.moveaxis(table[:, :, values[family]], (0, 1), (2, 3))  # (i, j, c, q)
+        tables[family] = forward + np.transpose(forward, (1, 0, 3, 2))
+    return tables
+
+
+def qualitative_features(
+    tables: dict[str, np.ndarray], variant: str, detector: np.ndarray, log_prior: np.ndarray
+) -> np.ndarray:
+    """(n, m, 1 + families) QSR features: log prior, then one partner-averaged term per family."""
+    partner = detector + log_prior
+    n, m = detector.shape
+    features = [np.broadcast_to(log_prior, (n, m))]
+    for family in COMBINATIONS[variant]:
+        features.append(_partner_average(_logsumexp(tables[family] + partner[None, :, None, :], axis=3)))
+    return np.stack(features, axis=2)
+
+
+def fit_weights(features: np.ndarray, detector: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """Non-negative weights (detector first, then the features) of the conditional logit that maximise the
+    mean log-likelihood of ``truth`` (N,) given ``features`` (N, m, F) and ``detector`` (N, m)."""
+    from scipy.optimize import minimize
+
+    x = np.concatenate([detector[:, :, None], features], axis=2)
+    rows = np.arange(len(truth))
+
+    def loss(w):
+        score = x @ w
+        score -= score.max(axis=1, keepdims=True)
+        p = np.exp(score)
+        p /= p.sum(axis=1, keepdims=True)
+        value = -np.mean(np.log(p[rows, truth] + 1e-300)) + WEIGHT_PENALTY * w @ w
+        p[rows, truth] -= 1
+        gradient = np.einsum("nm,nmf->f", p, x) / len(truth) + 2 * WEIGHT_PENALTY * w
+        return value, gradient
+
+    start = np.zeros(x.shape[2])
+    start[0] = 1.0
+    result = minimize(loss, start, jac=True, method="L-BFGS-B", bounds=[(0, None)] * x.shape[2])
+    return result.x
+
+
+def fuse(features: np.ndarray, detector: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Fused posterior (n, m)."""
+    score = np.concatenate([detector[:, :, None], features], axis=2) @ weights
+    score -= score.max(axis=1, keepdims=True)
+    p = np.exp(score)
+    return p / p.sum(axis=1, keepdims=True)
+
+
+def inner_groups(train) -> list[list]:
+    """Held-out groups of training scenes: desks (persons) in up to INNER_FOLDS groups; a single desk's
+    scenes in up to INNER_FOLDS blocks in time order. Empty when there is nothing to hold out."""
+    persons = sorted({d.person for d in train})
+    if len(persons) >= 2:
+        k = min(INNER_FOLDS, len(persons))
+        return [[d for d in train if persons.index(d.person) % k == g] for g in range(k)]
+    k = min(INNER_FOLDS, len(train))
+    if k < 2:
+        return []
+    blocks = np.array_split(np.arange(len(train)), k)
+    return [[train[i] for i in block] for block in blocks]
+
+
+def expected_calibration_error(confidence: np.ndarray, correct: np.ndarray, bins: int = 10) -> float:
+    """ECE: the bin-weighted mean |accuracy - confidence| over equal-width confidence bins."""
+    confidence, correct = np.asarray(confidence, dtype=float), np.asarray(correct, dtype=float)
+    if len(confidence) == 0:
+        return float("nan")
+    which = np.minimum((confidence * bins).astype(int), bins - 1)
+    error = 0.0
+    for b in range(bins):
+        chosen = which == b
+        if chosen.any():
+            error += chosen.sum() * abs(correct[chosen].mean() - confidence[chosen].mean())
+    return float(error / len(confidence))
