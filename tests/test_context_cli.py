@@ -64,6 +64,7 @@ def synthetic(tmp_path_factory):
     return folder, data
 
 
+@pytest.mark.slow
 def test_fit_then_label_a_detector_scene(cli, synthetic, tmp_path):
     folder, data = synthetic
     model = tmp_path / "context_model.json"
@@ -78,11 +79,14 @@ def test_fit_then_label_a_detector_scene(cli, synthetic, tmp_path):
              "geometry": {"type": "box", "size": [1.6, 0.8, 0.04]}, "movable": False}  # fmt: skip
     scene["objects"].insert(0, table)
     (tmp_path / "seen.json").write_text(json.dumps(scene))
-    for method in ("sm", "qsr"):
-        out = tmp_path / f"{method}.json"
+    # The paper's products overrule the biased detector with either model; the calibrated fusion with the
+    # QSR model, whose predicates these desks' layouts make reliable.
+    for method, fusion in (("sm", "paper"), ("qsr", "paper"), ("qsr", "calibrated")):
+        out = tmp_path / f"{method}-{fusion}.json"
         result = cli(
-            "context", "label", tmp_path / "seen.json", "--model", model, "--method", method, "-o", out
-        )
+            "context", "label", tmp_path / "seen.json", "--model", model, "--method", method, "-o", out,
+            "--fusion", fusion,
+        )  # fmt: skip
         assert result.exit_code == 0, result.stderr
         labelled = json.loads(out.read_text())["objects"]
         assert labelled[0]["name"] == "table" and "posterior" not in labelled[0]
@@ -90,7 +94,40 @@ def test_fit_then_label_a_detector_scene(cli, synthetic, tmp_path):
             "monitor": "Monitor", "keyboard": "Keyboard", "mouse": "Mouse", "mug": "Mug", "papers": "Papers"
         }  # fmt: skip
         assert all(abs(sum(o["posterior"].values()) - 1) < 1e-3 for o in labelled[1:])
-    assert cli("validate", tmp_path / "sm.json").exit_code == 0
+    assert cli("validate", tmp_path / "sm-paper.json").exit_code == 0
+    # Nothing is renamed unless its fused label is confident enough: the names stay, with a warning.
+    out = tmp_path / "unsure.json"
+    result = cli("context", "label", tmp_path / "seen.json", "-m", model, "--min-confidence", "0.9",
+                 "-o", out)  # fmt: skip
+    assert result.exit_code == 0, result.stderr
+    objects = json.loads(out.read_text())["objects"][1:]
+    kept = [o for o in objects if max(o["posterior"].values()) < 0.9]
+    assert kept and all(o["name"] == "thing" for o in kept)
+    assert all(o["name"] == max(o["posterior"], key=o["posterior"].get) for o in objects if o not in kept)
+    assert f"{len(kept)} objects kept their names" in result.stderr
+
+
+def test_label_refuses_a_scene_of_classes_the_model_never_saw(cli, synthetic, tmp_path):
+    _, data = synthetic
+    model = tmp_path / "m.json"
+    assert cli("context", "fit", data, "-o", model, "-q").exit_code == 0
+    scene = desk_scenes(persons=("Dora",), per_person=1, seed=9)[0]
+    for obj, name in zip(scene["objects"], ("bowl", "milk", "sponge", "mug", "rusk"), strict=True):
+        obj["name"] = name  # a kitchen: only the mug is a class of the desks
+    (tmp_path / "kitchen.json").write_text(json.dumps(scene))
+    for fusion in ("calibrated", "paper"):
+        result = cli("context", "label", tmp_path / "kitchen.json", "-m", model, "--fusion", fusion)
+        assert result.exit_code == 2
+        assert "4 of 5 objects are of classes the context model never saw (bowl, milk, rusk, sponge)" in (
+            result.stderr
+        )
+        assert len(result.stderr.strip().splitlines()) == 1
+    scene["objects"][1]["labels"] = {"Keyboard": 0.9}  # a detector that knows the class: 3 of 5 unknown
+    (tmp_path / "kitchen.json").write_text(json.dumps(scene))
+    assert cli("context", "label", tmp_path / "kitchen.json", "-m", model).exit_code == 2
+    scene["objects"][2]["labels"] = {"Papers": 0.7, "sponge": 0.3}  # 2 of 5 unknown: labelled
+    (tmp_path / "kitchen.json").write_text(json.dumps(scene))
+    assert cli("context", "label", tmp_path / "kitchen.json", "-m", model, "-q").exit_code == 0
 
 
 def test_label_errors(cli, synthetic, tmp_path):
@@ -196,3 +233,28 @@ def test_an_xml_not_named_like_kth_is_imported_with_a_warning(cli, tmp_path):
     assert "desk.xml: not named like PERSON_Table_YYMMDD" in result.stderr
     scene = json.loads((tmp_path / "desks.jsonl").read_text())
     assert "person" not in scene["context"] and scene["context"]["source"] == "desk.xml"
+
+
+def test_label_refuses_a_damaged_fusion_section(cli, synthetic, tmp_path):
+    _, data = synthetic
+    model = tmp_path / "m.json"
+    assert cli("context", "fit", data, "-o", model, "-q").exit_code == 0
+    fitted = model.read_text()
+    scene = desk_scenes(persons=("Dora",), per_person=1, seed=9)[0]
+    (tmp_path / "s.json").write_text(json.dumps(scene))
+    damages = [
+        (lambda f: f["weights"]["SM"].__setitem__(0, -1.0), "fusion.weights.SM[0]: must be a finite number"),
+        (lambda f: f["weights"].pop("TDR"), "fusion.weights.TDR: missing"),
+        (lambda f: f.__setitem__("class_log_prior", [0.0]), "fusion.class_log_prior: must have shape"),
+    ]
+    for damage, message in damages:
+        document = json.loads(fitted)
+        damage(document["fusion"])
+        model.write_text(json.dumps(document))
+        result = cli("context", "label", tmp_path / "s.json", "-m", model)
+        assert result.exit_code == 2 and message in result.stderr, result.stderr
+        assert len(result.stderr.strip().splitlines()) == 1
+    del document["fusion"]  # a file without fusion weights can still label the paper's way
+    model.write_text(json.dumps(document))
+    assert "holds no calibrated fusion" in cli("context", "label", tmp_path / "s.json", "-m", model).stderr
+    assert cli("context", "label", tmp_path / "s.json", "-m", model, "--fusion", "paper").exit_code == 0

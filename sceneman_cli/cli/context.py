@@ -120,19 +120,29 @@ def fit_cli(
         "--seed",
         help="Seed of the mixtures' and k-means' initialisation" + SEED_HELP_RANGE,
     ),
+    detector_accuracy: float = typer.Option(
+        75.0,
+        "--detector-accuracy",
+        help="Accuracy (%) of the detector the calibrated fusion's weights are fitted for.",
+    ),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
     """Fit the metric model (SM) and the qualitative model (QSR) on labelled desk scenes.
+
+    Also fits the calibrated fusion's weights: on groups of desks held out in turn (or blocks of scenes
+    of a single desk), for a detector of --detector-accuracy.
 
     \b
     Example:
       sceneman context fit desks.jsonl -o context_model.json
     """
+    import math
+
     from sceneman_cli.cli._app import info, warn
-    from sceneman_cli.context.experiment import check_dataset
+    from sceneman_cli.context.experiment import Calibration, check_dataset, chronological
     from sceneman_cli.context.features import COMBINATIONS
     from sceneman_cli.context.metric import MetricContextModel
-    from sceneman_cli.context.modelfile import save_models
+    from sceneman_cli.context.modelfile import fusion_section, save_models
     from sceneman_cli.context.qualitative import QualitativeContextModel
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_output_path
@@ -140,6 +150,8 @@ def fit_cli(
     _check_seed(seed)
     if relations not in COMBINATIONS:
         raise InputError(f"--relations: must be one of {', '.join(COMBINATIONS)} (got {relations!r})")
+    if not (math.isfinite(detector_accuracy) and 0 <= detector_accuracy <= 100):
+        raise InputError(f"--detector-accuracy: must be within [0, 100] (got {detector_accuracy:g})")
     check_output_path(output, _data_files(data), stdout=False)
     desks = _load(data, quiet)
     check_output_path(output, _data_files(data) + _meshes(desks))
@@ -153,7 +165,11 @@ def fit_cli(
         "objects": sum(d.n_objects for d in desks),
         "seed": seed,
     }
-    save_models(output, metric, qualitative, provenance)
+    calibration = Calibration(chronological(desks), classes, [detector_accuracy], seed, "restarts")
+    fusion = fusion_section(calibration, detector_accuracy / 100) if calibration.weights else None
+    if fusion is None:
+        warn("one scene leaves nothing to fit the calibrated fusion on: `label` needs --fusion paper", quiet)
+    save_models(output, metric, qualitative, provenance, fusion)
     if not metric.object_models_:
         warn(
             f"no class has the {metric.min_samples} examples a mixture needs: SM falls back to its shared "
@@ -172,19 +188,32 @@ def fit_cli(
 @reports_errors
 def label_cli(
     scene: str = typer.Argument(
-        ..., help="Scene JSON whose objects carry classifier \"labels\" ('-': stdin)."
+        ..., help="Scene JSON whose objects carry a detector's \"labels\": {class: probability} ('-': stdin)."
     ),
     model: Path = typer.Option(..., "--model", "-m", help="Context model written by `sceneman context fit`."),
     method: str = typer.Option("sm", "--method", help="sm (metric model) or qsr (qualitative model)."),
+    fusion: str = typer.Option(
+        "calibrated",
+        "--fusion",
+        help="calibrated (weights fitted by `context fit` on held-out desks) or paper (the paper's "
+        "products).",
+    ),
+    min_confidence: float = typer.Option(
+        0.5,
+        "--min-confidence",
+        help="An object is renamed only when its fused label has at least this probability (0 to 1).",
+    ),
     output: Path | None = typer.Option(
         None, "--output", "-o", help="Scene JSON to write (default or '-': stdout)."
     ),
     seed: int = typer.Option(0, "--seed", help="Seed of the QSR search's restarts" + SEED_HELP_RANGE),
     quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
 ) -> None:
-    """Relabel a scene's objects from context: each gets its most probable class as name, and the posterior.
+    """Relabel a scene's objects from context: each gets the fused posterior, and its most probable class
+    as name when that class is confident enough.
 
-    Objects without "labels" get a uniform prior (context alone decides); the table is left alone.
+    Objects without "labels" get a uniform prior (context alone decides); the table is left alone. A scene
+    most of whose objects are of classes the model never saw (by name and by labels) is refused.
 
     \b
     Example:
@@ -192,9 +221,10 @@ def label_cli(
     """
     import numpy as np
 
-    from sceneman_cli.cli._app import info
+    from sceneman_cli.cli._app import info, warn
     from sceneman_cli.context.desks import SUPPORT_NAMES, check_label_size, desk_from_scene
-    from sceneman_cli.context.modelfile import load_models
+    from sceneman_cli.context.fusion import calibrated_posterior, refuse_out_of_domain
+    from sceneman_cli.context.modelfile import load_fusion, load_models
     from sceneman_cli.context.perception import confidences_from_labels, log_confidences
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_output_path, display_name, pretty_json, write_atomic, write_stdout
@@ -202,29 +232,46 @@ def label_cli(
 
     if method not in ("sm", "qsr"):
         raise InputError(f"--method: must be sm or qsr (got {method!r})")
+    if fusion not in ("calibrated", "paper"):
+        raise InputError(f"--fusion: must be calibrated or paper (got {fusion!r})")
+    if not 0 <= min_confidence <= 1:
+        raise InputError(f"--min-confidence: must be within [0, 1] (got {min_confidence:g})")
     _check_seed(seed)
     to_stdout = output is None or str(output) == "-"
     if not to_stdout:
         check_output_path(output, (scene, model))  # type: ignore[arg-type]
     metric, qualitative = load_models(model, random_state=seed)
+    weights = load_fusion(model, len(metric.classes_)) if fusion == "calibrated" else None
+    if fusion == "calibrated" and weights is None:
+        raise InputError(f"{model}: holds no calibrated fusion (fitted from one scene); use --fusion paper")
     loaded = load_scene(scene, check_meshes=False)
-    desk = desk_from_scene(loaded, display_name(scene))
+    source = display_name(scene)
+    desk = desk_from_scene(loaded, source)
     if not to_stdout and desk.meshes:
         check_output_path(output, (scene, model, *desk.meshes))  # type: ignore[arg-type]
     if desk.n_objects == 0:
-        raise InputError(f"{display_name(scene)}: no object to label (only the table)")
+        raise InputError(f"{source}: no object to label (only the table)")
     classes = metric.classes_
-    check_label_size(desk, len(classes), display_name(scene))
-    confidences = confidences_from_labels(desk.confidences, classes, display_name(scene), desk.ids)
-    chosen_model = metric if method == "sm" else qualitative
-    labels, posterior = chosen_model.label(desk, log_confidences(confidences))
+    refuse_out_of_domain(desk, classes, source)
+    check_label_size(desk, len(classes), source)
+    confidences = confidences_from_labels(desk.confidences, classes, source, desk.ids)
+    if weights is None:
+        chosen_model = metric if method == "sm" else qualitative
+        posterior = chosen_model.label(desk, log_confidences(confidences))[1]
+    else:
+        posterior = calibrated_posterior(metric, qualitative, method, desk, confidences, weights)
+    labels = posterior.argmax(axis=1)
     result = loaded.model_dump(mode="json")
     by_id = {oid: k for k, oid in enumerate(desk.ids)}
+    unsure = []
     for obj in result["objects"]:
         if obj["name"].lower() in SUPPORT_NAMES:
             continue
         k = by_id[obj["id"]]
-        obj["name"] = classes[labels[k]]
+        if posterior[k, labels[k]] >= min_confidence:
+            obj["name"] = classes[labels[k]]
+        else:
+            unsure.append(obj["id"])
         ranked = np.argsort(-posterior[k])
         obj["posterior"] = {
             classes[c]: round(float(posterior[k, c]), 6) for c in ranked if posterior[k, c] >= 1e-6
@@ -234,8 +281,16 @@ def label_cli(
         write_stdout(text)
     else:
         write_atomic(output, text)  # type: ignore[arg-type]
-    changed = sum(1 for k in range(desk.n_objects) if desk.classes[k] != classes[labels[k]])
-    info(f"{desk.n_objects} objects labelled with {method.upper()}, {changed} names changed", quiet)
+    if unsure:
+        shown = ", ".join(unsure[:5]) + (", ..." if len(unsure) > 5 else "")
+        warn(
+            f"{len(unsure)} objects kept their names: no class reaches --min-confidence {min_confidence:g} "
+            f"({shown})",
+            quiet,
+        )
+    renamed = [k for k in range(desk.n_objects) if desk.ids[k] not in unsure]
+    changed = sum(1 for k in renamed if desk.classes[k] != classes[labels[k]])
+    info(f"{desk.n_objects} objects labelled by {method.upper()} ({fusion}), {changed} names changed", quiet)
 
 
 @context_app.command("experiment")

@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from sceneman_cli.context.features import COMBINATIONS, predicate_values
+from sceneman_cli.errors import InputError
 
 # A single pair or density may say at most this many nats against a class: one odd box (a GMM far in its
 # tail) must not outweigh everything else an object's evidence says.
@@ -173,3 +174,36 @@ def expected_calibration_error(confidence: np.ndarray, correct: np.ndarray, bins
         if chosen.any():
             error += chosen.sum() * abs(correct[chosen].mean() - confidence[chosen].mean())
     return float(error / len(confidence))
+
+
+# A scene is refused when more than this share of its objects is of classes the model never saw.
+MAX_UNKNOWN_SHARE = 0.5
+
+
+def refuse_out_of_domain(desk, classes: list[str], source: str) -> None:
+    """An object is unknown when neither its name nor its detector labels name a class of the model."""
+    known = {c.lower() for c in classes}
+
+    def is_known(name: str, labels: dict[str, float] | None) -> bool:
+        return name.lower() in known or any(c.lower() in known and p > 0 for c, p in (labels or {}).items())
+
+    unknown = [n for n, lab in zip(desk.classes, desk.confidences, strict=True) if not is_known(n, lab)]
+    if len(unknown) > MAX_UNKNOWN_SHARE * desk.n_objects:
+        shown = ", ".join(sorted(set(unknown))[:6]) + (", ..." if len(set(unknown)) > 6 else "")
+        raise InputError(
+            f"{source}: {len(unknown)} of {desk.n_objects} objects are of classes the context model never "
+            f"saw ({shown}); it was fitted on other kinds of scenes, so it would only rename them wrongly"
+        )
+
+
+def calibrated_posterior(metric, qualitative, method: str, desk, confidences, fusion: dict):
+    """The calibrated fusion's posterior (n, m): the detector's log-probabilities as its evidence."""
+    detector = np.log(np.maximum(confidences, 1e-6))  # a detector's 0 is rarely an impossibility
+    prior = fusion["class_log_prior"]
+    if method == "sm":
+        features = metric_features(metric.log_tables(desk), detector, prior)
+        return fuse(features, detector, fusion["weights"]["SM"])
+    tables = qualitative_tables(qualitative, desk)
+    variant = qualitative.relations
+    features = qualitative_features(tables, variant, detector, prior)
+    return fuse(features, detector, fusion["weights"][variant])

@@ -33,8 +33,11 @@ MAX_ALPHA = 1e6
 
 
 def save_models(
-    path: str | Path, metric: MetricContextModel, qualitative: QualitativeContextModel, provenance: dict
-):
+    path: str | Path, metric: MetricContextModel, qualitative: QualitativeContextModel, provenance: dict,
+    fusion: dict | None = None,
+):  # fmt: skip
+    """``fusion``: the calibrated fusion's ``detector_accuracy``, ``class_log_prior`` and per model
+    ``weights`` (detector first), as :func:`fusion_section` writes them."""
     document = {
         "kind": MODEL_KIND,
         "version": MODEL_VERSION,
@@ -43,7 +46,43 @@ def save_models(
         "metric": metric.to_dict(),
         "qualitative": qualitative.to_dict(),
     }
+    if fusion is not None:
+        document["fusion"] = fusion
     write_atomic(path, json.dumps(document, separators=(",", ":")) + "\n")
+
+
+def fusion_section(calibration, detector_accuracy: float) -> dict:
+    """The file's ``fusion`` field from an experiment :class:`Calibration` fitted at one PA."""
+    return {
+        "detector_accuracy": detector_accuracy,
+        "class_log_prior": calibration.log_prior.tolist(),
+        "weights": {model: w.tolist() for (model, _), w in calibration.weights.items()},
+    }
+
+
+def load_fusion(path: str | Path, n_classes: int) -> dict | None:
+    """The calibrated fusion's weights of a model file (None: the file has none); numpy arrays."""
+    from sceneman_cli.context.experiment import MODELS
+    from sceneman_cli.context.features import COMBINATIONS
+
+    data = parse_json(read_text(path), str(path))
+    section = data.get("fusion") if isinstance(data, dict) else None
+    if section is None:
+        return None
+    try:
+        if not isinstance(section, dict):
+            raise Damaged("fusion: must be an object")
+        prior = _array(section.get("class_log_prior"), "fusion.class_log_prior", (n_classes,), -1e3, 0)
+        weights = _field(section, "weights", dict, "fusion")
+        loaded = {}
+        for model in MODELS:
+            size = 3 + 1 if model == "SM" else 2 + len(COMBINATIONS[model])
+            vector = _field(weights, model, list, "fusion.weights")
+            loaded[model] = _array(vector, f"fusion.weights.{model}", (size,), 0, 1e6)
+        accuracy = _number(section, "detector_accuracy", "fusion", 0, 1)
+    except Damaged as exc:
+        raise InputError(f"{path}: damaged context model: {exc}") from None
+    return {"detector_accuracy": accuracy, "class_log_prior": prior, "weights": loaded}
 
 
 def load_models(path: str | Path, random_state=None) -> tuple[MetricContextModel, QualitativeContextModel]:
