@@ -61,21 +61,20 @@ def test_learned_confusion_is_a_distribution_near_the_detector_accuracy():
     assert table[0, 0] == pytest.approx(0.8, abs=0.03)
 
 
-def test_inner_groups_hold_out_desks_or_blocks_of_one_desk_in_time_order():
+def test_inner_splits_hold_out_desks_or_blocks_of_one_desk_in_time_order():
     class Scene:
         def __init__(self, person, k):
             self.person, self.k = person, k
 
     many = [Scene(p, k) for p in "ABCDEF" for k in range(2)]
-    groups = fusion.inner_groups(many)
-    assert len(groups) == fusion.INNER_FOLDS
-    assert sorted(s.k + 10 * "ABCDEF".index(s.person) for g in groups for s in g) == sorted(
-        s.k + 10 * "ABCDEF".index(s.person) for s in many
-    )
-    for group in groups:  # a desk is never split between held-out groups
-        assert all(not any(s.person == t.person for t in other) for other in groups if other is not group
-                   for s in group)  # fmt: skip
+    splits = fusion.inner_splits(many)
+    assert len(splits) == fusion.INNER_FOLDS
+    assert sorted(id(s) for _, held_out in splits for s in held_out) == sorted(id(s) for s in many)
+    for fit_on, held_out in splits:  # a desk is either fitted on or held out, never both
+        assert len(fit_on) + len(held_out) == len(many)
+        assert not {s.person for s in fit_on} & {s.person for s in held_out}
     one = [Scene("A", k) for k in range(7)]
-    blocks = fusion.inner_groups(one)
-    assert [[s.k for s in b] for b in blocks] == [[0, 1], [2, 3], [4, 5], [6]]
-    assert fusion.inner_groups([Scene("A", 0)]) == []
+    blocks = [[s.k for s in held_out] for _, held_out in fusion.inner_splits(one)]
+    assert blocks == [[0, 1], [2, 3], [4, 5], [6]]
+    assert [s.k for s in fusion.inner_splits(one)[1][0]] == [0, 1, 4, 5, 6]
+    assert fusion.inner_splits([Scene("A", 0)]) == []

@@ -25,6 +25,12 @@ def qsr_cli(
     argd_thresholds: str | None = typer.Option(
         None, "--argd-thresholds", help="argd's labels and distances: close=10,near=20,far=30,veryfar=40."
     ),
+    missing: str = typer.Option(
+        "refuse",
+        "--missing",
+        help="JSONL traces whose states do not hold the same objects: refuse, skip (no relation with an "
+        "absent object) or carry (an absent object stays where it was last seen).",
+    ),
     into_scene: bool = typer.Option(
         False, "--into-scene", help="Scene input only: write the scene with the relations in its list."
     ),
@@ -54,6 +60,8 @@ def qsr_cli(
 
     if output_format not in ("jsonl", "tsv"):
         raise InputError(f"--format: must be jsonl or tsv (got {output_format!r})")
+    if missing not in ("refuse", "skip", "carry"):
+        raise InputError(f"--missing: must be refuse, skip or carry (got {missing!r})")
     if not 1 <= max_relations <= MAX_RELATIONS_LIMIT:
         raise InputError(
             f"--max-relations: must be within 1 to {MAX_RELATIONS_LIMIT:,} (got {max_relations})"
@@ -64,7 +72,7 @@ def qsr_cli(
     to_stdout = output is None or str(output) == "-"
     if not to_stdout:
         check_output_path(output, (source,))  # type: ignore[arg-type]
-    loaded = load_input(source, _relation_cap(engines, max_relations, display_name(source)))
+    loaded = load_input(source, _relation_cap(engines, max_relations, display_name(source)), missing)
     if not to_stdout and loaded.meshes:
         check_output_path(output, (source, *loaded.meshes))  # type: ignore[arg-type]
     if into_scene and loaded.kind != "scene":

@@ -183,13 +183,13 @@ def evaluate(
 
 class Calibration:
     """The calibrated fusion's weights for each PA and model, fitted on held-out groups of the training
-    scenes (:func:`fusion.inner_groups`), and the detector's confusion learned on the training scenes."""
+    scenes (:func:`fusion.inner_splits`), and the detector's confusion learned on the training scenes."""
 
     def __init__(self, train: list[Desk], classes: list[str], pas: list[float], seed: int, search: str):
         from sceneman_cli.context.fusion import (
             class_log_prior,
             fit_weights,
-            inner_groups,
+            inner_splits,
             learn_confusion,
         )
         from sceneman_cli.context.metric import MetricContextModel
@@ -206,8 +206,7 @@ class Calibration:
             truth = np.tile(truth_all, CONFUSION_DRAWS)
             self.confusions.append(learn_confusion(truth, simulate(truth, m, pa / 100, rng)[0], m))
         collected = {(model, k): ([], [], []) for model in MODELS for k in range(len(pas))}
-        for g, held_out in enumerate(inner_groups(train)):
-            rest = [d for d in train if not any(d is h for h in held_out)]
+        for g, (rest, held_out) in enumerate(inner_splits(train)):
             inner_seed = int(np.random.SeedSequence([seed, g, 13]).generate_state(1)[0])
             metric = MetricContextModel(random_state=inner_seed).fit(rest, classes)
             qualitative = QualitativeContextModel(search=search, random_state=inner_seed).fit(rest, classes)

@@ -28,8 +28,10 @@ from sceneman_cli.errors import InputError
 # tail) must not outweigh everything else an object's evidence says.
 EVIDENCE_FLOOR = 10.0
 CONFUSION_SHRINKAGE = 10.0  # pseudo-objects per class pulling the confusion towards a pooled accuracy
-WEIGHT_PENALTY = 1e-3  # L2 on the weights: keeps collinear features (SM's unary and prior) finite
-INNER_FOLDS = 4  # at most this many held-out groups of training desks
+# L2 pulling the weights towards "the detector alone" (1, 0, ..., 0), as strong as this many held-out
+# objects: with few of them (a single desk's scenes) the fit stays near what cannot hurt.
+PRIOR_OBJECTS = 3.0
+INNER_FOLDS = 4  # at most this many held-out groups of training desks, or blocks of one desk's scenes
 
 
 def _logsumexp(x: np.ndarray, axis: int) -> np.ndarray:
@@ -118,7 +120,8 @@ def qualitative_features(
 
 def fit_weights(features: np.ndarray, detector: np.ndarray, truth: np.ndarray) -> np.ndarray:
     """Non-negative weights (detector first, then the features) of the conditional logit that maximise the
-    mean log-likelihood of ``truth`` (N,) given ``features`` (N, m, F) and ``detector`` (N, m)."""
+    mean log-likelihood of ``truth`` (N,) given ``features`` (N, m, F) and ``detector`` (N, m), less an L2
+    pull towards the detector alone worth PRIOR_OBJECTS objects."""
     from scipy.optimize import minimize
 
     x = np.concatenate([detector[:, :, None], features], axis=2)
@@ -129,13 +132,14 @@ def fit_weights(features: np.ndarray, detector: np.ndarray, truth: np.ndarray) -
         score -= score.max(axis=1, keepdims=True)
         p = np.exp(score)
         p /= p.sum(axis=1, keepdims=True)
-        value = -np.mean(np.log(p[rows, truth] + 1e-300)) + WEIGHT_PENALTY * w @ w
+        value = -np.mean(np.log(p[rows, truth] + 1e-300)) + penalty * (w - start) @ (w - start)
         p[rows, truth] -= 1
-        gradient = np.einsum("nm,nmf->f", p, x) / len(truth) + 2 * WEIGHT_PENALTY * w
+        gradient = np.einsum("nm,nmf->f", p, x) / len(truth) + 2 * penalty * (w - start)
         return value, gradient
 
     start = np.zeros(x.shape[2])
     start[0] = 1.0
+    penalty = PRIOR_OBJECTS / len(truth)
     result = minimize(loss, start, jac=True, method="L-BFGS-B", bounds=[(0, None)] * x.shape[2])
     return result.x
 
@@ -148,18 +152,18 @@ def fuse(features: np.ndarray, detector: np.ndarray, weights: np.ndarray) -> np.
     return p / p.sum(axis=1, keepdims=True)
 
 
-def inner_groups(train) -> list[list]:
-    """Held-out groups of training scenes: desks (persons) in up to INNER_FOLDS groups; a single desk's
-    scenes in up to INNER_FOLDS blocks in time order. Empty when there is nothing to hold out."""
+def inner_splits(train) -> list[tuple[list, list]]:
+    """(fit on, held out) pairs of training scenes: with several desks (persons), each of up to
+    INNER_FOLDS groups of desks held out in turn; with one desk, each of up to INNER_FOLDS blocks of its
+    scenes in time order. Empty when there is nothing to hold out."""
     persons = sorted({d.person for d in train})
     if len(persons) >= 2:
         k = min(INNER_FOLDS, len(persons))
-        return [[d for d in train if persons.index(d.person) % k == g] for g in range(k)]
-    k = min(INNER_FOLDS, len(train))
-    if k < 2:
-        return []
-    blocks = np.array_split(np.arange(len(train)), k)
-    return [[train[i] for i in block] for block in blocks]
+        groups = [[d for d in train if persons.index(d.person) % k == g] for g in range(k)]
+    else:
+        blocks = np.array_split(np.arange(len(train)), min(INNER_FOLDS, len(train)))
+        groups = [[train[i] for i in block] for block in blocks] if len(blocks) >= 2 else []
+    return [([d for d in train if not any(d is h for h in group)], group) for group in groups]
 
 
 def expected_calibration_error(confidence: np.ndarray, correct: np.ndarray, bins: int = 10) -> float:

@@ -9,7 +9,9 @@ import numpy as np
 from sceneman_cli.context.qsr.base import QSRResult
 
 
-def _interleave(n_steps: int, step_prefix: list[str], suffixes: list[np.ndarray]) -> str:
+def _interleave(
+    n_steps: int, step_prefix: list[str], suffixes: list[np.ndarray], results: list[QSRResult]
+) -> str:
     """Join ``step_prefix[t] + suffix`` for every step and every suffix of that step, in one pass.
 
     ``suffixes`` holds, per calculus, a ``(T, P)`` object array of already formatted line ends; nothing is
@@ -19,6 +21,11 @@ def _interleave(n_steps: int, step_prefix: list[str], suffixes: list[np.ndarray]
     pieces = np.empty((n_steps, ends.shape[1], 2), dtype=object)
     pieces[:, :, 0] = np.asarray(step_prefix, dtype=object)[:, None]
     pieces[:, :, 1] = ends
+    if any(result.valid is not None for result in results):  # relations of absent objects are left out
+        valid = np.concatenate(
+            [r.valid if r.valid is not None else np.ones(r.codes.shape, dtype=bool) for r in results], axis=1
+        )
+        pieces[~valid] = ""
     return "".join(pieces.ravel().tolist())
 
 
@@ -59,7 +66,7 @@ def tsv_text(results: list[QSRResult]) -> str:
         ]
         ends.append(_line_ends(result, middle, [r + "\n" for r in result.relations]))
     n_steps = results[0].codes.shape[0]
-    return header + _interleave(n_steps, [str(t) for t in range(1, n_steps + 1)], ends)
+    return header + _interleave(n_steps, [str(t) for t in range(1, n_steps + 1)], ends, results)
 
 
 def jsonl_text(results: list[QSRResult]) -> str:
@@ -74,7 +81,7 @@ def jsonl_text(results: list[QSRResult]) -> str:
         ]
         ends.append(_line_ends(result, middle, [json.dumps(r) + "}\n" for r in result.relations]))
     n_steps = results[0].codes.shape[0]
-    return _interleave(n_steps, [f'{{"t": {t}' for t in range(1, n_steps + 1)], ends)
+    return _interleave(n_steps, [f'{{"t": {t}' for t in range(1, n_steps + 1)], ends, results)
 
 
 def relation_facts(results: list[QSRResult]) -> list[dict]:

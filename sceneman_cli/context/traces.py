@@ -74,10 +74,12 @@ def parse_json_line(line: str, source: str, number: int) -> Any:
         return parse_json(line, f"{source}: line {number}")  # raises with its message
 
 
-def load_input(path: str | Path, check_size: SizeCheck | None = None) -> LoadedInput:
+def load_input(path: str | Path, check_size: SizeCheck | None = None, missing: str = "refuse") -> LoadedInput:
     """Detect the kind from the content: a JSON object, JSON lines, or a CSV with an ``o1,...`` header.
 
-    ``check_size(states, objects)`` runs before the states are read.
+    ``check_size(states, objects)`` runs before the states are read (with ``missing`` other than
+    ``refuse``, once they are read: the objects are those of every state). ``missing``: see
+    :func:`trace_from_scenes`.
     """
     source = display_name(path)
     text = read_input_text(path)
@@ -97,7 +99,7 @@ def load_input(path: str | Path, check_size: SizeCheck | None = None) -> LoadedI
                 one_per_line = False  # a pretty-printed scene
             if one_per_line:
                 states = ((source, n, line) for n, line in lines)
-                trace = trace_from_scenes(states, len(lines), base_dir, check_size, meshes)
+                trace = trace_from_scenes(states, len(lines), base_dir, check_size, meshes, missing)
                 return LoadedInput("jsonl", trace, meshes=tuple(sorted(meshes)))
         data = parse_json(text, source)
         trace = trace_from_scenes([(source, None, data)], 1, base_dir, check_size, meshes)
@@ -132,11 +134,18 @@ def extents(obj: Any, scene: Any) -> tuple[float, float, float]:
 
 
 def trace_from_scenes(
-    states, n_states: int, base_dir: Path, check_size: SizeCheck | None = None, meshes: set | None = None
-) -> Trace:
-    """One state per scene, from ``(source, line number, JSONL line)`` or ``(source, None, scene data)``;
-    every scene must hold the same object ids (the first scene's order is kept). The mesh files read for
-    the objects' extents are added to ``meshes``."""
+    states, n_states: int, base_dir: Path, check_size: SizeCheck | None = None, meshes: set | None = None,
+    missing: str = "refuse",
+) -> Trace:  # fmt: skip
+    """One state per scene, from ``(source, line number, JSONL line)`` or ``(source, None, scene data)``.
+
+    ``missing`` says what an object absent from some states does: ``refuse`` (every scene must hold the
+    same object ids, the first scene's order is kept), ``skip`` (the objects are those of every state in
+    order of first appearance; tuples with an absent object have no relation in that state) or ``carry``
+    (an absent object keeps the state it was last seen in; before it is first seen, as ``skip``). The mesh
+    files read for the objects' extents are added to ``meshes``."""
+    if missing != "refuse":
+        return _trace_with_absences(states, n_states, base_dir, check_size, meshes, missing == "carry")
     from sceneman_cli.scene.model import scene_from_data
 
     columns: list[list[list[float]]] = []
@@ -159,7 +168,9 @@ def trace_from_scenes(
             missing = sorted(set(names) - set(ids))
             extra = sorted(set(ids) - set(names))
             what = f"lacks object {missing[0]!r}" if missing else f"has object {extra[0]!r} not in {first}"
-            raise InputError(f"{where}: {what}; every state of a trace must hold the same objects")
+            raise InputError(
+                f"{where}: {what}; every state of a trace must hold the same objects (see --missing)"
+            )
         row = []
         for oid in names:
             obj = scene.get(oid)
@@ -167,6 +178,42 @@ def trace_from_scenes(
         columns.append(row)
     values = np.asarray(columns, dtype=float)  # (T, n, 5)
     return Trace(names, values[..., 0], values[..., 1], values[..., 2], values[..., 3], values[..., 4])
+
+
+def _trace_with_absences(states, n_states, base_dir, check_size, meshes, carry: bool) -> Trace:
+    from sceneman_cli.scene.model import scene_from_data
+
+    index: dict[str, int] = {}
+    seen: list[dict[int, list[float]]] = []
+    for source, number, data in states:
+        where = source if number is None else f"{source}: line {number}"
+        if number is not None:
+            data = parse_json_line(data, source, number)
+        scene = scene_from_data(data, where, base_dir, check_meshes=False)
+        if meshes is not None:
+            meshes.update(scene.mesh_path(obj) for obj in scene.objects if obj.geometry.type == "mesh")
+        state = {}
+        for oid in scene.ids():
+            if oid not in index:
+                index[oid] = len(index)
+                _check_object_count(len(index), f"{where} (objects of every state so far)")
+            obj = scene.get(oid)
+            state[index[oid]] = [*obj.position, *extents(obj, scene)[:2]]
+        seen.append(state)
+    if check_size is not None:
+        check_size(n_states, len(index))
+    values = np.zeros((len(seen), len(index), 5))
+    present = np.zeros((len(seen), len(index)), dtype=bool)
+    for t, state in enumerate(seen):
+        for k, row in state.items():
+            values[t, k], present[t, k] = row, True
+    if carry:  # each absent object takes the values of the latest state it was seen in
+        last = np.where(present, np.arange(len(seen))[:, None], -1)
+        last = np.maximum.accumulate(last, axis=0)
+        present = last >= 0
+        values = values[np.maximum(last, 0), np.arange(len(index))[None, :]]
+    x, y, z, xsize, ysize = np.moveaxis(values, 2, 0)
+    return Trace(tuple(index), x, y, z, xsize, ysize, present)
 
 
 def _check_object_count(n_objects: int, where: str) -> None:

@@ -19,7 +19,8 @@ class Trace:
     """States of the same ``names`` objects over ``T`` time steps; every array is ``(T, n)``.
 
     ``x, y`` (and ``z``) are the centres; ``xsize, ysize`` the axis-aligned footprint extents, None for
-    point objects (their boxes are then degenerate, as in QSRlib).
+    point objects (their boxes are then degenerate, as in QSRlib). ``present`` (T, n) marks the states an
+    object was seen in (None: every object in every state); an absent object's values are placeholders.
     """
 
     names: tuple[str, ...]
@@ -28,6 +29,7 @@ class Trace:
     z: np.ndarray | None = None
     xsize: np.ndarray | None = None
     ysize: np.ndarray | None = None
+    present: np.ndarray | None = None
 
     @property
     def n_steps(self) -> int:
@@ -42,13 +44,15 @@ class Trace:
 
 @dataclass(frozen=True)
 class QSRResult:
-    """``codes[t, k]`` indexes ``relations`` for ``tuples[k]`` (indices into ``names``) at step t."""
+    """``codes[t, k]`` indexes ``relations`` for ``tuples[k]`` (indices into ``names``) at step t; where
+    ``valid[t, k]`` is False (an object of the tuple was absent) there is no relation."""
 
     calculus: str
     names: tuple[str, ...]
     tuples: np.ndarray
     codes: np.ndarray
     relations: tuple[str, ...]
+    valid: np.ndarray | None = None
 
     def labels(self) -> np.ndarray:
         return np.asarray(self.relations, dtype=object)[self.codes]
@@ -153,4 +157,9 @@ def compute(trace: Trace, calculus: Calculus) -> QSRResult:
         codes = np.zeros((trace.n_steps, 0), dtype=np.intp)
     else:
         codes = calculus.compute(trace, tuples)
-    return QSRResult(calculus.id, trace.names, tuples, codes, tuple(calculus.relations))
+    valid = None
+    if trace.present is not None:
+        valid = np.ones(codes.shape, dtype=bool)
+        for column in range(tuples.shape[1] if len(tuples) else 0):
+            valid &= trace.present[:, tuples[:, column]]
+    return QSRResult(calculus.id, trace.names, tuples, codes, tuple(calculus.relations), valid)
