@@ -148,6 +148,8 @@ context-experiment: $(STAMP)
 		--pa 0,25,50,75,90 --tp 60,100 --fusion calibrated --fusion paper -j 1 \
 		-o docs/figures/context_results.csv --plot docs/figures/context_experiment.png \
 		--reliability docs/figures/context_reliability.png
+	$(BIN)/sceneman context experiment $(KTH) --protocol loof --protocol stf --seed $(SEED) \
+		--pa 0,25,50,75,100 --tp 10,60,100 --fusion paper -o docs/figures/context_results_paper_grid.csv
 	$(BIN)/sceneman context experiment $(KTH) --protocol loof --protocol stf --tp 10,60 --search local \
 		--fusion paper --seed $(SEED) -o docs/figures/context_results_local_search.csv
 

@@ -26,8 +26,8 @@ def _summary(rows, protocol, model, tp):
 
 def plot_results(rows: list[dict], path: Path) -> None:
     """Per protocol a row of panels for the first fusion in the rows (calibrated when run): all models at
-    the TP nearest 60 %; with several TPs also all models at the smallest TP, SM and TDRC at every TP; with
-    both fusions SM and TDR under each. Raw perception is a black dashed line."""
+    the TP nearest 60 %; with several TPs also all models at the smallest other TP (else the largest), SM
+    and TDRC at every TP; with both fusions SM and TDR under the other. Raw perception: black dashes."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -45,8 +45,10 @@ def plot_results(rows: list[dict], path: Path) -> None:
         panels = [(f"{name}: all models, TP = {main_tp:g} %", shown, every_model)]
         if len(tps) > 1:
             per_tp = {m: [(m, tp, TP_COLOURS[k % 4]) for k, tp in enumerate(tps)] for m in ("SM", "TDRC")}
+            other_tp = tps[0] if tps[0] != main_tp else tps[-1]
+            other_models = [(m, other_tp, COLOURS[m]) for m in MODELS]
             panels += [
-                (f"{name}: all models, TP = {tps[0]:g} %", shown, [(m, tps[0], COLOURS[m]) for m in MODELS]),
+                (f"{name}: all models, TP = {other_tp:g} %", shown, other_models),
                 (f"{name}: SM at each TP", shown, per_tp["SM"]),
                 (f"{name}: TDRC at each TP", shown, per_tp["TDRC"]),
             ]
