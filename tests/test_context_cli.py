@@ -258,3 +258,25 @@ def test_label_refuses_a_damaged_fusion_section(cli, synthetic, tmp_path):
     model.write_text(json.dumps(document))
     assert "holds no calibrated fusion" in cli("context", "label", tmp_path / "s.json", "-m", model).stderr
     assert cli("context", "label", tmp_path / "s.json", "-m", model, "--fusion", "paper").exit_code == 0
+
+
+def test_label_keeps_the_names_of_a_scene_far_less_likely_than_any_training_scene(cli, synthetic, tmp_path):
+    _, data = synthetic
+    model = tmp_path / "m.json"
+    assert cli("context", "fit", data, "-o", model, "-q").exit_code == 0
+    scene = desk_scenes(persons=("Dora",), per_person=1, seed=9)[0]
+    for obj in scene["objects"]:
+        obj["position"] = [1000 * v for v in obj["position"]]  # millimetres where the model knows metres
+        obj["labels"] = {"Mug": 0.9, obj["name"]: 0.1}
+    names = [o["name"] for o in scene["objects"]]
+    (tmp_path / "mm.json").write_text(json.dumps(scene))
+    result = cli("context", "label", tmp_path / "mm.json", "-m", model, "--min-confidence", "0")
+    assert result.exit_code == 0, result.stderr
+    assert "far less likely under the context model than any training scene" in result.stderr
+    labelled = json.loads(result.stdout)["objects"]
+    assert [o["name"] for o in labelled] == names and all("posterior" in o for o in labelled)
+    assert "0 names changed" in result.stderr
+    scene = desk_scenes(persons=("Dora",), per_person=1, seed=9)[0]  # the same scene in metres is fine
+    (tmp_path / "m_scene.json").write_text(json.dumps(scene))
+    result = cli("context", "label", tmp_path / "m_scene.json", "-m", model)
+    assert result.exit_code == 0 and "far less likely" not in result.stderr

@@ -141,6 +141,7 @@ def fit_cli(
     from sceneman_cli.cli._app import info, warn
     from sceneman_cli.context.experiment import Calibration, check_dataset, chronological
     from sceneman_cli.context.features import COMBINATIONS
+    from sceneman_cli.context.fusion import scene_log_density
     from sceneman_cli.context.metric import MetricContextModel
     from sceneman_cli.context.modelfile import fusion_section, save_models
     from sceneman_cli.context.qualitative import QualitativeContextModel
@@ -166,7 +167,10 @@ def fit_cli(
         "seed": seed,
     }
     calibration = Calibration(chronological(desks), classes, [detector_accuracy], seed, "restarts")
-    fusion = fusion_section(calibration, detector_accuracy / 100) if calibration.weights else None
+    least_likely = min(scene_log_density(metric, desk) for desk in desks)
+    fusion = (
+        fusion_section(calibration, detector_accuracy / 100, least_likely) if calibration.weights else None
+    )
     if fusion is None:
         warn("one scene leaves nothing to fit the calibrated fusion on: `label` needs --fusion paper", quiet)
     save_models(output, metric, qualitative, provenance, fusion)
@@ -223,7 +227,12 @@ def label_cli(
 
     from sceneman_cli.cli._app import info, warn
     from sceneman_cli.context.desks import SUPPORT_NAMES, check_label_size, desk_from_scene
-    from sceneman_cli.context.fusion import calibrated_posterior, refuse_out_of_domain
+    from sceneman_cli.context.fusion import (
+        UNLIKELY_MARGIN,
+        calibrated_posterior,
+        refuse_out_of_domain,
+        scene_log_density,
+    )
     from sceneman_cli.context.modelfile import load_fusion, load_models
     from sceneman_cli.context.perception import confidences_from_labels, log_confidences
     from sceneman_cli.errors import InputError
@@ -255,6 +264,17 @@ def label_cli(
     refuse_out_of_domain(desk, classes, source)
     check_label_size(desk, len(classes), source)
     confidences = confidences_from_labels(desk.confidences, classes, source, desk.ids)
+    unlikely = False
+    if weights is not None:
+        density = scene_log_density(metric, desk)
+        unlikely = density < weights["least_likely_scene"] - UNLIKELY_MARGIN
+        if unlikely:
+            warn(
+                f"{source}: the scene is far less likely under the context model than any training scene "
+                f"({density:.1f} nats an object against {weights['least_likely_scene']:.1f}): names kept, "
+                "posteriors written",
+                quiet,
+            )
     if weights is None:
         chosen_model = metric if method == "sm" else qualitative
         posterior = chosen_model.label(desk, log_confidences(confidences))[1]
@@ -268,7 +288,7 @@ def label_cli(
         if obj["name"].lower() in SUPPORT_NAMES:
             continue
         k = by_id[obj["id"]]
-        if posterior[k, labels[k]] >= min_confidence:
+        if posterior[k, labels[k]] >= min_confidence and not unlikely:
             obj["name"] = classes[labels[k]]
         else:
             unsure.append(obj["id"])
@@ -281,14 +301,14 @@ def label_cli(
         write_stdout(text)
     else:
         write_atomic(output, text)  # type: ignore[arg-type]
-    if unsure:
+    if unsure and not unlikely:
         shown = ", ".join(unsure[:5]) + (", ..." if len(unsure) > 5 else "")
         warn(
             f"{len(unsure)} objects kept their names: no class reaches --min-confidence {min_confidence:g} "
             f"({shown})",
             quiet,
         )
-    renamed = [k for k in range(desk.n_objects) if desk.ids[k] not in unsure]
+    renamed = [] if unlikely else [k for k in range(desk.n_objects) if desk.ids[k] not in unsure]
     changed = sum(1 for k in renamed if desk.classes[k] != classes[labels[k]])
     info(f"{desk.n_objects} objects labelled by {method.upper()} ({fusion}), {changed} names changed", quiet)
 

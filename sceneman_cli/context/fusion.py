@@ -182,6 +182,16 @@ def expected_calibration_error(confidence: np.ndarray, correct: np.ndarray, bins
 
 # A scene is refused when more than this share of its objects is of classes the model never saw.
 MAX_UNKNOWN_SHARE = 0.5
+# A scene whose objects are this many nats each less likely than those of the least likely training scene
+# is out of the model's domain (another frame, other units, another kind of furniture).
+UNLIKELY_MARGIN = 5.0
+
+
+def scene_log_density(metric, desk) -> float:
+    """Mean over the objects of log p(object features) under SM, the classes marginalised with their
+    frequencies: how much a scene looks like the training desks, whatever its objects are called."""
+    so, _ = metric.log_tables(desk)
+    return float(np.mean(_logsumexp(so, axis=1)))
 
 
 def refuse_out_of_domain(desk, classes: list[str], source: str) -> None:

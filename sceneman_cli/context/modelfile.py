@@ -51,10 +51,12 @@ def save_models(
     write_atomic(path, json.dumps(document, separators=(",", ":")) + "\n")
 
 
-def fusion_section(calibration, detector_accuracy: float) -> dict:
-    """The file's ``fusion`` field from an experiment :class:`Calibration` fitted at one PA."""
+def fusion_section(calibration, detector_accuracy: float, least_likely_scene: float) -> dict:
+    """The file's ``fusion`` field from an experiment :class:`Calibration` fitted at one PA, and the
+    least likely training scene's :func:`fusion.scene_log_density`."""
     return {
         "detector_accuracy": detector_accuracy,
+        "least_likely_scene": least_likely_scene,
         "class_log_prior": calibration.log_prior.tolist(),
         "weights": {model: w.tolist() for (model, _), w in calibration.weights.items()},
     }
@@ -80,9 +82,15 @@ def load_fusion(path: str | Path, n_classes: int) -> dict | None:
             vector = _field(weights, model, list, "fusion.weights")
             loaded[model] = _array(vector, f"fusion.weights.{model}", (size,), 0, 1e6)
         accuracy = _number(section, "detector_accuracy", "fusion", 0, 1)
+        least_likely = _number(section, "least_likely_scene", "fusion", -1e12, 1e12)
     except Damaged as exc:
         raise InputError(f"{path}: damaged context model: {exc}") from None
-    return {"detector_accuracy": accuracy, "class_log_prior": prior, "weights": loaded}
+    return {
+        "detector_accuracy": accuracy,
+        "least_likely_scene": least_likely,
+        "class_log_prior": prior,
+        "weights": loaded,
+    }
 
 
 def load_models(path: str | Path, random_state=None) -> tuple[MetricContextModel, QualitativeContextModel]:
