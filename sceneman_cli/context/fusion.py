@@ -8,13 +8,14 @@ per class c, a few evidence features:
   on the training desks;
 - the log class frequency on the training desks;
 - SM: the object's own log-density under c's mixture; QSR: nothing of its own;
-- per partner j, the pair evidence marginalised over j's class q, weighted by what j's own detector and
-  unary evidence say about q, then **averaged** over the partners (so it does not grow with n); SM has one
-  such term, the QSR models one per predicate family.
+- per partner j, the pair evidence marginalised over j's class q, weighted by what j's own detector (and
+  for SM its own density; for QSR the class frequency) says about q, then **averaged** over the partners
+  (so it does not grow with n); SM has one such term, the QSR models one per predicate family.
 
 The fused log posterior is a weighted sum of the features, softmax over classes: a conditional-logit
 model whose non-negative weights (a temperature per feature) maximise the log-likelihood of the true labels
-on desks held out of the fit (an inner leave-one-desk-out on the training desks only).
+on training desks held out of the fit (an inner leave-desks-out over groups of the training desks, see
+:func:`inner_splits`).
 """
 
 from __future__ import annotations
