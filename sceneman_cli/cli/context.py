@@ -9,7 +9,7 @@ import typer
 from sceneman_cli.cli._app import QUIET_HELP, app, reports_errors
 
 context_app = typer.Typer(
-    help="Scene context (seed 001): correct an unreliable object classifier from how desks are arranged.",
+    help="Scene context: correct an unreliable object classifier from how desks are arranged.",
     no_args_is_help=True,
 )
 app.add_typer(context_app, name="context")

@@ -1,4 +1,4 @@
-"""`sceneman concepts ...`: spatial concepts (seed 002), one module per subcommand on a sub-app."""
+"""`sceneman concepts ...`: spatial concepts, one module per subcommand on a sub-app."""
 
 from sceneman_cli.cli.concepts import (  # noqa: F401  (importing a module registers its command)
     evaluate,
