@@ -67,7 +67,7 @@ def _is_real(value) -> bool:
 
 
 class SpatialConcepts:
-    """Spatial concepts tying positions, bags of objects and place words (the spatial-concept paper's eq. 1-15).
+    """Spatial concepts tying positions, bags of objects and place words (the paper's eq. 1-15).
 
     Two departures from the paper by default (``**PAPER`` restores it): each token of an utterance is said
     either by a background distribution shared by all concepts (probability lambda, Beta(1, 1) prior) or
