@@ -72,11 +72,11 @@ def fit_cli(
         raise InputError("--json prints the report on stdout; write the model to a file with -o FILE")
     frames = frame_overrides(frame or [])
     check_output_path(output, (dataset,))
-    check_output_format(output, (".yaml", ".yml"), "a YAML model file")
     if plot is not None:
         if str(output) != "-" and os.path.realpath(plot) == os.path.realpath(output):
             raise InputError(f"{plot}: --plot and --output name the same file")
         check_png_path(plot, (dataset, output))
+    check_output_format(output, (".yaml", ".yml"), "a YAML model file")
     # streamed once, line by line: the provenance hash is of exactly what was fitted
     reader = LineReader(dataset)
     grouped = group_demonstrations(stream_fit_records(reader))
