@@ -5,6 +5,7 @@ mutated model files through `where` / `what` / `name`, and mutated EMLab runs th
 from __future__ import annotations
 
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -88,7 +89,8 @@ def damaged(array: np.ndarray, damage) -> np.ndarray:
     if kind == "shape":
         return array.ravel()[:where]
     if kind == "dtype" and array.dtype.kind != "U":
-        with np.errstate(all="ignore"):
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # complex to real drops the imaginary part: that is the mutation
             return array.astype(where)
     return array
 
