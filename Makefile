@@ -76,7 +76,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_language.py
 	$(BIN)/python benchmarks/bench_speed.py
 
-# Issue 10's speed figures alone (--quick: fewer repeats, fit at 10k lines only).
+# The speed figures alone (--quick: fewer repeats, fit at 10k lines only).
 bench-speed: $(STAMP)
 	$(BIN)/python benchmarks/bench_speed.py $(BENCH_ARGS)
 
@@ -92,7 +92,7 @@ examples: $(STAMP)
 	$(BIN)/sceneman ingest examples/recordings -o examples/demos.jsonl.new --quiet
 	mv examples/demos.jsonl.new examples/demos.jsonl
 
-# Spatial concepts (seed 002). EMLAB is the shared real run, read in place (never copied here).
+# Spatial concepts. EMLAB is the shared real run, read in place (never copied here).
 EMLAB ?= ../shared/datasets/spco_emlab
 SPCO ?= ../shared/datasets/spcodataset
 CONCEPTS := build/concepts
@@ -148,11 +148,11 @@ capture-examples: $(STAMP)
 bench-capture: $(STAMP)
 	$(BIN)/python benchmarks/bench_capture.py
 
-# Seed 001 (scene context): QSR calculi against QSRlib, side by side.
+# Scene context: QSR calculi against QSRlib, side by side.
 bench-qsr: $(STAMP)
 	$(BIN)/python benchmarks/bench_qsr.py
 
-# Seed 001 on the real KTH-3D-TOTAL subset beside the repository (not copied into it): the README's figure and
+# Scene context on the real KTH-3D-TOTAL subset beside the repository (not copied into it): the README's figure and
 # tables. KTH=path/to/xml selects another copy of the dataset.
 KTH ?= ../shared/datasets/kth3d_subset/xml
 context-experiment: $(STAMP)

@@ -85,33 +85,41 @@ def regular_file(path: str | Path, max_bytes: int = MAX_INPUT_BYTES) -> Path:
 
 
 def read_gzip_text(path: str | Path, max_bytes: int = MAX_INPUT_BYTES) -> str:
-    """The UTF-8 text of a gzip file, decompressed in chunks and refused past ``max_bytes`` of *output*
-    (a small file of zeros can decompress to gigabytes)."""
+    """The UTF-8 text of a gzip file (every member of a concatenated one), decompressed in chunks and
+    refused past ``max_bytes`` of *output* (a small file of zeros can decompress to gigabytes)."""
     import zlib
 
     p = regular_file(path, max_bytes)
-    inflater = zlib.decompressobj(wbits=31)  # 31: a gzip header and trailer
-    chunks, total = [], 0
+    chunks: list[bytes] = []
+    total = 0
+
+    def take(piece: bytes) -> None:
+        nonlocal total
+        chunks.append(piece)
+        total += len(piece)
+        if total > max_bytes:
+            raise InputError(f"{p}: decompresses to more than the {max_bytes // 2**20} MiB cap")
+
+    inflater, fed = zlib.decompressobj(wbits=31), False  # 31: a gzip header and trailer
     try:
         with open(p, "rb") as handle:
             while block := handle.read(2**16):
                 while block:
-                    piece = inflater.decompress(block, max_bytes + 1 - total)
-                    chunks.append(piece)
-                    total += len(piece)
-                    if total > max_bytes:
-                        raise InputError(f"{p}: decompresses to more than the {max_bytes // 2**20} MiB cap")
-                    block = inflater.unconsumed_tail
-                if inflater.eof:
-                    break
-            piece = inflater.flush()
+                    fed = True
+                    take(inflater.decompress(block, max_bytes + 1 - total))
+                    if inflater.eof:  # one member ends; another may follow
+                        take(inflater.flush())
+                        block = inflater.unused_data
+                        inflater, fed = zlib.decompressobj(wbits=31), False
+                    else:
+                        block = inflater.unconsumed_tail
     except zlib.error as exc:
         raise InputError(f"{p}: not a valid gzip file ({exc})") from None
     except OSError as exc:
         raise InputError(f"{p}: cannot read ({exc.strerror or exc})") from None
-    if not inflater.eof:
+    if fed or not chunks:
         raise InputError(f"{p}: not a valid gzip file (the compressed stream is truncated)")
-    return _decoded(b"".join(chunks) + piece, str(p))
+    return _decoded(b"".join(chunks), str(p))
 
 
 class LineReader:

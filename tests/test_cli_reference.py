@@ -10,4 +10,6 @@ def test_the_command_reference_matches_every_commands_help():
     for command in ("## `sceneman place`", "## `sceneman context fit`", "## `sceneman concepts fit`"):
         assert command in text
     assert "Traceback" not in text and text.count("Usage: sceneman") == text.count("## `sceneman")
-    assert (REPO / "docs" / "cli.md").read_text() == text, "run `make cli-docs`"
+    # white space folded: another click or typer release may wrap the same help differently
+    shipped = (REPO / "docs" / "cli.md").read_text()
+    assert " ".join(shipped.split()) == " ".join(text.split()), "run `make cli-docs`"

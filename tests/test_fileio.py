@@ -42,3 +42,39 @@ def test_an_output_named_for_another_format_is_refused(cli, tmp_path, command, w
     result = cli(*command, "-o", tmp_path / wrong)
     assert result.exit_code == 2 and "give a file name ending in .yaml or .yml" in result.stderr
     assert not (tmp_path / wrong).exists()
+
+
+def test_a_gzip_file_of_several_members_is_read_whole_and_a_truncated_one_is_refused(tmp_path):
+    import gzip
+
+    from sceneman_cli.fileio import read_gzip_text
+
+    joined = tmp_path / "trace.jsonl.gz"
+    joined.write_bytes(gzip.compress(b'{"state": 1}\n') + gzip.compress(b'{"state": 2}\n'))
+    assert read_gzip_text(joined) == '{"state": 1}\n{"state": 2}\n'
+    cut = tmp_path / "cut.gz"
+    cut.write_bytes(gzip.compress(b"x" * 1000)[:-6])
+    with pytest.raises(InputError, match="truncated"):
+        read_gzip_text(cut)
+
+
+def test_outputs_that_are_files_refuse_dash(cli, tmp_path):
+    view = REPO / "examples/capture/calib/view_0.jpg"
+    result = cli("calibrate", view, "--board", "chessboard:9x6:0.025", "-o", "-")
+    assert result.exit_code == 2 and "not to standard output" in result.stderr
+    pair = [REPO / "examples" / "before.json", REPO / "examples" / "after.json"]
+    result = cli("ingest", *pair, "-r", "left", "-t", "apple_tea", "--ref", "mint_tea", "-o", "-")
+    assert result.exit_code == 2 and "not to standard output" in result.stderr
+
+
+def test_a_photo_too_small_for_any_board_is_a_view_without_it(cli, tmp_path):
+    import numpy as np
+
+    from sceneman_cli.capture import opencv
+
+    tiny = tmp_path / "tiny.png"
+    opencv().imwrite(str(tiny), np.full((8, 8), 128, np.uint8))
+    result = cli("calibrate", tiny, "--board", "chessboard:9x6:0.025", "-o", tmp_path / "cam.yaml")
+    assert (
+        result.exit_code == 2 and "found in 0 of 1" in result.stderr and "internal error" not in result.stderr
+    )

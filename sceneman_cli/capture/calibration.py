@@ -16,6 +16,7 @@ import numpy as np
 from sceneman_cli.capture.camera import Camera
 from sceneman_cli.errors import InputError
 
+MIN_BOARD_PHOTO_SIDE = 32  # pixels: no board of 3 x 3 squares or more can be found in less
 MIN_CORNERS = 6  # per ChArUco view; fewer leave the view's pose ill-determined
 
 
@@ -143,6 +144,8 @@ def _chessboard_corners(gray: np.ndarray, pattern: tuple[int, int]) -> np.ndarra
     """
     import cv2
 
+    if min(gray.shape[:2]) < MIN_BOARD_PHOTO_SIDE:  # OpenCV's detectors assert on tiny images
+        return None
     flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
     found, corners = cv2.findChessboardCorners(gray, pattern, flags)
     if found:

@@ -43,7 +43,7 @@ def calibrate_cli(
         raise InputError(f"--min-views: must be >= 3 (got {min_views})")
     if k_coefficients not in (2, 3):
         raise InputError(f"--k-coefficients: must be 2 or 3 (got {k_coefficients})")
-    check_output_path(output, tuple(images))
+    check_output_path(output, tuple(images), stdout=False)
     check_output_format(output, (".yaml", ".yml"), "a camera_info YAML")
 
     def duplicate(source: str, first: str) -> None:

@@ -77,7 +77,7 @@ def ingest_cli(
         if missing:
             raise InputError(f"a scene pair needs {', '.join(missing)}")
         pairs = [(paths[0], paths[1], relation, target, list(refs))]
-    check_output_path(output, tuple(p for pair in pairs for p in pair[:2]))
+    check_output_path(output, tuple(p for pair in pairs for p in pair[:2]), stdout=False)
     report = ingest(pairs, output, declared)
     if json_report:
         import json

@@ -254,14 +254,15 @@ def existing_counts(out: Path) -> dict[str, int]:
     return counts
 
 
-def _hold(folder: Path) -> int | None:
-    """An open descriptor of ``folder`` with its exclusive lock taken, or None if a session holds it."""
+def _hold(folder: Path, wait: bool = False) -> int | None:
+    """An open descriptor of ``folder`` with its exclusive lock taken, or None if a session holds it
+    (``wait``: wait for the lock instead, e.g. while `demos check` looks at a new staging folder)."""
     import fcntl
     import os
 
     fd = os.open(folder, os.O_RDONLY)
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        fcntl.flock(fd, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
     except BlockingIOError:
         os.close(fd)
         return None
@@ -349,7 +350,7 @@ class DemoWriter:
                     break
                 except FileExistsError:
                     number += 1
-            self._held = _hold(staging)
+            self._held = _hold(staging, wait=True)
         self.number = number
         self.staging, self.final = staging, self.out / f"{number:03d}_{instruction.relation}"
         write_atomic(self.staging / "before.json", scene_text(before.scene, self.final))

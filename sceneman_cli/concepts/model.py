@@ -69,7 +69,7 @@ def _is_real(value) -> bool:
 class SpatialConcepts:
     """Spatial concepts tying positions, bags of objects and place words (the paper's eq. 1-15).
 
-    Two departures from the paper by default (``**PAPER`` restores it): each token of an utterance is said
+    Three departures from the paper by default (``**PAPER`` restores it): each token of an utterance is said
     either by a background distribution shared by all concepts (probability lambda, Beta(1, 1) prior) or
     by its step's concept (``word_model="background"``), so that words said at every place ("ここ", "です")
     stop deciding the concept; and the NIW prior's plane scale follows the steps' spread

@@ -200,7 +200,8 @@ def _feature_groups(folder: Folder, n_steps: int) -> list[list[Path]]:
 
 def _labels(folder: Folder, size: int) -> list[str]:
     if folder.category_names is not None:
-        names = [line.split()[0].lstrip("/") for line in _text(folder.category_names).splitlines() if line]
+        lines = _text(folder.category_names).splitlines()
+        names = [line.split()[0].lstrip("/") for line in lines if line.strip()]
         if len(names) == size:
             return names
     return [f"{folder.feature_kind}:{i}" for i in range(size)]
@@ -232,6 +233,8 @@ def read_folder(folder: Folder, scale: float = 1.0, features: bool = True) -> li
                 total = values if not total else [a + b for a, b in zip(total, values, strict=True)]
             labels = labels or _labels(folder, size)
             mass = sum(total)
+            if not math.isfinite(mass):
+                raise InputError(f"{paths[0]}: the feature values of step {t + 1} add up to no finite number")
             if mass > 0:
                 bags[t] = {labels[i]: v / mass for i, v in enumerate(total) if v > 0}
     return [
