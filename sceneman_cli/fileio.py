@@ -240,7 +240,6 @@ def check_output_path(path: str | Path, inputs: tuple[str | Path, ...] = (), std
         )
         if same:
             raise InputError(f"{target}: is also an input of this command; write the output elsewhere")
-
     folder = Path(resolved).parent
     while not folder.exists() and folder != folder.parent:
         folder = folder.parent

@@ -400,15 +400,13 @@ def ingest(
     """
     folder = Path(os.path.realpath(dataset)).parent
     folder.mkdir(parents=True, exist_ok=True)
-    with folder_lock(folder):  # a concurrent append is never read half-written
-        existing_ids(dataset)  # first: the dataset's own declarations register its relations
-    records, warnings = collect_pairs(pairs, dataset.resolve().parent)
-    report = IngestReport(warnings=warnings)
-    # Deciding what is new and appending it is one step under a lock: concurrent ingests of the same
-    # demonstrations add each of them once.
+    # Reading the dataset, deciding what is new and appending it is one step under a lock: concurrent
+    # ingests of the same demonstrations add each of them once, and none reads a half-written append.
     with folder_lock(folder):
         declared: list = []
-        known = existing_ids(dataset, declared)
+        known = existing_ids(dataset, declared)  # registers its declared relations first
+        records, warnings = collect_pairs(pairs, folder)
+        report = IngestReport(warnings=warnings)
         declarations = [
             RelationDeclaration.of(spec).model_dump_json()
             for spec in new_relations
