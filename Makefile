@@ -117,7 +117,8 @@ concepts-figures: $(STAMP)
 concepts-tables: $(STAMP)
 	mkdir -p docs/concepts $(CONCEPTS)/spco
 	$(BIN)/sceneman concepts import-spco $(SPCO)/albertB -o $(CONCEPTS)/spco/albertB.jsonl -q
-	$(BIN)/sceneman concepts import-spco $(SPCO)/SIGVerseV2 --scale 0.01 -o $(CONCEPTS)/spco/SIGVerseV2.jsonl -q
+	$(BIN)/sceneman concepts import-spco $(SPCO)/SIGVerseV2 --scale 0.01 \
+		--place-codes ge,teb,tew,hd,sf,kt,dd,go,tv -o $(CONCEPTS)/spco/SIGVerseV2.jsonl -q
 	for home in $(SPCO)/SIGVerseV3/similar/3LDK_small/3LDK_*; do \
 		$(BIN)/sceneman concepts import-spco $$home -o $(CONCEPTS)/spco/$$(basename $$home).jsonl -q || exit 1; done
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m sceneman_cli.concepts.experiments spco $(CONCEPTS)/spco/*.jsonl \

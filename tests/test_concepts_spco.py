@@ -103,6 +103,48 @@ def test_a_simulated_home_in_centimetres_and_a_set_of_homes_sharing_one_script(c
     assert steps[-1]["words"] == ["しんしつ です"] and steps[-1]["place"] == "1"
 
 
+def write_home_grouped_by_place(home):
+    """SIGVerse 2's layout: positions in time order, words and truth grouped by place, and the file that
+    names each step's place code."""
+    home.mkdir()
+    (home / "Data_position_X_To.csv").write_text("50,0.0,0.0\n133,400.0,0.0\n210,10.0,0.0\n234,390.0,5.0\n")
+    (home / "test000_HTW.csv").write_text("ge,50\nkt,133\nge,210\nkt,234\n")
+    (home / "Data_words_jp.csv").write_text(
+        "げんかん だ よ\nここ が げんかん\nきっちん です\nきっちん だ よ\n"
+    )
+    (home / "Correct_categorize_Ct.csv").write_text("0,0,1,1")
+    return home
+
+
+def test_a_log_grouped_by_place_is_paired_by_its_step_codes(cli, tmp_path):
+    home = write_home_grouped_by_place(tmp_path / "sigverse2")
+    out = tmp_path / "v2.jsonl"
+    result = cli("concepts", "import-spco", home, "--scale", "0.01", "--place-codes", "ge,kt", "-o", out)
+    assert result.exit_code == 0, result.stderr
+    steps = read_jsonl(out)
+    assert [s["t"] for s in steps] == [1, 2, 3, 4] and [s["x"] for s in steps] == pytest.approx(
+        [0, 4, 0.1, 3.9]
+    )
+    assert [s["words"][0] for s in steps] == [
+        "げんかん だ よ",
+        "きっちん です",
+        "ここ が げんかん",
+        "きっちん だ よ",
+    ]
+    assert [s["place"] for s in steps] == ["0", "1", "0", "1"]
+
+    line = one_error_line(cli("concepts", "import-spco", home, "-o", out))
+    assert "test000_HTW.csv" in line and "give --place-codes" in line and "ge,kt" in line
+    line = one_error_line(cli("concepts", "import-spco", home, "--place-codes", "ge,tv", "-o", out))
+    assert "--place-codes: expected each of ge,kt once" in line
+    (home / "test000_HTW.csv").write_text("ge,50\nkt,133\nge,211\nkt,234\n")
+    line = one_error_line(cli("concepts", "import-spco", home, "--place-codes", "ge,kt", "-o", out))
+    assert "test000_HTW.csv:3: step index 211" in line
+    robot = write_real_robot_log(tmp_path / "robot", teaching_log(per_place=1), features=False)
+    line = one_error_line(cli("concepts", "import-spco", robot, "--place-codes", "ge,kt", "-o", out))
+    assert "no *_HTW.csv" in line
+
+
 def test_headings_and_features_counted_from_zero(cli, tmp_path):
     folder = write_real_robot_log(tmp_path / "robot", teaching_log(per_place=1), features=False)
     (folder / "Data_position_Xt.csv").write_text("1.5,2.0,0.5\n0.5,2.0,-1.0\n3.0,1.0,3.1\n")

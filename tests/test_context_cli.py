@@ -73,7 +73,7 @@ def test_fit_then_label_a_detector_scene(cli, synthetic, tmp_path):
     assert json.loads(model.read_text())["kind"] == "sceneman.context"
     scene = desk_scenes(persons=("Dora",), per_person=1, seed=9)[0]
     for obj in scene["objects"]:
-        obj["labels"] = {"Mug": 0.5, obj["name"]: 0.3, "Unknown": 0.2}  # a detector biased towards Mug
+        obj["classes"] = {"Mug": 0.5, obj["name"]: 0.3, "Unknown": 0.2}  # a detector biased towards Mug
         obj["name"] = "thing"
     table = {"id": "table", "name": "table", "position": [0.8, 0.4, -0.02],
              "geometry": {"type": "box", "size": [1.6, 0.8, 0.04]}, "movable": False}  # fmt: skip
@@ -122,10 +122,10 @@ def test_label_refuses_a_scene_of_classes_the_model_never_saw(cli, synthetic, tm
             result.stderr
         )
         assert len(result.stderr.strip().splitlines()) == 1
-    scene["objects"][1]["labels"] = {"Keyboard": 0.9}  # a detector that knows the class: 3 of 5 unknown
+    scene["objects"][1]["classes"] = {"Keyboard": 0.9}  # a detector that knows the class: 3 of 5 unknown
     (tmp_path / "kitchen.json").write_text(json.dumps(scene))
     assert cli("context", "label", tmp_path / "kitchen.json", "-m", model).exit_code == 2
-    scene["objects"][2]["labels"] = {"Papers": 0.7, "sponge": 0.3}  # 2 of 5 unknown: labelled
+    scene["objects"][2]["classes"] = {"Papers": 0.7, "sponge": 0.3}  # 2 of 5 unknown: labelled
     (tmp_path / "kitchen.json").write_text(json.dumps(scene))
     assert cli("context", "label", tmp_path / "kitchen.json", "-m", model, "-q").exit_code == 0
 
@@ -135,10 +135,10 @@ def test_label_errors(cli, synthetic, tmp_path):
     model = tmp_path / "m.json"
     cli("context", "fit", data, "-o", model, "-q")
     scene = desk_scenes(persons=("Dora",), per_person=1)[0]
-    scene["objects"][0]["labels"] = {"Spaceship": 1.0}
+    scene["objects"][0]["classes"] = {"Spaceship": 1.0}
     (tmp_path / "s.json").write_text(json.dumps(scene))
     result = cli("context", "label", tmp_path / "s.json", "--model", model)
-    assert result.exit_code == 2 and "labels name no class of the model" in result.stderr
+    assert result.exit_code == 2 and "classes name no class of the model" in result.stderr
     result = cli("context", "label", "-", "--model", model, input='{"objects": []}')
     assert result.exit_code == 2 and "objects: must have at least 1 items" in result.stderr
     result = cli("context", "label", "-", "--model", tmp_path / "s.json", input=json.dumps(scene))
@@ -267,7 +267,7 @@ def test_label_keeps_the_names_of_a_scene_far_less_likely_than_any_training_scen
     scene = desk_scenes(persons=("Dora",), per_person=1, seed=9)[0]
     for obj in scene["objects"]:
         obj["position"] = [1000 * v for v in obj["position"]]  # millimetres where the model knows metres
-        obj["labels"] = {"Mug": 0.9, obj["name"]: 0.1}
+        obj["classes"] = {"Mug": 0.9, obj["name"]: 0.1}
     names = [o["name"] for o in scene["objects"]]
     (tmp_path / "mm.json").write_text(json.dumps(scene))
     result = cli("context", "label", tmp_path / "mm.json", "-m", model, "--min-confidence", "0")

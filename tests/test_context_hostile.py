@@ -54,7 +54,7 @@ def model(tmp_path_factory, desks) -> dict:
 def detected_scene() -> dict:
     scene = desk_scenes(persons=("Dora",), per_person=1, seed=9)[0]
     for obj in scene["objects"]:
-        obj["labels"] = {obj["name"]: 0.6, "Mug": 0.4}
+        obj["classes"] = {obj["name"]: 0.6, "Mug": 0.4}
     return scene
 
 

@@ -97,7 +97,7 @@ def labelled(scene):
     objects = scene.get("objects") if isinstance(scene, dict) else None
     for obj in objects if isinstance(objects, list) else []:
         if isinstance(obj, dict):
-            obj["labels"] = {str(obj.get("name")): 0.7, "Mug": 0.3}
+            obj["classes"] = {str(obj.get("name")): 0.7, "Mug": 0.3}
     return scene
 
 

@@ -17,7 +17,8 @@ def test_place_prints_one_json_object(cli, scene_file):
     assert len(out["position"]) == 3 and out["orientation"] == [0.0, 0.0, 0.0, 1.0]
     counts = out["counts"]
     assert counts["sampled"] == 300 and counts["feasible"] >= 1 and set(counts["rejected"]) == {
-        "off_furniture", "unsupported", "unstable", "collision", "off_level"}  # fmt: skip
+        "off_furniture", "unsupported", "unstable", "collision", "off_level", "improbable"}  # fmt: skip
+    assert counts["draws"] == 1
     assert out["density"] > 0 and out["seed"] == 3 and out["model"].endswith("relations.yaml")
     assert out["position"][0] < 0.05 - 0.035  # left of the mint tea
 
@@ -52,7 +53,9 @@ def test_no_feasible_placement_exits_1_with_counts(cli, tmp_path):
     assert result.exit_code == 1
     assert result.stdout == ""
     [line] = result.stderr.splitlines()
-    assert line.startswith("sceneman: error: no feasible placement among 200 sampled candidates (rejected: ")
+    assert line.startswith(
+        "sceneman: error: no feasible placement among 800 sampled candidates in 4 draws (rejected: "
+    )
 
 
 @pytest.mark.parametrize(

@@ -93,7 +93,8 @@ def test_no_feasible_placement_reports_counts(tmp_path, shipped):
     data = {"objects": [table(), box("apple_tea", -0.3, 0.5), box("wall", 0.55, 0.6, size=(0.1, 0.8, 0.1))]}
     scene = load_scene(write_json(tmp_path / "s.json", data))
     with pytest.raises(
-        JobFailed, match=r"no feasible placement among 300 sampled candidates \(rejected: (\d+) off furniture"
+        JobFailed,
+        match=r"no feasible placement among 1200 sampled candidates in 4 draws \(rejected: (\d+) off furn",
     ):
         place(scene, "right", "apple_tea", ["wall"], shipped, samples=300)
 

@@ -192,7 +192,8 @@ def fit_cli(
 @reports_errors
 def label_cli(
     scene: str = typer.Argument(
-        ..., help="Scene JSON whose objects carry a detector's \"labels\": {class: probability} ('-': stdin)."
+        ...,
+        help="Scene JSON whose objects carry a detector's \"classes\": {class: probability} ('-': stdin).",
     ),
     model: Path = typer.Option(..., "--model", "-m", help="Context model written by `sceneman context fit`."),
     method: str = typer.Option("sm", "--method", help="sm (metric model) or qsr (qualitative model)."),
@@ -216,8 +217,8 @@ def label_cli(
     """Relabel a scene's objects from context: each gets the fused posterior, and its most probable class
     as name when that class is confident enough.
 
-    Objects without "labels" get a uniform prior (context alone decides); the table is left alone. A scene
-    most of whose objects are of classes the model never saw (by name and by labels) is refused.
+    Objects without "classes" get a uniform prior (context alone decides); the table is left alone. A scene
+    most of whose objects are of classes the model never saw (by name and by their classes) is refused.
 
     \b
     Example:
@@ -234,7 +235,7 @@ def label_cli(
         scene_log_density,
     )
     from sceneman_cli.context.modelfile import load_fusion, load_models
-    from sceneman_cli.context.perception import confidences_from_labels, log_confidences
+    from sceneman_cli.context.perception import confidences_from_detector, log_confidences
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_output_path, display_name, pretty_json, write_atomic, write_stdout
     from sceneman_cli.scene import load_scene
@@ -263,7 +264,7 @@ def label_cli(
     classes = metric.classes_
     refuse_out_of_domain(desk, classes, source)
     check_label_size(desk, len(classes), source)
-    confidences = confidences_from_labels(desk.confidences, classes, source, desk.ids)
+    confidences = confidences_from_detector(desk.confidences, classes, source, desk.ids)
     unlikely = False
     if weights is not None:
         density = scene_log_density(metric, desk)

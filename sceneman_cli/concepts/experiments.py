@@ -48,14 +48,16 @@ MODELS = {
         "depth_weighting": False,
     },
 }
-# On SpCoDataset logs: the concept models against k-means (told the true number of places) and a
-# words-only mixture of multinomials (the paper's word model without positions or objects).
+# On SpCoDataset logs: the concept models against k-means (told the true number of places) and two
+# words-only baselines: the default model with its word modality alone (a mixture of multinomials with
+# the background word distribution) and grouping the steps by the longest word they said.
 SPCO_MODELS = {
     "default": {},
     "paper": dict(PAPER),
-    "words-only mixture": {**PAPER, "modalities": ("words",)},
+    "words-only mixture": {"modalities": ("words",)},
 }
 KMEANS = "k-means on positions, true K"
+LONGEST_WORD = "longest word"
 NEAREST = "nearest labelled step"
 CLUSTERING = ("ari", "nmi", "clusters")
 
@@ -163,6 +165,7 @@ def spco_run(steps: list[Step], seed: int, hidden_share: float = 0.25, n_iter: i
     xy = np.array([[s.x, s.y] for s in steps])
     kmeans = KMeans(n_clusters=len(set(places)), n_init=10, random_state=seed).fit(xy)
     out[KMEANS] = clustering_scores(places, kmeans.labels_)
+    out[LONGEST_WORD] = clustering_scores(places, [_longest_word(s) for s in steps])
     records = [s.model_dump() for s in steps]
     train_records, test_records = split_steps(records, hidden_share, seed, keep_steps=True)
     train = [Step.model_validate(r) for r in train_records]
@@ -180,6 +183,12 @@ def spco_run(steps: list[Step], seed: int, hidden_share: float = 0.25, n_iter: i
         "name_accuracy": float(np.mean([place_of.get(p) == t for p, t in zip(predicted, truth, strict=True)]))
     }
     return out
+
+
+def _longest_word(step: Step) -> str:
+    """The step's longest word (the first of equal length); a step without words is its own group."""
+    words = " ".join(step.words or ()).split()
+    return max(words, key=len) if words else f"<silent {step.t}>"
 
 
 def _majority_place(steps: list[Step]) -> dict[str, str]:
@@ -210,14 +219,15 @@ def _median(values: list, digits: int = 2) -> str:
 
 
 SPCO_COLUMNS = (
-    ("ari", "default"), ("ari", "paper"), ("ari", "words-only mixture"), ("ari", KMEANS),
+    ("ari", "default"), ("ari", "paper"), ("ari", "words-only mixture"), ("ari", LONGEST_WORD),
+    ("ari", KMEANS),
     ("nmi", "default"), ("nmi", "paper"), ("nmi", KMEANS),
     ("clusters", "default"), ("clusters", "paper"),
     ("name_accuracy", "default"), ("name_accuracy", "paper"), ("name_accuracy", NEAREST),
 )  # fmt: skip
-SPCO_HEADERS = ("ARI default", "ARI paper", "ARI words-only", "ARI k-means (true K)", "NMI default",
-                "NMI paper", "NMI k-means", "concepts default", "concepts paper", "names default",
-                "names paper", "names nearest step")  # fmt: skip
+SPCO_HEADERS = ("ARI default", "ARI paper", "ARI words-only", "ARI longest word", "ARI k-means (true K)",
+                "NMI default", "NMI paper", "NMI k-means", "concepts default", "concepts paper",
+                "names default", "names paper", "names nearest step")  # fmt: skip
 
 
 def spco_table(logs: dict[str, list[Step]], seeds: int) -> tuple[str, dict]:

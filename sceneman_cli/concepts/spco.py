@@ -5,7 +5,9 @@ Three layouts are recognised by the files they hold, never by the folder's name:
 * ``Data_position_Xt.csv`` (``x,y``, or ``x,y,theta``), ``Data_words_morphological_segment_jp.csv`` (or
   ``Data_words_phrase_segment_jp.csv``), ``img_feature/places365/ft<t>.csv`` (a real robot's log);
 * ``Data_position_X_To.csv`` (``index,x,y``, the robot's estimate) and ``Data_words_jp.csv`` (a SIGVerse 2
-  home);
+  home), where ``<trial>_HTW.csv`` (``code,index``) names the place code of each step in time order while
+  the words and the truth are grouped by place: their block order is not in the files, so it is given as
+  ``place_codes`` and the steps are paired by their rank within each code;
 * ``position/position_AURO.csv`` (``x,y``) and ``googlenet_prob_AURO/<a> (<b>).csv``, with the utterances
   ``SpCoSLAM_human.csv`` and the truth ``Ct_correct.csv`` in the folder or its parent (one home of a set
   of similar SIGVerse 3 homes sharing one teaching script).
@@ -43,6 +45,7 @@ TRUTH = ("Correct_categorize_Ct.csv", "Ct_correct.csv")
 FEATURES = (("img_feature/places365", "places365"), ("img_feature/places205", "places205"),
             ("googlenet_prob_AURO", "googlenet"))  # fmt: skip
 CATEGORY_NAMES = "categories_places365.txt"
+STEP_CODES = "_HTW.csv"  # <trial>_HTW.csv: code,index per step, in time order
 _FEATURE_NAME = re.compile(r"(?:ft)?([0-9]+)(?: \(([0-9]+)\))?\.csv")
 
 
@@ -57,10 +60,11 @@ class Folder:
     features: list[tuple[tuple[int, int], Path]] = field(default_factory=list)
     feature_kind: str = ""
     category_names: Path | None = None
+    step_codes: Path | None = None
 
     @property
     def inputs(self) -> tuple[Path, ...]:
-        found = [self.positions, self.words, self.truth, self.category_names]
+        found = [self.positions, self.words, self.truth, self.category_names, self.step_codes]
         return tuple(p for p in found if p is not None) + tuple(p for _, p in self.features)
 
 
@@ -83,6 +87,11 @@ def find_folder(root: str | Path) -> Folder:
         raise InputError(f"{root}: no {', '.join(POSITIONS)} here (expected a SpCoDataset folder)")
     folder = Folder(root=root, positions=positions, words=_first(root, WORDS, parents=True),
                     truth=_first(root, TRUTH, parents=True))  # fmt: skip
+    codes = sorted(p for p in root.glob(f"*{STEP_CODES}") if p.is_file())
+    if len(codes) > 1:
+        raise InputError(f"{root}: {len(codes)} files name step codes ({', '.join(p.name for p in codes)}); "
+                         "expected one")  # fmt: skip
+    folder.step_codes = codes[0] if codes else None
     for sub, kind in FEATURES:
         if (root / sub).is_dir():
             folder.feature_kind = kind
@@ -123,9 +132,12 @@ def _number(text: str, where: str) -> float:
     return value
 
 
-def read_positions(path: Path, scale: float) -> list[tuple[float, float, float | None]]:
+def read_positions(
+    path: Path, scale: float
+) -> tuple[list[tuple[float, float, float | None]], list[int] | None]:
     """(x, y, theta or None) per line: ``x,y``, ``index,x,y`` (a first column of increasing integers) or
-    ``x,y,theta`` (rad), commas or blanks; x and y times ``scale``; blank lines are skipped."""
+    ``x,y,theta`` (rad), commas or blanks; x and y times ``scale``; blank lines are skipped. Also the
+    indices, when the file has them."""
     rows = []
     for number, line in enumerate(_text(path).splitlines(), start=1):
         fields = [f for f in re.split(r"[,\s]+", line.strip()) if f]
@@ -154,7 +166,64 @@ def read_positions(path: Path, scale: float) -> list[tuple[float, float, float |
             raise InputError(f"{where}: a position must be within ±{MAX_COORDINATE:g} m after --scale "
                              f"(got {x:g}, {y:g})")  # fmt: skip
         out.append((x, y, theta))
-    return out
+    return out, [int(f) for f in first] if indexed else None
+
+
+def read_step_codes(path: Path) -> list[tuple[str, int | None]]:
+    """``code,index`` (or ``code``) per line: the place code of each step, in time order."""
+    rows = []
+    for number, line in enumerate(_text(path).splitlines(), start=1):
+        fields = [f.strip() for f in line.split(",")]
+        if not any(fields):
+            continue
+        where = f"{path}:{number}"
+        if len(fields) > 2 or not fields[0]:
+            raise InputError(f"{where}: expected code,index (got {line.strip()[:40]!r})")
+        index = _number(fields[1], where) if len(fields) == 2 else None
+        if index is not None and not index.is_integer():
+            raise InputError(f"{where}: expected an integer step index (got {fields[1][:30]!r})")
+        rows.append((fields[0], None if index is None else int(index)))
+        if len(rows) > MAX_STEPS:
+            raise InputError(f"{path}: more than {MAX_STEPS:,} steps")
+    return rows
+
+
+def place_order(
+    folder: Folder, place_codes: list[str] | None, indices: list[int] | None, n: int
+) -> list[int]:
+    """For each step in time order, its row in the words and truth files (identity without step codes).
+
+    The files list the places' blocks in ``place_codes`` order, each block in time order."""
+    if folder.step_codes is None:
+        if place_codes:
+            raise InputError(
+                f"{folder.root}: --place-codes given, but no *{STEP_CODES} names the steps' codes"
+            )
+        return list(range(n))
+    rows = read_step_codes(folder.step_codes)
+    codes = [code for code, _ in rows]
+    found = sorted(set(codes))
+    if not place_codes:
+        raise InputError(f"{folder.step_codes}: the steps' place codes are in time order but the words "
+                         f"and truth are grouped by place; give --place-codes, the codes {','.join(found)} "
+                         "in the order of those files' blocks")  # fmt: skip
+    if len(rows) != n:
+        raise InputError(f"{folder.step_codes}: {len(rows)} entries for the {n} steps of {folder.positions}")
+    step_indices = [index for _, index in rows]
+    if indices is not None and None not in step_indices and step_indices != indices:
+        first = next(i for i, (a, b) in enumerate(zip(step_indices, indices, strict=True)) if a != b)
+        raise InputError(f"{folder.step_codes}:{first + 1}: step index {step_indices[first]} where "
+                         f"{folder.positions} has {indices[first]}")  # fmt: skip
+    if len(set(place_codes)) != len(place_codes) or sorted(place_codes) != found:
+        raise InputError(
+            f"--place-codes: expected each of {','.join(found)} once (got {','.join(place_codes)})"
+        )
+    block = {code: i for i, code in enumerate(place_codes)}
+    file_order = sorted(range(n), key=lambda t: (block[codes[t]], t))  # the steps as the files list them
+    rank = [0] * n
+    for row, t in enumerate(file_order):
+        rank[t] = row
+    return rank
 
 
 def read_truth(path: Path) -> list[str]:
@@ -207,17 +276,20 @@ def _labels(folder: Folder, size: int) -> list[str]:
     return [f"{folder.feature_kind}:{i}" for i in range(size)]
 
 
-def read_folder(folder: Folder, scale: float = 1.0, features: bool = True) -> list[dict]:
-    """The log as step dictionaries (t from 1, x, y, objects, words, place)."""
+def read_folder(
+    folder: Folder, scale: float = 1.0, features: bool = True, place_codes: list[str] | None = None
+) -> list[dict]:
+    """The log as step dictionaries (t from 1 in time order, x, y, objects, words, place)."""
     if not (math.isfinite(scale) and scale > 0):
         raise InputError(f"--scale must be a finite number > 0 (got {scale:g})")
-    positions = read_positions(folder.positions, scale)
+    positions, indices = read_positions(folder.positions, scale)
     n = len(positions)
     utterances = read_utterances(folder.words) if folder.words is not None else []
     truth = read_truth(folder.truth) if folder.truth is not None else []
     for path, found in ((folder.words, len(utterances)), (folder.truth, len(truth))):
         if path is not None and found != n:
             raise InputError(f"{path}: {found} entries for the {n} steps of {folder.positions}")
+    row = place_order(folder, place_codes, indices, n)
     bags: list[dict | None] = [None] * n
     if features and folder.features:
         groups = _feature_groups(folder, n)
@@ -239,7 +311,7 @@ def read_folder(folder: Folder, scale: float = 1.0, features: bool = True) -> li
                 bags[t] = {labels[i]: v / mass for i, v in enumerate(total) if v > 0}
     return [
         {"t": t + 1, "x": x, "y": y, **({"theta": theta} if theta is not None else {}), "objects": bags[t],
-         "words": [utterances[t]] if utterances and utterances[t] else None,
-         **({"place": truth[t]} if truth else {})}
+         "words": [utterances[row[t]]] if utterances and utterances[row[t]] else None,
+         **({"place": truth[row[t]]} if truth else {})}
         for t, (x, y, theta) in enumerate(positions)
     ]  # fmt: skip

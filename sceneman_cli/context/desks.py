@@ -53,7 +53,7 @@ def desk_from_scene(scene, source: str) -> Desk:
         centre=centre,
         extent=extent,
         table_size=tuple(ctx.table_size) if ctx and ctx.table_size else None,
-        confidences=[obj.labels for obj in objects],
+        confidences=[obj.classes for obj in objects],
         meshes=tuple(scene.mesh_path(obj) for obj in scene.objects if obj.geometry.type == "mesh"),
     )
 

@@ -35,10 +35,10 @@ def log_confidences(confidences: np.ndarray) -> np.ndarray:
         return np.log(confidences)
 
 
-def confidences_from_labels(
+def confidences_from_detector(
     labels: list[dict[str, float] | None], classes: list[str], source: str, ids: list[str]
 ) -> np.ndarray:
-    """Confidence rows over the model's classes from objects' ``labels`` dicts (None: no information,
+    """Confidence rows over the model's classes from objects' ``classes`` dicts (None: no information,
     uniform). Classes the model does not know are dropped; each row is renormalised."""
     index = {c: i for i, c in enumerate(classes)}
     rows = np.full((len(labels), len(classes)), 1.0 / len(classes))
@@ -52,7 +52,7 @@ def confidences_from_labels(
         if row.sum() <= 0:
             known = ", ".join(classes[:8]) + (", ..." if len(classes) > 8 else "")
             raise InputError(
-                f"{source}: object {ids[k]!r}: labels name no class of the model with a confidence > 0 "
+                f"{source}: object {ids[k]!r}: classes name no class of the model with a confidence > 0 "
                 f"(got {sorted(entry)}; the model knows {known})"
             )
         rows[k] = row / row.sum()

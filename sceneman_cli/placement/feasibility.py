@@ -56,6 +56,9 @@ class Verdict(str, Enum):
     # (set by the placer) settles at a height the relation was never demonstrated at, e.g. onto a can
     # beside the references when the relation keeps the target on their level
     OFF_LEVEL = "off_level"
+    # (set by the placer) below the relation's density floor: a spot the relation was never demonstrated
+    # at, however free it is (left of the knife for "right of the knife")
+    IMPROBABLE = "improbable"
 
 
 REJECTIONS = [v for v in Verdict if v is not Verdict.FEASIBLE]
@@ -475,6 +478,14 @@ class FeasibilityChecker:
             elif fcl.distance(target, other, fcl.DistanceRequest(), fcl.DistanceResult()) < reach:
                 return True
         return False
+
+    def blocker(self, position: np.ndarray, neighbours: np.ndarray) -> int | None:
+        """The scene index of the nearest object a colliding position comes too close to, or None."""
+        centres = (self.geometry.lower[neighbours] + self.geometry.upper[neighbours]) / 2
+        for j in neighbours[np.argsort(np.linalg.norm(centres - position, axis=1), kind="stable")]:
+            if int(j) != self.target_index and self.collides_exactly(position, np.array([j])):
+                return int(j)
+        return None
 
     def collides(self, position: np.ndarray) -> bool:
         """Released ``clearance`` above the settled position, does it come closer than ``clearance``?"""

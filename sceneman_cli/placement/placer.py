@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import weakref
+from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -12,6 +14,7 @@ from sceneman_cli.placement.feasibility import (
     EXACT,
     HIT,
     REJECTIONS,
+    FeasibilityChecker,
     FeasibilityParams,
     Verdict,
     scene_geometry,
@@ -30,6 +33,22 @@ UNCHECKED = "unchecked"
 # model's mean height is not where the relation was demonstrated (settling lifted it onto something).
 LEVEL_SIGMAS = 4.0
 LEVEL_SLACK = 0.025  # m: settling onto something thinner (a plate, a mat, a book) is never off level
+# A candidate less likely than this share of the model's own samples lies outside the relation: "right of
+# the knife" never returns a free spot on the knife's left. The floor is a property of the model, so it is
+# estimated from a fixed number of the model's own samples with a fixed seed.
+FLOOR_QUANTILE = 0.05
+FLOOR_SAMPLES = 4096
+# When every likely spot is taken, up to this many further batches of candidates are drawn (same seed).
+EXTRA_DRAWS = 3
+_floors: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def density_floor(distribution) -> float:
+    """The FLOOR_QUANTILE quantile of the log density of the distribution's own samples."""
+    if distribution not in _floors:
+        own = distribution.sample(FLOOR_SAMPLES, np.random.default_rng(0))
+        _floors[distribution] = float(np.quantile(distribution.logpdf(own), FLOOR_QUANTILE))
+    return _floors[distribution]
 
 
 @dataclass
@@ -51,6 +70,7 @@ class Placement:
     chosen: int
     candidates: Candidates
     best: list[int] = field(default_factory=list)
+    draws: int = 1  # batches of candidates drawn: more than 1 when every likely spot of the first was taken
 
     @property
     def log_density(self) -> float:
@@ -63,6 +83,7 @@ class Placement:
             "checked": int(np.sum(status != UNCHECKED)),
             "feasible": int(np.sum(status == Verdict.FEASIBLE.value)),
             "best": len(self.best),
+            "draws": self.draws,
             "rejected": {v.value: int(np.sum(status == v.value)) for v in REJECTIONS},
         }
 
@@ -137,14 +158,9 @@ def place(
     )
 
     rng = np.random.default_rng(seed)
-    coordinates = distribution.sample(samples, rng)
-    log_density = distribution.logpdf(coordinates)
-    positions = frame.to_cartesian(coordinates) - (bottom_now - current)  # bottom centroid -> object position
-    status = np.full(samples, UNCHECKED, dtype=object)
-    settled = positions.copy()
-
     checker = scene_geometry(scene).checker(target, params)
     mean_h, sd_h = distribution.mean_rh_[1], math.sqrt(distribution.cov_rh_[1, 1])
+    floor = density_floor(distribution)
 
     def off_level(settled_positions: np.ndarray) -> np.ndarray:
         bottoms = settled_positions + (bottom_now - current)
@@ -155,40 +171,52 @@ def place(
         lifted = np.abs(bottoms[:, 2] - expected[:, 2]) > LEVEL_SLACK
         return (np.abs(h - mean_h) > LEVEL_SIGMAS * sd_h) & lifted
 
-    order = np.argsort(-log_density, kind="stable")
+    batches = []
     threshold = -np.inf
-    start, size = 0, FIRST_CHUNK
-    while start < samples:
-        chunk = order[start : start + size]
-        start, size = start + size, size * 2
-        if not check_all and log_density[chunk[0]] < threshold:
-            break
-        verdicts, chunk_settled = checker.settle(positions[chunk])
-        settled[chunk] = chunk_settled
-        lifted = off_level(chunk_settled)
-        undecided = np.array([v is None and not off for v, off in zip(verdicts, lifted, strict=True)])
-        screened, neighbours = checker.screen(chunk_settled, only=undecided)
-        for k, (index, verdict, off) in enumerate(zip(chunk, verdicts, lifted, strict=True)):
-            if not check_all and log_density[index] < threshold:
+    for _ in range(1 + EXTRA_DRAWS):
+        coordinates = distribution.sample(samples, rng)
+        log_density = distribution.logpdf(coordinates)
+        positions = frame.to_cartesian(coordinates) - (bottom_now - current)  # bottom centroid -> position
+        status = np.full(samples, UNCHECKED, dtype=object)
+        status[log_density < floor] = Verdict.IMPROBABLE.value
+        settled = positions.copy()
+        order = np.argsort(-log_density, kind="stable")
+        order = order[log_density[order] >= floor]
+        start, size = 0, FIRST_CHUNK
+        while start < len(order):
+            chunk = order[start : start + size]
+            start, size = start + size, size * 2
+            if not check_all and log_density[chunk[0]] < threshold:
                 break
-            if verdict is None and off:
-                verdict = Verdict.OFF_LEVEL
-            if verdict is None:
-                hit = screened[k] == HIT or (
-                    screened[k] == EXACT and checker.collides_exactly(settled[index], neighbours[k])
-                )
-                verdict = Verdict.COLLISION if hit else Verdict.FEASIBLE
-            status[index] = verdict.value
-            if verdict is Verdict.FEASIBLE and threshold == -np.inf:
-                threshold = log_density[index] + math.log(BEST_FRACTION)
+            verdicts, chunk_settled = checker.settle(positions[chunk])
+            settled[chunk] = chunk_settled
+            lifted = off_level(chunk_settled)
+            undecided = np.array([v is None and not off for v, off in zip(verdicts, lifted, strict=True)])
+            screened, neighbours = checker.screen(chunk_settled, only=undecided)
+            for k, (index, verdict, off) in enumerate(zip(chunk, verdicts, lifted, strict=True)):
+                if not check_all and log_density[index] < threshold:
+                    break
+                if verdict is None and off:
+                    verdict = Verdict.OFF_LEVEL
+                if verdict is None:
+                    hit = screened[k] == HIT or (
+                        screened[k] == EXACT and checker.collides_exactly(settled[index], neighbours[k])
+                    )
+                    verdict = Verdict.COLLISION if hit else Verdict.FEASIBLE
+                status[index] = verdict.value
+                if verdict is Verdict.FEASIBLE and threshold == -np.inf:
+                    threshold = log_density[index] + math.log(BEST_FRACTION)
+        batches.append(Candidates(coordinates, log_density, positions, settled, status.astype(str)))
+        if threshold > -np.inf:
+            break
 
-    candidates = Candidates(coordinates, log_density, positions, settled, status.astype(str))
+    candidates = _joined(batches)
+    log_density, settled = candidates.log_density, candidates.settled
     feasible = np.flatnonzero(candidates.status == Verdict.FEASIBLE.value)
     if len(feasible) == 0:
-        rejected = ", ".join(
-            f"{int(np.sum(candidates.status == v.value))} {v.value.replace('_', ' ')}" for v in REJECTIONS
+        raise JobFailed(
+            _failure(candidates, len(batches), scene, target, params, references, get_relation(relation))
         )
-        raise JobFailed(f"no feasible placement among {samples} sampled candidates (rejected: {rejected})")
     best = feasible[log_density[feasible] >= threshold]
     chosen = int(best[np.argmin(np.linalg.norm(settled[best] - current, axis=1))])  # eq. (30)
     return Placement(
@@ -200,4 +228,47 @@ def place(
         chosen,
         candidates,
         best.tolist(),
+        draws=len(batches),
     )
+
+
+MAX_BLOCKER_CHECKS = 100  # the likeliest colliding candidates whose obstacle the failure message names
+
+
+def _joined(batches: list[Candidates]) -> Candidates:
+    if len(batches) == 1:
+        return batches[0]
+    return Candidates(*(np.concatenate([getattr(b, f) for b in batches]) for f in
+                        ("coordinates", "log_density", "positions", "settled", "status")))  # fmt: skip
+
+
+def _failure(
+    candidates: Candidates,
+    n_draws: int,
+    scene: Scene,
+    target: str,
+    params: FeasibilityParams | None,
+    references: list[str],
+    spec: RelationSpec,
+) -> str:
+    """What blocked every spot: the count of each rejection and the object most often in the way."""
+    status = candidates.status
+    rejected = ", ".join(f"{int(np.sum(status == v.value))} {v.value.replace('_', ' ')}" for v in REJECTIONS)
+    draws = "" if n_draws == 1 else f" in {n_draws} draws"
+    message = f"no feasible placement among {len(status)} sampled candidates{draws} (rejected: {rejected})"
+    colliding = np.flatnonzero(status == Verdict.COLLISION.value)
+    colliding = colliding[np.argsort(-candidates.log_density[colliding], kind="stable")][:MAX_BLOCKER_CHECKS]
+    if len(colliding):
+        checker = FeasibilityChecker(scene, target, params)
+        ids = list(checker.geometry.index)
+        _, neighbours = checker.screen(candidates.settled[colliding])
+        found = Counter(
+            checker.blocker(candidates.settled[i], near)
+            for i, near in zip(colliding, neighbours, strict=True)
+        )
+        found.pop(None, None)
+        if found:
+            blocker = scene.get(ids[found.most_common(1)[0][0]])
+            where = f"{spec.phrase} {' and '.join(scene.get(r).name for r in references)}"
+            message += f"; the space {where} is taken by the {blocker.name} ({blocker.id})"
+    return message

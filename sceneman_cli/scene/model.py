@@ -113,7 +113,7 @@ Geometry = Annotated[BoxGeometry | CylinderGeometry | MeshGeometry, Field(discri
 
 class SceneObject(_OmitsUnsetOptionals):
     model_config = _STRICT
-    _omit_when_none = ("labels", "posterior")
+    _omit_when_none = ("classes", "posterior")
     id: str = Field(min_length=1, max_length=MAX_NAME_LENGTH, pattern=r"^\S+$")
     name: str = Field(min_length=1, max_length=MAX_NAME_LENGTH)
     position: Vector3
@@ -122,7 +122,7 @@ class SceneObject(_OmitsUnsetOptionals):
     movable: bool = True
     # A classifier's confidences over classes (``sceneman context label`` reads them) and the context
     # model's posterior over classes (it writes them, with ``name`` set to the most probable class).
-    labels: dict[str, Confidence] | None = None
+    classes: dict[str, Confidence] | None = None
     posterior: dict[str, Confidence] | None = None
 
     @field_validator("orientation")
