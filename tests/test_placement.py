@@ -5,6 +5,7 @@ import pytest
 import trimesh
 
 from sceneman_cli.errors import InputError, JobFailed
+from sceneman_cli.placement import placer
 from sceneman_cli.placement.feasibility import FeasibilityChecker, Verdict
 from sceneman_cli.placement.placer import place
 from sceneman_cli.relations.cylindrical import CylindricalDistribution
@@ -154,3 +155,24 @@ def test_placement_on_a_mesh_reference(tmp_path, mesh_file):
     result = place(scene, "on_top", "tea", ["cube"], models, seed=0)
     assert result.position[2] == pytest.approx(TABLE_TOP + 0.06 + 0.025)
     assert_resting_and_free(scene, "tea", result.position)
+
+
+def test_a_free_spot_outside_the_relation_is_never_returned(tmp_path, shipped):
+    # A wall of mug right of the knife; the table is free on its left, where "right" does not hold.
+    data = {"objects": [table(), box("knife", 0.1, 0.6, size=(0.02, 0.18, 0.01)),
+                        box("plate", -0.4, 0.5, size=(0.2, 0.2, 0.02)),
+                        box("mug", 0.29, 0.6, size=(0.25, 0.5, 0.1))]}  # fmt: skip
+    scene = load_scene(write_json(tmp_path / "s.json", data))
+    with pytest.raises(
+        JobFailed, match=r"in 4 draws .*; the space right of the knife is taken by the mug \(mug\)$"
+    ):
+        place(scene, "right", "plate", ["knife"], shipped, samples=500, seed=0)
+
+    data["objects"][3]["position"][0] = 0.45  # the mug moved away: a spot right of the knife, in one draw
+    result = place(
+        load_scene(write_json(tmp_path / "t.json", data)), "right", "plate", ["knife"], shipped, seed=0
+    )
+    assert result.draws == 1 and result.counts()["draws"] == 1 and result.position[0] > 0.1
+    assert result.log_density >= placer.density_floor(shipped.get("right"))
+    improbable = result.candidates.status == "improbable"
+    assert improbable.any() and np.all(result.candidates.log_density[improbable] < result.log_density)

@@ -269,6 +269,6 @@ def _failure(
         found.pop(None, None)
         if found:
             blocker = scene.get(ids[found.most_common(1)[0][0]])
-            where = f"{spec.phrase} {' and '.join(scene.get(r).name for r in references)}"
+            where = f"{spec.phrase} the {' and the '.join(scene.get(r).name for r in references)}"
             message += f"; the space {where} is taken by the {blocker.name} ({blocker.id})"
     return message
