@@ -88,8 +88,8 @@ def best_of(fn, repeat: int) -> float:
 def main() -> None:
     sys.path.insert(0, str(QSRLIB))
     warnings.simplefilter("ignore", SyntaxWarning)
-    from sceneman_cli.context.qsr import compute, get_calculus
     from sceneman_cli.context.traces import trace_from_csv
+    from sceneman_cli.qsr import compute, get_calculus
 
     big = trace_from_csv(random_csv(20_000), "bench")
     small = trace_from_csv(random_csv(3_000), "bench")

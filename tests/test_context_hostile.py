@@ -493,9 +493,9 @@ def test_import_skips_an_object_with_an_overlong_name(cli, tmp_path):
 def test_a_state_of_many_objects_formats_only_the_relations_it_has():
     """ra has 169 relations: a table of every (pair, relation) of 1,000 objects was 169 million strings. The
     lines built from the relations that occur are the ones the full table gives."""
-    from sceneman_cli.context.qsr import compute, get_calculus
-    from sceneman_cli.context.qsr_output import tsv_text
     from sceneman_cli.context.traces import trace_from_csv
+    from sceneman_cli.qsr import compute, get_calculus
+    from sceneman_cli.qsr.output import tsv_text
 
     n = 12
     header = ",".join(f"o{k},x{k},y{k},w{k},l{k}" for k in range(1, n + 1))

@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from sceneman_cli.context.qsr import Trace, calculus_names, compute, get_calculus
 from sceneman_cli.context.traces import trace_from_csv
 from sceneman_cli.errors import InputError
+from sceneman_cli.qsr import Trace, calculus_names, compute, get_calculus
 from tests.conftest import box, table, write_json
 
 

@@ -52,11 +52,11 @@ def qsr_cli(
     Example:
       sceneman qsr trace.csv -c tpcc -c rcc8 --format tsv
     """
-    from sceneman_cli.context.qsr import compute, get_calculus
-    from sceneman_cli.context.qsr_output import jsonl_text, relation_facts, tsv_text
     from sceneman_cli.context.traces import load_input, parse_thresholds
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_output_path, display_name, pretty_json, write_atomic, write_stdout
+    from sceneman_cli.qsr import compute, get_calculus
+    from sceneman_cli.qsr.output import jsonl_text, relation_facts, tsv_text
 
     if output_format not in ("jsonl", "tsv"):
         raise InputError(f"--format: must be jsonl or tsv (got {output_format!r})")
@@ -94,8 +94,8 @@ def qsr_cli(
 def _relation_cap(engines: list, max_relations: int, source: str):
     """A size check for the trace reader: refuse, before any state is read, an input that would give more
     than ``max_relations`` relations."""
-    from sceneman_cli.context.qsr.base import tuples_per_state
     from sceneman_cli.errors import InputError
+    from sceneman_cli.qsr.base import tuples_per_state
 
     def check(n_states: int, n_objects: int) -> None:
         per_state = sum(tuples_per_state(n_objects, engine.arity) for engine in engines)

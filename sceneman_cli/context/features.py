@@ -80,8 +80,8 @@ def predicate_values(desk: Desk, distance_boundaries: np.ndarray) -> dict[str, n
 
     The diagonal is meaningless (no object is related to itself) and is never read.
     """
-    from sceneman_cli.context.qsr import Trace, get_calculus
-    from sceneman_cli.context.qsr.ra import ALLEN, allen
+    from sceneman_cli.qsr import Trace, get_calculus
+    from sceneman_cli.qsr.ra import ALLEN, allen
 
     n = desk.n_objects
     vx, vy = viewer_position(desk)

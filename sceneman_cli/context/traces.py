@@ -12,9 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from sceneman_cli.context.qsr.base import Trace
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import STDIN, display_name, parse_json, read_gzip_text, read_text
+from sceneman_cli.qsr.base import Trace
 
 _OBJECT_COLUMN = re.compile(r"^o(\d+)$")
 

@@ -153,7 +153,7 @@ class RelationFact(_OmitsUnsetOptionals):
     @field_validator("calculus")
     @classmethod
     def _known_calculus(cls, value: str | None) -> str | None:
-        from sceneman_cli.context.qsr import calculus_names
+        from sceneman_cli.qsr import calculus_names
 
         if value is not None and value not in calculus_names():
             raise ValueError(f"unknown calculus {value!r}; known: {', '.join(calculus_names())}")

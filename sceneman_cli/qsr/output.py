@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 
-from sceneman_cli.context.qsr.base import QSRResult
+from sceneman_cli.qsr.base import QSRResult
 
 
 def _interleave(

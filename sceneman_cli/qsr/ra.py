@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sceneman_cli.context.qsr.base import Calculus, Trace, register
+from sceneman_cli.qsr.base import Calculus, Trace, register
 
 ALLEN = ("<", ">", "m", "mi", "o", "oi", "s", "si", "d", "di", "f", "fi", "=")
 _INVERSE = {"<": ">", "m": "mi", "o": "oi", "s": "si", "d": "di", "f": "fi", "=": "="}

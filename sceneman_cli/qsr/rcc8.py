@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sceneman_cli.context.qsr.base import Calculus, Trace, register
+from sceneman_cli.qsr.base import Calculus, Trace, register
 
 
 @register

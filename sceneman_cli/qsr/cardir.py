@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from sceneman_cli.context.qsr.base import Calculus, Trace, libm_atan2, near_integer, register
+from sceneman_cli.qsr.base import Calculus, Trace, libm_atan2, near_integer, register
 
 # Sector k covers [45k - 22.5, 45k + 22.5) degrees of the bearing from the first centre to the second.
 _BY_SECTOR = ("s", "sw", "w", "nw", "n", "ne", "e", "se")

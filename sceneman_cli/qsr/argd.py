@@ -10,8 +10,8 @@ import math
 
 import numpy as np
 
-from sceneman_cli.context.qsr.base import Calculus, Trace, register
 from sceneman_cli.errors import InputError
+from sceneman_cli.qsr.base import Calculus, Trace, register
 
 
 @register

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from sceneman_cli.context.qsr.base import BOUNDARY_TOLERANCE, Calculus, Trace, libm_atan2, libm_sin, register
+from sceneman_cli.qsr.base import BOUNDARY_TOLERANCE, Calculus, Trace, libm_atan2, libm_sin, register
 
 SECTORS = ("lb", "bl", "fl", "lf", "rf", "fr", "br", "rb")
 STRAIGHT = ("sb", "sl", "sf", "sr")

@@ -78,6 +78,7 @@ class Calculus:
 
 _REGISTRY: dict[str, type[Calculus]] = {}
 _DISCOVERED: list[bool] = []
+_NOT_CALCULI = {"base", "output"}  # the package's other modules
 
 
 def register(cls: type[Calculus]) -> type[Calculus]:
@@ -90,10 +91,10 @@ def _load_all() -> None:
     if _DISCOVERED:
         return
     _DISCOVERED.append(True)
-    import sceneman_cli.context.qsr as package
+    import sceneman_cli.qsr as package
 
     for module in pkgutil.iter_modules(package.__path__):
-        if module.name != "base" and not module.name.startswith("_"):
+        if module.name not in _NOT_CALCULI and not module.name.startswith("_"):
             importlib.import_module(f"{package.__name__}.{module.name}")
 
 
