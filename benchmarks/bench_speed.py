@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from bench_core import median_time, wall  # run as a script: benchmarks/ is on the path
 
-from sceneman_cli.relations.catalog import RELATIONS as BUILTIN_RELATIONS
+from sceneman_cli.relation_catalog import RELATIONS as BUILTIN_RELATIONS
 
 REPO = Path(__file__).resolve().parents[1]
 SCENES = sorted((REPO / "datasets" / "scenes").glob("*.json"))

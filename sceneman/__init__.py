@@ -99,7 +99,7 @@ def fit(dataset: str | Path, min_std: float = 0.02, kappa_max: float = 100.0) ->
 
 def _parser(ner: str | Path | None = None, templates: str | Path | None = None):
     """The command parser for these folders, built once per set of known relations."""
-    from sceneman_cli.relations.catalog import RELATIONS
+    from sceneman_cli.relation_catalog import RELATIONS
 
     known = tuple(sorted((rid, spec) for rid, spec in RELATIONS.items() if spec.user_defined))
     return _cached_parser(

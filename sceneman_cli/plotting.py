@@ -43,7 +43,7 @@ def plot_placement(scene, placement, path: Path) -> None:
     from matplotlib.patches import Polygon
 
     from sceneman_cli.placement.feasibility import Verdict
-    from sceneman_cli.relations.catalog import RELATIONS
+    from sceneman_cli.relation_catalog import RELATIONS
     from sceneman_cli.scene.geometry import oriented_vertices
 
     plt = _pyplot()

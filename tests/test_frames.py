@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sceneman_cli.errors import InputError
-from sceneman_cli.relations.catalog import RelationType
+from sceneman_cli.relation_catalog import RelationType
 from sceneman_cli.relations.frames import RelationFrame, cartesian, cylindrical, wrap_angle
 from sceneman_cli.scene.geometry import AABB
 

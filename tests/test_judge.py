@@ -133,7 +133,7 @@ def test_only_relations_with_a_reading_are_judged(scene, tmp_path):
 @pytest.mark.slow
 def test_eval_placement_on_scenes_judges_sensible_generated_requests(cli):
     from sceneman_cli.placement.evaluation import generated_cases
-    from sceneman_cli.relations.catalog import BUILTIN
+    from sceneman_cli.relation_catalog import BUILTIN
     from sceneman_cli.relations.tasks import makes_sense
     from sceneman_cli.scene import load_scene
 

@@ -7,7 +7,7 @@ import spacy
 
 from sceneman_cli.language.generate import Command, generate_commands, misaligned_spans
 from sceneman_cli.language.templates import load_templates, name_split
-from sceneman_cli.relations.catalog import RELATIONS
+from sceneman_cli.relation_catalog import RELATIONS
 
 from .conftest import SHIPPED_SCENE, template_frames
 

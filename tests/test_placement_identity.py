@@ -10,7 +10,7 @@ import pytest
 from sceneman_cli.errors import JobFailed
 from sceneman_cli.placement import placer
 from sceneman_cli.placement.placer import place
-from sceneman_cli.relations.catalog import BUILTIN
+from sceneman_cli.relation_catalog import BUILTIN
 from sceneman_cli.relations.modelfile import RelationModels
 from sceneman_cli.scene import load_scene
 from sceneman_cli.scene.model import scene_from_data

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from sceneman_cli.relations.catalog import forget_user_relations
+from sceneman_cli.relation_catalog import forget_user_relations
 
 from .conftest import REPO, Cli
 

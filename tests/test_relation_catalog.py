@@ -3,7 +3,7 @@
 import math
 
 from sceneman_cli.placement import judge
-from sceneman_cli.relations.catalog import BUILTIN, FAR_DISTANCE, RELATIONS, directions, paper_counts
+from sceneman_cli.relation_catalog import BUILTIN, FAR_DISTANCE, RELATIONS, directions, paper_counts
 from sceneman_cli.relations.frames import FrameKind, candidate_frames
 
 

@@ -7,7 +7,7 @@ from sceneman_cli.collection.dataset import pairs_from_folders
 from sceneman_cli.collection.simulator import simulate
 from sceneman_cli.errors import InputError
 from sceneman_cli.placement.feasibility import FeasibilityChecker, Verdict
-from sceneman_cli.relations.catalog import paper_counts
+from sceneman_cli.relation_catalog import paper_counts
 from sceneman_cli.scene import load_scene
 
 from .conftest import REPO

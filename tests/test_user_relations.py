@@ -6,7 +6,7 @@ import shutil
 import pytest
 import yaml
 
-from sceneman_cli.relations.catalog import BUILTIN, RELATIONS, forget_user_relations
+from sceneman_cli.relation_catalog import BUILTIN, RELATIONS, forget_user_relations
 
 from .conftest import REPO, box, table, write_json
 

@@ -48,7 +48,7 @@ def collect_cli(
     from sceneman_cli.collection import recording as loop
     from sceneman_cli.errors import InputError, JobFailed
     from sceneman_cli.language.templates import load_templates
-    from sceneman_cli.relations.catalog import get_relation
+    from sceneman_cli.relation_catalog import get_relation
 
     if (source is None) == (device is None):
         raise InputError("give exactly one of --source (folder of photos or scene JSON) and --device N")

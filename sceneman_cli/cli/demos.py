@@ -35,7 +35,7 @@ def check_cli(
 
     from sceneman_cli.collection.checks import check_collection
     from sceneman_cli.errors import InputError
-    from sceneman_cli.relations.catalog import RELATIONS, paper_counts
+    from sceneman_cli.relation_catalog import RELATIONS, paper_counts
 
     report = check_collection(folder)
     for note in report.warnings:

@@ -108,7 +108,7 @@ def fit_cli(
 def frame_overrides(values: list[str]) -> dict:
     """``--frame`` values as {relation id: FrameKind}; a bare FRAME applies to every static relation."""
     from sceneman_cli.errors import InputError
-    from sceneman_cli.relations.catalog import RELATIONS, RelationType
+    from sceneman_cli.relation_catalog import RELATIONS, RelationType
     from sceneman_cli.relations.frames import STATIC_FRAMES, FrameKind
 
     names = ", ".join(k.value for k in STATIC_FRAMES)
@@ -135,7 +135,7 @@ def parameter_table(models, title: str):
     import numpy as np
     from rich.table import Table
 
-    from sceneman_cli.relations.catalog import RELATIONS
+    from sceneman_cli.relation_catalog import RELATIONS
 
     table = Table(title=title)
     columns = [

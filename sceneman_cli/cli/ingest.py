@@ -53,7 +53,7 @@ def ingest_cli(
     from sceneman_cli.collection.dataset import ingest, pairs_from_folders
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_output_path
-    from sceneman_cli.relations.catalog import parse_declaration
+    from sceneman_cli.relation_catalog import parse_declaration
 
     if phrases and new_relation is None:
         raise InputError("--phrase names how to say a new relation; give --new-relation too")

@@ -32,7 +32,7 @@ def simulate_demos_cli(
     """
     from sceneman_cli.collection.simulator import simulate
     from sceneman_cli.errors import InputError
-    from sceneman_cli.relations.catalog import paper_counts
+    from sceneman_cli.relation_catalog import paper_counts
     from sceneman_cli.scene import load_scene
 
     if not 1 <= scale <= 1000:  # 1000 x the paper's 131 demonstrations: hours of simulation already

@@ -20,8 +20,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import append_lines, folder_lock, parse_json, read_text
-from sceneman_cli.relations.catalog import RELATIONS, get_relation
-from sceneman_cli.scene.model import Scene, SceneObject, Vector3, load_scene
+from sceneman_cli.relation_catalog import RELATIONS, get_relation
+from sceneman_cli.scene.model import RelationId, Scene, SceneObject, Vector3, load_scene
 from sceneman_cli.validation import raise_for
 
 DATASET_VERSION = 1
@@ -63,7 +63,7 @@ class Demonstration(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     version: Literal[1] = DATASET_VERSION
     id: str
-    relation: str
+    relation: RelationId
     target: str
     references: list[str] = Field(min_length=1)
     geometry: FrameGeometry
@@ -74,13 +74,6 @@ class Demonstration(BaseModel):
     @model_validator(mode="after")
     def _reference_count(self) -> Demonstration:
         return _with_valid_reference_count(self)
-
-    @field_validator("relation")
-    @classmethod
-    def _known(cls, value: str) -> str:
-        if value not in RELATIONS:
-            raise ValueError(f"unknown relation {value!r}; known: {', '.join(RELATIONS)}")
-        return value
 
 
 def _with_valid_reference_count(record):
@@ -98,7 +91,7 @@ class FitRecord(BaseModel):
     model_config = ConfigDict(extra="ignore", allow_inf_nan=False)
     version: Literal[1] = DATASET_VERSION
     id: str
-    relation: str
+    relation: RelationId
     target: str
     references: list[str] = Field(min_length=1)
     geometry: FrameGeometry
@@ -107,11 +100,6 @@ class FitRecord(BaseModel):
     @model_validator(mode="after")
     def _reference_count(self) -> FitRecord:
         return _with_valid_reference_count(self)
-
-    @field_validator("relation")
-    @classmethod
-    def _known(cls, value: str) -> str:
-        return Demonstration._known(value)
 
 
 class RelationDeclaration(BaseModel):
@@ -131,7 +119,7 @@ class RelationDeclaration(BaseModel):
         return cls(declare="relation", **spec.declaration())
 
     def register(self):
-        from sceneman_cli.relations.catalog import declare_relation
+        from sceneman_cli.relation_catalog import declare_relation
 
         return declare_relation(self.id, self.type, self.min_references, self.max_references, self.phrases)
 
@@ -307,7 +295,7 @@ def parse_dataset(
 ) -> list[Demonstration]:
     """Validate the lines of a JSONL dataset; errors are ``source:line: field: problem``.
 
-    Relation declarations register their relation (see :mod:`sceneman_cli.relations.catalog`) and, when
+    Relation declarations register their relation (see :mod:`sceneman_cli.relation_catalog`) and, when
     ``declared`` is given, are appended to it.
     """
     records = []

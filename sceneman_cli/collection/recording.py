@@ -29,7 +29,7 @@ import numpy as np
 
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import folder_lock
-from sceneman_cli.relations.catalog import RELATIONS
+from sceneman_cli.relation_catalog import RELATIONS
 from sceneman_cli.scene.model import Scene
 
 IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp"}

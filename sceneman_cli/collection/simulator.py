@@ -39,7 +39,7 @@ import numpy as np
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import pretty_json, write_atomic
 from sceneman_cli.placement.feasibility import FeasibilityChecker, Verdict
-from sceneman_cli.relations.catalog import FAR_DISTANCE, RELATIONS, paper_counts
+from sceneman_cli.relation_catalog import FAR_DISTANCE, RELATIONS, paper_counts
 from sceneman_cli.relations.tasks import Task, eligible_task
 from sceneman_cli.scene.geometry import AABB, aabb_of, reference_aabb
 from sceneman_cli.scene.model import Scene

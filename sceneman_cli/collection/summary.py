@@ -45,7 +45,7 @@ def dataset_summary(records: Sequence) -> dict:
 
 
 def _catalogue_order(relation_id: str) -> tuple[int, str]:
-    from sceneman_cli.relations.catalog import RELATIONS
+    from sceneman_cli.relation_catalog import RELATIONS
 
     order = list(RELATIONS)
     return (order.index(relation_id) if relation_id in order else len(order), relation_id)

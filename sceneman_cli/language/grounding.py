@@ -24,7 +24,7 @@ import numpy as np
 
 from sceneman_cli.errors import InputError
 from sceneman_cli.language.ner import Entity
-from sceneman_cli.relations.catalog import RELATIONS
+from sceneman_cli.relation_catalog import RELATIONS
 from sceneman_cli.scene.model import Scene
 
 MIN_MATCH = 3

@@ -79,7 +79,7 @@ class CommandParser:
         runs after it and overwrites what overlaps, as spaCy's own pipelines combine rules with a model.
         Retraining the NER on commands generated with the new phrases makes this unnecessary.
         """
-        from sceneman_cli.relations.catalog import BUILTIN
+        from sceneman_cli.relation_catalog import BUILTIN
 
         phrases = sorted({phrase for rid, phrase in self.relation_phrases if rid not in BUILTIN})
         if not phrases:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sceneman_cli.errors import InputError
-from sceneman_cli.relations.catalog import RELATIONS
+from sceneman_cli.relation_catalog import RELATIONS
 
 WORD = re.compile(r"[a-z0-9]+(?:'[a-z]+)?")
 FUZZY_MIN_LETTERS = 5

@@ -18,7 +18,7 @@ from pydantic import (
 )
 
 from sceneman_cli.errors import InputError
-from sceneman_cli.relations.catalog import BUILTIN, RELATIONS
+from sceneman_cli.relation_catalog import BUILTIN, RELATIONS
 from sceneman_cli.scene.model import RelationId
 from sceneman_cli.validation import raise_for
 

@@ -21,7 +21,7 @@ from sceneman_cli.fileio import read_text
 from sceneman_cli.placement.judge import READABLE, has_room, judge
 from sceneman_cli.placement.options import DEFAULT_SAMPLES
 from sceneman_cli.placement.placer import place
-from sceneman_cli.relations.catalog import RELATIONS
+from sceneman_cli.relation_catalog import RELATIONS
 from sceneman_cli.relations.tasks import eligible_task
 from sceneman_cli.scene.model import RelationId, Scene
 from sceneman_cli.validation import raise_for

@@ -29,7 +29,7 @@ import numpy as np
 from sceneman_cli.errors import InputError
 from sceneman_cli.placement.feasibility import FeasibilityChecker, Verdict
 from sceneman_cli.placement.options import FeasibilityParams
-from sceneman_cli.relations.catalog import FAR_DISTANCE, directions
+from sceneman_cli.relation_catalog import FAR_DISTANCE, directions
 from sceneman_cli.scene.geometry import AABB, aabb_of
 from sceneman_cli.scene.model import Scene
 

@@ -17,7 +17,7 @@ from sceneman_cli.placement.feasibility import (
     scene_geometry,
 )
 from sceneman_cli.placement.options import DEFAULT_SAMPLES, check_samples
-from sceneman_cli.relations.catalog import RelationSpec, get_relation
+from sceneman_cli.relation_catalog import RelationSpec, get_relation
 from sceneman_cli.relations.frames import RelationFrame
 from sceneman_cli.relations.modelfile import RelationModels
 from sceneman_cli.scene.geometry import aabb_of, reference_aabb

@@ -1,1 +1,3 @@
-"""Relation models: the catalogue of relations, their reference frames and cylindrical distributions."""
+"""Relation models: the relations' reference frames and cylindrical distributions, fitting them, and the
+tasks that make sense in a scene (the relations themselves are declared in
+:mod:`sceneman_cli.relation_catalog`)."""

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sceneman_cli.errors import InputError
-from sceneman_cli.relations.catalog import RELATIONS, RelationType
+from sceneman_cli.relation_catalog import RELATIONS, RelationType
 from sceneman_cli.relations.cylindrical import (
     DEFAULT_KAPPA_MAX,
     DEFAULT_MIN_STD,

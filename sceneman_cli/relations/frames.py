@@ -26,7 +26,7 @@ from enum import Enum
 import numpy as np
 
 from sceneman_cli.errors import InputError
-from sceneman_cli.relations.catalog import RelationType
+from sceneman_cli.relation_catalog import RelationType
 from sceneman_cli.scene.geometry import AABB
 
 # Below this initial horizontal distance (m) a dynamic relation has no direction to align with.

@@ -13,7 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from sceneman_cli import __version__
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import display_name, write_atomic
-from sceneman_cli.relations.catalog import BUILTIN, RELATIONS, RelationType
+from sceneman_cli.relation_catalog import BUILTIN, RELATIONS, RelationType
 from sceneman_cli.relations.cylindrical import MAX_KAPPA, MAX_MIN_STD, CylindricalDistribution
 from sceneman_cli.relations.frames import FrameKind, candidate_frames, paper_frame
 from sceneman_cli.validation import raise_for
@@ -247,7 +247,7 @@ class RelationModels:
             parsed = RelationModelFile.model_validate(document)
         except ValidationError as exc:
             raise_for(exc, source)
-        from sceneman_cli.relations.catalog import declare_relation
+        from sceneman_cli.relation_catalog import declare_relation
 
         for rid, entry in parsed.relations.items():
             if entry.user_defined is not None:

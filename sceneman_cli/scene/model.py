@@ -26,7 +26,7 @@ from pydantic import (
 
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import MAX_SCENE_BYTES, STDIN, display_name, parse_json, read_text
-from sceneman_cli.relations.catalog import known_relation_id
+from sceneman_cli.relation_catalog import known_relation_id
 from sceneman_cli.scene.meshfile import MAX_SIZE
 from sceneman_cli.validation import raise_for
 

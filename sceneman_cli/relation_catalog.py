@@ -3,6 +3,9 @@
 A user-defined relation (an id, static or dynamic, and its reference arity) is declared in a dataset
 (``sceneman ingest --new-relation``) and carried into the model file by ``fit``; loading either registers
 it here, after which it is learned, placed and grounded like the built-in ones.
+
+The catalogue knows nothing of scenes, so that the scene format can check the relations it names against it;
+the relation models (frames, distributions, fitting) are in :mod:`sceneman_cli.relations`.
 """
 
 from __future__ import annotations
