@@ -393,11 +393,11 @@ def experiment_cli(
         rows = run_experiment(tasks, jobs, step, on_warning=lambda text: warn(text, quiet))
     write_atomic(output, results_csv(rows))
     if plot is not None:
-        from sceneman_cli.context.plots import plot_results
+        from sceneman_cli.context.plotting import plot_results
 
         plot_results(rows, plot)
     if reliability is not None:
-        from sceneman_cli.context.plots import plot_reliability
+        from sceneman_cli.context.plotting import plot_reliability
 
         plot_reliability(rows, reliability)
     for line in summary_table(rows).splitlines():

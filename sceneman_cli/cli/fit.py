@@ -93,7 +93,7 @@ def fit_cli(
     else:
         models.save(output)
     if plot is not None:
-        from sceneman_cli.plotting import plot_models
+        from sceneman_cli.relations.plotting import plot_models
 
         plot_models(models, plot)
     if json_report:

@@ -141,7 +141,7 @@ def place_cli(
     )  # fmt: skip
     report_ambiguity(output, strict)
     if plot is not None:
-        from sceneman_cli.plotting import plot_placement
+        from sceneman_cli.placement.plotting import plot_placement
 
         plot_placement(scene, result, plot)
         info(f"wrote {plot}")

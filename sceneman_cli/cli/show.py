@@ -47,7 +47,7 @@ def show_cli(
     models = RelationModels.load(model)
     demonstrations = _demonstrations(dataset, models) if dataset is not None else None
     if plot is not None:
-        from sceneman_cli.plotting import plot_models
+        from sceneman_cli.relations.plotting import plot_models
 
         plot_models(models, plot, demonstrations=demonstrations)
     if json_report:

@@ -266,7 +266,7 @@ def main(argv: list[str] | None = None) -> None:
         table, runs = spco_table(logs, args.seeds)
         print(table)
         if args.png:
-            from sceneman_cli.concepts.plot import plot_log_scores
+            from sceneman_cli.concepts.plotting import plot_log_scores
 
             plot_log_scores(runs, [n for n in (*SPCO_MODELS, KMEANS)], args.png)
     elif args.which == "sim":

@@ -135,7 +135,7 @@ def fit_cli(
         rows = "".join(f"{t},{c}\n" for t, c in zip(model.steps_t_, model.assignments_, strict=True))
         write_atomic(assignments, "t,concept\n" + rows)
     if plot is not None:
-        from sceneman_cli.concepts.plot import plot_concepts
+        from sceneman_cli.concepts.plotting import plot_concepts
 
         plot_concepts(model, plot, positions=data.position, assignments=model.assignments_)
     if not quiet:

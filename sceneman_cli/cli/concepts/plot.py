@@ -29,7 +29,7 @@ def plot_cli(
       sceneman concepts plot -m concepts.npz --steps train.jsonl -o map.png
     """
     from sceneman_cli.concepts.model import load_model
-    from sceneman_cli.concepts.plot import plot_concepts, read_map_yaml
+    from sceneman_cli.concepts.plotting import plot_concepts, read_map_yaml
     from sceneman_cli.concepts.steps import read_steps
     from sceneman_cli.fileio import check_png_path
 

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
 
 from sceneman_cli.context.experiment import FUSIONS, MODELS, PROTOCOLS
+from sceneman_cli.plotting import pyplot, save_png
 
 COLOURS = {"SM": "#d62728", "TDRC": "#1f77b4", "TDR": "#2ca02c", "TD": "#9467bd", "T": "#ff7f0e"}
 TP_COLOURS = ["#17becf", "#bcbd22", "#8c564b", "#e377c2"]
@@ -28,10 +28,7 @@ def plot_results(rows: list[dict], path: Path) -> None:
     """Per protocol a row of panels for the first fusion in the rows (calibrated when run): all models at
     the TP nearest 60 %; with several TPs also all models at the smallest other TP (else the largest), SM
     and TDRC at every TP; with both fusions SM and TDR under the other. Raw perception: black dashes."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fusions = [f for f in FUSIONS if any(r["fusion"] == f for r in rows)]
     shown = [r for r in rows if r["fusion"] == fusions[0]]
@@ -81,16 +78,13 @@ def plot_results(rows: list[dict], path: Path) -> None:
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
-    _save(fig, path)
+    save_png(fig, path, dpi=110)
 
 
 def plot_reliability(rows: list[dict], path: Path, bins: int = 10) -> None:
     """A reliability diagram per model: accuracy against the fused posterior's confidence in equal-width
     bins, pooled over protocols, TPs, PAs and folds; one curve per fusion, its ECE in the legend."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     from sceneman_cli.context.fusion import expected_calibration_error
 
@@ -114,15 +108,4 @@ def plot_reliability(rows: list[dict], path: Path, bins: int = 10) -> None:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
-    _save(fig, path)
-
-
-def _save(fig, path: Path) -> None:
-    import matplotlib.pyplot as plt
-
-    from sceneman_cli.fileio import write_atomic_bytes
-
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=110)
-    plt.close(fig)
-    write_atomic_bytes(path, buffer.getvalue())
+    save_png(fig, path, dpi=110)

@@ -11,6 +11,7 @@ import numpy as np
 from sceneman_cli.concepts.limits import MAX_COORDINATE
 from sceneman_cli.concepts.model import SpatialConcepts
 from sceneman_cli.errors import InputError
+from sceneman_cli.plotting import pyplot, save_png
 
 # A ROS map of 10 km x 10 km at 5 cm a pixel is 4e10 pixels; real ones are a few million (EMLab's 0.3
 # million). The image is decoded only when its header declares at most this many pixels.
@@ -77,13 +78,9 @@ def plot_concepts(
     top: int = 10,
     title: str | None = None,
 ) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.patches import Ellipse
 
-    from sceneman_cli.plotting import _save
+    plt = pyplot()
 
     order = np.argsort(-model.counts_, kind="stable")[:top]
     colours = plt.get_cmap("tab10" if len(order) <= 10 else "tab20")(np.linspace(0, 1, max(len(order), 1)))
@@ -136,8 +133,7 @@ def plot_concepts(
         cell.set_xlim(0, 1)
         cell.tick_params(axis="x", labelsize=6)
         cell.set_title(f"concept {k} ({model.counts_[k]} steps)", fontsize=8, color=colours[rank])
-    _save(fig, path)
-    plt.close(fig)
+    save_png(fig, path, dpi=130, tight=True)
 
 
 def _histogram(model: SpatialConcepts, k: int, n_words: int = 3, n_objects: int = 3):
@@ -161,12 +157,7 @@ def _histogram(model: SpatialConcepts, k: int, n_words: int = 3, n_objects: int 
 
 def plot_log_scores(results: dict[str, list[dict]], models: list[str], path: str | Path) -> None:
     """ARI per labelled log: each model's median over the seeds as a bar, min to max as a line."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from sceneman_cli.fileio import write_atomic_bytes
+    plt = pyplot()
 
     logs = list(results)
     width = 0.8 / len(models)
@@ -183,9 +174,4 @@ def plot_log_scores(results: dict[str, list[dict]], models: list[str], path: str
     axes.axhline(0, color="grey", linewidth=0.5)
     axes.legend(fontsize=8, ncol=len(models), loc="lower center", bbox_to_anchor=(0.5, 1.0))
     figure.tight_layout()
-    import io
-
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=110)
-    plt.close(figure)
-    write_atomic_bytes(path, buffer.getvalue())
+    save_png(figure, path, dpi=110)
