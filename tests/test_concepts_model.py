@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from sceneman_cli.concepts.evaluation import evaluate, word_accuracy
 from sceneman_cli.concepts.model import SpatialConcepts, load_model
+from sceneman_cli.concepts.scores import evaluate, word_accuracy
 from sceneman_cli.concepts.simulate import simulate_home
 from sceneman_cli.concepts.steps import Step
 from sceneman_cli.errors import InputError, JobFailed

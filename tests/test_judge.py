@@ -102,7 +102,7 @@ def test_eval_placement_cli_structured_and_end_to_end(cli, tmp_path, scene):
 )
 def test_shipped_placement_cases_are_new_scenes_and_objects(name, cases_at_least, scenes_at_least):
     from sceneman_cli.language.templates import load_templates
-    from sceneman_cli.placement.evaluation import read_placement_cases
+    from sceneman_cli.placement.judged_cases import read_placement_cases
 
     path = REPO / "datasets" / "placement_eval" / name
     cases = read_placement_cases(path)
@@ -119,7 +119,7 @@ def test_shipped_placement_cases_are_new_scenes_and_objects(name, cases_at_least
 
 def test_only_relations_with_a_reading_are_judged(scene, tmp_path):
     from sceneman_cli.errors import InputError
-    from sceneman_cli.placement.evaluation import read_placement_cases
+    from sceneman_cli.placement.judged_cases import read_placement_cases
 
     with pytest.raises(InputError, match="no geometric reading for relation 'snug_left'"):
         reading(scene, "snug_left", "cup", ["jar"], at(0.1, 0.5))
@@ -132,7 +132,7 @@ def test_only_relations_with_a_reading_are_judged(scene, tmp_path):
 
 @pytest.mark.slow
 def test_eval_placement_on_scenes_judges_sensible_generated_requests(cli):
-    from sceneman_cli.placement.evaluation import generated_cases
+    from sceneman_cli.placement.judged_cases import generated_cases
     from sceneman_cli.relation_catalog import BUILTIN
     from sceneman_cli.relations.tasks import makes_sense
     from sceneman_cli.scene import load_scene

@@ -5,7 +5,7 @@ import json
 import pytest
 import yaml
 
-from sceneman_cli.language.evaluation import read_cases
+from sceneman_cli.language.pipeline_scores import read_cases
 from sceneman_cli.language.templates import load_templates
 
 from .conftest import REPO, SHIPPED_SCENE, template_producing

@@ -29,8 +29,8 @@ def eval_language_cli(
     """
     import json
 
-    from sceneman_cli.language.evaluation import evaluate, read_cases
     from sceneman_cli.language.pipeline import CommandParser
+    from sceneman_cli.language.pipeline_scores import evaluate, read_cases
 
     report = evaluate(read_cases(cases), CommandParser(ner, seed=seed), cases).to_dict()
     typer.echo(json.dumps(report, indent=2))

@@ -40,7 +40,7 @@ def eval_placement_cli(
     import json
 
     from sceneman_cli.errors import InputError
-    from sceneman_cli.placement.evaluation import evaluate_placements, generated_cases, read_placement_cases
+    from sceneman_cli.placement.judged_cases import evaluate_placements, generated_cases, read_placement_cases
     from sceneman_cli.placement.options import check_samples
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
     from sceneman_cli.scene import load_scene

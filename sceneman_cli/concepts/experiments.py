@@ -24,7 +24,8 @@ import time
 
 import numpy as np
 
-from sceneman_cli.concepts.evaluation import (
+from sceneman_cli.concepts.model import PAPER, SpatialConcepts
+from sceneman_cli.concepts.scores import (
     _subset,
     clustering_scores,
     model_top_objects,
@@ -33,7 +34,6 @@ from sceneman_cli.concepts.evaluation import (
     top_k_accuracy,
     word_accuracy,
 )
-from sceneman_cli.concepts.model import PAPER, SpatialConcepts
 from sceneman_cli.concepts.steps import Step, split_steps, to_arrays
 
 MODELS = {

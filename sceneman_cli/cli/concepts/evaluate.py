@@ -26,8 +26,8 @@ def eval_cli(
     Example:
       sceneman concepts eval held_out.jsonl -m concepts.npz --truth truth.json
     """
-    from sceneman_cli.concepts.evaluation import evaluate
     from sceneman_cli.concepts.model import load_model
+    from sceneman_cli.concepts.scores import evaluate
     from sceneman_cli.concepts.steps import read_steps
     from sceneman_cli.fileio import parse_json, read_text
 
