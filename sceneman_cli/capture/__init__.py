@@ -1,4 +1,5 @@
-"""Data collection from a camera (Sec. V-A): intrinsics, markers, detection, calibration, recording."""
+"""Scenes from a camera (Sec. V-A): intrinsics, markers, detection, calibration. The loop that records
+demonstrations with them is :mod:`sceneman_cli.collection.recording`."""
 
 
 def opencv():
