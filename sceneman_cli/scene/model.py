@@ -26,7 +26,7 @@ from pydantic import (
 
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import MAX_SCENE_BYTES, STDIN, display_name, parse_json, read_text
-from sceneman_cli.relations.catalog import known_relation_id
+from sceneman_cli.relation_catalog import known_relation_id
 from sceneman_cli.scene.meshfile import MAX_SIZE
 from sceneman_cli.validation import raise_for
 
@@ -153,7 +153,7 @@ class RelationFact(_OmitsUnsetOptionals):
     @field_validator("calculus")
     @classmethod
     def _known_calculus(cls, value: str | None) -> str | None:
-        from sceneman_cli.context.qsr import calculus_names
+        from sceneman_cli.qsr import calculus_names
 
         if value is not None and value not in calculus_names():
             raise ValueError(f"unknown calculus {value!r}; known: {', '.join(calculus_names())}")
