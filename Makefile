@@ -1,4 +1,4 @@
-# The README's two commands are `make demo` and `make test`; both build .venv when it is missing.
+# The front page's two commands are `make demo` and `make test`; both build .venv when it is missing.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -102,7 +102,7 @@ concepts-schema: $(STAMP)
 	$(BIN)/python -m sceneman_cli.concepts.schema > schemas/steps.schema.json.new
 	mv schemas/steps.schema.json.new schemas/steps.schema.json
 
-# The README's maps: the simulated home and the EMLab office (seed 0, 100 sweeps each).
+# The maps of docs/concepts.md: the simulated home and the EMLab office (seed 0, 100 sweeps each).
 concepts-figures: $(STAMP)
 	mkdir -p $(CONCEPTS) docs/concepts
 	$(BIN)/sceneman concepts simulate -n 2000 --seed 0 -o $(CONCEPTS)/sim.jsonl --truth $(CONCEPTS)/truth.json -q
@@ -113,7 +113,7 @@ concepts-figures: $(STAMP)
 	$(BIN)/sceneman concepts plot -m $(CONCEPTS)/emlab.npz --steps $(CONCEPTS)/emlab.jsonl \
 		--map $(EMLAB)/map/emlab.yaml -o docs/concepts/emlab_map.png -q
 
-# The README's tables (about 1 min for the simulated home, 5-10 min for EMLab, 4 min for SpCoDataset).
+# The tables of docs/concepts.md (about 1 min for the simulated home, 5-10 min for EMLab, 4 min for SpCoDataset).
 concepts-tables: $(STAMP)
 	mkdir -p docs/concepts $(CONCEPTS)/spco
 	$(BIN)/sceneman concepts import-spco $(SPCO)/albertB -o $(CONCEPTS)/spco/albertB.jsonl -q
@@ -133,12 +133,12 @@ bench-concepts: $(STAMP)
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis
 
-# Camera data collection (capture/): the README's detection picture and the accuracy benchmark.
+# Camera data collection (capture/): the detection picture of docs/camera.md and the accuracy benchmark.
 .PHONY: capture-figure capture-examples bench-capture
 capture-figure: $(STAMP)
 	$(BIN)/python benchmarks/bench_capture.py --figure docs/capture_detections.png
 
-# The README's rendered camera examples (a photo, its intrinsics, chessboard views, a recording to replay).
+# The rendered camera examples of the docs (a photo, its intrinsics, chessboard views, a recording to replay).
 capture-examples: $(STAMP)
 	rm -rf examples/capture.new
 	$(BIN)/python benchmarks/bench_capture.py --examples examples/capture.new
@@ -152,7 +152,7 @@ bench-capture: $(STAMP)
 bench-qsr: $(STAMP)
 	$(BIN)/python benchmarks/bench_qsr.py
 
-# Scene context on the real KTH-3D-TOTAL subset beside the repository (not copied into it): the README's figure and
+# Scene context on the real KTH-3D-TOTAL subset beside the repository (not copied into it): docs/context.md's figures and
 # tables. KTH=path/to/xml selects another copy of the dataset.
 KTH ?= ../shared/datasets/kth3d_subset/xml
 context-experiment: $(STAMP)
@@ -165,7 +165,7 @@ context-experiment: $(STAMP)
 	$(BIN)/sceneman context experiment $(KTH) --protocol loof --protocol stf --tp 10,60 --search local \
 		--fusion paper --seed $(SEED) -o docs/figures/context_results_local_search.csv
 
-# Placement judged by geometry alone (see README "Placements people accept"): structured requests on six
+# Placement judged by geometry alone (see docs/placement.md, "Placements people accept"): structured requests on six
 # new layouts of the shipped objects, then the hand-written commands (structured and end to end).
 .PHONY: placement-eval
 placement-eval: $(STAMP)

@@ -7,8 +7,8 @@
   error of boxes; for world markers of 10, 16 and 20 cm.
 * Calibration: chessboard (9x6 inner corners, 25 mm) and ChArUco (7x5, 40/30 mm) from 10 rendered views,
   over several seeds: the focal-length error.
-* `--figure PATH`: only the detection picture of the README (a fixed scene).
-* `--examples DIR`: the README's camera examples (`make capture-examples`): the fixed scene's photo, its
+* `--figure PATH`: only the detection picture of docs/camera.md (a fixed scene).
+* `--examples DIR`: the docs' camera examples (`make capture-examples`): the fixed scene's photo, its
   camera's intrinsics, six chessboard views to calibrate from, and a two-photo recording for `collect`.
 """
 
@@ -114,7 +114,7 @@ FIGURE_EYE, FIGURE_TARGET = (0.1, -0.5, 0.6), (0.0, 0.33, 0.0)
 
 
 def figure_photo(placements=None, seed: int = 0):
-    """The fixed scene of the README's picture as (image, camera, catalog, catalog folder)."""
+    """The fixed scene of docs/camera.md's picture as (image, camera, catalog, catalog folder)."""
     from sceneman_cli.capture.markers import load_catalog
     from sceneman_cli.capture.synthetic import camera_for, look_at, render_tabletop
 
@@ -191,8 +191,8 @@ def examples(folder: Path) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--figure", type=Path, help="only write the README's detection picture here")
-    parser.add_argument("--examples", type=Path, help="only write the README's camera examples here")
+    parser.add_argument("--figure", type=Path, help="only write the detection picture of docs/camera.md here")
+    parser.add_argument("--examples", type=Path, help="only write the camera examples of the docs here")
     parser.add_argument("--scenes", type=int, default=30)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()

@@ -1,4 +1,4 @@
-"""Synthetic photographs for tests, benchmarks and the README: planes and objects through a known camera.
+"""Synthetic photographs for tests, benchmarks and docs/camera.md: planes and objects through a known camera.
 
 Textures (markers, boards) are warped onto planes with known poses by the homography of a pinhole camera,
 objects are drawn as shaded convex solids, and the picture is rendered at ``supersample`` times the

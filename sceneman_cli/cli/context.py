@@ -57,7 +57,7 @@ def import_cli(
 ) -> None:
     """Read every desk XML into the scene format, one scene per line, sorted by person, date, time of day.
 
-    Corrupt boxes are skipped with a warning (see the README); the class is the object's name.
+    Corrupt boxes are skipped with a warning (see docs/context.md); the class is the object's name.
 
     \b
     Example:

@@ -22,7 +22,7 @@ def simulate_demos_cli(
 ) -> None:
     """Record demonstrations of every relation by a simulated person.
 
-    The policies (in the README) perform each relation as a person would. Writes one folder per
+    The policies (in docs/placement.md) perform each relation as a person would. Writes one folder per
     initial scene (before.json, after_*.json, demo.json), ready for `sceneman ingest`. The output
     folder is replaced as a whole, and only if this command made it.
 

@@ -26,7 +26,7 @@ from sceneman_cli.validation import raise_for
 
 DATASET_VERSION = 1
 # A target that moved less than this (m) did not move; other objects moving more than this get a warning.
-# Camera capture localises an object to 1-3 mm (README, "Camera data collection"), so smaller motions are
+# Camera capture localises an object to 1-3 mm (docs/camera.md, "Accuracy"), so smaller motions are
 # measurement noise, and a person carrying out an instruction moves the target by centimetres.
 MIN_TARGET_MOTION = 5e-3
 OTHER_MOTION_WARNING = 1e-2

@@ -1,4 +1,4 @@
-"""The README's tables (the paper's Tables 2 and 3, with baselines) and maps: ``make concepts-tables``.
+"""docs/concepts.md's tables (the paper's Tables 2 and 3, with baselines) and maps: ``make concepts-tables``.
 
 ``python -m sceneman_cli.concepts.experiments sim|emlab [--seeds 3] [--json out.json]`` prints markdown.
 

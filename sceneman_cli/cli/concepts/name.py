@@ -20,7 +20,7 @@ def name_cli(
 ) -> None:
     """The place-word distribution at a position and/or for seen objects; JSON on stdout.
 
-    Eq. 16 of the paper, with whole names compared on an equal footing (see the README).
+    Eq. 16 of the paper, with whole names compared on an equal footing (see docs/concepts.md).
 
     \b
     Example:
