@@ -2,13 +2,14 @@
 
 Each block runs on its own, in a temporary folder holding a copy of ``examples/``, a link to ``datasets/``
 and, beside it, a link to ``../shared``, so nothing is written into the repository and no block needs what
-another one made. The commands run in-process (typer's runner; a pipe feeds one command's stdout to the
-next, ``< FILE`` feeds a file, ``cd DIR &&`` changes folder, globs are expanded), and every file a command
-names as its output must exist afterwards. A few lines are scaled down, and only in size, to keep the suite
-fast: the training set of ``gen-commands -n 6000`` / ``-n 800`` is generated with 200 / 60 commands,
-``train-ner`` runs one epoch, the context experiment runs one protocol, PA and TP on two folds, and the
-spatial concepts of the real data sets are fitted with one chain of 10 sweeps; everything else runs exactly
-as written.
+another one made. A front-page block whose every command a docs page runs too is run there only. The
+commands run in-process (typer's runner; a pipe feeds one command's stdout to the next, ``< FILE`` feeds a
+file, ``cd DIR &&`` changes folder, globs are expanded), and every file a command names as its output must
+exist afterwards. A few lines are scaled down, and only in size, to keep the suite fast: the training set
+of ``gen-commands -n 6000`` / ``-n 800`` is generated with 200 / 60 commands, ``train-ner`` runs one
+epoch, ``context import`` reads the first 3 scenes of each desk of KTH-3D-TOTAL, the simulated home has
+1,000 steps, the context experiment runs one protocol, PA and TP on two folds, and the spatial concepts of
+the real data sets are fitted with one chain of 10 sweeps; everything else runs exactly as written.
 """
 
 from __future__ import annotations
@@ -37,6 +38,10 @@ SCALED = {
     "-o emlab.npz": "-o emlab.npz --chains 1 --iterations 10",
     "-o albertB.npz": "-o albertB.npz --chains 1 --iterations 10",
 }
+KTH = "../shared/datasets/kth3d_subset/xml"
+KTH_FEW = "kth_first_scenes"  # made by the workdir fixture: links to the first 3 scenes of each desk
+SCALED[f"context import {KTH} "] = f"context import {KTH_FEW} "
+SCALED["concepts simulate -o steps.jsonl"] = "concepts simulate -n 1000 -o steps.jsonl"
 OUTPUT_OPTIONS = {"-o", "--output", "--out", "--plot", "--truth", "--train", "--test", "--assignments"}
 OUTPUT_OPTIONS |= {"--reliability"}
 
@@ -89,7 +94,17 @@ def outputs(line: str) -> list[str]:
     ]
 
 
-SHELL_EXAMPLES = [example for example in examples("sh") if commands(example.code)]
+def run_elsewhere(example: Example, everything: list[Example]) -> bool:
+    """A front-page block whose every command is run by a docs page's block."""
+    on_pages = {line for other in everything if other.page != "README.md" for line in commands(other.code)}
+    return example.page == "README.md" and set(commands(example.code)) <= on_pages
+
+
+SHELL_EXAMPLES = [
+    example
+    for example in examples("sh")
+    if commands(example.code) and not run_elsewhere(example, examples("sh"))
+]
 PYTHON_EXAMPLES = examples("python")
 
 
@@ -100,6 +115,14 @@ def workdir(tmp_path, monkeypatch):
     (root / "datasets").symlink_to(REPO / "datasets")
     if SHARED.exists():
         (tmp_path / "shared").symlink_to(SHARED)
+        few = root / KTH_FEW
+        few.mkdir()
+        desks: dict[str, int] = {}
+        for scene in sorted((SHARED / "datasets" / "kth3d_subset" / "xml").glob("*.xml")):
+            desk = scene.name.split("_")[0]
+            desks[desk] = desks.get(desk, 0) + 1
+            if desks[desk] <= 3:
+                (few / scene.name).symlink_to(scene)
     monkeypatch.chdir(root)
     forget_user_relations()
     yield root
@@ -120,7 +143,7 @@ def run_pipeline(cli: Cli, line: str) -> None:
 
 
 def test_every_part_has_examples_to_run():
-    shell_pages = {example.page for example in SHELL_EXAMPLES}
+    shell_pages = {example.page for example in examples("sh") if commands(example.code)}
     parts = ("placement", "language", "camera", "context", "concepts")
     parts = {"README.md"} | {f"docs/{part}.md" for part in parts}
     assert parts <= shell_pages, parts - shell_pages
