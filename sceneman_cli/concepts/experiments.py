@@ -278,7 +278,7 @@ def main(argv: list[str] | None = None) -> None:
         if args.png:
             from sceneman_cli.concepts.plotting import plot_log_scores
 
-            plot_log_scores(runs, [n for n in (*SPCO_MODELS, KMEANS)], args.png)
+            plot_log_scores(runs, [*SPCO_MODELS, LONGEST_WORD, KMEANS], args.png)
     elif args.which == "sim":
         runs = [simulated_run(seed) for seed in range(args.seeds)]
         names = [*MODELS, NEAREST]
