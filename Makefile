@@ -51,9 +51,9 @@ models: relation-models ner-model
 relation-models: $(STAMP)
 	$(BIN)/sceneman gen-scenes -o datasets --seed $(SEED) --force --quiet
 	$(BIN)/sceneman simulate-demos --scenes datasets/scenes -o datasets/demos --seed $(SEED) --scale 3 --quiet
-	rm -f datasets/demos.jsonl.new
-	$(BIN)/sceneman ingest datasets/demos -o datasets/demos.jsonl.new --quiet
-	mv datasets/demos.jsonl.new datasets/demos.jsonl
+	rm -f datasets/demos.new.jsonl
+	$(BIN)/sceneman ingest datasets/demos -o datasets/demos.new.jsonl --quiet
+	mv datasets/demos.new.jsonl datasets/demos.jsonl
 	$(BIN)/sceneman fit datasets/demos.jsonl -o datasets/relations.yaml --plot datasets/relations.png --quiet
 
 ner-model: $(STAMP)
@@ -86,11 +86,11 @@ fuzz: $(STAMP)
 
 # The small dataset in examples/, ingested from the example scenes and recording folder.
 examples: $(STAMP)
-	rm -f examples/demos.jsonl.new
+	rm -f examples/demos.new.jsonl
 	$(BIN)/sceneman ingest examples/before.json examples/after.json -r left -t apple_tea --ref mint_tea \
-		-o examples/demos.jsonl.new --quiet
-	$(BIN)/sceneman ingest examples/recordings -o examples/demos.jsonl.new --quiet
-	mv examples/demos.jsonl.new examples/demos.jsonl
+		-o examples/demos.new.jsonl --quiet
+	$(BIN)/sceneman ingest examples/recordings -o examples/demos.new.jsonl --quiet
+	mv examples/demos.new.jsonl examples/demos.jsonl
 
 # Spatial concepts. EMLAB is the shared real run, read in place (never copied here).
 EMLAB ?= ../shared/datasets/spco_emlab
@@ -157,12 +157,12 @@ bench-qsr: $(STAMP)
 KTH ?= ../shared/datasets/kth3d_subset/xml
 context-experiment: $(STAMP)
 	$(BIN)/sceneman context experiment $(KTH) --protocol loof --protocol stf --seed $(SEED) \
-		--pa 0,25,50,75,90 --tp 60,100 --fusion calibrated --fusion paper -j 1 \
+		--pa 0 --pa 25 --pa 50 --pa 75 --pa 90 --tp 60 --tp 100 --fusion calibrated --fusion paper -j 1 \
 		-o docs/figures/context_results.csv --plot docs/figures/context_experiment.png \
 		--reliability docs/figures/context_reliability.png
 	$(BIN)/sceneman context experiment $(KTH) --protocol loof --protocol stf --seed $(SEED) \
-		--pa 0,25,50,75,100 --tp 10,60,100 --fusion paper -o docs/figures/context_results_paper_grid.csv
-	$(BIN)/sceneman context experiment $(KTH) --protocol loof --protocol stf --tp 10,60 --search local \
+		--pa 0 --pa 25 --pa 50 --pa 75 --pa 100 --tp 10 --tp 60 --tp 100 --fusion paper -o docs/figures/context_results_paper_grid.csv
+	$(BIN)/sceneman context experiment $(KTH) --protocol loof --protocol stf --tp 10 --tp 60 --search local \
 		--fusion paper --seed $(SEED) -o docs/figures/context_results_local_search.csv
 
 # Placement judged by geometry alone (see README "Placements people accept"): structured requests on six

@@ -82,7 +82,7 @@ def test_missing_and_unknown_markers_are_reported_and_plotted(cli, setup):
     some = {k: TABLETOP[k] for k in ("mug", "mint_tea")}
     image = photo(folder, "b.png", some, extra_markers=[(21, 0.05, (0.35, 0.55))])
     out, plot = folder / "scene.json", folder / "detections.png"
-    result = cli("capture", image, "-c", camera, "-m", markers, "-o", out, "--plot", plot)
+    result = cli("capture", image, "-c", camera, "--markers", markers, "-o", out, "--plot", plot)
     assert result.exit_code == 0, result.stderr
     assert "not visible: apple_tea (marker 3), cracker_box (marker 5)" in result.stderr
     assert "markers not in" in result.stderr and ": 21" in result.stderr
@@ -96,7 +96,7 @@ def test_a_stacked_object_whose_support_is_hidden_gets_its_height_from_its_marke
     placements = {"apple_tea": Placement(0.2, 0.4), "tuna_can": Placement(0.2, 0.4, support=0.125)}
     image = photo(folder, "c.png", placements)
     out = folder / "scene.json"
-    result = cli("capture", image, "-c", camera, "-m", markers, "-o", out)
+    result = cli("capture", image, "-c", camera, "--markers", markers, "-o", out)
     assert result.exit_code == 0, result.stderr
     assert "tuna_can: neither the table nor a detected object explains" in result.stderr
     z = load_scene(out).get("tuna_can").position[2]
@@ -107,7 +107,7 @@ def test_missing_world_marker_is_an_error(cli, setup):
     folder, markers, camera = setup
     image = photo(folder, "d.png", {"mug": TABLETOP["mug"]}, world=False)
     out = folder / "scene.json"
-    result = cli("capture", image, "-c", camera, "-m", markers, "-o", out)
+    result = cli("capture", image, "-c", camera, "--markers", markers, "-o", out)
     assert result.exit_code == 2
     assert "world marker 0 not visible (markers seen: 7)" in result.stderr
     assert not out.exists() and "Traceback" not in result.stderr
@@ -133,7 +133,7 @@ def test_bad_images_are_refused_in_one_line(cli, setup, make, message):
     image = folder / "photo.png"
     make(image)
     out = folder / "scene.json"
-    result = cli("capture", image, "-c", camera, "-m", markers, "-o", out)
+    result = cli("capture", image, "-c", camera, "--markers", markers, "-o", out)
     assert result.exit_code == 2
     assert result.stderr.count("\n") == 1 and message in result.stderr and str(image) in result.stderr
     assert not out.exists()
@@ -141,7 +141,7 @@ def test_bad_images_are_refused_in_one_line(cli, setup, make, message):
 
 def test_a_photo_is_never_read_from_stdin(cli, setup):
     folder, markers, camera = setup
-    result = cli("capture", "-", "-c", camera, "-m", markers, "-o", folder / "scene.json", input="")
+    result = cli("capture", "-", "-c", camera, "--markers", markers, "-o", folder / "scene.json", input="")
     assert result.exit_code == 2
     assert result.stderr == "sceneman: error: -: photos are read from files, not stdin; name the image file\n"
 
@@ -150,7 +150,9 @@ def test_capture_never_overwrites_its_inputs(cli, setup):
     folder, markers, camera = setup
     image = photo(folder, "e.png", {"mug": TABLETOP["mug"]})
     before = markers.read_bytes()
-    result = cli("capture", image, "-c", camera, "-m", markers, "-o", markers)
+    result = cli("capture", image, "-c", camera, "--markers", markers, "-o", markers)
     assert result.exit_code == 2 and "is also an input" in result.stderr and markers.read_bytes() == before
-    result = cli("capture", image, "-c", camera, "-m", markers, "-o", folder / "s.json", "--plot", image)
+    result = cli(
+        "capture", image, "-c", camera, "--markers", markers, "-o", folder / "s.json", "--plot", image
+    )
     assert result.exit_code == 2 and "is also an input" in result.stderr

@@ -63,10 +63,10 @@ def hostile_photo(folder, kind: str):
 
 def photo_command(command: str, path, markers, camera, out):
     if command == "capture":
-        return ["capture", path, "-c", camera, "-m", markers, "-o", out / "scene.json"]
+        return ["capture", path, "-c", camera, "--markers", markers, "-o", out / "scene.json"]
     if command == "calibrate":
         return ["calibrate", path, "--board", "chessboard:9x6:0.025", "-o", out / "camera.yaml"]
-    return ["collect", "--source", path.parent, "-c", camera, "-m", markers, "-o", out / "demos"]
+    return ["collect", "--source", path.parent, "-c", camera, "--markers", markers, "-o", out / "demos"]
 
 
 KINDS = ["fifo", "device", "huge file", "bmp 60000x60000", "png 20000x20000", "png 8000x6000"]
@@ -105,7 +105,7 @@ def test_opencv_and_libpng_print_nothing_of_their_own(tmp_path):
     broken = tmp_path / "broken.png"
     broken.write_bytes(png_header(1280, 720))  # a valid header, no pixel data: libpng complains
     for args in (
-        ["capture", broken, "-c", camera, "-m", markers, "-o", tmp_path / "s.json"],
+        ["capture", broken, "-c", camera, "--markers", markers, "-o", tmp_path / "s.json"],
         ["calibrate", broken, "--board", "chessboard:9x6:0.025", "-o", tmp_path / "c.yaml"],
     ):
         done = run_cli(*args)
@@ -113,13 +113,15 @@ def test_opencv_and_libpng_print_nothing_of_their_own(tmp_path):
         expected = "not an image that can be read (expected PNG, JPEG, TIFF, BMP or WebP)"
         assert done.stderr == f"sceneman: error: {broken}: {expected}\n"
     # no camera at index 150: OpenCV's own "[ WARN:0@...] can't open camera by index" lines stay silent
-    done = run_cli("collect", "--device", 150, "-c", camera, "-m", markers, "-o", tmp_path / "demos")
+    done = run_cli("collect", "--device", 150, "-c", camera, "--markers", markers, "-o", tmp_path / "demos")
     assert done.returncode == 2 and done.stderr == "sceneman: error: --device 150: cannot open the camera\n"
 
 
 def test_a_camera_index_that_overflows_a_c_int_is_refused(cli, tmp_path):
     markers, camera = write_setup(tmp_path)
-    result = cli("collect", "--device", "99999999999", "-c", camera, "-m", markers, "-o", tmp_path / "d")
+    result = cli(
+        "collect", "--device", "99999999999", "-c", camera, "--markers", markers, "-o", tmp_path / "d"
+    )
     line = one_error_line(result)
     assert line == "sceneman: error: --device: a camera index from 0 to 199 (got 99999999999)"
     assert not (tmp_path / "d").exists()
@@ -217,7 +219,7 @@ def test_a_photo_is_not_a_collect_source(cli, tmp_path):
     photo = tmp_path / "shot.jpg"
     cv2.imwrite(str(photo), np.zeros((8, 8, 3), np.uint8))
     result = cli(
-        "collect", "--source", photo, "-c", camera, "-m", markers, "-o", tmp_path / "d", input="b\nq\n"
+        "collect", "--source", photo, "-c", camera, "--markers", markers, "-o", tmp_path / "d", input="b\nq\n"
     )
     assert one_error_line(result) == (
         f"sceneman: error: {photo}: is a photo; --source takes a folder of photos (replayed in name order) "
@@ -254,7 +256,9 @@ def test_a_wild_camera_file_is_one_line(cli, tmp_path, old, new, message):
     assert old in text
     camera.write_text(text.replace(old, new))
     markers = REPO / "datasets" / "capture" / "markers.yaml"
-    result = cli("capture", EXAMPLES / "photo.jpg", "-c", camera, "-m", markers, "-o", tmp_path / "s.json")
+    result = cli(
+        "capture", EXAMPLES / "photo.jpg", "-c", camera, "--markers", markers, "-o", tmp_path / "s.json"
+    )
     assert message in one_error_line(result) and not (tmp_path / "s.json").exists()
 
 
@@ -264,7 +268,7 @@ def test_objects_a_wild_camera_puts_far_away_are_left_out(cli, tmp_path):
     camera.write_text(text.replace("[920.0, 0.0, 639.5, 0.0, 920.0,", "[9.2, 0.0, 639.5, 0.0, 9.2,"))
     markers = REPO / "datasets" / "capture" / "markers.yaml"
     out = tmp_path / "s.json"
-    result = cli("capture", EXAMPLES / "photo.jpg", "-c", camera, "-m", markers, "-o", out)
+    result = cli("capture", EXAMPLES / "photo.jpg", "-c", camera, "--markers", markers, "-o", out)
     assert result.exit_code == 0, result.stderr
     assert "(mug): located at no plausible place" in result.stderr and "internal error" not in result.stderr
     assert [o["id"] for o in json.loads(out.read_text())["objects"]] == ["table"]
@@ -288,7 +292,7 @@ def test_a_scene_to_a_closed_stdout_is_an_error(tmp_path):
     markers = REPO / "datasets" / "capture" / "markers.yaml"
     done = subprocess.run(
         [sys.executable, "-m", "sceneman_cli", "capture", str(EXAMPLES / "photo.jpg"), "-c"]
-        + [str(EXAMPLES / "camera.yaml"), "-m", str(markers), "-o", "-", "-q"],
+        + [str(EXAMPLES / "camera.yaml"), "--markers", str(markers), "-o", "-", "-q"],
         preexec_fn=lambda: os.close(1),  # `>&-`
         stderr=subprocess.PIPE,
         text=True,

@@ -70,9 +70,9 @@ def test_collect_replays_photos_with_scripted_keys_then_ingest_and_fit(cli, tmp_
     photo(tmp_path, "photos/005.png", demonstrate(after_b, task2, -0.03), seed=5)
     out = tmp_path / "demos"
     keys = "b\na\na\nn\nb\nx\na\na\nq\n"
-    options = ["-c", camera, "-m", markers, "--relations", "left,right", "--seed", 4]
+    options = ["-c", camera, "--markers", markers, "-r", "left", "-r", "right", "--seed", 4]
     preview = tmp_path / "live.png"
-    result = cli("collect", "--source", photos, "--out", out, *options, "--preview", preview, input=keys)
+    result = cli("collect", "--source", photos, "-o", out, *options, "--preview", preview, input=keys)
     assert result.exit_code == 0, result.stderr
     assert f"instruction: {task1.text}" in result.stderr and f"instruction: {task2.text}" in result.stderr
     assert "unknown key 'x'" in result.stderr and f"{task2.target} did not move" in result.stderr
@@ -279,7 +279,7 @@ def test_a_killed_session_keeps_everything_it_recorded(tmp_path):
     """A real process, stopped by SIGTERM while it waits for a key after an unfinished initial scene."""
     scene_file = write_json(tmp_path / "live.json", two_teas(-0.25))
     out = tmp_path / "demos"
-    session = Session("--source", scene_file, "--out", out, "--relations", "close_to")
+    session = Session("--source", scene_file, "-o", out, "-r", "close_to")
     try:
         session.press("b", "initial scene recorded")
         moved = two_teas(-0.15)
@@ -303,7 +303,7 @@ def test_a_killed_session_keeps_everything_it_recorded(tmp_path):
 def test_a_staging_folder_left_by_kill_9_is_reported_and_kept(cli, tmp_path):
     scene_file = write_json(tmp_path / "live.json", two_teas(-0.25))
     out = tmp_path / "demos"
-    session = Session("--source", scene_file, "--out", out, "--relations", "close_to")
+    session = Session("--source", scene_file, "-o", out, "-r", "close_to")
     try:
         session.press("b", "initial scene recorded")
         session.stop(signal.SIGKILL)  # no handler runs: the staging folder stays
@@ -317,7 +317,7 @@ def test_a_staging_folder_left_by_kill_9_is_reported_and_kept(cli, tmp_path):
         f"sceneman: warning: {staging}: an interrupted recording with no after-scene (an initial scene "
         "only); not a demonstration: delete it"
     ) in check.stderr.splitlines()
-    again = cli("collect", "--source", scene_file, "--out", out, "--relations", "close_to", input="q\n")
+    again = cli("collect", "--source", scene_file, "-o", out, "-r", "close_to", input="q\n")
     lines = again.stderr.splitlines()
     assert lines[0] == (
         f"sceneman: warning: {staging}: left by an interrupted session before its first after-scene (an "
@@ -413,11 +413,11 @@ def test_concurrent_sessions_into_one_folder_each_claim_their_own_demonstrations
 def test_a_session_that_records_nothing_fails_and_says_which_keys_did_nothing(cli, tmp_path):
     scene_file = write_json(tmp_path / "live.json", two_teas(-0.25))
     out = tmp_path / "demos"
-    result = cli("collect", "--source", scene_file, "--out", out, input="q\n")
+    result = cli("collect", "--source", scene_file, "-o", out, input="q\n")
     assert result.exit_code == 1
     assert result.stderr.splitlines()[-1] == f"sceneman: error: {out}: nothing recorded (no after-scene)"
     alone = write_json(tmp_path / "alone.json", {"objects": [table(), box("apple_tea", 0.0, 0.5)]})
-    result = cli("collect", "--source", alone, "--out", out, input="b\na\nq\n")
+    result = cli("collect", "--source", alone, "-o", out, input="b\na\nq\n")
     assert result.exit_code == 1 and "no instruction fits the objects in view" in result.stderr
     assert result.stderr.splitlines()[-1] == (
         f"sceneman: error: {out}: nothing recorded (no after-scene); keys pressed while no instruction was "

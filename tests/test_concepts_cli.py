@@ -65,7 +65,9 @@ def test_queries(workspace):
     assert result.exit_code == 0, result.stderr
     answer = json.loads(result.stdout)
     assert answer["name"] == "the front of bookshelf" and answer["phrases"][0]["p"] > 0.5
-    by_objects = json.loads(run("concepts", "name", "-m", model, "--objects", "book,vase").stdout)
+    by_objects = json.loads(
+        run("concepts", "name", "-m", model, "--object", "book", "--object", "vase").stdout
+    )
     assert by_objects["name"] == "the front of bookshelf" and "x" not in by_objects["query"]
     what = json.loads(run("concepts", "what", "The front of the bookshelf", "-m", model).stdout)
     assert what["objects"][0]["label"] == "book"
@@ -98,7 +100,10 @@ def test_bad_input_one_line_exit_2(workspace, tmp_path):
     folder, steps, _, model, run = workspace
     cases = [
         (("concepts", "where", "cupboard", "-m", model), "unknown object label 'cupboard'"),
-        (("concepts", "name", "-m", model, "--objects", "cup,unicorn"), "unknown object label 'unicorn'"),
+        (
+            ("concepts", "name", "-m", model, "--object", "cup", "--object", "unicorn"),
+            "unknown object label 'unicorn'",
+        ),
         (("concepts", "name", "-m", model, "--at", "1,nan"), "--at: expected x,y or x,y,theta"),
         (("concepts", "name", "-m", model), "give --at"),
         (("concepts", "where", "cup", "--word", "sink", "-m", model), "one of them"),
@@ -106,8 +111,8 @@ def test_bad_input_one_line_exit_2(workspace, tmp_path):
         (("concepts", "fit", steps, "-o", steps), "is also an input"),
         (("concepts", "fit", steps, "-o", tmp_path / "m.npz", "-L", 0), "greater than or equal to 1"),
         (("concepts", "plot", "-m", model, "-o", tmp_path / "x.txt"), "PNG"),
-        (("concepts", "fit", steps, "-o", "-"), "a concepts model is a binary .npz file"),
-        (("concepts", "fit", steps, "-o", tmp_path / "m.txt"), "a concepts model is a binary .npz file"),
+        (("concepts", "fit", steps, "-o", "-"), "-: this output is written to a file"),
+        (("concepts", "fit", steps, "-o", tmp_path / "m.txt"), "m.txt: this output is a concepts model"),
         (("concepts", "where", "cup", "-m", tmp_path), "is a directory"),
     ]
     # Files that are not models, or damaged ones: never an internal error, never a silent answer.

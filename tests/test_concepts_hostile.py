@@ -462,11 +462,12 @@ def test_outputs_naming_an_input_are_refused(cli, fitted, tmp_path):
         cli("concepts", "plot", "-m", model, "--map", tmp_path / "room.yaml", "-o", tmp_path / "room.png")
     )
     assert "room.png: is also an input" in line and (tmp_path / "room.png").read_bytes() == before
-    out = tmp_path / "a.png"
+    out, picture = tmp_path / "a.csv", tmp_path / "a.png"
+    picture.symlink_to(out)  # one file under the names of both formats
     result = cli(
-        "concepts", "fit", steps, "-o", tmp_path / "m.npz", "--assignments", out, "--plot", out, "-q"
+        "concepts", "fit", steps, "-o", tmp_path / "m.npz", "--assignments", out, "--plot", picture, "-q"
     )
-    assert "is also an input" in one_error_line(result)
+    assert "a.png: is also an input" in one_error_line(result)
 
 
 def test_split_outputs_that_are_one_file_under_two_names(cli, fitted, tmp_path):

@@ -149,8 +149,8 @@ def test_label_errors(cli, synthetic, tmp_path):
 def test_experiment_writes_the_results_table_and_figure(cli, synthetic, tmp_path):
     folder, data = synthetic
     out, fig = tmp_path / "results.csv", tmp_path / "fig.png"
-    args = ["context", "experiment", data, "--protocol", "loof", "--protocol", "stf", "--pa", "0,100",
-            "--tp", "100", "--folds", "2", "--seed", "3",
+    args = ["context", "experiment", data, "--protocol", "loof", "--protocol", "stf", "--pa", "0",
+            "--pa", "100", "--tp", "100", "--folds", "2", "--seed", "3",
             "--fusion", "calibrated", "--fusion", "paper"]  # fmt: skip
     result = cli(*args, "-o", out, "--plot", fig, "--reliability", tmp_path / "reliability.png")
     assert result.exit_code == 0, result.stderr
@@ -183,12 +183,12 @@ def test_experiment_writes_the_results_table_and_figure(cli, synthetic, tmp_path
 @pytest.mark.parametrize(
     ("extra", "message"),
     [
-        (["--pa", "0,150"], "--pa: perception accuracy must be within [0, 100] (got 150)"),
+        (["--pa", "0", "--pa", "150"], "--pa: perception accuracy must be within [0, 100] (got 150)"),
         (["--pa", "-5"], "within [0, 100] (got -5)"),
         (["--tp", "0"], "--tp: training share must be within (0, 100]"),
-        (["--protocol", "kfold"], "--protocol: must be loof or stf"),
-        (["--search", "greedy"], "--search: must be one of local, restarts"),
-        (["--pa", "x"], "--pa: 'x' is not a number"),
+        (["--protocol", "kfold"], "Invalid value for '--protocol': 'kfold' is not one of 'loof', 'stf'."),
+        (["--search", "greedy"], "Invalid value for '--search': 'greedy' is not one of 'local', 'restarts'."),
+        (["--pa", "x"], "Invalid value for '--pa': Input should be a valid number"),
     ],
 )
 def test_experiment_option_errors(cli, synthetic, tmp_path, extra, message):

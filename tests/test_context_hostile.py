@@ -207,24 +207,23 @@ def test_seeds_are_bounded(cli, tmp_path, desks, model, seed, command):
         "label": ["label", tmp_path / "s.json", "-m", tmp_path / "m.json", "-o", tmp_path / "out.json"],
         "experiment": ["experiment", desks, "-o", tmp_path / "out.json"],
     }[command]
-    one_error_line(
-        cli("context", *args, "--seed", seed), f"--seed: must be within 0 to {2**32 - 1} (got {seed})"
-    )
+    one_error_line(cli("context", *args, "--seed", seed), "Invalid value for '--seed'", f"(got '{seed}')")
     assert not (tmp_path / "out.json").exists()
 
 
 @pytest.mark.parametrize(
     ("option", "value", "message"),
     [
-        ("--jobs", "99999999999999999999", "--jobs: must be within 1 to"),
-        ("--jobs", "0", "--jobs: must be within 1 to"),
-        ("--folds", "99999999999999999999", "--folds: must be within 1 to 100"),
-        ("--pa", ",".join(["50"] * 500), "--pa: 500 values, at most 101"),
-        ("--tp", "1e400", "--tp: '1e400' is not a finite number"),
+        ("--jobs", ["99999999999999999999"], "--jobs: must be within 1 to"),
+        ("--jobs", ["0"], "Invalid value for '--jobs' / '-j': Input should be greater than or equal to 1"),
+        ("--folds", ["99999999999999999999"], "--folds: must be within 1 to 100"),
+        ("--pa", ["50"] * 500, "--pa: 500 values, at most 101"),
+        ("--tp", ["1e400"], "--tp: inf is not a finite number"),
     ],
 )
 def test_experiment_options_are_bounded(cli, tmp_path, desks, option, value, message):
-    one_error_line(cli("context", "experiment", desks, "-o", tmp_path / "r.csv", option, value), message)
+    repeated = [token for v in value for token in (option, v)]
+    one_error_line(cli("context", "experiment", desks, "-o", tmp_path / "r.csv", *repeated), message)
     assert not (tmp_path / "r.csv").exists()
 
 
@@ -539,17 +538,19 @@ def test_outputs_never_replace_a_mesh_the_scene_was_measured_from(cli, tmp_path,
     path.write_text(json.dumps(scene))
     (tmp_path / "m.json").write_text(json.dumps(model))
     before = mesh_file.read_bytes()
+    link = tmp_path / "out.json"  # a JSON name, so that only the mesh check can refuse it
+    link.symlink_to(mesh_file)
     for args in (
-        ["qsr", path, "-c", "rcc8", "--into-scene", "-o", mesh_file],
-        ["context", "label", path, "-m", tmp_path / "m.json", "-o", mesh_file],
-        ["context", "fit", path, "-o", mesh_file],
+        ["qsr", path, "-c", "rcc8", "--into-scene", "-o", link],
+        ["context", "label", path, "-m", tmp_path / "m.json", "-o", link],
+        ["context", "fit", path, "-o", link],
     ):
-        one_error_line(cli(*args), "cube.obj: is also an input")
+        one_error_line(cli(*args), "out.json: is also an input")
     assert mesh_file.read_bytes() == before
 
 
 def test_fit_names_the_relations_option(cli, tmp_path, desks):
     one_error_line(
         cli("context", "fit", desks, "-o", tmp_path / "m.json", "--relations", "XYZ"),
-        "--relations: must be one of",
+        "Invalid value for '--relations': 'XYZ' is not one of 'T', 'TD', 'TDR', 'TDRC'.",
     )

@@ -80,5 +80,5 @@ def test_fuzz_camera_files(tmp_path_factory, changes):
         document = mutate(document, path, value)
     camera = write(tmp_path_factory, "camera.yaml", yaml.safe_dump(document))
     out = camera.parent / "scene.json"
-    check(Cli()("capture", EXAMPLES / "photo.jpg", "-c", camera, "-m", CATALOG, "-o", out, "-q"))
+    check(Cli()("capture", EXAMPLES / "photo.jpg", "-c", camera, "--markers", CATALOG, "-o", out, "-q"))
     TRIED["camera files"] += 1

@@ -116,7 +116,7 @@ def test_fuzz_concept_models(tmp_path_factory, model_arrays, damages, meta_chang
     cli = Cli()
     check(cli("concepts", "where", "cup", "-m", model))
     check(cli("concepts", "what", "the front of sink", "-m", model))
-    check(cli("concepts", "name", "-m", model, "--at", "1.3,6.0,3.1", "--objects", "cup"))
+    check(cli("concepts", "name", "-m", model, "--at", "1.3,6.0,3.1", "--object", "cup"))
     TRIED["concept models"] += 1
 
 

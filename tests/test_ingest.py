@@ -206,7 +206,9 @@ def test_flat_references_and_scene_outputs_are_refused(cli, tmp_path, tabletop):
         "ingest", before, after, "-r", "left", "-t", "apple_tea", "--ref", "mat", "-o", tmp_path / "d.jsonl"
     )
     assert result.exit_code == 2 and "bounding box has no extent along z" in result.stderr
-    result = cli("ingest", before, after, "-r", "left", "-t", "apple_tea", "--ref", "milk", "-o", before)
+    dataset = tmp_path / "d2.jsonl"
+    dataset.symlink_to(before)  # a dataset name for a scene input
+    result = cli("ingest", before, after, "-r", "left", "-t", "apple_tea", "--ref", "milk", "-o", dataset)
     assert result.exit_code == 2 and "is also an input of this command" in result.stderr
     assert json.loads(before.read_text()) == data
 

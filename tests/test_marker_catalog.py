@@ -54,7 +54,7 @@ def test_bad_catalogs_are_refused_with_the_field(cli, tmp_path, old, new, messag
     assert f"{path}: {message}" in result.stderr and "Traceback" not in result.stderr
     image = tmp_path / "x.png"
     cv2.imwrite(str(image), np.zeros((720, 1280, 3), np.uint8))
-    result = cli("capture", image, "-c", camera, "-m", path, "-o", tmp_path / "s.json")
+    result = cli("capture", image, "-c", camera, "--markers", path, "-o", tmp_path / "s.json")
     assert result.exit_code == 2 and message in result.stderr
 
 
@@ -116,7 +116,7 @@ def test_bad_camera_files_are_refused(cli, tmp_path, text, message):
     camera.write_text(text)
     image = tmp_path / "x.png"
     cv2.imwrite(str(image), np.zeros((720, 1280, 3), np.uint8))
-    result = cli("capture", image, "-c", camera, "-m", markers, "-o", tmp_path / "s.json")
+    result = cli("capture", image, "-c", camera, "--markers", markers, "-o", tmp_path / "s.json")
     assert result.exit_code == 2, result.stderr
     assert message in result.stderr and str(camera) in result.stderr and "Traceback" not in result.stderr
 

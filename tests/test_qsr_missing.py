@@ -47,7 +47,8 @@ def test_refuse_is_the_default_and_names_the_option(cli):
     assert result.exit_code == 2
     assert "line 2: lacks object 'tea'" in result.stderr and "--missing" in result.stderr
     result = cli("qsr", "-", "-c", "rcc8", "--missing", "guess", input=TRACE)
-    assert result.exit_code == 2 and "--missing: must be refuse, skip or carry" in result.stderr
+    assert result.exit_code == 2
+    assert "'--missing': 'guess' is not one of 'refuse', 'skip', 'carry'." in result.stderr
 
 
 def test_tsv_output_leaves_out_the_same_relations(cli):

@@ -27,7 +27,7 @@ SHARED = REPO.parent / "shared"
 SCALED = {
     "-n 6000": "-n 200",
     "-n 800": "-n 60",
-    "--protocol loof --protocol stf --pa 0,25,50,75,100 --tp 10,60,100 --folds 4": (
+    "--protocol loof --protocol stf --pa 0 --pa 50 --pa 100 --tp 100 --folds 4": (
         "--protocol stf --pa 0 --tp 10 --folds 2"
     ),
 }

@@ -65,6 +65,10 @@ class SceneManGroup(typer.core.TyperGroup):
         super().__init__(*args, **kwargs)
         conventional_metavars(self)
 
+    def parse_args(self, ctx: Any, args: list[str]) -> list[str]:
+        ctx.meta["sceneman.args"] = list(args)  # the whole command line, to name a refused value
+        return super().parse_args(ctx, args)
+
     def invoke(self, ctx: Any) -> Any:
         try:
             return super().invoke(ctx)
@@ -72,8 +76,27 @@ class SceneManGroup(typer.core.TyperGroup):
             if type(exc).__name__ == "NoArgsIsHelpError":  # a bare sub-app: its help, as click shows it
                 raise
             where = exc.ctx.command_path if exc.ctx is not None else "sceneman"
-            typer.echo(f"sceneman: error: {printable(exc.format_message())} (see '{where} -h')", err=True)
+            # typer words a refused choice as pydantic does ("Value error, 'x' is not one of ...")
+            message = exc.format_message().replace(": Value error, ", ": ")
+            given = _given_value(ctx.meta.get("sceneman.args", []), getattr(exc, "param", None))
+            if given is not None and repr(given) not in message:
+                message += f" (got {given!r})"
+            typer.echo(f"sceneman: error: {printable(message)} (see '{where} -h')", err=True)
             raise SystemExit(2) from None
+
+
+def _given_value(args: list[str], param: Any) -> str | None:
+    """The value the command line gave an option, when it gave it once (a range error does not say it)."""
+    if param is None or param.param_type_name != "option" or getattr(param, "is_flag", False):
+        return None
+    found = []
+    for k, token in enumerate(args):
+        for name in param.opts:
+            if token == name and k + 1 < len(args):
+                found.append(args[k + 1])
+            elif token.startswith(f"{name}=") and name.startswith("--"):
+                found.append(token[len(name) + 1 :])
+    return found[0] if len(found) == 1 else None
 
 
 CONTEXT = {"help_option_names": ["-h", "--help"]}
@@ -89,9 +112,21 @@ app = typer.Typer(
     cls=SceneManGroup,
 )
 
-QUIET_HELP = "Print nothing but results (no progress, tables or warnings)."
-STRICT_HELP = "Treat an ambiguous grounding (two objects match equally well) as a failure (exit 1)."
-JSON_HELP = "Print the report as one JSON object on stdout instead of a table on stderr."
+
+def sub_app(name: str, description: str) -> typer.Typer:
+    """A command group ``sceneman NAME ...``, registered on the app with the app's own settings; every
+    group is made here, so that they all behave alike (``-h``, their help when called bare, no markup)."""
+    group = typer.Typer(
+        name=name,
+        help=description,
+        no_args_is_help=True,
+        add_completion=False,
+        pretty_exceptions_enable=False,
+        rich_markup_mode=None,
+        context_settings=CONTEXT,
+    )
+    app.add_typer(group, name=name)
+    return group
 
 
 def _version(value: bool) -> None:
@@ -139,8 +174,9 @@ def info(text: str, quiet: bool = False) -> None:
         sys.stderr.write(f"{printable(text)}\n")
 
 
-def report_ambiguity(output: dict, strict: bool = False, where: str = "") -> None:
-    """One line on stderr per ambiguous grounding; with ``strict`` they are a failure (exit 1).
+def report_ambiguity(output: dict, strict: bool = False, where: str = "", quiet: bool = False) -> None:
+    """One line on stderr per ambiguous grounding (none when ``quiet``: the JSON names them too); with
+    ``strict`` they are a failure (exit 1).
 
     ``where`` (e.g. ``queries.jsonl:3: ``) prefixes each line.
     """
@@ -151,7 +187,7 @@ def report_ambiguity(output: dict, strict: bool = False, where: str = "") -> Non
     if strict and found:
         raise JobFailed(*(f"{where}{a.describe()} (--strict: name it more precisely)" for a in found))
     for ambiguity in found:
-        warn(f"{where}{ambiguity.describe()}")
+        warn(f"{where}{ambiguity.describe()}", quiet)
 
 
 def _warning_line(message, category, filename, lineno, file=None, line=None, quiet=False) -> None:

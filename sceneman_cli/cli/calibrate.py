@@ -6,7 +6,8 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, info, progress, reports_errors, warn
+from sceneman_cli.cli._app import app, info, progress, reports_errors, warn
+from sceneman_cli.cli.options import Json, Output, Quiet
 
 
 @app.command("calibrate")
@@ -19,15 +20,19 @@ def calibrate_cli(
         help="chessboard:COLSxROWS:SQUARE (inner corners, metres) or "
         "charuco:SQUARES_XxSQUARES_Y:SQUARE:MARKER:DICTIONARY.",
     ),
-    output: Path = typer.Option(..., "--output", "-o", help="Camera YAML to write (ROS camera_info)."),
+    output: Output("Camera YAML to write (ROS camera_info).") = ...,
     name: str = typer.Option("camera", "--name", help="camera_name recorded in the file."),
     min_views: int = typer.Option(5, "--min-views", help="Fewest views with the board found (>= 3)."),
-    k_coefficients: int = typer.Option(2, "--k-coefficients", help="Radial coefficients to fit: 2 or 3."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    k_coefficients: int = typer.Option(
+        2, "--k-coefficients", min=2, max=3, help="Radial coefficients to fit."
+    ),
+    json_report: Json = False,
+    quiet: Quiet = False,
 ) -> None:
     """Estimate the camera matrix and lens distortion with OpenCV and write them as ROS camera_info YAML.
 
-    Reports the RMS reprojection error (pixels); refuses when too few photos show the whole board.
+    Reports the RMS reprojection error (pixels); refuses when too few photos show the whole board. With
+    --json, prints {"output", "rms", "views", "rejected", "camera"} on stdout.
 
     \b
     Example:
@@ -41,8 +46,6 @@ def calibrate_cli(
     spec = parse_board(board)
     if min_views < 3:
         raise InputError(f"--min-views: must be >= 3 (got {min_views})")
-    if k_coefficients not in (2, 3):
-        raise InputError(f"--k-coefficients: must be 2 or 3 (got {k_coefficients})")
     check_output_path(output, tuple(images), stdout=False)
     check_output_format(output, (".yaml", ".yml"), "a camera_info YAML")
 
@@ -62,6 +65,28 @@ def calibrate_cli(
             warn(f"{source}: reprojection error {error:.2f} px (median {median:.2f}); a blurred view?", quiet)
     fx, fy = result.camera.focal
     cx, cy = result.camera.matrix[0, 2], result.camera.matrix[1, 2]
+    if json_report:
+        import json
+
+        camera = {
+            "width": int(result.camera.width),
+            "height": int(result.camera.height),
+            "fx": fx,
+            "fy": fy,
+            "cx": float(cx),
+            "cy": float(cy),
+            "distortion": result.camera.distortion.tolist(),
+        }
+        views = {source: float(error) for source, error in result.view_errors.items()}
+        document = {
+            "output": str(output),
+            "rms": float(result.rms),
+            "views": views,
+            "rejected": result.rejected,
+            "camera": camera,
+        }
+        typer.echo(json.dumps(document, indent=2))
+        return
     info(
         f"RMS reprojection error {result.rms:.3f} px over {len(result.view_errors)} views; "
         f"fx={fx:.1f} fy={fy:.1f} cx={cx:.1f} cy={cy:.1f}; wrote {output}",

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors, warn
+from sceneman_cli.cli._app import app, info, reports_errors, warn
+from sceneman_cli.cli.options import Json, Output, Plot, Quiet
 
 
 @app.command("capture")
@@ -14,32 +15,36 @@ from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors, warn
 def capture_cli(
     image: Path = typer.Argument(..., help="Photo of the table (PNG, JPEG ...), at the calibrated size."),
     camera: Path = typer.Option(..., "--camera", "-c", help="Intrinsics (ROS camera_info YAML)."),
-    markers: Path = typer.Option(..., "--markers", "-m", help="Marker catalog (markers.yaml)."),
-    output: Path = typer.Option(..., "--output", "-o", help="Scene JSON to write ('-' for stdout)."),
-    plot: Path | None = typer.Option(
-        None, "--plot", help="Also draw the detections and object axes to this PNG."
-    ),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    markers: Path = typer.Option(..., "--markers", help="Marker catalog (markers.yaml)."),
+    output: Output("Scene JSON to write ('-' for stdout).") = ...,
+    plot: Plot("Also draw the detections and object axes to this PNG.") = None,
+    json_report: Json = False,
+    quiet: Quiet = False,
 ) -> None:
     """Detect the markers in IMAGE and write the scene: every visible catalogued object and the furniture.
 
     Objects are localised on the plane of their marker's face (its height above the table follows from
     the catalog), which is far more accurate than a small marker's own pose. Objects whose marker is not
     visible and markers that are not in the catalog are reported; a missing world marker is an error.
+    With --json, prints {"output", "located", "missing", "unknown", "warnings"} on stdout.
 
     \b
     Example:
-      sceneman capture photo.jpg -c camera.yaml -m markers.yaml -o scene.json --plot detections.png
+      sceneman capture photo.jpg -c camera.yaml --markers markers.yaml -o scene.json --plot detections.png
     """
     from sceneman_cli.capture.camera import load_camera
     from sceneman_cli.capture.detect import capture_scene
     from sceneman_cli.capture.markers import load_catalog
     from sceneman_cli.capture.photos import load_image
     from sceneman_cli.capture.scenes import write_scene
-    from sceneman_cli.fileio import check_output_path, check_png_path
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.fileio import check_output_format, check_output_path, check_png_path
 
+    if json_report and str(output) == "-":
+        raise InputError("--json prints the report on stdout; write the scene to a file with -o FILE")
     inputs = (image, camera, markers)
     check_output_path(output, inputs)
+    check_output_format(output, (".json",), "a scene JSON")
     if plot is not None:
         check_png_path(plot, (*inputs, output))
     intrinsics = load_camera(camera)
@@ -51,9 +56,26 @@ def capture_cli(
         from sceneman_cli.capture.drawing import draw_capture, write_png
 
         write_png(draw_capture(photo, intrinsics, result, base_dir), plot)
+    by_id = {obj.id: obj for obj in catalog.objects}
+    if json_report:
+        import json
+
+        located = [
+            {"id": r.entry.id, "support": r.support, "position": r.position.tolist(), "yaw": float(r.yaw)}
+            for r in result.located
+        ]
+        missing = [{"id": oid, "marker": by_id[oid].marker} for oid in result.missing]
+        document = {
+            "output": str(output),
+            "located": located,
+            "missing": missing,
+            "unknown": [int(m) for m in result.unknown],
+            "warnings": result.warnings,
+        }
+        typer.echo(json.dumps(document, indent=2))
+        return
     for note in result.warnings:
         warn(note, quiet)
-    by_id = {obj.id: obj for obj in catalog.objects}
     if result.missing:
         listed = ", ".join(f"{oid} (marker {by_id[oid].marker})" for oid in result.missing)
         warn(f"{image}: not visible: {listed}", quiet)

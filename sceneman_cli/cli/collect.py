@@ -6,7 +6,8 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, info, printable, reports_errors, warn
+from sceneman_cli.cli._app import app, info, printable, reports_errors, warn
+from sceneman_cli.cli.options import Output, Quiet, Seed
 
 SHOWN_KEYS = 10  # keys named when a session recorded nothing
 
@@ -14,21 +15,21 @@ SHOWN_KEYS = 10  # keys named when a session recorded nothing
 @app.command("collect")
 @reports_errors
 def collect_cli(
-    out: Path = typer.Option(
-        ..., "--out", "-o", help="Folder of demonstration folders (created or continued)."
-    ),
+    output: Output("Folder of demonstration folders (created or continued).") = ...,
     source: Path | None = typer.Option(
         None, "--source", help="A folder of photos (replayed in name order) or a scene JSON kept up to date."
     ),
     device: int | None = typer.Option(None, "--device", help="Camera index for a live camera (OpenCV)."),
     camera: Path | None = typer.Option(None, "--camera", "-c", help="Intrinsics YAML (photos, camera)."),
-    markers: Path | None = typer.Option(None, "--markers", "-m", help="Marker catalog (photos, camera)."),
-    relations: str | None = typer.Option(None, "--relations", help="Comma-separated relations to ask for."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the instructions drawn."),
+    markers: Path | None = typer.Option(None, "--markers", help="Marker catalog (photos, camera)."),
+    relations: list[str] | None = typer.Option(
+        None, "--relation", "-r", help="A relation to ask for (repeat for several) [default: all]."
+    ),
+    seed: Seed = 0,
     preview: Path | None = typer.Option(
         None, "--preview", help="PNG redrawn with the detections of each shot."
     ),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    quiet: Quiet = False,
 ) -> None:
     """Show an instruction, record the initial scene and one or more after-scenes per key press.
 
@@ -40,7 +41,7 @@ def collect_cli(
 
     \b
     Example:
-      sceneman collect --device 0 -c camera.yaml -m markers.yaml -o recordings/
+      sceneman collect --device 0 -c camera.yaml --markers markers.yaml -o recordings/
     """
     import signal
     import sys
@@ -54,11 +55,8 @@ def collect_cli(
         raise InputError("give exactly one of --source (folder of photos or scene JSON) and --device N")
     if device is not None and not 0 <= device <= loop.MAX_DEVICE_INDEX:
         raise InputError(f"--device: a camera index from 0 to {loop.MAX_DEVICE_INDEX} (got {device})")
-    wanted = None
-    if relations:
-        wanted = [part.strip() for part in relations.split(",") if part.strip()]
-        for rid in wanted:
-            get_relation(rid)
+    for rid in relations or []:
+        get_relation(rid)
     if source is not None and not source.exists():
         raise InputError(f"{source}: not found (expected a folder of photos or a scene JSON)")
     images = device is not None or source.is_dir()
@@ -89,7 +87,7 @@ def collect_cli(
     else:
         scene_source = loop.SceneFileSource(source)
         scene_source.take()  # a scene file that does not load now is refused before the session starts
-    writer = loop.DemoWriter(out)
+    writer = loop.DemoWriter(output)
     for folder in writer.recovered:
         info(f"{folder}: completed a demonstration interrupted in a previous session", quiet)
     for folder in writer.abandoned:
@@ -98,7 +96,7 @@ def collect_cli(
             "only); it is not a demonstration: delete it",
             quiet,
         )
-    picker = loop.InstructionPicker(load_templates(), seed, wanted)
+    picker = loop.InstructionPicker(load_templates(), seed, relations or None)
 
     def on_term(signum, frame):
         raise KeyboardInterrupt
@@ -116,8 +114,9 @@ def collect_cli(
             f" and {len(idle) - SHOWN_KEYS} more" if idle[SHOWN_KEYS:] else ""
         )
         keys = f"; keys pressed while no instruction was shown did nothing: {shown}" if idle else ""
-        raise JobFailed(f"{out}: nothing recorded (no after-scene){keys}")
-    info(f"recorded {report.samples} after-scene(s) in {report.demonstrations} new demonstration(s) in {out}")
+        raise JobFailed(f"{output}: nothing recorded (no after-scene){keys}")
+    done = f"recorded {report.samples} after-scene(s) in {report.demonstrations} new demonstration(s)"
+    info(f"{done} in {output}")
 
 
 def _check_scene_source(source: Path) -> None:

@@ -2,41 +2,61 @@
 
 from __future__ import annotations
 
+from enum import Enum
 from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, reports_errors
+from sceneman_cli.cli._app import reports_errors, sub_app
+from sceneman_cli.cli.options import Jobs, Json, Model, Output, Plot, Quiet, Seed, check_jobs
 
-context_app = typer.Typer(
-    help="Scene context: correct an unreliable object classifier from how desks are arranged.",
-    no_args_is_help=True,
+context_app = sub_app(
+    "context", "Scene context: correct an unreliable object classifier from how desks are arranged."
 )
-app.add_typer(context_app, name="context")
 
 DATA_HELP = "KTH-3D-TOTAL XML folder, or a JSONL of desk scenes (`sceneman context import`)."
-# Seeds go to numpy's and scikit-learn's generators, which take 0 <= seed < 2**32.
-SEED_MAX = 2**32 - 1
-SEED_HELP_RANGE = f" (0 to {SEED_MAX})"
 MAX_GRID_VALUES = 101  # values of --pa or --tp: every percent from 0 to 100
 
 
-def _check_seed(seed: int) -> None:
-    from sceneman_cli.errors import InputError
+# The choices below are the context package's (tests/test_cli_contract.py checks that they agree).
+class Predicates(str, Enum):
+    """QSR predicate combinations (``context.features.COMBINATIONS``)."""
 
-    if not 0 <= seed <= SEED_MAX:
-        raise InputError(f"--seed: must be within 0 to {SEED_MAX} (got {seed})")
+    T = "T"
+    TD = "TD"
+    TDR = "TDR"
+    TDRC = "TDRC"
+
+
+class Method(str, Enum):
+    sm = "sm"
+    qsr = "qsr"
+
+
+class Fusion(str, Enum):
+    """``context.experiment.FUSIONS``."""
+
+    calibrated = "calibrated"
+    paper = "paper"
+
+
+class Protocol(str, Enum):
+    """``context.experiment.PROTOCOLS``."""
+
+    loof = "loof"
+    stf = "stf"
+
+
+class Search(str, Enum):
+    """``context.qualitative.SEARCHES``."""
+
+    local = "local"
+    restarts = "restarts"
 
 
 def _meshes(desks) -> tuple[Path, ...]:
     """The mesh files the desks' objects were measured from (also inputs, never to be overwritten)."""
     return tuple(sorted({path for desk in desks for path in desk.meshes}))
-
-
-def _max_jobs() -> int:
-    import os
-
-    return 4 * (os.cpu_count() or 1)
 
 
 def _data_files(data: Path) -> tuple[Path, ...]:
@@ -50,10 +70,8 @@ def _data_files(data: Path) -> tuple[Path, ...]:
 @reports_errors
 def import_cli(
     xml_dir: Path = typer.Argument(..., help="Folder of KTH-3D-TOTAL desk XML files."),
-    output: Path = typer.Option(
-        ..., "--output", "-o", help="JSONL file to write, one scene a line ('-': stdout)."
-    ),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    output: Output("JSONL file to write, one scene a line ('-': stdout).") = ...,
+    quiet: Quiet = False,
 ) -> None:
     """Read every desk XML into the scene format, one scene per line, sorted by person, date, time of day.
 
@@ -68,11 +86,12 @@ def import_cli(
     from sceneman_cli.cli._app import info, warn
     from sceneman_cli.context.kth import desk_files, read_desk_folder
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path, write_atomic, write_stdout
+    from sceneman_cli.fileio import check_output_format, check_output_path, write_atomic, write_stdout
 
     if not xml_dir.is_dir():
         raise InputError(f"{xml_dir}: not a folder of desk XML files")
     check_output_path(output, tuple(desk_files(xml_dir)))  # never one of the desk files it reads
+    check_output_format(output, (".jsonl",), "JSONL (a scene a line)")
     scenes = read_desk_folder(xml_dir, lambda text: warn(text, quiet))
     text = "".join(json.dumps(scene) + "\n" for scene in scenes)
     if str(output) == "-":
@@ -83,22 +102,17 @@ def import_cli(
     info(f"{len(scenes)} scenes, {n_objects} objects -> {output}", quiet)
 
 
-def _numbers(text: str, option: str) -> list[float]:
+def _grid(values: list[float], option: str) -> list[float]:
+    """The values of a repeated --pa or --tp: finite, and at most one per percent."""
     import math
 
     from sceneman_cli.errors import InputError
 
-    values = []
-    if text.count(",") >= MAX_GRID_VALUES:
-        raise InputError(f"{option}: {text.count(',') + 1} values, at most {MAX_GRID_VALUES}")
-    for item in text.split(","):
-        try:
-            value = float(item)
-        except ValueError:
-            raise InputError(f"{option}: {item.strip()!r} is not a number (expected e.g. 0,25,50)") from None
+    if len(values) > MAX_GRID_VALUES:
+        raise InputError(f"{option}: {len(values)} values, at most {MAX_GRID_VALUES}")
+    for value in values:
         if not math.isfinite(value):
-            raise InputError(f"{option}: {item.strip()!r} is not a finite number")
-        values.append(value)
+            raise InputError(f"{option}: {value:g} is not a finite number")
     return values
 
 
@@ -113,24 +127,20 @@ def _load(data: Path, quiet: bool):
 @reports_errors
 def fit_cli(
     data: Path = typer.Argument(..., help=DATA_HELP),
-    output: Path = typer.Option(..., "--output", "-o", help="Context model file to write (JSON)."),
-    relations: str = typer.Option("TDRC", "--relations", help="QSR predicates: T, TD, TDR or TDRC."),
-    seed: int = typer.Option(
-        0,
-        "--seed",
-        help="Seed of the mixtures' and k-means' initialisation" + SEED_HELP_RANGE,
-    ),
+    output: Output("Context model file to write (JSON).") = ...,
+    relations: Predicates = typer.Option(Predicates.TDRC, "--relations", help="QSR predicates."),
+    seed: Seed = 0,
     detector_accuracy: float = typer.Option(
         75.0,
         "--detector-accuracy",
         help="Accuracy (%) of the detector the calibrated fusion's weights are fitted for.",
     ),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    quiet: Quiet = False,
 ) -> None:
     """Fit the metric model (SM) and the qualitative model (QSR) on labelled desk scenes.
 
     Also fits the calibrated fusion's weights: on groups of desks held out in turn (or blocks of scenes
-    of a single desk), for a detector of --detector-accuracy.
+    of a single desk), for a detector of --detector-accuracy. --seed starts the mixtures and k-means.
 
     \b
     Example:
@@ -140,24 +150,21 @@ def fit_cli(
 
     from sceneman_cli.cli._app import info, warn
     from sceneman_cli.context.experiment import Calibration, check_dataset, chronological
-    from sceneman_cli.context.features import COMBINATIONS
     from sceneman_cli.context.fusion import scene_log_density
     from sceneman_cli.context.metric import MetricContextModel
     from sceneman_cli.context.modelfile import fusion_section, save_models
     from sceneman_cli.context.qualitative import QualitativeContextModel
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path
+    from sceneman_cli.fileio import check_output_format, check_output_path
 
-    _check_seed(seed)
-    if relations not in COMBINATIONS:
-        raise InputError(f"--relations: must be one of {', '.join(COMBINATIONS)} (got {relations!r})")
     if not (math.isfinite(detector_accuracy) and 0 <= detector_accuracy <= 100):
         raise InputError(f"--detector-accuracy: must be within [0, 100] (got {detector_accuracy:g})")
     check_output_path(output, _data_files(data), stdout=False)
+    check_output_format(output, (".json",), "a context model (JSON)")
     desks = _load(data, quiet)
     check_output_path(output, _data_files(data) + _meshes(desks))
     classes = check_dataset(desks, [])
-    qualitative = QualitativeContextModel(relations=relations, random_state=seed)
+    qualitative = QualitativeContextModel(relations=relations.value, random_state=seed)
     metric = MetricContextModel(random_state=seed).fit(desks, classes)
     qualitative.fit(desks, classes)
     provenance = {
@@ -194,10 +201,12 @@ def label_cli(
     scene: str = typer.Argument(
         ..., help="Scene JSON whose objects carry a detector's \"labels\": {class: probability} ('-': stdin)."
     ),
-    model: Path = typer.Option(..., "--model", "-m", help="Context model written by `sceneman context fit`."),
-    method: str = typer.Option("sm", "--method", help="sm (metric model) or qsr (qualitative model)."),
-    fusion: str = typer.Option(
-        "calibrated",
+    model: Model("Context model written by `sceneman context fit`.") = ...,
+    method: Method = typer.Option(
+        Method.sm, "--method", help="sm (metric model) or qsr (qualitative model)."
+    ),
+    fusion: Fusion = typer.Option(
+        Fusion.calibrated,
         "--fusion",
         help="calibrated (weights fitted by `context fit` on held-out desks) or paper (the paper's "
         "products).",
@@ -207,17 +216,16 @@ def label_cli(
         "--min-confidence",
         help="An object is renamed only when its fused label has at least this probability (0 to 1).",
     ),
-    output: Path | None = typer.Option(
-        None, "--output", "-o", help="Scene JSON to write (default or '-': stdout)."
-    ),
-    seed: int = typer.Option(0, "--seed", help="Seed of the QSR search's restarts" + SEED_HELP_RANGE),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    output: Output("Scene JSON to write (default or '-': stdout).") = None,
+    seed: Seed = 0,
+    quiet: Quiet = False,
 ) -> None:
     """Relabel a scene's objects from context: each gets the fused posterior, and its most probable class
     as name when that class is confident enough.
 
     Objects without "labels" get a uniform prior (context alone decides); the table is left alone. A scene
-    most of whose objects are of classes the model never saw (by name and by labels) is refused.
+    most of whose objects are of classes the model never saw (by name and by labels) is refused. --seed
+    starts the QSR search's restarts.
 
     \b
     Example:
@@ -236,22 +244,25 @@ def label_cli(
     from sceneman_cli.context.modelfile import load_fusion, load_models
     from sceneman_cli.context.perception import confidences_from_labels, log_confidences
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path, display_name, pretty_json, write_atomic, write_stdout
+    from sceneman_cli.fileio import (
+        check_output_format,
+        check_output_path,
+        display_name,
+        pretty_json,
+        write_atomic,
+        write_stdout,
+    )
     from sceneman_cli.scene import load_scene
 
-    if method not in ("sm", "qsr"):
-        raise InputError(f"--method: must be sm or qsr (got {method!r})")
-    if fusion not in ("calibrated", "paper"):
-        raise InputError(f"--fusion: must be calibrated or paper (got {fusion!r})")
     if not 0 <= min_confidence <= 1:
         raise InputError(f"--min-confidence: must be within [0, 1] (got {min_confidence:g})")
-    _check_seed(seed)
     to_stdout = output is None or str(output) == "-"
     if not to_stdout:
         check_output_path(output, (scene, model))  # type: ignore[arg-type]
+        check_output_format(output, (".json",), "a scene JSON")  # type: ignore[arg-type]
     metric, qualitative = load_models(model, random_state=seed)
-    weights = load_fusion(model, len(metric.classes_)) if fusion == "calibrated" else None
-    if fusion == "calibrated" and weights is None:
+    weights = load_fusion(model, len(metric.classes_)) if fusion is Fusion.calibrated else None
+    if fusion is Fusion.calibrated and weights is None:
         raise InputError(f"{model}: holds no calibrated fusion (fitted from one scene); use --fusion paper")
     loaded = load_scene(scene, check_meshes=False)
     source = display_name(scene)
@@ -276,10 +287,10 @@ def label_cli(
                 quiet,
             )
     if weights is None:
-        chosen_model = metric if method == "sm" else qualitative
+        chosen_model = metric if method is Method.sm else qualitative
         posterior = chosen_model.label(desk, log_confidences(confidences))[1]
     else:
-        posterior = calibrated_posterior(metric, qualitative, method, desk, confidences, weights)
+        posterior = calibrated_posterior(metric, qualitative, method.value, desk, confidences, weights)
     labels = posterior.argmax(axis=1)
     result = loaded.model_dump(mode="json")
     by_id = {oid: k for k, oid in enumerate(desk.ids)}
@@ -310,85 +321,80 @@ def label_cli(
         )
     renamed = [] if unlikely else [k for k in range(desk.n_objects) if desk.ids[k] not in unsure]
     changed = sum(1 for k in renamed if desk.classes[k] != classes[labels[k]])
-    info(f"{desk.n_objects} objects labelled by {method.upper()} ({fusion}), {changed} names changed", quiet)
+    by = f"{method.value.upper()} ({fusion.value})"
+    info(f"{desk.n_objects} objects labelled by {by}, {changed} names changed", quiet)
 
 
 @context_app.command("experiment")
 @reports_errors
 def experiment_cli(
     data: Path = typer.Argument(..., help=DATA_HELP),
-    protocol: list[str] = typer.Option(["loof"], "--protocol", help="loof or stf (repeat for both)."),
-    pa: str = typer.Option("0,25,50,75,100", "--pa", help="Perception accuracies, % (0 to 100)."),
-    tp: str = typer.Option("10,60,100", "--tp", help="Shares of the training set used, %."),
+    protocol: list[Protocol] = typer.Option(
+        [Protocol.loof], "--protocol", help="Protocol (repeat for both)."
+    ),
+    pa: list[float] = typer.Option(
+        [0, 25, 50, 75, 100], "--pa", help="A perception accuracy, % (0 to 100; repeat for several)."
+    ),
+    tp: list[float] = typer.Option(
+        [10, 60, 100], "--tp", help="A share of the training set used, % (repeat for several)."
+    ),
     folds: int = typer.Option(4, "--folds", help="LOOF folds (each leaves out 30 % of the desks)."),
-    seed: int = typer.Option(
-        0,
-        "--seed",
-        help="Seed of the foldings, perception draws and model fits" + SEED_HELP_RANGE,
+    seed: Seed = 0,
+    search: Search = typer.Option(
+        Search.restarts, "--search", help="QSR labelling search: local (paper's) or restarts."
     ),
-    search: str = typer.Option(
-        "restarts", "--search", help="QSR labelling search: local (paper's) or restarts."
-    ),
-    fusion: list[str] = typer.Option(
-        ["calibrated"],
+    fusion: list[Fusion] = typer.Option(
+        [Fusion.calibrated],
         "--fusion",
         help="calibrated (context weights fitted on held-out training desks) or paper (the paper's "
         "products); repeat for both.",
     ),
-    jobs: int = typer.Option(2, "--jobs", "-j", help="Parallel folds (joblib), 1 to 4 x the CPUs."),
-    output: Path = typer.Option(..., "--output", "-o", help="results.csv to write."),
-    plot: Path | None = typer.Option(None, "--plot", help="Also draw Fig. 2/3-like panels to this PNG."),
+    jobs: Jobs = 2,
+    output: Output("results.csv to write.") = ...,
+    plot: Plot("Also draw Fig. 2/3-like panels to this PNG.") = None,
     reliability: Path | None = typer.Option(
         None, "--reliability", help="Also draw a reliability diagram per model to this PNG."
     ),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    json_report: Json = False,
+    quiet: Quiet = False,
 ) -> None:
     """Reproduce the paper's experiments: relabel simulated perception with SM, T, TD, TDR and TDRC.
 
     results.csv: a row per (protocol, fusion, model, pa, tp, fold) with accuracy and the expected
     calibration error (ECE) of the fused posterior; LOOF folds are numbered, STF folds named by desk. The
-    mean over folds is printed as a table on stderr.
+    mean over folds is printed as a table on stderr (with --json, as {"output", "rows", "tasks",
+    "summary"} on stdout). --seed draws the foldings, the simulated perception and the model fits.
 
     \b
     Example:
-      sceneman context experiment desks.jsonl --protocol loof --pa 0,50,100 -o results.csv --plot fig.png
+      sceneman context experiment desks.jsonl --protocol loof --pa 0 --pa 50 --pa 100 -o results.csv
     """
     from sceneman_cli.cli._app import info, progress, warn
     from sceneman_cli.context.experiment import (
         FUSIONS,
-        PROTOCOLS,
         plan_experiment,
         results_csv,
         run_experiment,
+        summary,
         summary_table,
     )
-    from sceneman_cli.context.qualitative import SEARCHES
-    from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path, check_png_path, write_atomic
+    from sceneman_cli.fileio import check_output_format, check_output_path, check_png_path, write_atomic
 
-    for name in protocol:
-        if name not in PROTOCOLS:
-            raise InputError(f"--protocol: must be loof or stf (got {name!r})")
-    for name in fusion:
-        if name not in FUSIONS:
-            raise InputError(f"--fusion: must be calibrated or paper (got {name!r})")
-    if search not in SEARCHES:
-        raise InputError(f"--search: must be one of {', '.join(SEARCHES)} (got {search!r})")
-    _check_seed(seed)
-    if not 1 <= jobs <= _max_jobs():
-        raise InputError(f"--jobs: must be within 1 to {_max_jobs()} (4 x the CPUs; got {jobs})")
+    check_jobs(jobs)
     inputs = _data_files(data)
     check_output_path(output, inputs, stdout=False)
+    check_output_format(output, (".csv",), "CSV")
     pictures = [p for p in (plot, reliability) if p is not None]
     for picture in pictures:
         check_png_path(picture, (*inputs, output, *(p for p in pictures if p is not picture)))
-    pas, tps = _numbers(pa, "--pa"), _numbers(tp, "--tp")
+    pas, tps = _grid(pa, "--pa"), _grid(tp, "--tp")
     desks = _load(data, quiet)
     check_output_path(output, inputs + _meshes(desks))
     for picture in pictures:
         check_png_path(picture, (*inputs, *_meshes(desks), output))
-    fusions = tuple(f for f in FUSIONS if f in fusion)
-    tasks = plan_experiment(desks, list(dict.fromkeys(protocol)), pas, tps, folds, seed, search, fusions)
+    fusions = tuple(f for f in FUSIONS if f in {chosen.value for chosen in fusion})
+    protocols = list(dict.fromkeys(chosen.value for chosen in protocol))
+    tasks = plan_experiment(desks, protocols, pas, tps, folds, seed, search.value, fusions)
     with progress("folds", len(tasks), quiet) as step:
         rows = run_experiment(tasks, jobs, step, on_warning=lambda text: warn(text, quiet))
     write_atomic(output, results_csv(rows))
@@ -400,6 +406,13 @@ def experiment_cli(
         from sceneman_cli.context.plots import plot_reliability
 
         plot_reliability(rows, reliability)
-    for line in summary_table(rows).splitlines():
+    records = summary(rows)
+    if json_report:
+        import json
+
+        document = {"output": str(output), "rows": len(rows), "tasks": len(tasks), "summary": records}
+        typer.echo(json.dumps(document, indent=2))
+        return
+    for line in summary_table(records).splitlines():
         info(line, quiet)
     info(f"{len(rows)} rows from {len(tasks)} fold x TP tasks -> {output}", quiet)

@@ -6,52 +6,70 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, info, printable, reports_errors, stderr_console, warn
+from sceneman_cli.cli._app import info, printable, reports_errors, stderr_console, sub_app, warn
+from sceneman_cli.cli.options import Json, Quiet
 
-demos_app = typer.Typer(help="Collections of recorded demonstrations (folders that `ingest` reads).")
-app.add_typer(demos_app, name="demos")
-
-
-@demos_app.callback()
-def _demos() -> None:
-    """Collections of recorded demonstrations (folders that `ingest` reads)."""
+demos_app = sub_app("demos", "Look at and check demonstration datasets and recorded demonstrations.")
 
 
 @demos_app.command("check")
 @reports_errors
 def check_cli(
     folder: Path = typer.Argument(..., help="A folder of demonstration folders (or one of them)."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    json_report: Json = False,
+    quiet: Quiet = False,
 ) -> None:
     """Check every demonstration (missing files, unmoved targets, other objects moved, reference counts)
-    and print the samples per relation. Exit status 2 if any demonstration would not ingest.
+    and print the samples per relation. Exit status 2 if any demonstration would not ingest. With --json,
+    prints {"folder", "folders", "relations", "samples", "warnings", "problems"} on stdout as well.
 
     \b
     Example:
       sceneman demos check recordings/
     """
-    from rich.table import Table
-    from rich.text import Text
-
     from sceneman_cli.collection.checks import check_collection
     from sceneman_cli.errors import InputError
     from sceneman_cli.relations.catalog import RELATIONS, paper_counts
 
     report = check_collection(folder)
-    for note in report.warnings:
-        warn(note, quiet)
-    if not quiet:
-        table = Table(title=Text(printable(f"{folder}: {report.folders} demonstration folders")))
-        for column in ("relation", "demonstrations", "samples", "paper (Table I)"):
-            table.add_column(column, justify="left" if column == "relation" else "right")
-        for rid in RELATIONS:
-            table.add_row(
-                rid,
-                str(report.demonstrations.get(rid, 0)),
-                str(report.samples.get(rid, 0)),
-                str(paper_counts().get(rid, "-")),  # user-defined relations have no paper count,
-            )
-        stderr_console().print(table)
+    rows = {
+        rid: {
+            "demonstrations": report.demonstrations.get(rid, 0),
+            "samples": report.samples.get(rid, 0),
+            "paper": paper_counts().get(rid),  # user-defined relations have no paper count
+        }
+        for rid in RELATIONS
+    }
+    if json_report:
+        import json
+
+        document = {
+            "folder": str(folder),
+            "folders": report.folders,
+            "relations": rows,
+            "samples": sum(report.samples.values()),
+            "warnings": report.warnings,
+            "problems": report.problems,
+        }
+        typer.echo(json.dumps(document, indent=2))
+    else:
+        for note in report.warnings:
+            warn(note, quiet)
+        if not quiet:
+            stderr_console().print(_table(f"{folder}: {report.folders} demonstration folders", rows))
     if report.problems:
         raise InputError(*report.problems)
-    info(f"{folder}: ok ({sum(report.samples.values())} samples)", quiet)
+    info(f"{folder}: ok ({sum(report.samples.values())} samples)", quiet or json_report)
+
+
+def _table(title: str, rows: dict):
+    from rich.table import Table
+    from rich.text import Text
+
+    table = Table(title=Text(printable(title)))
+    for column in ("relation", "demonstrations", "samples", "paper (Table I)"):
+        table.add_column(column, justify="left" if column == "relation" else "right")
+    for rid, row in rows.items():
+        paper = "-" if row["paper"] is None else str(row["paper"])
+        table.add_row(rid, str(row["demonstrations"]), str(row["samples"]), paper)
+    return table

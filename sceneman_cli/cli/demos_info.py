@@ -6,30 +6,17 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import CONTEXT, JSON_HELP, app, printable, reports_errors, stderr_console
+from sceneman_cli.cli._app import printable, reports_errors, stderr_console
+from sceneman_cli.cli.demos import demos_app
+from sceneman_cli.cli.options import Json, Quiet
 
 
-def demos_group() -> typer.Typer:
-    """The `demos` sub-app: the one already registered (e.g. by `demos check`), or a new one."""
-    for group in app.registered_groups:
-        if group.name == "demos" and group.typer_instance is not None:
-            return group.typer_instance
-    demos = typer.Typer(help="Look at and check demonstration datasets.", no_args_is_help=True,
-                        context_settings=CONTEXT)  # fmt: skip
-
-    @demos.callback()
-    def _demos() -> None:
-        """Look at and check demonstration datasets."""
-
-    app.add_typer(demos, name="demos")
-    return demos
-
-
-@demos_group().command("info")
+@demos_app.command("info")
 @reports_errors
 def demos_info_cli(
     dataset: Path = typer.Argument(..., help="JSONL dataset written by `sceneman ingest` ('-' for stdin)."),
-    json_report: bool = typer.Option(False, "--json", help=JSON_HELP),
+    json_report: Json = False,
+    quiet: Quiet = False,
 ) -> None:
     """Summarise a demonstration dataset: demonstrations and reference counts per relation, the number
     of initial scenes, and how often each object takes part.
@@ -47,6 +34,8 @@ def demos_info_cli(
     summary = dataset_summary(read_dataset(dataset))
     if json_report:
         typer.echo(json.dumps(summary, indent=2))
+        return
+    if quiet:
         return
     from rich.table import Table
     from rich.text import Text

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, reports_errors, stderr_console
+from sceneman_cli.cli._app import app, reports_errors, stderr_console
+from sceneman_cli.cli.options import Json, Ner, Quiet, Seed
 
 
 @app.command("eval-language")
@@ -15,13 +16,15 @@ def eval_language_cli(
     cases: Path = typer.Argument(
         ..., help="JSONL cases: scene, command, expected relation/target/references/phrases."
     ),
-    ner: Path | None = typer.Option(None, "--ner", help="NER model folder [default: shipped]."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Seed that picks among equally good groundings."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    ner: Ner = None,
+    seed: Seed = 0,
+    json_report: Json = False,
+    quiet: Quiet = False,
 ) -> None:
     """Score the NER (entity P/R/F1 per label) and the grounding (accuracy) on hand-written cases.
 
-    Prints the report as JSON on stdout (with every failure) and a table on stderr.
+    Prints the report as JSON on stdout (with every failure) and a table on stderr (none with --json).
+    --seed picks among equally good groundings.
 
     \b
     Example:
@@ -34,7 +37,7 @@ def eval_language_cli(
 
     report = evaluate(read_cases(cases), CommandParser(ner, seed=seed), cases).to_dict()
     typer.echo(json.dumps(report, indent=2))
-    if not quiet:
+    if not (quiet or json_report):
         from rich.table import Table
 
         table = Table(title=f"{report['cases']} hand-written commands ({cases})")

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, progress, reports_errors, stderr_console
+from sceneman_cli.cli._app import app, progress, reports_errors, stderr_console
+from sceneman_cli.cli.options import Json, Model, Ner, Quiet, Seed
 from sceneman_cli.placement.options import DEFAULT_SAMPLES
 
 
@@ -22,16 +23,18 @@ def eval_placement_cli(
     per_relation: int = typer.Option(
         20, "--per-relation", min=1, help="Requests per relation with --scenes."
     ),
-    model: Path | None = typer.Option(None, "--model", "-m", help="Relation models YAML [default: shipped]."),
-    ner: Path | None = typer.Option(None, "--ner", help="NER model folder [default: shipped]."),
+    model: Model("Relation models YAML [default: shipped].") = None,
+    ner: Ner = None,
     samples: int = typer.Option(DEFAULT_SAMPLES, "--samples", "-k", help="Candidates per placement."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the placements (and of --scenes requests)."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    seed: Seed = 0,
+    json_report: Json = False,
+    quiet: Quiet = False,
 ) -> None:
     """Place every case and judge it by the plain geometric reading of its relation.
 
     Prints the report as JSON on stdout (valid share per mode and relation, every failure with its
-    reasons) and a table on stderr. Cases with a command are also run end to end.
+    reasons) and a table on stderr (none with --json). Cases with a command are also run end to end.
+    --seed draws the placements (and the --scenes requests).
 
     \b
     Example:
@@ -74,7 +77,7 @@ def eval_placement_cli(
         report = evaluate_placements(case_list, scene_for, models, samples, seed, parser, lambda: advance())
     document = report.to_dict()
     typer.echo(json.dumps(document, indent=2))
-    if not quiet:
+    if not (quiet or json_report):
         from rich.table import Table
 
         modes = list(document["modes"])

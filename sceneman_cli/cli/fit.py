@@ -6,14 +6,15 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import JSON_HELP, QUIET_HELP, app, progress, reports_errors, stderr_console
+from sceneman_cli.cli._app import app, progress, reports_errors, stderr_console
+from sceneman_cli.cli.options import Json, Output, Plot, Quiet
 
 
 @app.command("fit")
 @reports_errors
 def fit_cli(
     dataset: Path = typer.Argument(..., help="JSONL dataset written by `sceneman ingest` ('-' for stdin)."),
-    output: Path = typer.Option(..., "--output", "-o", help="YAML model file to write ('-' for stdout)."),
+    output: Output("YAML model file to write ('-' for stdout).") = ...,
     min_std: float = typer.Option(0.02, help="Floor on the (r, h) standard deviations, in relation units."),
     kappa_max: float = typer.Option(100.0, help="Cap on the von Mises concentration."),
     frame: list[str] | None = typer.Option(
@@ -23,11 +24,9 @@ def fit_cli(
         help="Fit in this frame instead of choosing by leave-one-out: FRAME for every static relation, or "
         "RELATION=FRAME (repeat); frames: reference, size_aware, metric.",
     ),
-    plot: Path | None = typer.Option(
-        None, "--plot", metavar="PNG", help="Also draw every fitted distribution to this PNG."
-    ),
-    json_report: bool = typer.Option(False, "--json", help=JSON_HELP),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    plot: Plot("Also draw every fitted distribution to this PNG.") = None,
+    json_report: Json = False,
+    quiet: Quiet = False,
 ) -> None:
     """Fit one cylindrical distribution per relation in DATASET and write them as YAML.
 

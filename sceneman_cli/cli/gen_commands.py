@@ -7,7 +7,8 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, info, progress, reports_errors, warn
+from sceneman_cli.cli._app import app, info, progress, reports_errors, warn
+from sceneman_cli.cli.options import Output, Quiet, Seed
 
 MAX_COMMANDS = 1_000_000  # 6,000 train the shipped model; a million take minutes and ~200 MB
 
@@ -27,13 +28,13 @@ class Format(str, Enum):
 @reports_errors
 def gen_commands_cli(
     count: int = typer.Option(..., "-n", "--count", help="Number of commands to write."),
-    output: Path = typer.Option(..., "--output", "-o", help="Output file ('-' for stdout with jsonl)."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Random seed; the same seed writes the same commands."),
+    output: Output("Commands to write: .jsonl ('-' for stdout) or, with --format spacy, .spacy.") = ...,
+    seed: Seed = 0,
     split: Split = typer.Option(Split.train, "--split", help="Templates and object names to draw from."),
     objects: Path | None = typer.Option(None, "--objects", help="Use only the object names of this scene."),
     output_format: Format = typer.Option(Format.jsonl, "--format", help="jsonl lines or a spaCy DocBin."),
     templates: Path | None = typer.Option(None, "--templates", help="Template folder [default: shipped]."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    quiet: Quiet = False,
 ) -> None:
     """Write labelled commands: text with REL, TRG and REF character spans.
 
@@ -48,7 +49,7 @@ def gen_commands_cli(
     import json
 
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path, write_atomic, write_atomic_bytes
+    from sceneman_cli.fileio import check_output_format, check_output_path, write_atomic, write_atomic_bytes
     from sceneman_cli.language.generate import generate_commands, iter_docs
     from sceneman_cli.language.templates import default_templates_dir, load_templates
 
@@ -59,6 +60,10 @@ def gen_commands_cli(
         for n in ("relations.yaml", "commands.yaml", "objects.yaml")
     ]
     check_output_path(output, (*([objects] if objects else []), *template_files))
+    if output_format is Format.spacy and str(output) == "-":
+        raise InputError("--format spacy writes a binary file; give -o FILE.spacy")
+    what = "a spaCy DocBin" if output_format is Format.spacy else "JSONL (a command a line)"
+    check_output_format(output, (f".{output_format.value}",), what)
     names = None
     if objects is not None:
         from sceneman_cli.scene import load_scene
@@ -79,8 +84,6 @@ def gen_commands_cli(
         import spacy
         from spacy.tokens import DocBin
 
-        if str(output) == "-":
-            raise InputError("--format spacy writes a binary file; give -o FILE.spacy")
         nlp = spacy.blank("en")
         write_atomic_bytes(output, DocBin(docs=iter_docs(nlp, report.commands)).to_bytes())
     else:

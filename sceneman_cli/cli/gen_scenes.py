@@ -2,20 +2,17 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-import typer
-
-from sceneman_cli.cli._app import QUIET_HELP, app, info, reports_errors
+from sceneman_cli.cli._app import app, info, reports_errors
+from sceneman_cli.cli.options import Force, Output, Quiet, Seed
 
 
 @app.command("gen-scenes")
 @reports_errors
 def gen_scenes_cli(
-    output: Path = typer.Option(..., "--output", "-o", help="Folder to write meshes/ and scenes/ into."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Random seed of the layouts."),
-    force: bool = typer.Option(False, "--force", help="Replace existing files that have other contents."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    output: Output("Folder to write meshes/ and scenes/ into.") = ...,
+    seed: Seed = 0,
+    force: Force = False,
+    quiet: Quiet = False,
 ) -> None:
     """Write tabletop scenes of household objects (boxes, cylinders, meshes).
 

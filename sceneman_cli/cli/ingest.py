@@ -6,7 +6,8 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import JSON_HELP, QUIET_HELP, app, info, reports_errors, warn
+from sceneman_cli.cli._app import app, info, reports_errors, warn
+from sceneman_cli.cli.options import Json, Output, Quiet
 
 
 @app.command("ingest")
@@ -16,9 +17,7 @@ def ingest_cli(
         ...,
         help="BEFORE.json AFTER.json (with --relation/--target/--ref), or recorded demonstration folders.",
     ),
-    output: Path = typer.Option(
-        ..., "--output", "-o", help="JSONL dataset to append to (created if missing)."
-    ),
+    output: Output("JSONL dataset to append to (created if missing).") = ...,
     relation: str | None = typer.Option(None, "--relation", "-r", help="Relation the pair demonstrates."),
     target: str | None = typer.Option(None, "--target", "-t", help="Id of the object that was moved."),
     refs: list[str] | None = typer.Option(
@@ -33,8 +32,8 @@ def ingest_cli(
     phrases: list[str] | None = typer.Option(
         None, "--phrase", metavar="TEXT", help="How people say the new relation (repeat for several)."
     ),
-    json_report: bool = typer.Option(False, "--json", help=JSON_HELP),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    json_report: Json = False,
+    quiet: Quiet = False,
 ) -> None:
     """Append demonstrations (before/after scene pairs) to a JSONL dataset.
 
@@ -52,9 +51,10 @@ def ingest_cli(
     """
     from sceneman_cli.collection.dataset import ingest, pairs_from_folders
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path
+    from sceneman_cli.fileio import check_output_format, check_output_path
     from sceneman_cli.relations.catalog import parse_declaration
 
+    check_output_format(output, (".jsonl",), "a JSONL dataset")
     if phrases and new_relation is None:
         raise InputError("--phrase names how to say a new relation; give --new-relation too")
     declared = [parse_declaration(new_relation, phrases or [])] if new_relation else []

@@ -2,26 +2,40 @@
 
 from __future__ import annotations
 
+from enum import Enum
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, info, printable, reports_errors, stderr_console
+from sceneman_cli.cli._app import info, printable, reports_errors, stderr_console, sub_app
+from sceneman_cli.cli.options import Json, Output, Quiet
 
-markers_app = typer.Typer(
-    help="Markers: print a catalog's markers or a calibration board, check a catalog.", no_args_is_help=True
+markers_app = sub_app(
+    "markers", "Markers: print a catalog's markers or a calibration board, check a catalog."
 )
-app.add_typer(markers_app, name="markers")
+
+
+class Paper(str, Enum):
+    """Sheet sizes (``capture.sheet.PAPERS_MM``)."""
+
+    a4 = "a4"
+    a3 = "a3"
+    letter = "letter"
+    a2 = "a2"
+
+
+Dpi = Annotated[int, typer.Option("--dpi", min=72, max=1200, help="Printer resolution (pixels per inch).")]
 
 
 @markers_app.command("print")
 @reports_errors
 def print_cli(
     catalog: Path = typer.Argument(..., help="Marker catalog (markers.yaml)."),
-    output: Path = typer.Option(..., "--output", "-o", help="PNG to write; more pages get -2, -3 ..."),
-    dpi: int = typer.Option(300, "--dpi", help="Printer resolution (pixels per inch), 72-1200."),
-    paper: str = typer.Option("a4", "--paper", help="a4, a3, letter or a2."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    output: Output("PNG to write; more pages get -2, -3 ...") = ...,
+    dpi: Dpi = 300,
+    paper: Paper = typer.Option(Paper.a4, "--paper", case_sensitive=False, help="Sheet size."),
+    quiet: Quiet = False,
 ) -> None:
     """A printable sheet of the catalog's markers at their true sizes, labelled with object names.
 
@@ -33,14 +47,11 @@ def print_cli(
     """
     from sceneman_cli.capture.markers import load_catalog
     from sceneman_cli.capture.sheet import png_bytes, render_sheets
-    from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_png_path, write_atomic_bytes
 
-    if not 72 <= dpi <= 1200:
-        raise InputError(f"--dpi: must be between 72 and 1200 (got {dpi})")
     check_png_path(output, (catalog,))
     loaded, _ = load_catalog(catalog)
-    pages = render_sheets(loaded, dpi, paper.lower())
+    pages = render_sheets(loaded, dpi, paper.value)
     paths = [output] + [
         output.with_name(f"{output.stem}-{k}{output.suffix}") for k in range(2, len(pages) + 1)
     ]
@@ -55,10 +66,12 @@ def print_cli(
 @reports_errors
 def board_cli(
     board: str = typer.Argument(..., help="The board, as `sceneman calibrate --board` takes it."),
-    output: Path = typer.Option(..., "--output", "-o", help="PNG to write."),
-    dpi: int = typer.Option(300, "--dpi", help="Printer resolution (pixels per inch), 72-1200."),
-    paper: str = typer.Option("a4", "--paper", help="a4, a3, letter or a2 (a larger one if it must)."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    output: Output("PNG to write.") = ...,
+    dpi: Dpi = 300,
+    paper: Paper = typer.Option(
+        Paper.a4, "--paper", case_sensitive=False, help="Sheet size (a larger one if it must)."
+    ),
+    quiet: Quiet = False,
 ) -> None:
     """A printable calibration board at true size (chessboard or ChArUco) for `sceneman calibrate`.
 
@@ -70,13 +83,10 @@ def board_cli(
     """
     from sceneman_cli.capture.calibration import parse_board
     from sceneman_cli.capture.sheet import png_bytes, render_board
-    from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_png_path, write_atomic_bytes
 
-    if not 72 <= dpi <= 1200:
-        raise InputError(f"--dpi: must be between 72 and 1200 (got {dpi})")
     check_png_path(output)
-    page, sheet_paper = render_board(parse_board(board), dpi, paper.lower())
+    page, sheet_paper = render_board(parse_board(board), dpi, paper.value)
     write_atomic_bytes(output, png_bytes(page, dpi))
     info(f"wrote {output} ({sheet_paper.upper()}, {dpi} dpi)", quiet)
 
@@ -85,39 +95,68 @@ def board_cli(
 @reports_errors
 def check_cli(
     catalog: Path = typer.Argument(..., help="Marker catalog (markers.yaml)."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    json_report: Json = False,
+    quiet: Quiet = False,
 ) -> None:
     """Validate a catalog and list its markers with the height of each marker's face above the table.
+
+    With --json, prints {"catalog", "dictionary", "world", "objects", "furniture"} on stdout.
 
     \b
     Example:
       sceneman markers check markers.yaml
     """
-    from rich.table import Table
-    from rich.text import Text
-
     from sceneman_cli.capture.markers import load_catalog
 
     loaded, base_dir = load_catalog(catalog)
+    objects = [
+        {
+            "marker": obj.marker,
+            "size_mm": obj.size * 1000,
+            "id": obj.id,
+            "name": obj.name,
+            "face_height_mm": obj.marker_height(base_dir) * 1000,
+            "movable": obj.movable,
+        }
+        for obj in loaded.objects
+    ]
+    document = {
+        "catalog": str(catalog),
+        "dictionary": loaded.dictionary,
+        "world": {"marker": loaded.world.marker, "size_mm": loaded.world.size * 1000},
+        "objects": objects,
+        "furniture": [item.id for item in loaded.furniture],
+    }
+    if json_report:
+        import json
+
+        typer.echo(json.dumps(document, indent=2))
+        return
     if quiet:
         return
+    stderr_console().print(_table(document))
+    info(f"{catalog}: ok ({len(objects)} objects, {len(document['furniture'])} furniture)")
+
+
+def _table(document: dict):
+    from rich.table import Table
+    from rich.text import Text
 
     def cell(text: object) -> Text:  # names come from the file: no markup, no terminal escapes
         return Text(printable(str(text)))
 
-    table = Table(title=cell(f"{catalog}: {loaded.dictionary}"))
+    table = Table(title=cell(f"{document['catalog']}: {document['dictionary']}"))
     for column in ("marker", "size mm", "object", "name", "face height mm", "movable"):
         table.add_column(column)
-    table.add_row(str(loaded.world.marker), f"{loaded.world.size * 1000:g}", "(world)", "", "0", "")
-    for obj in loaded.objects:
-        height = obj.marker_height(base_dir) * 1000
+    world = document["world"]
+    table.add_row(str(world["marker"]), f"{world['size_mm']:g}", "(world)", "", "0", "")
+    for row in document["objects"]:
         table.add_row(
-            str(obj.marker),
-            f"{obj.size * 1000:g}",
-            cell(obj.id),
-            cell(obj.name),
-            f"{height:.1f}",
-            str(obj.movable),
+            str(row["marker"]),
+            f"{row['size_mm']:g}",
+            cell(row["id"]),
+            cell(row["name"]),
+            f"{row['face_height_mm']:.1f}",
+            str(row["movable"]),
         )
-    stderr_console().print(table)
-    info(f"{catalog}: ok ({len(loaded.objects)} objects, {len(loaded.furniture)} furniture)")
+    return table

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import STRICT_HELP, app, report_ambiguity, reports_errors
+from sceneman_cli.cli._app import app, report_ambiguity, reports_errors
+from sceneman_cli.cli.options import Model, Ner, Quiet, Seed, Strict
 
 
 @app.command("parse")
@@ -16,20 +17,20 @@ def parse_cli(
         ..., metavar="COMMAND", help='A command, e.g. "put the apple tea next to the milk".'
     ),
     scene: Path | None = typer.Option(None, "--scene", help="Ground the object phrases in this scene."),
-    ner: Path | None = typer.Option(None, "--ner", help="NER model folder [default: shipped]."),
+    ner: Ner = None,
     templates: Path | None = typer.Option(
         None, "--templates", help="Template folder whose relation phrases ground commands [default: shipped]."
     ),
-    model: Path | None = typer.Option(
-        None, "--model", "-m", help="Relation models YAML, to know the user-defined relations it declares."
-    ),
-    seed: int = typer.Option(0, "--seed", min=0, help="Seed that picks among equally good groundings."),
-    strict: bool = typer.Option(False, "--strict", help=STRICT_HELP),
+    model: Model("Relation models YAML, to know the user-defined relations it declares.") = None,
+    seed: Seed = 0,
+    strict: Strict = False,
+    quiet: Quiet = False,
 ) -> None:
     """Extract the relation, target and reference phrases of a command and ground them.
 
     Prints the NER entities, the phrases (and which came from the whole-command fallback), the grounded
     ids with their match scores, and any ambiguity (all tied candidates; one line on stderr each).
+    --seed picks among equally good groundings.
     Exit status 1 when no relation, target or reference is found (or, with a scene, grounded),
     2 for unreadable input.
 
@@ -57,7 +58,7 @@ def parse_cli(
     output = parsed.to_dict()
     missing = [role for role in ("relation", "target") if not parsed.phrases.to_dict()[role]]
     missing += [] if parsed.phrases.references else ["reference"]
-    report_ambiguity(output, strict)
+    report_ambiguity(output, strict, quiet=quiet)
     typer.echo(json.dumps(output, indent=2))
     if missing:
         raise JobFailed(f"no {' and no '.join(missing)} phrase found in {command!r}")

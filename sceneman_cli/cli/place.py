@@ -7,7 +7,8 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import STRICT_HELP, app, info, report_ambiguity, reports_errors
+from sceneman_cli.cli._app import app, info, report_ambiguity, reports_errors
+from sceneman_cli.cli.options import Model, Ner, Plot, Quiet, Seed, Strict
 from sceneman_cli.placement.options import DEFAULT_SAMPLES, FeasibilityParams
 
 DEFAULTS = FeasibilityParams()
@@ -38,13 +39,13 @@ def place_cli(
         '"references"}, optionally "samples" and "seed"; "-" reads stdin. Relative scene paths are '
         "resolved against the batch file's folder (for stdin: the working directory).",
     ),  # fmt: skip
-    model: Path | None = typer.Option(None, "--model", "-m", help="Relation models YAML [default: shipped]."),
-    ner: Path | None = typer.Option(None, "--ner", help="NER model folder [default: shipped]."),
+    model: Model("Relation models YAML [default: shipped].") = None,
+    ner: Ner = None,
     templates: Path | None = typer.Option(
         None, "--templates", help="Template folder whose relation phrases ground commands [default: shipped]."
     ),
     samples: int = typer.Option(DEFAULT_SAMPLES, "--samples", "-k", help="Number of candidates to sample."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Random seed; the same seed gives the same placement."),
+    seed: Seed = 0,
     clearance: float = typer.Option(
         DEFAULTS.clearance, help="Minimum free distance to every other object (m)."
     ),
@@ -60,10 +61,9 @@ def place_cli(
     ),
     check_all: bool = typer.Option(False, "--check-all", help="Check every candidate (full counts)."),
     emit: Emit = typer.Option(Emit.placement, "--emit", help="Print the placement, or the whole new scene."),
-    plot: Path | None = typer.Option(
-        None, "--plot", metavar="PNG", help="Draw top and side views with the candidates to a PNG."
-    ),
-    strict: bool = typer.Option(False, "--strict", help=STRICT_HELP),
+    plot: Plot("Draw top and side views with the candidates to a PNG.") = None,
+    strict: Strict = False,
+    quiet: Quiet = False,
 ) -> None:
     """Find a collision-free, stable position for the target that fulfils the relation.
 
@@ -124,7 +124,7 @@ def place_cli(
         worst = 0
         for status, output in run_batch(batch, models, options, parser, str(model_path)):
             try:
-                report_ambiguity(output, strict, where=f"{batch}:{output['line']}: ")
+                report_ambiguity(output, strict, where=f"{batch}:{output['line']}: ", quiet=quiet)
             except JobFailed as exc:
                 status, output = exc.status, {"line": output["line"], "error": "; ".join(exc.problems),
                                               "status": int(exc.status)}  # fmt: skip
@@ -139,12 +139,12 @@ def place_cli(
         scene, models, options, relation, target, refs, command=command,
         parser=parser() if command is not None else None, model_source=str(model_path),
     )  # fmt: skip
-    report_ambiguity(output, strict)
+    report_ambiguity(output, strict, quiet=quiet)
     if plot is not None:
         from sceneman_cli.plotting import plot_placement
 
         plot_placement(scene, result, plot)
-        info(f"wrote {plot}")
+        info(f"wrote {plot}", quiet)
     if emit is Emit.scene:
         new_scene = scene.moved(result.target, result.position, base_dir=Path.cwd())
         typer.echo(pretty_json(new_scene.model_dump(mode="json")), nl=False)

@@ -2,16 +2,30 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+from enum import Enum
 
 import typer
 
 from sceneman_cli.cli._app import app, reports_errors
+from sceneman_cli.cli.options import Output
 
 # Relations computed and written in one run by default: each takes about 250 bytes of memory while the
 # output is formatted (2 million: about 0.5 GB). QSRlib's test traces give 60,000.
 MAX_RELATIONS = 2_000_000
 MAX_RELATIONS_LIMIT = 10**9
+
+
+class Layout(str, Enum):
+    jsonl = "jsonl"
+    tsv = "tsv"
+
+
+class Missing(str, Enum):
+    """What a JSONL trace's absent object does (``context.traces``)."""
+
+    refuse = "refuse"
+    skip = "skip"
+    carry = "carry"
 
 
 @app.command("qsr")
@@ -21,12 +35,14 @@ def qsr_cli(
         ..., metavar="INPUT", help="Scene JSON, JSONL of scenes, CSV trace (o1,x1,y1[,w1,l1],...) or '-'."
     ),
     calculi: list[str] = typer.Option(..., "--calculus", "-c", help="tpcc, argd, ra, rcc8, cardir (repeat)."),
-    output_format: str = typer.Option("jsonl", "--format", "-f", help="jsonl or tsv (QSRlib's layout)."),
+    output_format: Layout = typer.Option(
+        Layout.jsonl, "--format", "-f", help="jsonl or tsv (QSRlib's layout)."
+    ),
     argd_thresholds: str | None = typer.Option(
         None, "--argd-thresholds", help="argd's labels and distances: close=10,near=20,far=30,veryfar=40."
     ),
-    missing: str = typer.Option(
-        "refuse",
+    missing: Missing = typer.Option(
+        Missing.refuse,
         "--missing",
         help="JSONL traces whose states do not hold the same objects: refuse, skip (no relation with an "
         "absent object) or carry (an absent object stays where it was last seen).",
@@ -39,9 +55,9 @@ def qsr_cli(
         "--max-relations",
         help="Refuse an input giving more relations than this (states x tuples x calculi, ~250 bytes each).",
     ),
-    output: Path | None = typer.Option(
-        None, "--output", "-o", help="File to write (default or '-': stdout)."
-    ),
+    output: Output(
+        "File to write: .jsonl, .tsv, or .json with --into-scene (default or '-': stdout)."
+    ) = None,
 ) -> None:
     """Compute qualitative relations over every ordered pair (triple for tpcc) at every time step.
 
@@ -56,12 +72,15 @@ def qsr_cli(
     from sceneman_cli.context.qsr_output import jsonl_text, relation_facts, tsv_text
     from sceneman_cli.context.traces import load_input, parse_thresholds
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path, display_name, pretty_json, write_atomic, write_stdout
+    from sceneman_cli.fileio import (
+        check_output_format,
+        check_output_path,
+        display_name,
+        pretty_json,
+        write_atomic,
+        write_stdout,
+    )
 
-    if output_format not in ("jsonl", "tsv"):
-        raise InputError(f"--format: must be jsonl or tsv (got {output_format!r})")
-    if missing not in ("refuse", "skip", "carry"):
-        raise InputError(f"--missing: must be refuse, skip or carry (got {missing!r})")
     if not 1 <= max_relations <= MAX_RELATIONS_LIMIT:
         raise InputError(
             f"--max-relations: must be within 1 to {MAX_RELATIONS_LIMIT:,} (got {max_relations})"
@@ -72,7 +91,10 @@ def qsr_cli(
     to_stdout = output is None or str(output) == "-"
     if not to_stdout:
         check_output_path(output, (source,))  # type: ignore[arg-type]
-    loaded = load_input(source, _relation_cap(engines, max_relations, display_name(source)), missing)
+        suffix = ".json" if into_scene else f".{output_format.value}"
+        what = "a scene JSON" if into_scene else f"{output_format.value.upper()} relations"
+        check_output_format(output, (suffix,), what)  # type: ignore[arg-type]
+    loaded = load_input(source, _relation_cap(engines, max_relations, display_name(source)), missing.value)
     if not to_stdout and loaded.meshes:
         check_output_path(output, (source, *loaded.meshes))  # type: ignore[arg-type]
     if into_scene and loaded.kind != "scene":
@@ -84,7 +106,7 @@ def qsr_cli(
         scene["relations"] = kept + relation_facts(results)
         text = pretty_json(scene)
     else:
-        text = tsv_text(results) if output_format == "tsv" else jsonl_text(results)
+        text = tsv_text(results) if output_format is Layout.tsv else jsonl_text(results)
     if to_stdout:
         write_stdout(text)
     else:

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import JSON_HELP, app, info, reports_errors, stderr_console, warn
+from sceneman_cli.cli._app import app, info, reports_errors, stderr_console, warn
+from sceneman_cli.cli.options import Json, Plot, Quiet
 
 
 @app.command("show")
@@ -19,10 +20,9 @@ def show_cli(
         "-d",
         help="Demonstrations to draw with --plot (e.g. the dataset it was fitted on).",
     ),
-    plot: Path | None = typer.Option(
-        None, "--plot", metavar="PNG", help="Draw every relation's distribution from the model file."
-    ),
-    json_report: bool = typer.Option(False, "--json", help=JSON_HELP),
+    plot: Plot("Draw every relation's distribution from the model file to this PNG.") = None,
+    json_report: Json = False,
+    quiet: Quiet = False,
 ) -> None:
     """List each relation of a model file: type, samples, mu, sigma, kappa and regularisation flags.
 
@@ -45,22 +45,22 @@ def show_cli(
     if plot is not None:
         check_png_path(plot, (model, *([dataset] if dataset else [])))
     models = RelationModels.load(model)
-    demonstrations = _demonstrations(dataset, models) if dataset is not None else None
+    demonstrations = _demonstrations(dataset, models, quiet) if dataset is not None else None
     if plot is not None:
         from sceneman_cli.plotting import plot_models
 
         plot_models(models, plot, demonstrations=demonstrations)
     if json_report:
         typer.echo(json.dumps({"model": str(model), **models.to_document()}, indent=2))
-    else:
+    elif not quiet:
         p = models.provenance
         title = f"{model}: {p['demonstrations']} demonstrations of {p['dataset']} (sceneman {p['sceneman']})"
         stderr_console().print(parameter_table(models, title))
     if plot is not None:
-        info(f"wrote {plot}")
+        info(f"wrote {plot}", quiet)
 
 
-def _demonstrations(dataset: Path, models) -> dict:
+def _demonstrations(dataset: Path, models, quiet: bool) -> dict:
     """Demonstrated (r, phi, h) per relation of the model; warns when the dataset is not the fitted one."""
     import hashlib
 
@@ -72,7 +72,10 @@ def _demonstrations(dataset: Path, models) -> dict:
 
     text = read_text(dataset)
     if hashlib.sha256(text.encode("utf-8")).hexdigest() != models.provenance.get("sha256"):
-        warn(f"{display_name(dataset)} is not the dataset this model was fitted on (its SHA-256 differs)")
+        warn(
+            f"{display_name(dataset)} is not the dataset this model was fitted on (its SHA-256 differs)",
+            quiet,
+        )
     grouped: dict[str, list] = {}
     for record in parse_dataset(text, display_name(dataset)):
         if record.relation in models:

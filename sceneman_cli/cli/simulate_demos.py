@@ -6,19 +6,18 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, info, progress, reports_errors
+from sceneman_cli.cli._app import app, info, progress, reports_errors
+from sceneman_cli.cli.options import Output, Quiet, Seed
 
 
 @app.command("simulate-demos")
 @reports_errors
 def simulate_demos_cli(
     scenes: Path = typer.Option(..., "--scenes", help="Folder of initial scene JSON files."),
-    output: Path = typer.Option(..., "--output", "-o", help="Folder to write demonstration folders into."),
-    seed: int = typer.Option(
-        0, "--seed", min=0, help="Random seed; the same seed records the same demonstrations."
-    ),
+    output: Output("Folder to write demonstration folders into.") = ...,
+    seed: Seed = 0,
     scale: int = typer.Option(1, "--scale", help="Record this many times the paper's sample counts."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    quiet: Quiet = False,
 ) -> None:
     """Record demonstrations of every relation by a simulated person.
 

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, app, progress, reports_errors, stderr_console
+from sceneman_cli.cli._app import app, progress, reports_errors, stderr_console
+from sceneman_cli.cli.options import Json, Output, Quiet, Seed
 
 
 @app.command("train-ner")
@@ -14,20 +15,22 @@ from sceneman_cli.cli._app import QUIET_HELP, app, progress, reports_errors, std
 def train_ner_cli(
     train: Path = typer.Argument(..., help="Training commands (JSONL from `sceneman gen-commands`)."),
     dev: Path = typer.Option(..., "--dev", help="Dev commands, from held-out templates and names."),
-    output: Path = typer.Option(..., "--output", "-o", help="Model folder to write (loads with spacy.load)."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Random seed; the same seed trains the same model."),
+    output: Output("Model folder to write (loads with spacy.load).") = ...,
+    seed: Seed = 0,
     max_epochs: int = typer.Option(30, "--max-epochs", help="Upper bound on training epochs."),
     patience: int = typer.Option(
         3, "--patience", help="Stop after this many epochs without a better dev F1."
     ),
     dropout: float = typer.Option(0.2, "--dropout", help="Dropout rate during training."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    json_report: Json = False,
+    quiet: Quiet = False,
 ) -> None:
     """Train a blank-English tok2vec + ner pipeline with early stopping on the dev F1.
 
     Shows a progress bar over each epoch on a terminal, a line per epoch (loss, dev F1, time), and ends
-    with a per-label precision/recall/F1 table of the best epoch. TRAIN and --dev are JSONL or
-    `.spacy` DocBin files from `sceneman gen-commands`.
+    with a per-label precision/recall/F1 table of the best epoch (with --json, {"output", "best_epoch",
+    "epochs", "per_label", "scores"} on stdout instead). TRAIN and --dev are JSONL or `.spacy` DocBin
+    files from `sceneman gen-commands`.
 
     \b
     Example:
@@ -44,6 +47,8 @@ def train_ner_cli(
     with progress("epoch 1", len(train_set), quiet) as step:
 
         def report(epoch) -> None:
+            if json_report:  # the epochs are in the JSON
+                return
             step.print(f"epoch {epoch.epoch:>3}  loss {epoch.loss:10.2f}  dev F1 {100 * epoch.f1:6.2f}  "
                        f"{epoch.seconds:5.1f} s")  # fmt: skip
 
@@ -51,7 +56,18 @@ def train_ner_cli(
             train_set, dev_set, output, seed, max_epochs, patience, dropout, on_epoch=report,
             on_batch=lambda epoch, done: step(0, completed=done, description=f"epoch {epoch}"),
         )  # fmt: skip
-    if not quiet:
+    if json_report:
+        import json
+
+        document = {
+            "output": str(output),
+            "best_epoch": result.best_epoch,
+            "epochs": [vars(epoch) for epoch in result.history],
+            "per_label": result.per_label,
+            "scores": result.scores,
+        }
+        typer.echo(json.dumps(document, indent=2))
+    elif not quiet:
         from rich.table import Table
 
         table = Table(title=f"dev scores of the best epoch ({result.best_epoch}), saved to {output}")

@@ -4,15 +4,16 @@ from __future__ import annotations
 
 import typer
 
-from sceneman_cli.cli._app import JSON_HELP, QUIET_HELP, app, info, reports_errors
+from sceneman_cli.cli._app import app, info, reports_errors
+from sceneman_cli.cli.options import Json, Quiet
 
 
 @app.command("validate")
 @reports_errors
 def validate_cli(
     scenes: list[str] = typer.Argument(..., metavar="SCENE", help="Scene JSON files ('-' for stdin)."),
-    json_report: bool = typer.Option(False, "--json", help=JSON_HELP),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    json_report: Json = False,
+    quiet: Quiet = False,
 ) -> None:
     """Check scene files and report every problem, one line each.
 

@@ -41,7 +41,7 @@ MODEL_VERSION = 1
 MODALITIES = ("position", "objects", "words")
 INITS = ("positions", "random")
 WORD_MODELS = ("background", "concept")
-# `--model paper`: the paper's eq. 1-15 with its hyperparameters (sec. 3.1); the other defaults are the same.
+# `--variant paper`: the paper's eq. 1-15 with its hyperparameters (sec. 3.1); other defaults are the same.
 PAPER = {"gamma": 10.0, "kappa0": 1.0, "word_model": "concept", "place_spread": 0.0, "n_chains": 1}
 MAX_PLACE_SPREAD = 10.0
 _INTEGERS = (("n_concepts", "L, --concepts", 1, MAX_CONCEPTS), ("n_iter", "--iterations", 1, MAX_ITERATIONS),

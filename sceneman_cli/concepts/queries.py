@@ -54,7 +54,7 @@ def name_place(
 ) -> dict:
     """The place word for a position (and/or seen objects): eq. 16 over known utterances and tokens."""
     if at is None and not objects:
-        raise InputError("give --at x,y[,theta] or --objects (or both)")
+        raise InputError("give --at x,y[,theta] or --object (or both)")
     for label in objects:
         model.label_index(label)
     use = ["objects"] if objects else []

@@ -349,9 +349,9 @@ def results_csv(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def summary_table(rows: list[dict]) -> str:
-    """Mean accuracy over folds per protocol x fusion x TP x PA (a column per model, raw perception first),
-    and the ECE of each model's posterior pooled over the folds' objects."""
+def summary(rows: list[dict]) -> list[dict]:
+    """Mean accuracy over folds per protocol x fusion x TP x PA, raw perception's and each model's, with the
+    ECE of each model's posterior pooled over the folds' objects: one record per group, in table order."""
     from sceneman_cli.context.fusion import expected_calibration_error
 
     groups: dict[tuple, dict[str, list[dict]]] = {}
@@ -359,21 +359,51 @@ def summary_table(rows: list[dict]) -> str:
         key = (row["protocol"], row["fusion"], row["tp"], row["pa"])
         groups.setdefault(key, {}).setdefault(row["model"], []).append(row)
     models = [m for m in MODELS if any(r["model"] == m for r in rows)]
+    records = []
+    for key in sorted(groups, key=lambda k: (PROTOCOLS.index(k[0]), FUSIONS.index(k[1]), k[2], k[3])):
+        by_model = groups[key]
+        first = next(iter(by_model.values()))
+        scores = {}
+        for model in models:
+            chosen = by_model.get(model)
+            if not chosen:  # a model not run on this group: no figures (JSON has no NaN)
+                scores[model] = {"accuracy": None, "ece": None}
+                continue
+            confidence = np.concatenate([r["_confidence"] for r in chosen])
+            correct = np.concatenate([r["_correct"] for r in chosen])
+            scores[model] = {
+                "accuracy": float(np.mean([r["accuracy"] for r in chosen])),
+                "ece": expected_calibration_error(confidence, correct),
+            }
+        protocol, fusion, tp, pa = key
+        raw = float(np.mean([r["raw_accuracy"] for r in first]))
+        records.append(
+            {
+                "protocol": protocol,
+                "fusion": fusion,
+                "tp": tp,
+                "pa": pa,
+                "raw_accuracy": raw,
+                "models": scores,
+            }
+        )
+    return records
+
+
+def summary_table(records: list[dict]) -> str:
+    """:func:`summary` as text: a row per group, a column per model (raw perception first)."""
+    models = list(records[0]["models"]) if records else []
     header = f"{'protocol':8} {'fusion':10} {'TP':>5} {'PA':>5} {'raw':>5} " + " ".join(
         f"{m:>5} {'ECE':>5}" for m in models
     )
     lines = [header]
-    for key in sorted(groups, key=lambda k: (PROTOCOLS.index(k[0]), FUSIONS.index(k[1]), k[2], k[3])):
-        by_model = groups[key]
-        first = next(iter(by_model.values()))
-        raw = np.mean([r["raw_accuracy"] for r in first])
+    for record in records:
         cells = []
         for model in models:
-            chosen = by_model.get(model, [])
-            accuracy = np.mean([r["accuracy"] for r in chosen]) if chosen else float("nan")
-            confidence = np.concatenate([r["_confidence"] for r in chosen]) if chosen else np.array([])
-            correct = np.concatenate([r["_correct"] for r in chosen]) if chosen else np.array([])
-            cells.append(f"{accuracy:5.2f} {expected_calibration_error(confidence, correct):5.3f}")
-        protocol, fusion, tp, pa = key
-        lines.append(f"{protocol:8} {fusion:10} {tp:>5g} {pa:>5g} {raw:5.2f} " + " ".join(cells))
+            score = {k: float("nan") if v is None else v for k, v in record["models"][model].items()}
+            cells.append(f"{score['accuracy']:5.2f} {score['ece']:5.3f}")
+        lines.append(
+            f"{record['protocol']:8} {record['fusion']:10} {record['tp']:>5g} {record['pa']:>5g} "
+            f"{record['raw_accuracy']:5.2f} " + " ".join(cells)
+        )
     return "\n".join(lines)

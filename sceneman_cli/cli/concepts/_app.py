@@ -3,22 +3,16 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
-import typer
+from sceneman_cli.cli._app import sub_app
+from sceneman_cli.cli.options import Model
 
-from sceneman_cli.cli._app import app
-
-concepts_app = typer.Typer(
-    name="concepts",
-    help="Learn spatial concepts tying positions, seen objects and place words; query them.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-    rich_markup_mode=None,
+concepts_app = sub_app(
+    "concepts", "Learn spatial concepts tying positions, seen objects and place words; query them."
 )
-app.add_typer(concepts_app, name="concepts")
 
-MODEL_HELP = "Model file written by `sceneman concepts fit` (.npz)."
+ConceptsModel = Model("Model file written by `sceneman concepts fit` (.npz).")
 
 
 def parse_at(text: str) -> tuple[float, ...]:
@@ -39,10 +33,6 @@ def parse_at(text: str) -> tuple[float, ...]:
     return values
 
 
-def parse_labels(text: str | None) -> list[str]:
-    return [label.strip() for label in (text or "").split(",") if label.strip()]
-
-
 def emit(data: dict) -> None:
     """The JSON answer on stdout; a closed stdout is an error, never a silent success, and a non-finite
     number (which JSON cannot hold) is never printed."""
@@ -58,13 +48,21 @@ def emit(data: dict) -> None:
     write_stdout(pretty_json(data))
 
 
-def write_jsonl(output: str, steps: list[dict], inputs: tuple = ()) -> None:
+def check_step_file(output: str | Path, inputs: tuple = ()) -> None:
+    """A step file to write: JSONL, or '-' for stdout, and none of the command's inputs."""
+    from sceneman_cli.fileio import check_output_format, check_output_path
+
+    check_output_path(output, inputs)
+    check_output_format(output, (".jsonl",), "a step file (JSONL)")
+
+
+def write_jsonl(output: str | Path, steps: list[dict], inputs: tuple = ()) -> None:
     from sceneman_cli.concepts.steps import write_steps
-    from sceneman_cli.fileio import check_output_path, write_atomic, write_stdout
+    from sceneman_cli.fileio import write_atomic, write_stdout
 
     text = write_steps(steps)
-    if output == "-":
+    if str(output) == "-":
         write_stdout(text)
         return
-    check_output_path(output, inputs)
+    check_step_file(output, inputs)
     write_atomic(output, text)

@@ -6,18 +6,19 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, reports_errors, stderr_console
-from sceneman_cli.cli.concepts._app import MODEL_HELP, concepts_app, emit
+from sceneman_cli.cli._app import reports_errors, stderr_console
+from sceneman_cli.cli.concepts._app import ConceptsModel, concepts_app, emit
+from sceneman_cli.cli.options import Quiet
 
 
 @concepts_app.command("eval")
 @reports_errors
 def eval_cli(
     steps_file: str = typer.Argument(..., metavar="STEPS", help="Steps to score (JSONL, '-' for stdin)."),
-    model_file: Path = typer.Option(..., "--model", "-m", help=MODEL_HELP),
+    model_file: ConceptsModel = ...,
     truth: Path | None = typer.Option(None, "--truth", help="Simulator truth (from `simulate --truth`)."),
     details: bool = typer.Option(False, "--details", help="Also list every word step's prediction."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    quiet: Quiet = False,
 ) -> None:
     """Score a model on STEPS: word accuracy from position+objects, objects alone and position alone;
     ARI/NMI when steps carry `place`; top-3 objects per place word with --truth. JSON on stdout.

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from enum import Enum
 from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, progress, reports_errors, stderr_console, warn
+from sceneman_cli.cli._app import progress, reports_errors, stderr_console, warn
 from sceneman_cli.cli.concepts._app import concepts_app
+from sceneman_cli.cli.options import Json, Output, Plot, Quiet, Seed
 from sceneman_cli.concepts.limits import (
     MAX_CHAINS,
     MAX_CONCEPTS,
@@ -20,25 +22,46 @@ from sceneman_cli.concepts.limits import (
 PRIORS = f"{PRIOR_RANGE[0]:g} to {PRIOR_RANGE[1]:g}"
 
 
+# The choices below are concepts.model's (tests/test_cli_contract.py checks that they agree).
+class Variant(str, Enum):
+    default = "default"
+    paper = "paper"
+
+
+class Modality(str, Enum):
+    """``concepts.model.MODALITIES``."""
+
+    position = "position"
+    objects = "objects"
+    words = "words"
+
+
+class Init(str, Enum):
+    """``concepts.model.INITS``."""
+
+    positions = "positions"
+    random = "random"
+
+
 @concepts_app.command("fit")
 @reports_errors
 def fit_cli(
     steps_file: str = typer.Argument(..., metavar="STEPS", help="Step file (JSONL, '-' for stdin)."),
-    output: Path = typer.Option(..., "--output", "-o", help="Model file to write (.npz)."),
+    output: Output("Model file to write (.npz).") = ...,
     assignments: Path | None = typer.Option(None, "--assignments", help="Write t,concept per step (CSV)."),
     n_concepts: int = typer.Option(
         50, "--concepts", "-L", min=1, max=MAX_CONCEPTS, help="Truncation level L of the stick."
     ),
     iterations: int = typer.Option(100, "--iterations", min=1, max=MAX_ITERATIONS, help="Gibbs sweeps."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Random seed; the same seed learns the same model."),
+    seed: Seed = 0,
     alpha: float = typer.Option(0.1, help=f"Dirichlet prior over objects ({PRIORS})."),
     beta: float = typer.Option(0.1, help=f"Dirichlet prior over words ({PRIORS})."),
     gamma: float | None = typer.Option(
-        None, help=f"Stick-breaking concentration ({PRIORS}); default 1, the paper's 10 with --model paper."
+        None, help=f"Stick-breaking concentration ({PRIORS}); default 1, the paper's 10 with --variant paper."
     ),
     kappa0: float | None = typer.Option(
         None,
-        help=f"NIW: prior strength of the mean ({PRIORS}); default 0.1, the paper's 1 with --model paper.",
+        help=f"NIW: prior strength of the mean ({PRIORS}); default 0.1, the paper's 1 with --variant paper.",
     ),
     nu0: float = typer.Option(15.0, help=f"NIW: degrees of freedom (> 3, at most {MAX_NU0:g})."),
     psi0: float = typer.Option(
@@ -61,21 +84,27 @@ def fit_cli(
     object_weight: float = typer.Option(
         1.0, help=f"Multiply every object count (0 ignores objects; at most {MAX_OBJECT_WEIGHT:g})."
     ),
-    modalities: str = typer.Option("position,objects,words", help="Modalities to learn from (baselines)."),
-    init: str = typer.Option("positions", help="Sampler start: 'positions' (seeded Voronoi) or 'random'."),
-    variant: str = typer.Option(
-        "default", "--model", help="'default' (background words, data-scaled prior) or 'paper' (eq. 1-15)."
+    modalities: list[Modality] = typer.Option(
+        list(Modality), "--modality", help="A modality to learn from (repeat for several; baselines)."
     ),
-    plot: Path | None = typer.Option(None, "--plot", help="Also draw the map of concepts to this PNG."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    init: Init = typer.Option(Init.positions, help="Sampler start: positions (seeded Voronoi) or random."),
+    variant: Variant = typer.Option(
+        Variant.default,
+        "--variant",
+        help="default (background words, data-scaled prior) or paper (eq. 1-15).",
+    ),
+    plot: Plot("Also draw the map of concepts to this PNG.") = None,
+    json_report: Json = False,
+    quiet: Quiet = False,
 ) -> None:
     """Learn spatial concepts from STEPS with a blocked Gibbs sampler over all steps at once.
 
     The paper's model (eq. 1-15), with words said everywhere explained by a background distribution
-    shared by all concepts and a position prior scaled to the steps' spread; --model paper learns the
+    shared by all concepts and a position prior scaled to the steps' spread; --variant paper learns the
     paper's model with its hyperparameters.
 
-    Prints the log joint every 10 sweeps and a table of the largest concepts on stderr.
+    Prints the log joint every 10 sweeps and a table of the largest concepts on stderr (with --json,
+    {"output", "concepts", "log_joint"} on stdout instead).
 
     \b
     Example:
@@ -84,22 +113,26 @@ def fit_cli(
     from sceneman_cli.concepts.model import SpatialConcepts
     from sceneman_cli.concepts.steps import parse_steps
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path, check_png_path, display_name, read_text
+    from sceneman_cli.fileio import (
+        check_output_format,
+        check_output_path,
+        check_png_path,
+        display_name,
+        read_text,
+    )
 
-    check_output_path(output, (steps_file,))
-    if str(output) == "-" or output.suffix.lower() != ".npz":
-        raise InputError(f"--output {output}: a concepts model is a binary .npz file (e.g. -o concepts.npz)")
+    check_output_path(output, (steps_file,), stdout=False)
+    check_output_format(output, (".npz",), "a concepts model (binary)")
     if assignments is not None:
         if str(assignments) == "-":
             raise InputError("--assignments -: the assignments are written to a CSV file; give a file name")
         check_output_path(assignments, (steps_file, output), stdout=False)
+        check_output_format(assignments, (".csv",), "CSV")
     if plot is not None:
         check_png_path(plot, tuple(p for p in (steps_file, output, assignments) if p is not None))
     from sceneman_cli.concepts.model import PAPER
 
-    if variant not in ("default", "paper"):
-        raise InputError(f"--model must be 'default' or 'paper' (got {variant[:40]!r})")
-    preset = dict(PAPER) if variant == "paper" else {}
+    preset = dict(PAPER) if variant is Variant.paper else {}
     for key, value in (
         ("gamma", gamma),
         ("kappa0", kappa0),
@@ -111,7 +144,7 @@ def fit_cli(
     model = SpatialConcepts(
         **preset, n_concepts=n_concepts, alpha=alpha, beta=beta, nu0=nu0, psi0=psi0,
         n_iter=iterations, depth_weighting=depth_weighting, object_weight=object_weight,
-        modalities=tuple(m.strip() for m in modalities.split(",") if m.strip()), init=init, random_state=seed,
+        modalities=tuple(dict.fromkeys(m.value for m in modalities)), init=init.value, random_state=seed,
     )  # fmt: skip
     model._check_hyperparameters()
     text = read_text(steps_file)
@@ -124,7 +157,7 @@ def fit_cli(
 
         def report(sweep: int, log_joint: float) -> None:
             advance()
-            if not quiet and (sweep % 10 == 0 or sweep == 1):
+            if not (quiet or json_report) and (sweep % 10 == 0 or sweep == 1):
                 console.print(f"sweep {sweep:>4}  log joint {log_joint:14.2f}")
 
         model.fit(data, on_sweep=report)
@@ -138,7 +171,16 @@ def fit_cli(
         from sceneman_cli.concepts.plot import plot_concepts
 
         plot_concepts(model, plot, positions=data.position, assignments=model.assignments_)
-    if not quiet:
+    if json_report:
+        import json
+
+        document = {
+            "output": str(output),
+            "concepts": concept_rows(model, top=len(model.weights_)),
+            "log_joint": float(model.log_joint_[-1]),
+        }
+        typer.echo(json.dumps(document, indent=2))
+    elif not quiet:
         console.print(concept_table(model, f"{len(model.weights_)} concepts from {display_name(steps_file)}"))
 
 
@@ -171,11 +213,33 @@ def provenance(steps_file: str, text: str, n_steps: int) -> dict:
     return record
 
 
-def concept_table(model, title: str, top: int = 15):
+def concept_rows(model, top: int) -> list[dict]:
+    """The ``top`` largest concepts: steps, mean pose and spread, most likely place word and objects."""
     import numpy as np
-    from rich.table import Table
 
     from sceneman_cli.concepts.queries import pose_of
+
+    by_concept = model.phrases_by_concept() if model.phrases_ else None
+    rows = []
+    for k in np.argsort(-model.counts_, kind="stable")[:top]:
+        pose = pose_of(model, k)
+        heard = by_concept is not None and model.word_totals_[k] > 0
+        rows.append(
+            {
+                "concept": int(k),
+                "steps": int(model.counts_[k]),
+                **{key: float(pose[key]) for key in ("x", "y", "theta", "sd_x", "sd_y")},
+                "place_word": model.phrases_[int(np.argmax(by_concept[k]))] if heard else None,
+                "objects": [model.labels_[i] for i in np.argsort(-model.object_probs_[k])[:3]],
+            }
+        )
+    return rows
+
+
+def concept_table(model, title: str, top: int = 15):
+    import math
+
+    from rich.table import Table
 
     table = Table(title=title)
     for column in [
@@ -190,15 +254,10 @@ def concept_table(model, title: str, top: int = 15):
         "top objects",
     ]:
         table.add_column(column, justify="left" if column.startswith("top") else "right")
-    by_concept = model.phrases_by_concept() if model.phrases_ else None
-    for k in np.argsort(-model.counts_, kind="stable")[:top]:
-        pose = pose_of(model, k)
-        heard = by_concept is not None and model.word_totals_[k] > 0
-        word = model.phrases_[int(np.argmax(by_concept[k]))] if heard else "-"
-        objects = ", ".join(model.labels_[i] for i in np.argsort(-model.object_probs_[k])[:3])
+    for row in concept_rows(model, top):
         table.add_row(
-            str(k), str(model.counts_[k]), f"{pose['x']:.2f}", f"{pose['y']:.2f}",
-            f"{np.degrees(pose['theta']):.0f}", f"{pose['sd_x']:.2f}", f"{pose['sd_y']:.2f}", word,
-            objects or "-",
+            str(row["concept"]), str(row["steps"]), f"{row['x']:.2f}", f"{row['y']:.2f}",
+            f"{math.degrees(row['theta']):.0f}", f"{row['sd_x']:.2f}", f"{row['sd_y']:.2f}",
+            row["place_word"] or "-", ", ".join(row["objects"]) or "-",
         )  # fmt: skip
     return table

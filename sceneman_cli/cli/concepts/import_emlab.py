@@ -6,17 +6,18 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, info, progress, reports_errors, warn
-from sceneman_cli.cli.concepts._app import concepts_app, write_jsonl
+from sceneman_cli.cli._app import info, progress, reports_errors, warn
+from sceneman_cli.cli.concepts._app import check_step_file, concepts_app, write_jsonl
+from sceneman_cli.cli.options import Output, Quiet
 
 
 @concepts_app.command("import-emlab")
 @reports_errors
 def import_emlab_cli(
     folder: Path = typer.Argument(..., metavar="DIR", help="spco_emlab folder (or its unpacked layout)."),
-    output: str = typer.Option(..., "--output", "-o", help="Step file to write (JSONL, '-' for stdout)."),
+    output: Output("Step file to write (JSONL, '-' for stdout).") = ...,
     synsets: Path | None = typer.Option(None, "--synsets", help="imagenet_synsets.tsv (found next to DIR)."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    quiet: Quiet = False,
 ) -> None:
     """Convert position_data/, feature_vector/ and word/ into one step per line.
 
@@ -28,10 +29,9 @@ def import_emlab_cli(
       sceneman concepts import-emlab ../shared/datasets/spco_emlab -o emlab.jsonl
     """
     from sceneman_cli.concepts.emlab import find_run, read_run
-    from sceneman_cli.fileio import check_output_path
 
     run = find_run(folder, synsets)
-    check_output_path(output, run.inputs)
+    check_step_file(output, run.inputs)
     with progress("reading the run", None, quiet) as advance:
         steps = read_run(run, on_file=advance, on_warning=lambda text: warn(text, quiet))
     write_jsonl(output, steps, run.inputs)

@@ -6,18 +6,19 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, info, reports_errors
-from sceneman_cli.cli.concepts._app import concepts_app, write_jsonl
+from sceneman_cli.cli._app import info, reports_errors
+from sceneman_cli.cli.concepts._app import check_step_file, concepts_app, write_jsonl
+from sceneman_cli.cli.options import Output, Quiet
 
 
 @concepts_app.command("import-spco")
 @reports_errors
 def import_spco_cli(
     folder: Path = typer.Argument(..., metavar="DIR", help="A SpCoDataset log folder (e.g. albertB/)."),
-    output: str = typer.Option(..., "--output", "-o", help="Step file to write (JSONL, '-' for stdout)."),
+    output: Output("Step file to write (JSONL, '-' for stdout).") = ...,
     scale: float = typer.Option(1.0, "--scale", help="Multiply positions by this to get metres."),
     features: bool = typer.Option(True, help="Read the image features as the objects bag."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    quiet: Quiet = False,
 ) -> None:
     """Convert positions, utterances, image features and the true category of each step into steps.
 
@@ -29,10 +30,9 @@ def import_spco_cli(
       sceneman concepts import-spco ../shared/datasets/spcodataset/albertB -o albertB.jsonl
     """
     from sceneman_cli.concepts.spco import find_folder, read_folder
-    from sceneman_cli.fileio import check_output_path
 
     found = find_folder(folder)
-    check_output_path(output, found.inputs)
+    check_step_file(output, found.inputs)
     steps = read_folder(found, scale=scale, features=features)
     write_jsonl(output, steps, found.inputs)
     places = {s["place"] for s in steps if "place" in s}

@@ -6,21 +6,22 @@ from pathlib import Path
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, info, reports_errors
-from sceneman_cli.cli.concepts._app import MODEL_HELP, concepts_app
+from sceneman_cli.cli._app import info, reports_errors
+from sceneman_cli.cli.concepts._app import ConceptsModel, concepts_app
+from sceneman_cli.cli.options import Output, Quiet
 
 
 @concepts_app.command("plot")
 @reports_errors
 def plot_cli(
-    model_file: Path = typer.Option(..., "--model", "-m", help=MODEL_HELP),
-    output: Path = typer.Option(..., "--output", "-o", help="PNG to write."),
+    model_file: ConceptsModel = ...,
+    output: Output("PNG to write.") = ...,
     steps_file: str | None = typer.Option(None, "--steps", help="Steps to draw, coloured by concept."),
     occupancy: Path | None = typer.Option(
         None, "--map", help="ROS map YAML (e.g. spco_emlab/map/emlab.yaml)."
     ),
     top: int = typer.Option(10, "--top", min=1, max=20, help="How many of the largest concepts to draw."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    quiet: Quiet = False,
 ) -> None:
     """Each concept's position Gaussian (2-sigma ellipse, heading arrow), its words and objects, the trace.
 

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import typer
 
-from sceneman_cli.cli._app import QUIET_HELP, info, reports_errors
-from sceneman_cli.cli.concepts._app import concepts_app, write_jsonl
+from sceneman_cli.cli._app import info, reports_errors
+from sceneman_cli.cli.concepts._app import check_step_file, concepts_app, write_jsonl
+from sceneman_cli.cli.options import Quiet, Seed
 
 
 @concepts_app.command("split")
@@ -18,8 +19,8 @@ def split_cli(
     keep_steps: bool = typer.Option(
         False, "--keep-steps", help="Keep held-out steps in training, without their words."
     ),
-    seed: int = typer.Option(0, "--seed", min=0, help="Random seed of the split."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help=QUIET_HELP),
+    seed: Seed = 0,
+    quiet: Quiet = False,
 ) -> None:
     """Hold out a seeded share of the steps that carry words; the rest is the training file.
 
@@ -36,12 +37,12 @@ def split_cli(
 
     from sceneman_cli.concepts.steps import parse_steps, split_steps
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_path, display_name, read_text
+    from sceneman_cli.fileio import display_name, read_text
 
     if "-" in (train, test) or os.path.realpath(train) == os.path.realpath(test):  # a link to it too
         raise InputError("--train and --test must be two different files (not '-')")
     for output in (train, test):
-        check_output_path(output, (steps_file,))
+        check_step_file(output, (steps_file,))
     text = read_text(steps_file)
     parse_steps(text, display_name(steps_file))
     records = [json.loads(line) for line in text.splitlines() if line.strip()]

@@ -2,20 +2,20 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import typer
 
 from sceneman_cli.cli._app import reports_errors, warn
-from sceneman_cli.cli.concepts._app import MODEL_HELP, concepts_app, emit
+from sceneman_cli.cli.concepts._app import ConceptsModel, concepts_app, emit
+from sceneman_cli.cli.options import Quiet
 
 
 @concepts_app.command("what")
 @reports_errors
 def what_cli(
     words: str = typer.Argument(..., metavar="WORDS", help='A place word, e.g. "the front of the sink".'),
-    model_file: Path = typer.Option(..., "--model", "-m", help=MODEL_HELP),
+    model_file: ConceptsModel = ...,
     top: int = typer.Option(10, "--top", min=1, help="How many objects to list."),
+    quiet: Quiet = False,
 ) -> None:
     """Objects usually at the place WORDS names, most probable first; JSON on stdout.
 
@@ -32,5 +32,5 @@ def what_cli(
     result = objects_at(load_model(model_file), words, top)
     if result["ignored_words"]:
         ignored = ", ".join(result["ignored_words"])
-        warn(f"not place words (never heard, or said everywhere), ignored: {ignored}")
+        warn(f"not place words (never heard, or said everywhere), ignored: {ignored}", quiet)
     emit(result)

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import typer
 
 from sceneman_cli.cli._app import reports_errors, warn
-from sceneman_cli.cli.concepts._app import MODEL_HELP, concepts_app, emit
+from sceneman_cli.cli.concepts._app import ConceptsModel, concepts_app, emit
+from sceneman_cli.cli.options import Quiet
 
 
 @concepts_app.command("where")
@@ -15,8 +14,9 @@ from sceneman_cli.cli.concepts._app import MODEL_HELP, concepts_app, emit
 def where_cli(
     label: str | None = typer.Argument(None, metavar="OBJECT", help="An object label, e.g. cup."),
     words: str | None = typer.Option(None, "--word", help="A place word instead of an object."),
-    model_file: Path = typer.Option(..., "--model", "-m", help=MODEL_HELP),
+    model_file: ConceptsModel = ...,
     top: int = typer.Option(5, "--top", min=1, help="How many concepts to list."),
+    quiet: Quiet = False,
 ) -> None:
     """A navigation goal (pose and spread) and the mixture of places for OBJECT or --word; JSON.
 
@@ -30,5 +30,5 @@ def where_cli(
     result = where(load_model(model_file), label, words, top)
     if result["ignored_words"]:
         ignored = ", ".join(result["ignored_words"])
-        warn(f"not place words (never heard, or said everywhere), ignored: {ignored}")
+        warn(f"not place words (never heard, or said everywhere), ignored: {ignored}", quiet)
     emit(result)
