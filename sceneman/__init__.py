@@ -84,17 +84,21 @@ def load_models(path: str | Path | None = None) -> RelationModels:
 def fit(dataset: str | Path, min_std: float = 0.02, kappa_max: float = 100.0) -> RelationModels:
     """Fit one cylindrical distribution per relation of a JSONL dataset (``sceneman ingest`` writes one).
 
+    ``min_std`` (from 1e-4 to 100, in relation units) and ``kappa_max`` (> 0, at most 1e4) are checked as
+    ``sceneman fit --min-std/--kappa-max`` checks them (an :class:`InputError`, also a ValueError).
     ``models.save(path)`` writes the YAML that :func:`load_models` and ``sceneman place --model`` read.
     """
     from sceneman_cli.collection.dataset import dataset_sha256, read_dataset
-    from sceneman_cli.relations.fitting import fit_relations
+    from sceneman_cli.relations.fitting import RelationFitter
     from sceneman_cli.relations.modelfile import provenance_for
 
+    fitter = RelationFitter(min_std, kappa_max)
+    fitter.check_params()  # before the dataset is read
     records = read_dataset(dataset)
     if not records:
         raise InputError(f"{dataset}: no demonstrations to fit")
     provenance = provenance_for(dataset, dataset_sha256(Path(dataset)), len(records))
-    return fit_relations(records, provenance, min_std, kappa_max)
+    return fitter.fit(records).models(provenance)
 
 
 def _parser(ner: str | Path | None = None, templates: str | Path | None = None):

@@ -29,6 +29,11 @@ class InputError(SceneManError):
     status = ExitStatus.BAD_INPUT
 
 
+class ParameterError(InputError, ValueError):
+    """An estimator's hyperparameter is out of its range (raised by ``fit``): one line for the CLI, and a
+    ValueError, as scikit-learn's parameter checks raise."""
+
+
 class JobFailed(SceneManError):
     """The input is valid but the job cannot be done (e.g. nothing feasible)."""
 

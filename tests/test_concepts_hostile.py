@@ -177,7 +177,7 @@ def test_import_emlab_output_may_not_be_one_of_its_inputs(cli, tmp_path):
         ("--alpha", "1e-320", "alpha (--alpha) must be a number from 1e-06 to 1e+06"),
         ("--alpha", "1e308", "alpha (--alpha) must be a number from 1e-06 to 1e+06 (got 1e+308)"),
         ("--object-weight", "1e308", "object_weight (--object-weight) must be a number from 0 to 1000"),
-        ("--nu0", "3", "nu0 (--nu0) must be > 3 and at most 1e+06 (got 3.0)"),
+        ("--nu0", "3", "nu0 (--nu0) must be a number > 3 and at most 1e+06 (got 3.0)"),
         ("--gamma", "nan", "gamma (--gamma) must be a number from 1e-06 to 1e+06 (got nan)"),
         ("--concepts", "1000000000", "'--concepts' / '-L': Input should be less than or equal to 1000"),
         ("--iterations", "100000000", "'--iterations': Input should be less than or equal to 100000"),

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from sceneman_cli.relations.cylindrical import CylindricalDistribution, best_fisher_correction
+from sceneman_cli.relations.cylindrical import MAX_KAPPA, CylindricalDistribution, best_fisher_correction
 
 
 def true_distribution():
@@ -81,7 +81,7 @@ def test_small_sample_kappa_is_bias_corrected():
     true = CylindricalDistribution.from_parameters([1, 0], np.eye(2) * 0.01, 0.0, 10.0)
     raw, corrected = [], []
     for _ in range(300):
-        fitted = CylindricalDistribution(kappa_max=1e6).fit(true.sample(5, rng))
+        fitted = CylindricalDistribution(kappa_max=MAX_KAPPA).fit(true.sample(5, rng))
         raw.append(fitted.regularisation_["kappa_mle"])
         corrected.append(fitted.kappa_)
     assert abs(np.median(corrected) - 10) < abs(np.median(raw) - 10)

@@ -85,7 +85,8 @@ def test_fit_errors(cli, tmp_path, dataset):
 
 def test_fit_rejects_non_positive_hyperparameters(cli, tmp_path, dataset):
     result = cli("fit", dataset, "-o", tmp_path / "r.yaml", "--min-std", "0")
-    assert result.exit_code == 2 and "--min-std and --kappa-max must be > 0 (got 0.0, 100.0)" in result.stderr
+    assert result.exit_code == 2
+    assert "min_std (--min-std) must be a number from 0.0001 to 100 (got 0.0)" in result.stderr
 
 
 def test_fit_never_overwrites_its_input_or_a_folder(cli, tmp_path, dataset):

@@ -232,7 +232,7 @@ def test_unwritable_outputs_and_stdin_datasets_are_bad_input(cli, tmp_path):
     )
     assert cli("fit", "-", "-o", tmp_path / "m.yaml").exit_code == 2
     result = cli("fit", dataset, "-o", tmp_path / "m.yaml", "--min-std", "1e-5")
-    assert result.exit_code == 2 and "--min-std: must be >= 0.0001" in result.stderr
+    assert result.exit_code == 2 and "(--min-std) must be a number from 0.0001" in result.stderr
     result = cli("fit", dataset, "-o", tmp_path / "m.yaml", "--plot", dataset)
     assert result.exit_code == 2 and "is also an input" in result.stderr
     result = cli("fit", dataset, "-o", tmp_path / "m.yaml", "--plot", tmp_path / "m.txt")

@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 
 from sceneman_cli.cli._app import QUIET_HELP, app, reports_errors
+from sceneman_cli.estimator import MAX_SEED
 
 context_app = typer.Typer(
     help="Scene context: correct an unreliable object classifier from how desks are arranged.",
@@ -15,17 +16,15 @@ context_app = typer.Typer(
 app.add_typer(context_app, name="context")
 
 DATA_HELP = "KTH-3D-TOTAL XML folder, or a JSONL of desk scenes (`sceneman context import`)."
-# Seeds go to numpy's and scikit-learn's generators, which take 0 <= seed < 2**32.
-SEED_MAX = 2**32 - 1
-SEED_HELP_RANGE = f" (0 to {SEED_MAX})"
+SEED_HELP_RANGE = f" (0 to {MAX_SEED})"
 MAX_GRID_VALUES = 101  # values of --pa or --tp: every percent from 0 to 100
 
 
 def _check_seed(seed: int) -> None:
     from sceneman_cli.errors import InputError
 
-    if not 0 <= seed <= SEED_MAX:
-        raise InputError(f"--seed: must be within 0 to {SEED_MAX} (got {seed})")
+    if not 0 <= seed <= MAX_SEED:
+        raise InputError(f"--seed: must be within 0 to {MAX_SEED} (got {seed})")
 
 
 def _meshes(desks) -> tuple[Path, ...]:

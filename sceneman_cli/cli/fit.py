@@ -41,7 +41,6 @@ def fit_cli(
       sceneman fit examples/demos.jsonl -o relations.yaml --plot relations.png
     """
     import json
-    import math
     import os
 
     from sceneman_cli.collection.dataset import stream_fit_records
@@ -53,24 +52,13 @@ def fit_cli(
         check_png_path,
         display_name,
     )
-    from sceneman_cli.relations.cylindrical import MAX_KAPPA, MAX_MIN_STD
-    from sceneman_cli.relations.fitting import fit_grouped, group_demonstrations
+    from sceneman_cli.relations.fitting import RelationFitter, group_demonstrations
     from sceneman_cli.relations.modelfile import provenance_for
 
-    if not all(math.isfinite(v) and v > 0 for v in (min_std, kappa_max)):
-        raise InputError(f"--min-std and --kappa-max must be > 0 (got {min_std}, {kappa_max})")
-    if kappa_max > MAX_KAPPA or min_std > MAX_MIN_STD:
-        raise InputError(
-            f"--kappa-max must be <= {MAX_KAPPA:g} and --min-std <= {MAX_MIN_STD:g} "
-            f"(got {kappa_max}, {min_std})"
-        )
-    if min_std < 1e-4:
-        raise InputError(
-            f"--min-std: must be >= 0.0001 (got {min_std}); smaller floors leave covariances singular"
-        )
+    fitter = RelationFitter(min_std, kappa_max, frame_overrides(frame or []))
+    fitter.check_params()  # before the dataset is read
     if json_report and str(output) == "-":
         raise InputError("--json prints the report on stdout; write the model to a file with -o FILE")
-    frames = frame_overrides(frame or [])
     check_output_path(output, (dataset,))
     if plot is not None:
         if str(output) != "-" and os.path.realpath(plot) == os.path.realpath(output):
@@ -85,9 +73,7 @@ def fit_cli(
         raise InputError(f"{display_name(dataset)}: no demonstrations to fit")
     provenance = provenance_for(dataset, reader.sha256, count)
     with progress("fitting relations", len(grouped), quiet) as advance:
-        models = fit_grouped(
-            grouped, provenance, min_std, kappa_max, on_relation=lambda _: advance(), frames=frames
-        )
+        models = fitter.fit(grouped, on_relation=lambda _: advance()).models(provenance)
     if str(output) == "-":
         typer.echo(models.to_yaml(), nl=False)
     else:

@@ -35,6 +35,13 @@ from sceneman_cli.concepts.steps import (
     tokens,
 )
 from sceneman_cli.errors import InputError
+from sceneman_cli.estimator import (
+    Estimator,
+    choice_problem,
+    integer_problem,
+    number_problem,
+    raise_problems,
+)
 
 MODEL_FORMAT = "sceneman-spatial-concepts"
 MODEL_VERSION = 1
@@ -66,7 +73,7 @@ def _is_real(value) -> bool:
     )
 
 
-class SpatialConcepts:
+class SpatialConcepts(Estimator):
     """Spatial concepts tying positions, bags of objects and place words (the paper's eq. 1-15).
 
     Three departures from the paper by default (``**PAPER`` restores it): each token of an utterance is said
@@ -97,6 +104,8 @@ class SpatialConcepts:
     smoother than the last draw itself. ``modalities`` switches parts of the model off (the baselines);
     ``init`` chooses the sampler's starting assignments (:meth:`_initial_assignments`).
     """
+
+    _fitted_by = "fit() or load_model()"
 
     def __init__(
         self,
@@ -133,7 +142,7 @@ class SpatialConcepts:
         self.depth_horizon = depth_horizon
         self.depth_damping = depth_damping
         self.object_weight = object_weight
-        self.modalities = tuple(modalities)
+        self.modalities = modalities
         self.init = init
         self.word_model = word_model
         self.place_spread = place_spread
@@ -141,40 +150,26 @@ class SpatialConcepts:
         self.random_state = random_state
 
     # ------------------------------------------------------------------ fitting
-    def _check_hyperparameters(self) -> None:
+    def check_params(self) -> None:
         """Every hyperparameter in the range where the sampler's numbers stay finite (one line each)."""
-        problems = []
-        for name, option, low, high in _INTEGERS:
-            value = getattr(self, name)
-            if not (_is_integer(value) and low <= value <= high):
-                problems.append(f"{name} ({option}) must be an integer from {low} to {high} (got {value!r})")
-        for name, option, low, high in _REALS:
-            value = getattr(self, name)
-            if not (_is_real(value) and low <= value <= high):
-                problems.append(
-                    f"{name} ({option}) must be a number from {low:g} to {high:g} (got {value!r})"
-                )
-        if not (_is_real(self.nu0) and gibbs.DIM - 1 < self.nu0 <= MAX_NU0):
-            problems.append(
-                f"nu0 (--nu0) must be > {gibbs.DIM - 1} and at most {MAX_NU0:g} (got {self.nu0!r})"
-            )
+        problems = [integer_problem(name, getattr(self, name), low, high, option)
+                    for name, option, low, high in _INTEGERS]  # fmt: skip
+        problems += [number_problem(name, getattr(self, name), low, high, option)
+                     for name, option, low, high in _REALS]  # fmt: skip
+        problems.append(number_problem("nu0", self.nu0, gibbs.DIM - 1, MAX_NU0, "--nu0", low_open=True))
         if not (_is_real(self.depth_horizon) and self.depth_horizon > 0):
             problems.append(f"depth_horizon must be a finite number > 0 (got {self.depth_horizon!r})")
         if not (_is_real(self.depth_damping) and self.depth_damping >= 0):
             problems.append(f"depth_damping must be a finite number >= 0 (got {self.depth_damping!r})")
         if not isinstance(self.depth_weighting, bool):
             problems.append(f"depth_weighting must be true or false (got {self.depth_weighting!r})")
-        names = all(isinstance(m, str) for m in self.modalities)
-        if not names or set(self.modalities) - set(MODALITIES) or not self.modalities:
+        modalities = self.modalities if isinstance(self.modalities, (list, tuple)) else ()  # not a string
+        names = all(isinstance(m, str) for m in modalities)
+        if not names or set(modalities) - set(MODALITIES) or not modalities:
             problems.append(f"modalities must be a non-empty subset of {MODALITIES} (got {self.modalities})")
-        if not (isinstance(self.word_model, str) and self.word_model in WORD_MODELS):
-            problems.append(f"word_model must be one of {', '.join(WORD_MODELS)} (got {self.word_model!r})")
-        if not (_is_real(self.place_spread) and 0 <= self.place_spread <= MAX_PLACE_SPREAD):
-            problems.append(
-                f"place_spread must be a number from 0 to {MAX_PLACE_SPREAD:g} (got {self.place_spread!r})"
-            )
-        if not (isinstance(self.init, str) and self.init in INITS):
-            problems.append(f"init must be one of {', '.join(INITS)} (got {self.init!r})")
+        problems.append(choice_problem("word_model", self.word_model, WORD_MODELS))
+        problems.append(number_problem("place_spread", self.place_spread, 0, MAX_PLACE_SPREAD))
+        problems.append(choice_problem("init", self.init, INITS))
         if self.mu0 is not None and not (
             isinstance(self.mu0, (list, tuple, np.ndarray)) and len(self.mu0) == gibbs.DIM
             and all(_is_real(v) and abs(v) <= MAX_COORDINATE for v in self.mu0)
@@ -182,8 +177,7 @@ class SpatialConcepts:
             problems.append(f"mu0 must be 4 finite numbers (x, y, sin, cos) (got {self.mu0})")
         if self.random_state is not None and not (_is_integer(self.random_state) and self.random_state >= 0):
             problems.append(f"random_state (--seed) must be an integer >= 0 (got {self.random_state!r})")
-        if problems:
-            raise InputError(*problems)
+        raise_problems(*problems)
 
     def _check_sizes(self, data: StepArrays) -> None:
         """Refuse data whose dense matrices (steps x concepts, concepts x labels or words) would exhaust
@@ -219,8 +213,8 @@ class SpatialConcepts:
 
     def fit(self, steps: list[Step] | StepArrays, on_sweep: Callable[[int, float], None] | None = None):
         """Run the Gibbs sampler on ``steps``; ``on_sweep(sweep, log_joint)`` is called after each sweep."""
-        self._check_hyperparameters()
-        for attribute in [a for a in vars(self) if a.endswith("_")]:
+        self.check_params()
+        for attribute in self.learned_attributes():
             delattr(self, attribute)
         data = steps if isinstance(steps, StepArrays) else self.arrays(steps)
         if data.n == 0:
@@ -368,10 +362,6 @@ class SpatialConcepts:
         self.mu0_ = mu0
 
     # ------------------------------------------------------------------ inference
-    def _check_fitted(self) -> None:
-        if not hasattr(self, "weights_"):
-            raise RuntimeError("this SpatialConcepts model is not fitted yet; call fit() or load_model()")
-
     def concept_log_posterior(self, data: StepArrays, use: Sequence[str] = MODALITIES) -> np.ndarray:
         """(N, K) log p(C_t = k | whatever of position, objects, words the steps carry and ``use`` names)."""
         from scipy.special import logsumexp
@@ -550,7 +540,7 @@ def load_model(path: str | Path) -> SpatialConcepts:
     except (TypeError, KeyError) as exc:
         raise InputError(f"{source}: model metadata is incomplete or unknown ({exc})") from None
     try:
-        model._check_hyperparameters()
+        model.check_params()
     except InputError as exc:
         raise InputError(f"{source}: model hyperparameters: {'; '.join(exc.problems)}") from None
     for key in ARRAYS:

@@ -9,6 +9,20 @@ import numpy as np
 
 from sceneman_cli.context.desks import Desk
 from sceneman_cli.context.features import object_features, pair_features
+from sceneman_cli.estimator import (
+    Estimator,
+    integer_problem,
+    integer_seed,
+    number_problem,
+    raise_problems,
+    random_state_problem,
+)
+
+# Ranges of the hyperparameters (also what a model file may hold): BIC picks among 1 .. max_components
+# mixtures, and reg_covar is in squared feature units, beyond 1 it would swamp a desk's metres.
+MAX_COMPONENTS = 20
+MAX_MIN_SAMPLES = 10**9
+MAX_REG_COVAR = 1.0
 
 
 class FittedMixture:
@@ -63,21 +77,16 @@ def fit_mixture(samples: np.ndarray, max_components: int, reg_covar: float, rand
     return FittedMixture.from_sklearn(best), best.n_components
 
 
-def _seed(random_state) -> int | None:
-    if random_state is None or isinstance(random_state, int | np.integer):
-        return random_state
-    return int(random_state.integers(2**31))
-
-
-class MetricContextModel:
+class MetricContextModel(Estimator):
     """SM: GMMs of single-object features per class and of object-pair features per ordered class pair.
 
-    Hyperparameters: ``max_components`` (BIC picks 1..this), ``min_samples`` (a class or pair with fewer
-    training samples gets no mixture of its own and falls back to the class-agnostic background mixture
-    fitted on all objects or all pairs), ``reg_covar`` (added to covariance diagonals, in squared feature
-    units: metres, radians, log ratio). Learned: ``classes_``, ``object_models_``, ``pair_models_``,
-    ``background_object_``, ``background_pair_``, ``class_scene_counts_`` (N_c), ``pair_scene_counts_``
-    (N_{c,c'}) and ``n_scenes_`` (N_tot).
+    Hyperparameters: ``max_components`` (BIC picks 1..this, at most 20), ``min_samples`` (a class or pair
+    with fewer training samples gets no mixture of its own and falls back to the class-agnostic background
+    mixture fitted on all objects or all pairs), ``reg_covar`` (added to covariance diagonals, in squared
+    feature units: metres, radians, log ratio; > 0 and at most 1) and ``random_state`` (the mixtures'
+    initialisation: a seed, a numpy Generator or None). Learned: ``classes_``, ``object_models_``,
+    ``pair_models_``, ``background_object_``, ``background_pair_``, ``class_scene_counts_`` (N_c),
+    ``pair_scene_counts_`` (N_{c,c'}) and ``n_scenes_`` (N_tot).
     """
 
     def __init__(
@@ -88,7 +97,18 @@ class MetricContextModel:
         self.reg_covar = reg_covar
         self.random_state = random_state
 
+    def check_params(self) -> None:
+        raise_problems(
+            integer_problem("max_components", self.max_components, 1, MAX_COMPONENTS),
+            integer_problem("min_samples", self.min_samples, 1, MAX_MIN_SAMPLES),
+            number_problem("reg_covar", self.reg_covar, 0, MAX_REG_COVAR, low_open=True),
+            random_state_problem(self.random_state),
+        )
+
     def fit(self, desks: list[Desk], classes: list[str] | None = None) -> MetricContextModel:
+        """Learn the mixtures and scene counts from labelled desks (``classes``: the class list, by
+        default every class the desks hold); returns ``self``."""
+        self.check_params()
         import sklearn.mixture  # noqa: F401  (loads the BLAS and OpenMP libraries the limit applies to)
         from threadpoolctl import threadpool_limits
 
@@ -100,7 +120,7 @@ class MetricContextModel:
         classes = sorted(classes if classes is not None else {c for d in desks for c in d.classes})
         index = {c: i for i, c in enumerate(classes)}
         m = len(classes)
-        seed = _seed(self.random_state)
+        seed = integer_seed(self.random_state)
         object_samples: dict[int, list] = {}
         pair_samples: dict[tuple[int, int], list] = {}
         class_counts = np.zeros(m)
@@ -140,10 +160,6 @@ class MetricContextModel:
             if len(s) >= self.min_samples
         }
         return self
-
-    def _check_fitted(self) -> None:
-        if not hasattr(self, "classes_"):
-            raise RuntimeError("MetricContextModel is not fitted; call fit() first")
 
     def log_tables(self, desk: Desk) -> tuple[np.ndarray, np.ndarray]:
         """log of eq. 3 without the perception term, (n, m), and log of eq. 4, (n, n, m, m)."""

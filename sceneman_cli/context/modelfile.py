@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sceneman_cli.context.metric import MetricContextModel
-from sceneman_cli.context.qualitative import SEARCHES, QualitativeContextModel
+from sceneman_cli.context.metric import MAX_COMPONENTS, MAX_MIN_SAMPLES, MAX_REG_COVAR, MetricContextModel
+from sceneman_cli.context.qualitative import MAX_ALPHA, MAX_RESTARTS, SEARCHES, QualitativeContextModel
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import parse_json, read_text, write_atomic
 
@@ -23,13 +23,11 @@ MODEL_VERSION = 1
 
 # What a fitted model holds: `fit` picks at most `max_components` (3) per mixture; features are metres,
 # radians and log ratios of a desk (|value| <= 1e4); covariances have `reg_covar` (1e-4) on their diagonal.
-MAX_COMPONENTS = 20
+# The hyperparameters' ranges are the estimators' own (MAX_COMPONENTS, MAX_ALPHA, ...).
 MAX_FEATURE = 1e6
 MIN_VARIANCE = 1e-12
 MAX_VARIANCE = 1e12
 MAX_COUNT = 1e15
-MAX_RESTARTS = 100
-MAX_ALPHA = 1e6
 
 
 def save_models(
@@ -227,8 +225,8 @@ def check_metric(data: dict, classes: list[str]) -> None:
     if set(hyper) != {"max_components", "min_samples", "reg_covar"}:
         raise Damaged("metric.hyperparameters: must hold max_components, min_samples and reg_covar")
     _integer(hyper, "max_components", "metric.hyperparameters", 1, MAX_COMPONENTS)
-    _integer(hyper, "min_samples", "metric.hyperparameters", 1, 10**9)
-    _number(hyper, "reg_covar", "metric.hyperparameters", 0, 1)
+    _integer(hyper, "min_samples", "metric.hyperparameters", 1, MAX_MIN_SAMPLES)
+    _number(hyper, "reg_covar", "metric.hyperparameters", 0, MAX_REG_COVAR)
     _integer(data, "n_scenes", "metric", 0, int(MAX_COUNT))
     _array(
         _field(data, "class_scene_counts", list, "metric"), "metric.class_scene_counts", (m,), 0, MAX_COUNT

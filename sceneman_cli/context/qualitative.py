@@ -14,20 +14,33 @@ from sceneman_cli.context.features import (
     predicate_values,
     xy_distances,
 )
-from sceneman_cli.errors import InputError
+from sceneman_cli.estimator import (
+    Estimator,
+    choice_problem,
+    integer_problem,
+    integer_seed,
+    number_problem,
+    raise_problems,
+    random_state_problem,
+)
 
 SEARCHES = ("local", "restarts")
+# Ranges of the hyperparameters (also what a model file may hold).
+MAX_ALPHA = 1e6
+MAX_RESTARTS = 100
 
 
-class QualitativeContextModel:
+class QualitativeContextModel(Estimator):
     """p(R | L_A, L_B) from counts, and the labelling of all objects of a scene at once.
 
     Hyperparameters: ``relations`` (T, TD, TDR or TDRC: which predicate families are used), ``alpha``
-    (additive smoothing of eq. 8: p(r | a, b) = (N_{r,a,b} + alpha) / (N_{a,b} + alpha K) over the K values
-    of r's family, so class pairs never seen together get the uniform 1/K instead of 0/0), ``search``
-    (``local``: the paper's local search, coordinate ascent from perception's best labels until no single
-    change improves eq. 11; ``restarts``: the same ascent also from ``restarts`` starts drawn from the
-    perception prior, keeping the best labelling) and ``random_state``.
+    (additive smoothing of eq. 8, > 0 and at most 1e6: p(r | a, b) = (N_{r,a,b} + alpha) /
+    (N_{a,b} + alpha K) over the K values of r's family, so class pairs never seen together get the
+    uniform 1/K instead of 0/0), ``search`` (``local``: the paper's local search, coordinate ascent from
+    perception's best labels until no single change improves eq. 11; ``restarts``: the same ascent also
+    from ``restarts`` (at most 100) starts drawn from the perception prior, keeping the best labelling)
+    and ``random_state`` (the k-means of the distance boundaries and the restarts' draws: a seed, a
+    numpy Generator or None).
 
     Learned: ``classes_``, ``distance_boundaries_`` (very-close | close | distant, metres, from k-means on
     the training pairs' xy distances) and ``counts_`` (family -> (m, m, K) counts of A's class, B's class,
@@ -44,16 +57,19 @@ class QualitativeContextModel:
         self.restarts = restarts
         self.random_state = random_state
 
-    def _validate(self) -> None:
-        if self.relations not in COMBINATIONS:
-            raise InputError(f"relations: must be one of {', '.join(COMBINATIONS)} (got {self.relations!r})")
-        if self.search not in SEARCHES:
-            raise InputError(f"search: must be one of {', '.join(SEARCHES)} (got {self.search!r})")
-        if not self.alpha > 0:
-            raise InputError(f"alpha: must be > 0 (got {self.alpha})")
+    def check_params(self) -> None:
+        raise_problems(
+            choice_problem("relations", self.relations, tuple(COMBINATIONS), "--relations"),
+            number_problem("alpha", self.alpha, 0, MAX_ALPHA, low_open=True),
+            choice_problem("search", self.search, SEARCHES, "--search"),
+            integer_problem("restarts", self.restarts, 0, MAX_RESTARTS),
+            random_state_problem(self.random_state),
+        )
 
     def fit(self, desks: list[Desk], classes: list[str] | None = None) -> QualitativeContextModel:
-        self._validate()
+        """Learn the distance boundaries and the predicate counts from labelled desks (``classes``: the
+        class list, by default every class the desks hold); returns ``self``."""
+        self.check_params()
         classes = sorted(classes if classes is not None else {c for d in desks for c in d.classes})
         index = {c: i for i, c in enumerate(classes)}
         m = len(classes)
@@ -61,8 +77,7 @@ class QualitativeContextModel:
         distances = np.concatenate(
             [xy_distances(d)[mask] for d, mask in zip(desks, off_diagonal, strict=True)]
         )
-        seed = self.random_state if isinstance(self.random_state, int | None) else None
-        self.distance_boundaries_ = learn_distance_boundaries(distances, seed)
+        self.distance_boundaries_ = learn_distance_boundaries(distances, integer_seed(self.random_state))
         self.counts_ = {f: np.zeros((m, m, len(v))) for f, v in FAMILIES.items()}
         for desk, mask in zip(desks, off_diagonal, strict=True):
             labels = np.array([index[c] for c in desk.classes], dtype=np.intp)
@@ -71,10 +86,6 @@ class QualitativeContextModel:
                 np.add.at(self.counts_[family], (labels[a], labels[b], values[a, b]), 1)
         self.classes_ = classes
         return self
-
-    def _check_fitted(self) -> None:
-        if not hasattr(self, "counts_"):
-            raise RuntimeError("QualitativeContextModel is not fitted; call fit() first")
 
     def log_probabilities(self, family: str) -> np.ndarray:
         """log p(value | L_A, L_B) with additive smoothing (eq. 8), (m, m, K)."""
@@ -99,7 +110,7 @@ class QualitativeContextModel:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Labels maximising eq. 11 (sum of log p(R_i | L) plus the log perception prior), and per object
         the distribution over its class given the others' labels at that optimum (n, m)."""
-        self._validate()
+        self.check_params()
         phi = self.pair_potentials(desk) if potentials is None else potentials
         rng = np.random.default_rng(self.random_state)
         prior = np.where(np.isfinite(log_confidence), log_confidence, -1e9)  # impossible, yet comparable

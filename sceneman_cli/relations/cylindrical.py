@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from sceneman_cli.estimator import Estimator, number_problem, raise_problems
+
 # Hyperparameters of the small-sample regularisation (coordinates are in reference-size units for static
 # relations and in units of the initial configuration for dynamic ones, so one floor serves all relations).
 DEFAULT_MIN_STD = 0.02
@@ -15,6 +17,9 @@ DEFAULT_KAPPA_MAX = 100.0  # about 5.7 degrees of angular spread: no human repea
 # floor of 100 relation units is wider than any scene.
 MAX_KAPPA = 1e4
 MAX_MIN_STD = 100.0
+# The smallest floor: its square, 1e-10, keeps a covariance of identical samples well conditioned (the
+# relation fitter's smallest, 1e-4, becomes this in the metric frame).
+MIN_MIN_STD = 1e-5
 
 
 def log_i0(kappa):
@@ -39,13 +44,14 @@ def best_fisher_correction(kappa: float, n: int) -> float:
     return (n - 1) ** 3 * kappa / (n**3 + n)
 
 
-class CylindricalDistribution:
+class CylindricalDistribution(Estimator):
     """p(r, phi, h) = N((r, h); mu_rh, Sigma_rh) * M(phi; mu_phi, kappa_phi).
 
-    scikit-learn style: ``__init__`` stores the regularisation hyperparameters, :meth:`fit` learns the
-    attributes ``mean_rh_``, ``cov_rh_``, ``mu_phi_``, ``kappa_``, ``n_samples_`` and ``regularisation_`` and
-    returns ``self``; :meth:`get_params` / :meth:`set_params` / :meth:`score` (mean log density) behave as
-    in scikit-learn; :meth:`from_parameters` rebuilds a fitted distribution from stored parameters.
+    scikit-learn style (:class:`~sceneman_cli.estimator.Estimator`): ``__init__`` stores the regularisation
+    hyperparameters (``min_std`` from 1e-5 to 100, ``kappa_max`` > 0 and at most 1e4, checked by
+    :meth:`fit`), :meth:`fit` learns the attributes ``mean_rh_``, ``cov_rh_``, ``mu_phi_``, ``kappa_``,
+    ``n_samples_`` and ``regularisation_`` and returns ``self``; :meth:`score` is the mean log density;
+    :meth:`from_parameters` rebuilds a fitted distribution from stored parameters.
 
     Regularisation (documented in the YAML under ``regularisation``):
 
@@ -59,34 +65,17 @@ class CylindricalDistribution:
         self.min_std = min_std
         self.kappa_max = kappa_max
 
-    _PARAMETERS = ("min_std", "kappa_max")
+    _fitted_by = "fit() or from_parameters()"
 
-    def get_params(self, deep: bool = True) -> dict[str, float]:
-        """The hyperparameters, as scikit-learn's ``BaseEstimator.get_params`` (``deep`` is accepted for
-        compatibility: there are no nested estimators)."""
-        return {name: getattr(self, name) for name in self._PARAMETERS}
-
-    def set_params(self, **params: float) -> CylindricalDistribution:
-        """Set hyperparameters by name and return ``self``; unknown names raise ValueError.
-
-        As in scikit-learn, this does not refit: call :meth:`fit` again for the new values to take effect.
-        """
-        for name, value in params.items():
-            if name not in self._PARAMETERS:
-                raise ValueError(
-                    f"invalid parameter {name!r} for CylindricalDistribution; "
-                    f"valid: {', '.join(self._PARAMETERS)}"
-                )
-            setattr(self, name, value)
-        return self
+    def check_params(self) -> None:
+        raise_problems(
+            number_problem("min_std", self.min_std, MIN_MIN_STD, MAX_MIN_STD),
+            number_problem("kappa_max", self.kappa_max, 0, MAX_KAPPA, low_open=True),
+        )
 
     def score(self, coords: Any, y: Any = None) -> float:
         """Mean log density of rows (r, phi, h), as scikit-learn's density estimators' ``score``."""
         return float(np.mean(self.logpdf(coords)))
-
-    def __repr__(self) -> str:
-        params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
-        return f"CylindricalDistribution({params})"
 
     @classmethod
     def from_parameters(
@@ -113,6 +102,7 @@ class CylindricalDistribution:
 
         ``y`` is ignored (scikit-learn's signature for unsupervised estimators).
         """
+        self.check_params()
         coords = np.atleast_2d(np.asarray(coords, dtype=float))
         if coords.ndim != 2 or coords.shape[1] != 3 or len(coords) == 0:
             raise ValueError(f"expected an (n, 3) array of (r, phi, h) with n >= 1, got shape {coords.shape}")
@@ -147,12 +137,6 @@ class CylindricalDistribution:
             "kappa_capped": bool(capped),
         }
         return self
-
-    def _check_fitted(self) -> None:
-        if not hasattr(self, "mean_rh_"):
-            raise RuntimeError(
-                "this CylindricalDistribution is not fitted yet; call fit() or from_parameters()"
-            )
 
     def logpdf(self, coords: Any) -> np.ndarray:
         """Log density at rows (r, phi, h) (eq. 12), in plain numpy (Cholesky factor, ``np.i0``).

@@ -17,10 +17,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sceneman_cli.errors import InputError
+from sceneman_cli.estimator import Estimator, number_problem, raise_problems
 from sceneman_cli.relation_catalog import RELATIONS, RelationType
 from sceneman_cli.relations.cylindrical import (
     DEFAULT_KAPPA_MAX,
     DEFAULT_MIN_STD,
+    MAX_KAPPA,
+    MAX_MIN_STD,
+    MIN_MIN_STD,
     CylindricalDistribution,
     leave_one_out_logpdf,
 )
@@ -32,6 +36,11 @@ from sceneman_cli.scene.geometry import AABB
 # no such unit, so in the metric frame it is taken in decimetres (0.02 -> 2 mm, what the reference frame
 # gives a 10 cm object), lest the metric frame lose every comparison by a floor 10x coarser than the others.
 METRIC_FLOOR_SCALE = 0.1
+
+
+# The smallest ``min_std`` of a fit, in relation units: the metric frame's floor, a tenth of it, is then
+# the smallest a CylindricalDistribution takes; smaller floors leave covariances singular.
+MIN_RELATION_MIN_STD = MIN_MIN_STD / METRIC_FLOOR_SCALE
 
 
 def floor_for(kind: FrameKind, min_std: float) -> float:
@@ -152,19 +161,78 @@ def choose_frame(
     return FrameChoice(kind, scores, "leave-one-out"), data[kind]
 
 
+class RelationFitter(Estimator):
+    """One cylindrical distribution per relation of a set of demonstrations, each in its chosen frame.
+
+    Hyperparameters: ``min_std`` (the covariance floor in relation units, from 1e-4 to 100; a tenth of it
+    in the metric frame, see ``floor_for``), ``kappa_max`` (the cap on the von Mises concentration, > 0
+    and at most 1e4) and ``frames`` (relation id -> the frame to fit it in instead of choosing by
+    leave-one-out, ``fit --frame``). Learned: ``distributions_`` (relation id ->
+    :class:`CylindricalDistribution`), ``frames_`` (relation id -> :class:`FrameChoice`) and
+    ``n_demonstrations_``; :meth:`models` wraps them with their provenance for saving.
+    """
+
+    def __init__(
+        self,
+        min_std: float = DEFAULT_MIN_STD,
+        kappa_max: float = DEFAULT_KAPPA_MAX,
+        frames: dict[str, FrameKind] | None = None,
+    ):
+        self.min_std = min_std
+        self.kappa_max = kappa_max
+        self.frames = frames
+
+    def check_params(self) -> None:
+        frames = self.frames if self.frames is not None else {}
+        valid_frames = isinstance(frames, dict) and all(
+            relation in RELATIONS and isinstance(kind, FrameKind) for relation, kind in frames.items()
+        )
+        raise_problems(
+            number_problem("min_std", self.min_std, MIN_RELATION_MIN_STD, MAX_MIN_STD, "--min-std"),
+            number_problem("kappa_max", self.kappa_max, 0, MAX_KAPPA, "--kappa-max", low_open=True),
+            None if valid_frames else f"frames must map relation ids to frames (got {self.frames!r})",
+        )
+
+    def fit(
+        self,
+        demonstrations: Iterable | dict[str, _Demos],
+        y: None = None,
+        on_relation: Callable[[str], None] | None = None,
+    ) -> RelationFitter:
+        """Group the demonstrations by relation (records with ``id``, ``relation``, ``geometry`` and
+        ``source``, or what :func:`group_demonstrations` made of them), choose each relation's frame and
+        fit it; ``on_relation(relation)`` reports progress. Returns ``self``."""
+        self.check_params()
+        grouped = demonstrations if isinstance(demonstrations, dict) else group_demonstrations(demonstrations)
+        distributions, choices = {}, {}
+        for relation in [rid for rid in RELATIONS if rid in grouped]:
+            override = (self.frames or {}).get(relation)
+            choice, data = choose_frame(relation, grouped[relation], self.min_std, self.kappa_max, override)
+            floor = floor_for(choice.frame, self.min_std)
+            distributions[relation] = CylindricalDistribution(floor, self.kappa_max).fit(data.coords)
+            choices[relation] = choice
+            if on_relation:
+                on_relation(relation)
+        self.distributions_ = distributions
+        self.frames_ = choices
+        self.n_demonstrations_ = sum(len(demos) for demos in grouped.values())
+        return self
+
+    def models(self, provenance: dict) -> RelationModels:
+        """The fitted distributions as a model file's contents (``provenance``: the dataset fitted)."""
+        self._check_fitted()
+        return RelationModels(self.distributions_, provenance, self.frames_)
+
+
 def fit_relations(
     records: Sequence,
     provenance: dict,
     min_std: float = DEFAULT_MIN_STD,
     kappa_max: float = DEFAULT_KAPPA_MAX,
-    on_relation: Callable[[str], None] | None = None,
     frames: dict[str, FrameKind] | None = None,
 ) -> RelationModels:
-    """Group demonstrations by relation, choose each relation's frame and fit it.
-
-    ``frames`` forces a frame per relation id (``fit --frame``); ``on_relation`` reports progress.
-    """
-    return fit_grouped(group_demonstrations(records), provenance, min_std, kappa_max, on_relation, frames)
+    """:class:`RelationFitter` in one call: the relation models of ``records``, with their provenance."""
+    return RelationFitter(min_std, kappa_max, frames).fit(records).models(provenance)
 
 
 def group_demonstrations(records: Iterable) -> dict[str, _Demos]:
@@ -197,24 +265,3 @@ def group_demonstrations(records: Iterable) -> dict[str, _Demos]:
             rows[:, 0:3], rows[:, 3:6], rows[:, 6:9], rows[:, 9:12], size, labels[relation]
         )
     return grouped
-
-
-def fit_grouped(
-    grouped: dict[str, _Demos],
-    provenance: dict,
-    min_std: float = DEFAULT_MIN_STD,
-    kappa_max: float = DEFAULT_KAPPA_MAX,
-    on_relation: Callable[[str], None] | None = None,
-    frames: dict[str, FrameKind] | None = None,
-) -> RelationModels:
-    """Choose each relation's frame and fit it, from :func:`group_demonstrations`."""
-    distributions, choices = {}, {}
-    for relation in [rid for rid in RELATIONS if rid in grouped]:
-        override = (frames or {}).get(relation)
-        choice, data = choose_frame(relation, grouped[relation], min_std, kappa_max, override)
-        floor = floor_for(choice.frame, min_std)
-        distributions[relation] = CylindricalDistribution(min_std=floor, kappa_max=kappa_max).fit(data.coords)
-        choices[relation] = choice
-        if on_relation:
-            on_relation(relation)
-    return RelationModels(distributions, provenance, choices)

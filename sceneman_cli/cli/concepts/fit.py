@@ -113,7 +113,7 @@ def fit_cli(
         n_iter=iterations, depth_weighting=depth_weighting, object_weight=object_weight,
         modalities=tuple(m.strip() for m in modalities.split(",") if m.strip()), init=init, random_state=seed,
     )  # fmt: skip
-    model._check_hyperparameters()
+    model.check_params()
     text = read_text(steps_file)
     steps = parse_steps(text, display_name(steps_file))
     data = model.arrays(steps)
