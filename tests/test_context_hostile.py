@@ -178,17 +178,33 @@ def test_qsr_refuses_a_fifo(cli, tmp_path):
 # 4. XML that Python cannot decode
 
 
+_REFUSED = "entity declarations and external references are refused"
+# an entity bomb: each entity expands to ten of the one before, 10^9 characters in all
+_BOMB = '<!ENTITY a "aaaaaaaaaa">' + "".join(
+    f'<!ENTITY {name} "{("&" + before + ";") * 10}">'
+    for before, name in zip("abcdefgh", "bcdefghi", strict=True)
+)
+
+
 @pytest.mark.parametrize(
-    ("declaration", "message"),
+    ("document", "message"),
     [
-        ('<?xml version="1.0" encoding="x-unknown"?>', "unknown encoding: x-unknown"),
-        ('<?xml version="1.0" encoding="utf-16"?>', "encoding specified in XML declaration is incorrect"),
-        ('<?xml version="1.0"?><!DOCTYPE s [<!ENTITY e SYSTEM "file:///etc/passwd">]>', "undefined entity"),
+        ('<?xml version="1.0" encoding="x-unknown"?>\n<scenario/>', "unknown encoding: x-unknown"),
+        (
+            '<?xml version="1.0" encoding="utf-16"?>\n<scenario/>',
+            "encoding specified in XML declaration is incorrect",
+        ),
+        (
+            '<?xml version="1.0"?><!DOCTYPE s [<!ENTITY e SYSTEM "file:///etc/passwd">]>\n'
+            "<scenario><allObjects>&e;</allObjects></scenario>",
+            _REFUSED,
+        ),
+        (f"<!DOCTYPE s [{_BOMB}]>\n<scenario><allObjects>&i;</allObjects></scenario>", _REFUSED),
+        ("<scenario><allObjects>", "no element found"),
     ],
 )
-def test_an_undecodable_desk_xml_is_one_line(cli, tmp_path, declaration, message):
-    body = "<scenario><allObjects>&e;</allObjects></scenario>" if "ENTITY" in declaration else "<scenario/>"
-    (tmp_path / "desk.xml").write_text(declaration + "\n" + body)
+def test_an_undecodable_desk_xml_is_one_line(cli, tmp_path, document, message):
+    (tmp_path / "desk.xml").write_text(document)
     one_error_line(
         cli("context", "import", tmp_path, "-o", tmp_path / "o.jsonl"), "desk.xml: invalid XML", message
     )

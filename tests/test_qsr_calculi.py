@@ -155,6 +155,30 @@ def test_csv_reader_keeps_points_without_sizes():
     assert trace.names == ("a", "b") and trace.xsize is None and trace.x[0, 0] == 1.5
 
 
+def test_csv_cells_are_split_as_the_csv_module_splits_them():
+    text = 'o1,x1,y1,o2,x2,y2\n"cup,blue",1.5,"2",b,3,4\n"cup,blue",2.5,2,"b",3,4e0\n'
+    trace = trace_from_csv(text, "x")
+    assert trace.names == ("cup,blue", "b")
+    assert trace.x[:, 0].tolist() == [1.5, 2.5] and trace.y[:, 0].tolist() == [2.0, 2.0]
+    assert trace.y[:, 1].tolist() == [4.0, 4.0]
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ('o1,x1,y1\na,1,2\n"a,1,2\na,1,2\n', "x: line 3: not a CSV row (unexpected end of data)"),
+        ('o1,x1,y1\n"a"b,1,2\n', "x: line 2: not a CSV row"),
+        ('o1,x1,y1\n"a,b",1\n', "x: line 2: 2 fields, the header has 3"),
+        ('o1,x1,y1\na,1,2\na,"1,5",2\n', "x: line 3: x1 must be a finite number (got '1,5')"),
+        ('o1,x1,y1,o2,x2,y2\na,1,2,b,3,4\n"a",1,2,"c",3,4\n', "x: line 3: lacks object 'b'"),
+    ],
+)
+def test_csv_rows_that_the_csv_module_refuses_name_their_line(text, message):
+    with pytest.raises(InputError) as error:
+        trace_from_csv(text, "x")
+    assert len(error.value.problems) == 1 and message in error.value.problems[0]
+
+
 def test_scene_relation_facts_name_a_known_calculus(cli, tmp_path):
     scene = _scene([box("mug", 0.1, 0.5), box("tea", 0.4, 0.5)])
     scene["relations"] = [{"calculus": "rcc9", "relation": "dc", "subject": "mug", "references": ["tea"]}]

@@ -8,15 +8,21 @@ rotated x, +width along its rotated y and +height up, so the centre is corner + 
 Corrupt boxes (a non-finite or non-positive size, a size over ``MAX_OBJECT_SIZE`` such as the uninitialised
 4.6e35 floats, or a pose off the desk by more than ``MAX_OFFSET``) are skipped with a warning naming the file,
 object, field and value; a desk file with no valid object left is skipped with a warning too.
+
+The XML is parsed by ``defusedxml``: a desk file has no business declaring entities or naming external
+resources, and one that does (an entity bomb, a reference to ``/etc/passwd``) is refused.
 """
 
 from __future__ import annotations
 
 import math
 import re
-import xml.etree.ElementTree as ElementTree
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+from defusedxml import DefusedXmlException
+from defusedxml.ElementTree import ParseError, fromstring
 
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import MAX_SCENE_BYTES, read_bytes, regular_file
@@ -27,6 +33,9 @@ MAX_OFFSET = 3.0  # metres beyond the table's edges
 _FILE_NAME = re.compile(r"^(?P<person>[A-Za-z]+)_Table_(?P<date>\d{6})_(?P<tod>Mor|Aft|Eve)[_-]seg\.xml$")
 _TIME_OF_DAY = {"Mor": "morning", "Aft": "afternoon", "Eve": "evening"}
 
+if TYPE_CHECKING:
+    from xml.etree.ElementTree import Element
+
 
 def normalise_class(name: str) -> str:
     """``Monitor_1`` -> Monitor, ``mouse1`` -> Mouse, ``ball`` -> Ball: drop instance numbers, capitalise."""
@@ -34,7 +43,7 @@ def normalise_class(name: str) -> str:
     return base[:1].upper() + base[1:] if base else name.strip()
 
 
-def _number(element: ElementTree.Element, path: str, where: str) -> float:
+def _number(element: Element, path: str, where: str) -> float:
     text = element.findtext(path)
     if text is None:
         raise ValueError(f"{where}: missing <{path}>")
@@ -55,8 +64,12 @@ def read_desk_xml(path: Path, warn: Callable[[str], None]) -> dict | None:
 
     data = read_bytes(path, MAX_SCENE_BYTES)  # a regular file only: a FIFO named *.xml would block
     try:
-        root = ElementTree.fromstring(data)
-    except ElementTree.ParseError as exc:
+        root = fromstring(data)
+    except DefusedXmlException:
+        raise InputError(
+            f"{path}: invalid XML: entity declarations and external references are refused in a desk file"
+        ) from None
+    except ParseError as exc:
         raise InputError(f"{path}: invalid XML: {exc}") from None
     except (LookupError, ValueError) as exc:  # an encoding Python does not know, or expat cannot read
         raise InputError(f"{path}: invalid XML: {exc}") from None

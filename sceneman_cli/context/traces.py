@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 import re
@@ -224,11 +225,28 @@ def _check_object_count(n_objects: int, where: str) -> None:
         )
 
 
+def _csv_records(lines: list[tuple[int, str]], texts: list[str], source: str) -> list[list[str]]:
+    """The cells of each line (``texts``: the lines without their numbers), as the ``csv`` module splits
+    them (a quoted cell may hold a comma); a line that is no CSV row, such as one whose quote is left open
+    (a state is one line), is an error naming it."""
+    try:
+        records = list(csv.reader(texts, strict=True))
+    except csv.Error:
+        records = []
+    if len(records) != len(lines):  # find the line at fault, one at a time
+        for number, line in lines:
+            try:
+                next(csv.reader([line], strict=True))
+            except csv.Error as exc:
+                raise InputError(f"{source}: line {number}: not a CSV row ({exc})") from None
+    return records
+
+
 def _csv_header(line: str, number: int, source: str) -> tuple[list[str], list[int], int]:
     """The header's cells, the column of each object's ``oK`` and the columns per object (3 or 5)."""
     if line.count(",") >= 5 * MAX_OBJECTS:  # refused before splitting a huge header
         _check_object_count(line.count(",") // 5 + 1, f"{source}: line {number}")
-    header = [h.strip() for h in line.split(",")]
+    header = [h.strip() for h in _csv_records([(number, line)], [line], source)[0]]
     starts = [k for k, h in enumerate(header) if _OBJECT_COLUMN.match(h)]
     if not starts or starts[0] != 0:
         raise InputError(
@@ -247,43 +265,57 @@ def _csv_header(line: str, number: int, source: str) -> tuple[list[str], list[in
     return header, starts, width
 
 
-def _check_rows(rows: list[tuple[int, str]], header: list[str], width: int, source: str) -> tuple[str, ...]:
-    """The objects' names (from the first state); every row has the header's fields and the same names."""
+def _csv_states(rows: list[tuple[int, str]], header: list[str], width: int, source: str):
+    """The objects' names (from the first state) and the value columns as a (T, columns) array, read
+    ``_ROW_CHUNK`` rows at a time (so that only one chunk's cells are held): every row has the header's
+    fields and the same names, and every value is a finite number within ``MAX_COORDINATE``."""
     columns = len(header)
     n = columns // width
-    first_number, first = rows[0]
-    cells = first.split(",")
-    names = tuple(cell.strip() for cell in cells[::width]) if len(cells) == columns else ()
+    value_columns = [k * width + c for k in range(n) for c in range(1, width)]
+    names: tuple[str, ...] = ()
+    blocks = []
     for start in range(0, len(rows), _ROW_CHUNK):
         chunk = rows[start : start + _ROW_CHUNK]
-        if sum(line.count(",") for _, line in chunk) != len(chunk) * (columns - 1):
-            for number, line in chunk:
-                if line.count(",") != columns - 1:
-                    raise InputError(
-                        f"{source}: line {number}: {line.count(',') + 1} fields, the header has {columns} "
-                        "(every state of a trace must hold the same objects)"
-                    )
-        if start == 0 and (len(set(names)) != n or not all(names)):
-            raise InputError(
-                f"{source}: line {first_number}: object names must be distinct and non-empty "
-                f"(got {list(names)[:8]})"
-            )
-        if start == 0:
-            _check_names(names, f"{source}: line {first_number}")
-        flat = ",".join(line for _, line in chunk).split(",")
-        for k, name in enumerate(names):
-            column = flat[k * width :: columns]
-            if column.count(name) != len(chunk) and any(cell.strip() != name for cell in column):
-                t = next(t for t, cell in enumerate(column) if cell.strip() != name)
-                got = [flat[t * columns + j * width].strip() for j in range(n)]
-                missing = [m for m in names if m not in got]
-                what = (
-                    f"lacks object {missing[0]!r}" if missing else f"holds objects {got}, not {list(names)}"
-                )
+        texts = [line for _, line in chunk]
+        records = _csv_records(chunk, texts, source)
+        for (number, _), record in zip(chunk, records, strict=True):
+            if len(record) != columns:
                 raise InputError(
-                    f"{source}: line {chunk[t][0]}: {what}; every state must hold the same objects"
+                    f"{source}: line {number}: {len(record)} fields, the header has {columns} "
+                    "(every state of a trace must hold the same objects)"
                 )
-    return names
+        if start == 0:
+            names = tuple(cell.strip() for cell in records[0][::width])
+            if len(set(names)) != n or not all(names):
+                raise InputError(
+                    f"{source}: line {chunk[0][0]}: object names must be distinct and non-empty "
+                    f"(got {list(names)[:8]})"
+                )
+            _check_names(names, f"{source}: line {chunk[0][0]}")
+        _check_state_names(chunk, records, names, width, source)
+        blocks.append(
+            _chunk_values(chunk, texts, records, [header[c] for c in value_columns], value_columns, source)
+        )
+    values = np.concatenate(blocks)
+    beyond = np.argwhere(np.abs(values) > MAX_COORDINATE)
+    if len(beyond):
+        t, c = beyond[0]
+        raise InputError(
+            f"{source}: line {rows[t][0]}: {header[value_columns[c]]} = {values[t, c]:g} is beyond "
+            f"±{MAX_COORDINATE:g}, where the calculi's arithmetic overflows"
+        )
+    return names, values
+
+
+def _check_state_names(chunk, records: list[list[str]], names: tuple[str, ...], width: int, source: str):
+    first = records[0][::width]
+    for t, record in enumerate(records):
+        got = record[::width]
+        if got != first and tuple(cell.strip() for cell in got) != names:
+            got = [cell.strip() for cell in got]
+            missing = [m for m in names if m not in got]
+            what = f"lacks object {missing[0]!r}" if missing else f"holds objects {got}, not {list(names)}"
+            raise InputError(f"{source}: line {chunk[t][0]}: {what}; every state must hold the same objects")
 
 
 def _check_names(names: tuple[str, ...], where: str) -> None:
@@ -297,51 +329,40 @@ def _check_names(names: tuple[str, ...], where: str) -> None:
             )
 
 
-def _csv_values(rows: list[tuple[int, str]], header: list[str], value_columns: list[int], source: str):
-    """The value columns as a (T, columns) array; a cell that is not a finite number, or beyond
-    ``MAX_COORDINATE``, is an error naming its line and column."""
+def _chunk_values(
+    chunk, texts: list[str], records, names: list[str], value_columns: list[int], source: str
+) -> np.ndarray:
+    """A chunk's value cells as floats (numpy's reader, which splits quoted cells as the ``csv`` module
+    does); where it fails, Python's float() cell by cell, the first cell that is not a finite number an
+    error naming its line and column (numpy refuses some that float() reads, such as ``1_0``)."""
     try:
         values = np.loadtxt(
-            (line for _, line in rows), delimiter=",", usecols=value_columns, ndmin=2, comments=None
-        )
+            texts, delimiter=",", quotechar='"', usecols=value_columns, ndmin=2,
+            comments=None,
+        )  # fmt: skip
     except ValueError:
         values = None
-    if values is None or not np.isfinite(values).all():
-        values = _values_cell_by_cell(rows, header, value_columns, source)
-    beyond = np.argwhere(np.abs(values) > MAX_COORDINATE)
-    if len(beyond):
-        t, c = beyond[0]
-        raise InputError(
-            f"{source}: line {rows[t][0]}: {header[value_columns[c]]} = {values[t, c]:g} is beyond "
-            f"±{MAX_COORDINATE:g}, where the calculi's arithmetic overflows"
-        )
-    return values
-
-
-def _values_cell_by_cell(rows, header: list[str], value_columns: list[int], source: str) -> np.ndarray:
-    """The slow path, for a trace numpy could not read: Python's float() cell by cell, raising at the first
-    cell that is not a finite number (numpy refuses some that float() reads, such as ``1_0``)."""
-    values = []
-    for number, line in rows:
-        cells = line.split(",")
-        row = []
-        for column in value_columns:
-            cell = cells[column].strip()
+    if values is not None and np.isfinite(values).all():
+        return values
+    values = np.empty((len(records), len(value_columns)))
+    for t, record in enumerate(records):
+        for c, column in enumerate(value_columns):
+            cell = record[column].strip()
             try:
                 value = float(cell)
             except ValueError:
                 value = math.nan
             if not math.isfinite(value):
                 raise InputError(
-                    f"{source}: line {number}: {header[column]} must be a finite number (got {cell!r})"
+                    f"{source}: line {chunk[t][0]}: {names[c]} must be a finite number (got {cell!r})"
                 )
-            row.append(value)
-        values.append(row)
-    return np.array(values, dtype=float).reshape(len(rows), len(value_columns))
+            values[t, c] = value
+    return values
 
 
 def trace_from_csv(text: str, source: str, check_size: SizeCheck | None = None) -> Trace:
-    """A trace in the layout of QSRlib's test data: header ``o1,x1,y1[,w1,l1],o2,...``, one state a row.
+    """A trace in the layout of QSRlib's test data: header ``o1,x1,y1[,w1,l1],o2,...``, one state a row
+    (cells split by the ``csv`` module: a quoted name may hold a comma or a quote).
 
     ``check_size(states, objects)`` runs once the header is read, before the states are.
     """
@@ -355,9 +376,8 @@ def trace_from_csv(text: str, source: str, check_size: SizeCheck | None = None) 
     n_rows, n = len(rows), len(starts)
     if check_size is not None:
         check_size(n_rows, n)
-    names = _check_rows(rows, header, width, source)
-    value_columns = [k * width + c for k in range(n) for c in range(1, width)]
-    values = _csv_values(rows, header, value_columns, source).reshape(n_rows, n, width - 1)
+    names, values = _csv_states(rows, header, width, source)
+    values = values.reshape(n_rows, n, width - 1)
     if width == 5:
         negative = np.argwhere(values[..., 2:] < 0)
         if len(negative):
