@@ -14,7 +14,7 @@ and collision-free when, released ``clearance`` above the surface, it keeps at l
 every other object (exact geometry via python-fcl).
 
 How it stays fast at any scene size (the verdicts are those of checking every candidate exactly, which
-the tests prove against the original checker in ``tests/exact_feasibility.py``):
+the tests prove against an independent exact checker in ``tests/exact_feasibility.py``):
 
 * the scene's geometry (meshes, poses, boxes, fcl objects, upright prisms) is built once per scene and
   shared by every query on it (:func:`scene_geometry`), and so is each target's checker;
