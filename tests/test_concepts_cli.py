@@ -238,6 +238,49 @@ def test_experiment_tables_run_small():
     )
 
 
+def _small_office_run(root):
+    """A run in the EMLab layout: 24 steps at two places 6 m apart (a desk and a fridge, told apart by
+    their objects), 12 of them with the place's name."""
+    files = {"imagenet_synsets.tsv": "index\twnid\tnames\n0\tn1\tdesk\n1\tn2\trefrigerator\n2\tn3\tchair\n"}
+    for t in range(1, 25):
+        at_desk = t % 2 == 0
+        x, y = (0.0, 0.0) if at_desk else (6.0, 2.0)
+        files[f"position_data/{t}.txt"] = f"{x + 0.05 * (t % 5)} {y - 0.04 * (t % 3)}\n0.0 1.0\n"
+        files[f"feature_vector/{t}.txt"] = f"1 {60 if at_desk else 2}\n2 {3 if at_desk else 70}\n3 10\n"
+        if t % 4 in (1, 2):
+            files[f"word/word{t}.txt"] = "the desk\n" if at_desk else "the fridge\n"
+    for name, text in files.items():
+        (root / name).parent.mkdir(parents=True, exist_ok=True)
+        (root / name).write_text(text)
+    return root
+
+
+def test_emlab_experiment_on_a_small_run(cli, tmp_path, capsys):
+    from sceneman_cli.concepts.experiments import MODELS, NEAREST, main
+
+    run = _small_office_run(tmp_path / "run")
+    options = ["--seeds", "1", "--iterations", "5"]
+    main(["emlab", "--steps", str(run), *options, "--json", str(tmp_path / "folder.json")])
+    table = capsys.readouterr().out
+    runs = json.loads((tmp_path / "folder.json").read_text())
+    assert len(runs) == 1
+    shown = {line.split(" | ")[0].removeprefix("| ") for line in table.splitlines()[2:] if line}
+    for seed_run in runs:
+        assert shown == {
+            *(k for k in seed_run if not k.startswith("_")),
+            "(share of held-out words whose name occurs in training)",
+        }
+        assert all(0 <= v <= 1 for v in seed_run.values())
+        # the held-out steps lie at a place whose name the other folds heard: the nearest named step
+        # (1.5 m at most, 6 m to the other place) names every one
+        assert seed_run["_learnable"] == 1.0 and seed_run[NEAREST] == 1.0
+        assert set(MODELS) - {"paper, weighted BoO"} <= set(seed_run)  # no depths in the run: no weighting
+    imported = tmp_path / "run.jsonl"
+    assert cli("concepts", "import-emlab", run, "-o", imported, "-q").exit_code == 0
+    main(["emlab", "--steps", str(imported), *options, "--json", str(tmp_path / "steps.json")])
+    assert json.loads((tmp_path / "steps.json").read_text()) == runs  # the folder and its steps file alike
+
+
 def test_split_holds_out_word_steps_and_keeps_every_field(cli, tmp_path):
     lines = [
         {"t": t, "x": float(t), "y": 0.0, "words": ["here"] if t % 2 else None, "note": t} for t in range(20)

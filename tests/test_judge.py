@@ -147,3 +147,49 @@ def test_eval_placement_on_scenes_judges_sensible_generated_requests(cli):
     cases = generated_cases(scenes, 2, seed=5)
     assert cases == generated_cases(scenes, 2, seed=5) != generated_cases(scenes, 2, seed=6)
     assert all(makes_sense(scenes[c.scene], c.relation, c.target, c.references) for c in cases)
+
+
+def test_eval_placement_on_a_small_folder_of_scenes(cli, tmp_path, scene):
+    from sceneman_cli.placement.evaluation import generated_cases
+    from sceneman_cli.scene import load_scene
+
+    folder = tmp_path / "scenes"
+    objects = [o.model_dump(mode="json") for o in scene.objects]
+    write_json(folder / "a.json", {"objects": objects})
+    write_json(folder / "b.json", {"objects": [o for o in objects if o["id"] != "tray"]})
+    (folder / "notes.txt").write_text("not a scene")  # only *.json files are scenes
+    result = cli("eval-placement", "--scenes", folder, "--per-relation", "1", "--samples", "50", "-q")
+    assert result.exit_code == 0, result.stderr
+    report = json.loads(result.stdout)
+    expected = generated_cases({p.name: load_scene(p) for p in sorted(folder.glob("*.json"))}, 1, seed=0)
+    structured = report["modes"]["structured"]
+    assert {r: t["total"] for r, t in structured["relations"].items()} == {c.relation: 1 for c in expected}
+    assert structured["all"]["total"] == len(expected) and "end_to_end" not in report["modes"]
+    assert {f["scene"] for f in report["failures"]} <= {"a.json", "b.json"}
+    again = cli("eval-placement", "--scenes", folder, "--per-relation", "1", "--samples", "50", "-q")
+    assert again.stdout == result.stdout  # the same seed places and judges the same requests
+
+
+def test_eval_placement_scenes_errors_name_what_is_wrong(cli, tmp_path, scene):
+    def error_lines(*args) -> list[str]:
+        result = cli("eval-placement", *args)
+        assert result.exit_code == 2 and "Traceback" not in result.stderr, result.stderr
+        return result.stderr.strip().splitlines()
+
+    (tmp_path / "empty").mkdir()
+    assert error_lines("--scenes", tmp_path / "empty") == [
+        f"sceneman: error: {tmp_path / 'empty'}: no *.json scene files"
+    ]
+    scene_file = write_json(
+        tmp_path / "s.json", {"objects": [o.model_dump(mode="json") for o in scene.objects]}
+    )
+    assert error_lines("--scenes", scene_file) == [
+        f"sceneman: error: {scene_file}: not a folder of scene files"
+    ]
+    assert error_lines(scene_file, "--scenes", tmp_path) == [
+        "sceneman: error: give CASES or --scenes FOLDER (not both)"
+    ]
+    broken = tmp_path / "broken"
+    write_json(broken / "bad.json", {"objects": [{"id": "cup"}]})
+    lines = error_lines("--scenes", broken)  # one line per problem, each naming the file and the field
+    assert lines and all(f"{broken / 'bad.json'}: objects[0]." in line for line in lines)

@@ -114,7 +114,7 @@ def simulated_run(seed: int, n_steps: int = 2000, n_test: int = 60, n_iter: int 
     return out
 
 
-def emlab_run(steps: list[Step], seed: int, folds: int = 4) -> dict:
+def emlab_run(steps: list[Step], seed: int, folds: int = 4, n_iter: int = 100) -> dict:
     named = [i for i, s in enumerate(steps) if s.words]
     rng = np.random.default_rng(seed)
     splits = np.array_split(rng.permutation(named), folds)
@@ -129,7 +129,7 @@ def emlab_run(steps: list[Step], seed: int, folds: int = 4) -> dict:
         for name, options in MODELS.items():
             if name == "paper, weighted BoO":
                 continue  # the EMLab objects have no depth
-            model = SpatialConcepts(random_state=seed, **options).fit(train)
+            model = SpatialConcepts(random_state=seed, n_iter=n_iter, **options).fit(train)
             use = tuple(m for m in model.modalities if m != "words")
             cues = {name: use}
             if "objects" in use and len(use) > 1:
@@ -230,7 +230,7 @@ SPCO_HEADERS = ("ARI default", "ARI paper", "ARI words-only", "ARI longest word"
                 "names default", "names paper", "names nearest step")  # fmt: skip
 
 
-def spco_table(logs: dict[str, list[Step]], seeds: int) -> tuple[str, dict]:
+def spco_table(logs: dict[str, list[Step]], seeds: int, n_iter: int = 100) -> tuple[str, dict]:
     """Markdown, one row per log: median [min, max] over the seeds of every model's figures."""
     lines = [
         "| log (true places) | " + " | ".join(SPCO_HEADERS) + " |",
@@ -238,7 +238,7 @@ def spco_table(logs: dict[str, list[Step]], seeds: int) -> tuple[str, dict]:
     ]
     results = {}
     for log, steps in logs.items():
-        runs = [spco_run(steps, seed) for seed in range(seeds)]
+        runs = [spco_run(steps, seed, n_iter=n_iter) for seed in range(seeds)]
         results[log] = runs
         cells = [_median([r[name].get(key) for r in runs], digits=0 if key == "clusters" else 2)
                  for key, name in SPCO_COLUMNS]  # fmt: skip
@@ -260,6 +260,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("which", choices=["sim", "emlab", "spco"])
     parser.add_argument("logs", nargs="*", help="spco: step files from `concepts import-spco` (with places)")
     parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--iterations", type=int, default=100, help="Gibbs sweeps of every fit.")
     parser.add_argument(
         "--steps", default="../shared/datasets/spco_emlab", help="EMLab folder or steps JSONL"
     )
@@ -273,14 +274,14 @@ def main(argv: list[str] | None = None) -> None:
         from sceneman_cli.concepts.steps import read_steps
 
         logs = {Path(p).stem: read_steps(p) for p in args.logs}
-        table, runs = spco_table(logs, args.seeds)
+        table, runs = spco_table(logs, args.seeds, args.iterations)
         print(table)
         if args.png:
             from sceneman_cli.concepts.plotting import plot_log_scores
 
             plot_log_scores(runs, [*SPCO_MODELS, LONGEST_WORD, KMEANS], args.png)
     elif args.which == "sim":
-        runs = [simulated_run(seed) for seed in range(args.seeds)]
+        runs = [simulated_run(seed, n_iter=args.iterations) for seed in range(args.seeds)]
         names = [*MODELS, NEAREST]
         columns = [("word_from_objects", "place word from objects (Table 2)"),
                    ("word_from_position_objects", "place word from position + objects"),
@@ -309,7 +310,7 @@ def main(argv: list[str] | None = None) -> None:
         steps = (
             read_steps(source) if source.is_file() else [Step.model_validate(s) for s in read_emlab(source)]
         )
-        runs = [emlab_run(steps, seed) for seed in range(args.seeds)]
+        runs = [emlab_run(steps, seed, n_iter=args.iterations) for seed in range(args.seeds)]
         print(f"| model | held-out word accuracy ({args.seeds} seeds, mean ± sd) |")
         print("|---|---|")
         for name in [k for k in runs[0] if not k.startswith("_")]:
