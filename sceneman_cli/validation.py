@@ -1,7 +1,9 @@
-"""Turn pydantic validation errors into one line per problem: ``file: objects[3].geometry.size[2]: ...``."""
+"""Turn pydantic validation errors into one line per problem: ``file: objects[3].geometry.size[2]: ...``;
+and read a number from text the same way wherever text files or options hold numbers."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -73,3 +75,17 @@ def problems_from(exc: ValidationError, source: str, prefix: Iterable[Any] = ())
 
 def raise_for(exc: ValidationError, source: str, prefix: Iterable[Any] = ()) -> None:
     raise InputError(*problems_from(exc, source, prefix)) from None
+
+
+def finite_number(text: str, where: str, hint: str = "") -> float:
+    """``text`` as a finite float, as Python's float() reads it (``1e-3``, `` 2 ``, ``1_0``); anything else
+    is an InputError naming ``where`` and the text: ``where: 'x' is not a number`` (then ``hint``, e.g.
+    " (expected e.g. 0,25,50)") or ``where: 'inf' is not a finite number``."""
+    shown = text.strip()[:30]
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"{where}: {shown!r} is not a number{hint}") from None
+    if not math.isfinite(value):
+        raise InputError(f"{where}: {shown!r} is not a finite number")
+    return value

@@ -272,7 +272,7 @@ def test_emlab_experiment_on_a_small_run(cli, tmp_path, capsys):
         }
         assert all(0 <= v <= 1 for v in seed_run.values())
         # the held-out steps lie at a place whose name the other folds heard: the nearest named step
-        # (1.5 m at most, 6 m to the other place) names every one
+        # (0.3 m away at most, the other place 6 m) names every one
         assert seed_run["_learnable"] == 1.0 and seed_run[NEAREST] == 1.0
         assert set(MODELS) - {"paper, weighted BoO"} <= set(seed_run)  # no depths in the run: no weighting
     imported = tmp_path / "run.jsonl"

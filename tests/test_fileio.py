@@ -78,3 +78,28 @@ def test_a_photo_too_small_for_any_board_is_a_view_without_it(cli, tmp_path):
     assert (
         result.exit_code == 2 and "found in 0 of 1" in result.stderr and "internal error" not in result.stderr
     )
+
+
+@pytest.mark.parametrize(("text", "value"), [("1e-3", 1e-3), (" 2 ", 2.0), ("1_0", 10.0), ("-0", 0.0)])
+def test_finite_number_reads_what_float_reads(text, value):
+    from sceneman_cli.validation import finite_number
+
+    assert finite_number(text, "f:1") == value
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("x", "f:1: 'x' is not a number (try 1.5)"),
+        ("", "f:1: '' is not a number (try 1.5)"),
+        (" nan", "f:1: 'nan' is not a finite number"),
+        ("1e400", "f:1: '1e400' is not a finite number"),
+        ("-inf", "f:1: '-inf' is not a finite number"),
+    ],
+)
+def test_finite_number_names_where_and_what(text, message):
+    from sceneman_cli.validation import finite_number
+
+    with pytest.raises(InputError) as error:
+        finite_number(text, "f:1", " (try 1.5)")
+    assert error.value.problems == [message]

@@ -83,22 +83,12 @@ def import_cli(
 
 
 def _numbers(text: str, option: str) -> list[float]:
-    import math
-
     from sceneman_cli.errors import InputError
+    from sceneman_cli.validation import finite_number
 
-    values = []
     if text.count(",") >= MAX_GRID_VALUES:
         raise InputError(f"{option}: {text.count(',') + 1} values, at most {MAX_GRID_VALUES}")
-    for item in text.split(","):
-        try:
-            value = float(item)
-        except ValueError:
-            raise InputError(f"{option}: {item.strip()!r} is not a number (expected e.g. 0,25,50)") from None
-        if not math.isfinite(value):
-            raise InputError(f"{option}: {item.strip()!r} is not a finite number")
-        values.append(value)
-    return values
+    return [finite_number(item, option, " (expected e.g. 0,25,50)") for item in text.split(",")]
 
 
 def _load(data: Path, quiet: bool):

@@ -15,7 +15,6 @@ skipped with a warning, as the archive's other folders are skipped.
 
 from __future__ import annotations
 
-import math
 import re
 from collections import Counter
 from collections.abc import Callable, Iterator
@@ -25,6 +24,7 @@ from pathlib import Path
 from sceneman_cli.concepts.limits import MAX_T
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import MAX_INPUT_BYTES, read_bytes, regular_file
+from sceneman_cli.validation import finite_number
 
 EXAMPLE = "training_data/example"
 SYNSETS = "imagenet_synsets.tsv"
@@ -124,17 +124,8 @@ def read_labels(path: Path | None) -> list[str]:
 
 
 def _numbers(line: str, where: str) -> list[float]:
-    """The finite numbers of one line."""
-    values = []
-    for token in line.split():
-        try:
-            value = float(token)
-        except ValueError:
-            raise InputError(f"{where}: expected numbers (got {line.strip()[:40]!r})") from None
-        if not math.isfinite(value):
-            raise InputError(f"{where}: {token[:20]!r} is not a finite number")
-        values.append(value)
-    return values
+    """The finite numbers of one line, separated by blanks."""
+    return [finite_number(token, where) for token in line.split()]
 
 
 def read_position(text: str, where: str) -> tuple[float, float, float, float]:
