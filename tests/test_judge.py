@@ -150,7 +150,7 @@ def test_eval_placement_on_scenes_judges_sensible_generated_requests(cli):
 
 
 def test_eval_placement_on_a_small_folder_of_scenes(cli, tmp_path, scene):
-    from sceneman_cli.placement.evaluation import generated_cases
+    from sceneman_cli.placement.judged_cases import generated_cases
     from sceneman_cli.scene import load_scene
 
     folder = tmp_path / "scenes"

@@ -13,7 +13,8 @@ REPO = Path(__file__).resolve().parents[1]
 # independent of each other.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("sceneman_cli", "errors"),  # the version; the error types
-    ("fileio", "validation"),  # reading and writing files; pydantic problems as one line each
+    # reading and writing files; pydantic problems as one line each; the scikit-learn estimator conventions
+    ("fileio", "validation", "estimator"),
     ("plotting",),  # matplotlib on the Agg backend, figures written atomically
     ("qsr", "relation_catalog"),  # the qualitative calculi; the placing relations (Table I and the user's)
     ("scene",),  # objects, poses, geometry and relation facts (eq. 1)
