@@ -162,7 +162,7 @@ def test_headings_and_features_counted_from_zero(cli, tmp_path):
     ("damage", "expected"),
     [
         (lambda f: (f / "Correct_categorize_Ct.csv").write_text("0,1"), "2 entries for the 12 steps"),
-        (lambda f: (f / "Data_position_Xt.csv").write_text("1,nan\n"), "expected a finite number"),
+        (lambda f: (f / "Data_position_Xt.csv").write_text("1,nan\n"), "'nan' is not a finite number"),
         (lambda f: (f / "Data_position_Xt.csv").write_text("1,2,3,4\n"), "or x,y,theta (got 4"),
         (lambda f: (f / "Data_position_Xt.csv").write_text("1e300,2\n"), "within ±1e+06 m"),
         (lambda f: (f / "Data_words_morphological_segment_jp.csv").write_bytes(b"\x82\xff\n" * 12),

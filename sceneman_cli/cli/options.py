@@ -16,8 +16,8 @@ from typing import Annotated, Any
 
 import typer
 
-# numpy's legacy seeding (which spaCy's fix_random_seed uses) and scikit-learn take 0 <= seed < 2**32.
-SEED_MAX = 2**32 - 1
+from sceneman_cli.estimator import MAX_SEED
+
 # Parallel workers: more than 4 per CPU only adds memory and start-up time.
 MAX_JOBS = 4 * (os.cpu_count() or 1)
 
@@ -31,7 +31,7 @@ Strict = Annotated[bool, typer.Option("--strict", help=STRICT_HELP)]
 Force = Annotated[bool, typer.Option("--force", help="Replace existing files that have other contents.")]
 Seed = Annotated[
     int,
-    typer.Option("--seed", min=0, max=SEED_MAX, help="Random seed; the same seed gives the same result."),
+    typer.Option("--seed", min=0, max=MAX_SEED, help="Random seed; the same seed gives the same result."),
 ]
 # The upper bound depends on the machine, so it is checked by check_jobs, not shown in the help.
 Jobs = Annotated[int, typer.Option("--jobs", "-j", min=1, help="Parallel workers (at most 4 x the CPUs).")]

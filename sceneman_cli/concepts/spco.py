@@ -33,6 +33,7 @@ from pathlib import Path
 from sceneman_cli.concepts.limits import MAX_COORDINATE
 from sceneman_cli.errors import InputError
 from sceneman_cli.fileio import read_bytes
+from sceneman_cli.validation import finite_number
 
 MAX_TABLE_BYTES = 16 * 2**20  # a position, word or truth file (the real ones are a few KB)
 MAX_FEATURE_BYTES = 2**20  # one feature vector: 1000 numbers
@@ -122,16 +123,6 @@ def _text(path: Path, max_bytes: int = MAX_TABLE_BYTES) -> str:
     return decode(read_bytes(path, max_bytes), str(path))
 
 
-def _number(text: str, where: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise InputError(f"{where}: expected a number (got {text.strip()[:30]!r})") from None
-    if not math.isfinite(value):
-        raise InputError(f"{where}: expected a finite number (got {text.strip()[:30]!r})")
-    return value
-
-
 def read_positions(
     path: Path, scale: float
 ) -> tuple[list[tuple[float, float, float | None]], list[int] | None]:
@@ -146,7 +137,7 @@ def read_positions(
         where = f"{path}:{number}"
         if len(fields) not in (2, 3):
             raise InputError(f"{where}: expected x,y, index,x,y or x,y,theta (got {len(fields)} fields)")
-        rows.append((where, [_number(f, where) for f in fields]))
+        rows.append((where, [finite_number(f, where) for f in fields]))
         if len(rows) > MAX_STEPS:
             raise InputError(f"{path}: more than {MAX_STEPS:,} steps")
     if not rows:
@@ -179,7 +170,7 @@ def read_step_codes(path: Path) -> list[tuple[str, int | None]]:
         where = f"{path}:{number}"
         if len(fields) > 2 or not fields[0]:
             raise InputError(f"{where}: expected code,index (got {line.strip()[:40]!r})")
-        index = _number(fields[1], where) if len(fields) == 2 else None
+        index = finite_number(fields[1], where) if len(fields) == 2 else None
         if index is not None and not index.is_integer():
             raise InputError(f"{where}: expected an integer step index (got {fields[1][:30]!r})")
         rows.append((fields[0], None if index is None else int(index)))
@@ -243,7 +234,7 @@ def read_utterances(path: Path) -> list[str]:
 def read_feature(path: Path) -> list[float]:
     """One classifier output: numbers separated by commas, blanks or newlines, all finite and >= 0."""
     fields = [f for f in re.split(r"[,\s]+", _text(path, MAX_FEATURE_BYTES)) if f]
-    values = [_number(f, f"{path}: value {i + 1}") for i, f in enumerate(fields)]
+    values = [finite_number(f, f"{path}: value {i + 1}") for i, f in enumerate(fields)]
     if any(v < 0 for v in values):
         raise InputError(f"{path}: probabilities must be >= 0")
     return values
