@@ -13,7 +13,7 @@ import typer
 import yaml
 
 from sceneman_cli.cli import app
-from sceneman_cli.cli.options import SEED_MAX
+from sceneman_cli.cli.options import MAX_SEED
 
 from .conftest import REPO, SHIPPED_MODEL, Cli
 from .test_cli_conventions import command_paths
@@ -138,7 +138,7 @@ SEEDED = sorted(name for name, cmd in COMMANDS.items() if option(cmd, "--seed") 
 @pytest.mark.parametrize("name", SEEDED)
 def test_seeds_are_from_0_to_2_32_everywhere(cli, name):
     seed = option(COMMANDS[name], "--seed")
-    assert seed.opts == ["--seed"] and (seed.min, seed.max) == (0, SEED_MAX), name
+    assert seed.opts == ["--seed"] and (seed.min, seed.max) == (0, MAX_SEED), name
     result = cli(*name.split(), "--seed", "-1")
     [line] = result.stderr.splitlines()
     assert result.exit_code == 2 and "Invalid value for '--seed'" in line and "(got '-1')" in line, line
