@@ -70,15 +70,18 @@ def load_scene(path: str | Path) -> Scene:
     return _load(path)
 
 
-def load_models(path: str | Path | None = None) -> RelationModels:
-    """Load relation models (a YAML file written by ``sceneman fit``); ``None`` loads the shipped default.
+def load_models(path: str | Path | list[str | Path] | None = None) -> RelationModels:
+    """Load relation models (a YAML file written by ``sceneman fit``, or a list of them used together; a
+    relation fitted in two is an error); ``None`` loads the shipped default.
 
     The result maps relation ids to fitted :class:`CylindricalDistribution` objects
     (``models.distributions["left"]``) and keeps the file's ``provenance``.
     """
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
 
-    return RelationModels.load(default_model_path() if path is None else path)
+    if path is None:
+        return RelationModels.load(default_model_path())
+    return RelationModels.load_all(path if isinstance(path, list | tuple) else [path])
 
 
 def fit(dataset: str | Path, min_std: float = 0.02, kappa_max: float = 100.0) -> RelationModels:
@@ -200,7 +203,7 @@ def place(
     relation: str | None = None,
     target: str | None = None,
     references: list[str] | None = None,
-    models: RelationModels | str | Path | None = None,
+    models: RelationModels | str | Path | list[str | Path] | None = None,
     samples: int | None = None,
     seed: int = 0,
     clearance: float | None = None,
@@ -215,8 +218,9 @@ def place(
 
     Give a ``command`` ("put the tea left of the milk"), parsed by the NER model and grounded in the
     scene, or ``relation``, ``target`` and ``references`` (object ids). ``models`` is a loaded model set,
-    a YAML path, or ``None`` for the shipped one. The same ``seed`` gives the same position. With
-    ``strict=True`` an ambiguous grounding raises :class:`JobFailed` instead of picking a candidate.
+    a YAML path, a list of them (used together; a relation in one only), or ``None`` for the shipped one.
+    The same ``seed`` gives the same position. With ``strict=True`` an ambiguous grounding raises
+    :class:`JobFailed` instead of picking a candidate.
     ``samples`` (the number of candidates) and the feasibility options (``clearance``,
     ``settle_tolerance``, ``stability_margin``, ``min_support``, in metres but the last, a share of the
     footprint) default, when ``None``, to what ``sceneman place`` uses (see ``sceneman place -h``).

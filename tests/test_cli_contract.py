@@ -7,6 +7,7 @@ from __future__ import annotations
 import inspect
 import json
 import re
+from pathlib import Path
 
 import pytest
 import typer
@@ -155,7 +156,8 @@ def test_every_command_that_draws_at_random_takes_a_seed():
 @pytest.mark.parametrize(("name", "param"), each_option(), ids=ids(each_option()))
 def test_dash_m_means_model(name, param):
     if "-m" in param.opts or "--model" in param.opts:
-        assert sorted(param.opts) == ["--model", "-m"] and param.type_descriptor.is_path, (name, param.opts)
+        paths = param.type_descriptor.is_path or param.type_descriptor.annotation == list[Path]  # repeatable
+        assert sorted(param.opts) == ["--model", "-m"] and paths, (name, param.opts)
 
 
 # Choices

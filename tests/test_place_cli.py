@@ -57,6 +57,14 @@ def test_no_feasible_placement_exits_1_with_counts(cli, tmp_path):
         "sceneman: error: no feasible placement among 800 sampled candidates in 4 draws (rejected: "
     )
 
+    picture = tmp_path / "why.png"
+    plotted = cli(
+        "place", scene, "-r", "right", "-t", "apple_tea", "--ref", "wall", "-k", "200", "--plot", picture
+    )
+    assert plotted.exit_code == 1 and plotted.stdout == ""
+    assert plotted.stderr.splitlines()[-1] == line and f"wrote {picture}" in plotted.stderr
+    assert picture.read_bytes().startswith(b"\x89PNG")
+
 
 @pytest.mark.parametrize(
     "args, message",

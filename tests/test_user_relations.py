@@ -129,3 +129,34 @@ def test_bad_declarations(cli, tmp_path, tabletop, spec, message):
     before = write_json(tmp_path / "b.json", tabletop)
     result = ingest(cli, before, before, tmp_path / "d.jsonl", "diag", "--new-relation", spec)
     assert result.exit_code == 2 and message in result.stderr, result.stderr
+
+
+def test_a_user_model_beside_the_shipped_one(cli, demos, tmp_path):
+    before, dataset = demos
+    model = tmp_path / "mine.yaml"
+    assert cli("fit", dataset, "-o", model, "-q").exit_code == 0
+    shipped = REPO / "datasets" / "relations.yaml"
+    left = ("-r", "left", "-t", "sponge", "--ref", "milk", "-k", "300")
+    result = cli("place", before, *left, "-m", model)
+    assert result.exit_code == 2 and "has no model for relation 'left'" in result.stderr
+    assert "give that model file too" in result.stderr
+
+    both = ("-m", model, "-m", shipped)
+    for request in (left, ("-r", "diagonal_to", "-t", "apple_tea", "--ref", "milk", "-k", "300")):
+        result = cli("place", before, *request, *both)
+        assert result.exit_code == 0, result.stderr
+        assert json.loads(result.stdout)["model"] == f"{model} + {shipped}"
+
+    twice = cli("place", before, *left, "-m", shipped, "-m", shipped)
+    [line] = twice.stderr.splitlines()
+    assert (
+        twice.exit_code == 2
+        and "relation 'left' is fitted in both" in line
+        and line.count("relations.yaml") == 2
+    )
+
+    import sceneman
+
+    result = sceneman.place(before, relation="diagonal_to", target="apple_tea", references=["milk"],
+                            models=[model, shipped], samples=300)  # fmt: skip
+    assert result.position[0] > 0.05

@@ -48,6 +48,11 @@ def Model(description: str) -> Any:
     return Annotated[Path, typer.Option("--model", "-m", help=description)]
 
 
+def Models(description: str) -> Any:
+    """``-m/--model``, repeatable: model files read together."""
+    return Annotated[list[Path] | None, typer.Option("--model", "-m", help=description)]
+
+
 def Plot(description: str) -> Any:
     """``--plot PNG``: a picture the command also draws; ``description`` says of what."""
     return Annotated[Path | None, typer.Option("--plot", metavar="PNG", help=description)]

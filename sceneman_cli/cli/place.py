@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 
 from sceneman_cli.cli._app import app, info, report_ambiguity, reports_errors
-from sceneman_cli.cli.options import Model, Ner, Plot, Quiet, Seed, Strict
+from sceneman_cli.cli.options import Models, Ner, Plot, Quiet, Seed, Strict
 from sceneman_cli.placement.options import DEFAULT_SAMPLES, FeasibilityParams
 
 DEFAULTS = FeasibilityParams()
@@ -39,7 +39,10 @@ def place_cli(
         '"references"}, optionally "samples" and "seed"; "-" reads stdin. Relative scene paths are '
         "resolved against the batch file's folder (for stdin: the working directory).",
     ),  # fmt: skip
-    model: Model("Relation models YAML [default: shipped].") = None,
+    model: Models(
+        "Relation models YAML [default: shipped]; repeat it to use several files together (a relation in "
+        "one only)."
+    ) = None,
     ner: Ner = None,
     templates: Path | None = typer.Option(
         None, "--templates", help="Template folder whose relation phrases ground commands [default: shipped]."
@@ -83,6 +86,7 @@ def place_cli(
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_png_path, pretty_json
     from sceneman_cli.placement.options import check_samples, request_form_problem
+    from sceneman_cli.placement.placer import NoFeasiblePlacement
     from sceneman_cli.placement.requests import PlaceOptions, place_request, run_batch
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
     from sceneman_cli.scene import load_scene
@@ -107,10 +111,11 @@ def place_cli(
         )
         if problem:
             raise InputError(problem)
-    model_path = model or default_model_path()
-    if model is None and not model_path.exists():
-        raise InputError(f"no default model at {model_path}; run `make models` or pass --model")
-    models = RelationModels.load(model_path)
+    model_paths = model or [default_model_path()]
+    if not model and not model_paths[0].exists():
+        raise InputError(f"no default model at {model_paths[0]}; run `make models` or pass --model")
+    models = RelationModels.load_all(model_paths)
+    model_source = " + ".join(str(path) for path in model_paths)
     options = PlaceOptions(samples, seed, params, check_all or plot is not None)
 
     def parser():
@@ -122,7 +127,7 @@ def place_cli(
         from sceneman_cli.errors import JobFailed
 
         worst = 0
-        for status, output in run_batch(batch, models, options, parser, str(model_path)):
+        for status, output in run_batch(batch, models, options, parser, model_source):
             try:
                 report_ambiguity(output, strict, where=f"{batch}:{output['line']}: ", quiet=quiet)
             except JobFailed as exc:
@@ -134,11 +139,19 @@ def place_cli(
     scene = load_scene(scene_path)
     if plot is not None:
         meshes = [scene.mesh_path(o) for o in scene.objects if o.geometry.type == "mesh"]
-        check_png_path(plot, (scene_path, model_path, *meshes))
-    result, output = place_request(
-        scene, models, options, relation, target, refs, command=command,
-        parser=parser() if command is not None else None, model_source=str(model_path),
-    )  # fmt: skip
+        check_png_path(plot, (scene_path, *model_paths, *meshes))
+    try:
+        result, output = place_request(
+            scene, models, options, relation, target, refs, command=command,
+            parser=parser() if command is not None else None, model_source=model_source,
+        )  # fmt: skip
+    except NoFeasiblePlacement as failed:
+        if plot is not None:  # the picture says where the candidates were and why each was rejected
+            from sceneman_cli.placement.plotting import plot_placement
+
+            plot_placement(scene, failed.placement, plot)
+            info(f"wrote {plot}", quiet)
+        raise
     report_ambiguity(output, strict, quiet=quiet)
     if plot is not None:
         from sceneman_cli.placement.plotting import plot_placement

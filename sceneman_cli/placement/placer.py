@@ -51,6 +51,14 @@ def density_floor(distribution) -> float:
     return _floors[distribution]
 
 
+class NoFeasiblePlacement(JobFailed):
+    """Every candidate was rejected; ``placement`` holds them (its ``position`` is None) for a picture."""
+
+    def __init__(self, message: str, placement: Placement):
+        super().__init__(message)
+        self.placement = placement
+
+
 @dataclass
 class Candidates:
     coordinates: np.ndarray  # (K, 3) sampled (r, phi, h)
@@ -65,7 +73,7 @@ class Placement:
     relation: str
     target: str
     references: list[str]
-    position: np.ndarray
+    position: np.ndarray | None  # None: no candidate was feasible (the candidates say why)
     orientation: tuple[float, float, float, float]
     chosen: int
     candidates: Candidates
@@ -214,9 +222,12 @@ def place(
     log_density, settled = candidates.log_density, candidates.settled
     feasible = np.flatnonzero(candidates.status == Verdict.FEASIBLE.value)
     if len(feasible) == 0:
-        raise JobFailed(
-            _failure(candidates, len(batches), scene, target, params, references, get_relation(relation))
+        message = _failure(
+            candidates, len(batches), scene, target, params, references, get_relation(relation)
         )
+        failed = Placement(relation, target, list(references), None, target_obj.orientation, -1, candidates,
+                           draws=len(batches))  # fmt: skip
+        raise NoFeasiblePlacement(message, failed)
     best = feasible[log_density[feasible] >= threshold]
     chosen = int(best[np.argmin(np.linalg.norm(settled[best] - current, axis=1))])  # eq. (30)
     return Placement(

@@ -1,5 +1,6 @@
-"""The picture of a placement, as in the paper's Table I: top and side views of the scene, every candidate
-coloured by density or marked rejected, and the chosen position."""
+"""The picture of a placement, as in the paper's Table I: top and side views of the scene, every feasible
+candidate coloured by density, every rejected one marked by why, and the chosen position (none when
+every candidate was rejected)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,9 @@ import numpy as np
 from sceneman_cli.plotting import pyplot, save_png
 
 COLOURS = {"target": "#2ca02c", "reference": "#e6b400", "furniture": "#d9d9d9", "other": "#8c9fb5"}
+# one per rejection, in the order of feasibility.REJECTIONS: off furniture, unsupported, unstable,
+# collision, off level, improbable
+REJECTION_PALETTE = ("#7f7f7f", "#9467bd", "#ff7f0e", "#b22222", "#17becf", "#bcbd22")
 
 
 def _outline(vertices: np.ndarray, axes: tuple[int, int]) -> np.ndarray:
@@ -26,7 +30,7 @@ def plot_placement(scene, placement, path: Path) -> None:
     """Top (x-y) and side (x-z) views: objects, candidates coloured by density, rejections, the choice."""
     from matplotlib.patches import Polygon
 
-    from sceneman_cli.placement.feasibility import Verdict
+    from sceneman_cli.placement.feasibility import REJECTIONS, Verdict
     from sceneman_cli.relation_catalog import RELATIONS
     from sceneman_cli.scene.geometry import oriented_vertices
 
@@ -41,7 +45,8 @@ def plot_placement(scene, placement, path: Path) -> None:
         gridspec_kw={"height_ratios": [span[1], span[2]]},
     )  # fmt: skip
     views = ((top, (0, 1), "y (m, away from the agent)"), (side, (0, 2), "z (m)"))
-    shift = placement.position - np.asarray(scene.get(placement.target).position)
+    chosen = placement.position is not None
+    shift = placement.position - np.asarray(scene.get(placement.target).position) if chosen else None
     for obj, vertices in zip(scene.objects, outlines, strict=True):
         role = (
             "target" if obj.id == placement.target
@@ -64,7 +69,7 @@ def plot_placement(scene, placement, path: Path) -> None:
                 ax.annotate(
                     obj.name, vertices[:, :2].mean(axis=0), fontsize=7, ha="center", va="center", zorder=7
                 )
-            if role == "target":
+            if role == "target" and chosen:
                 ax.add_patch(
                     Polygon(
                         _outline(vertices + shift, axes),
@@ -78,23 +83,19 @@ def plot_placement(scene, placement, path: Path) -> None:
                     )
                 )
     status = cands.status
-    rejected = (status != Verdict.FEASIBLE.value) & (status != "unchecked")
     density = np.exp(cands.log_density - cands.log_density.max())
     # densest last, so that they are drawn on top
     feasible = np.flatnonzero(status == Verdict.FEASIBLE.value)
     feasible = feasible[np.argsort(density[feasible])]
     for ax, axes, ylabel in views:
-        ax.scatter(
-            cands.settled[rejected, axes[0]],
-            cands.settled[rejected, axes[1]],
-            marker="x",
-            s=10,
-            c="#b22222",
-            alpha=0.35,
-            lw=0.7,
-            zorder=3,
-            label=f"rejected ({int(rejected.sum())})",
-        )
+        for reason, colour in zip(REJECTIONS, REJECTION_PALETTE, strict=True):
+            rejected = status == reason.value
+            if rejected.any():
+                ax.scatter(
+                    cands.settled[rejected, axes[0]], cands.settled[rejected, axes[1]], marker="x", s=10,
+                    c=colour, alpha=0.45, lw=0.7, zorder=3,
+                    label=f"{reason.value.replace('_', ' ')} ({int(rejected.sum())})",
+                )  # fmt: skip
         points = ax.scatter(
             cands.settled[feasible, axes[0]],
             cands.settled[feasible, axes[1]],
@@ -106,9 +107,16 @@ def plot_placement(scene, placement, path: Path) -> None:
             zorder=4,
             label=f"feasible ({len(feasible)})",
         )
-        ax.scatter(
-            *placement.position[list(axes)], marker="*", s=260, c="red", ec="black", zorder=6, label="chosen"
-        )
+        if chosen:
+            ax.scatter(
+                *placement.position[list(axes)],
+                marker="*",
+                s=260,
+                c="red",
+                ec="black",
+                zorder=6,
+                label="chosen",
+            )
         ax.set_ylabel(ylabel)
         ax.set_aspect("equal")
         ax.set_xlim(low[0], high[0])
@@ -120,5 +128,8 @@ def plot_placement(scene, placement, path: Path) -> None:
     fig.colorbar(points, ax=[top, side], shrink=0.6, label="density / max density")
     refs = " and ".join(scene.get(r).name for r in placement.references)
     phrase = RELATIONS[placement.relation].phrase
-    fig.suptitle(f"put the {scene.get(placement.target).name} {phrase} the {refs}  ({placement.relation})")
+    failed = "" if chosen else ": no feasible placement"
+    fig.suptitle(
+        f"put the {scene.get(placement.target).name} {phrase} the {refs}  ({placement.relation}){failed}"
+    )
     save_png(fig, path, dpi=130, tight=True)

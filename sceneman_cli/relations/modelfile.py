@@ -182,8 +182,14 @@ class RelationModels:
     def get(self, relation_id: str, source: str = "model") -> CylindricalDistribution:
         if relation_id not in self.distributions:
             fitted = ", ".join(self.distributions) or "none"
+            shipped = relation_id in BUILTIN and default_model_path().exists()
+            also = (
+                f" (the shipped {default_model_path().name} has it: give that model file too)"
+                if shipped
+                else ""
+            )
             raise InputError(
-                f"{source}: has no model for relation {relation_id!r}; fitted relations: {fitted}"
+                f"{source}: has no model for relation {relation_id!r}; fitted relations: {fitted}{also}"
             )
         return self.distributions[relation_id]
 
@@ -280,6 +286,29 @@ class RelationModels:
             for rid, entry in parsed.relations.items()
         }
         return cls(distributions, parsed.provenance.model_dump(), frames)
+
+    @classmethod
+    def merged(cls, parts: list[tuple[RelationModels, str]]) -> RelationModels:
+        """One model set from several files (user-defined relations beside the shipped twelve); a relation
+        fitted in two of them is an error naming both."""
+        if len(parts) == 1:
+            return parts[0][0]
+        owner: dict[str, str] = {}
+        distributions, frames = {}, {}
+        for models, source in parts:
+            for rid, distribution in models.distributions.items():
+                if rid in owner:
+                    raise InputError(f"relation {rid!r} is fitted in both {owner[rid]} and {source}; "
+                                     "give each relation in one model file")  # fmt: skip
+                owner[rid] = source
+                distributions[rid], frames[rid] = distribution, models.frames[rid]
+        provenance = {"merged": [{"model": source, **models.provenance} for models, source in parts]}
+        return cls(distributions, provenance, frames)
+
+    @classmethod
+    def load_all(cls, paths: list[str | Path]) -> RelationModels:
+        """:meth:`load` each file and :meth:`merged` them."""
+        return cls.merged([(cls.load(path), display_name(path)) for path in paths])
 
     @classmethod
     def load(cls, path: str | Path) -> RelationModels:
