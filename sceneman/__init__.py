@@ -187,8 +187,9 @@ class PlacementResult:
         return copy.deepcopy(self._output)
 
     def moved_scene(self, base_dir: str | Path | None = None) -> Scene:
-        """The scene with the target at :attr:`position`; mesh paths are made relative to ``base_dir``."""
-        return self.scene.moved(self.target, self.position, base_dir=base_dir)
+        """The scene with the target at :attr:`position` and :attr:`orientation` (turned about the vertical
+        when that was needed to fit); mesh paths are made relative to ``base_dir``."""
+        return self.scene.moved(self.target, self.position, base_dir, self.orientation)
 
     def __repr__(self) -> str:
         x, y, z = (float(v) for v in self.placement.position)

@@ -161,3 +161,19 @@ def test_plot_never_overwrites_the_scene(cli, scene_file):
     result = cli("place", scene_file, *PLACE, "--plot", scene_file)
     assert result.exit_code == 2 and "is also an input of this command" in result.stderr
     assert scene_file.read_text() == before
+
+
+def test_a_turned_target_is_written_turned(cli, tmp_path):
+    data = {"objects": [table(), box("knife", 0.0, 0.6, size=(0.02, 0.18, 0.01)),
+                        box("stick", -0.4, 0.4, size=(0.03, 0.25, 0.02)),
+                        box("bar_a", 0.27, 0.685, size=(0.5, 0.04, 0.05)),
+                        box("bar_b", 0.27, 0.515, size=(0.5, 0.04, 0.05))]}  # fmt: skip
+    scene = write_json(tmp_path / "s.json", data)
+    request = ("-r", "right", "-t", "stick", "--ref", "knife", "-k", "500")
+    placed = json.loads(cli("place", scene, *request).stdout)
+    assert placed["counts"]["yaw"] != 0 and placed["orientation"][2] != 0
+    moved = json.loads(cli("place", scene, *request, "--emit", "scene").stdout)
+    [stick] = [o for o in moved["objects"] if o["id"] == "stick"]
+    assert stick["orientation"] == pytest.approx(placed["orientation"]) and stick[
+        "position"
+    ] == pytest.approx(placed["position"])

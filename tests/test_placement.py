@@ -176,3 +176,23 @@ def test_a_free_spot_outside_the_relation_is_never_returned(tmp_path, shipped):
     assert result.log_density >= placer.density_floor(shipped.get("right"))
     improbable = result.candidates.status == "improbable"
     assert improbable.any() and np.all(result.candidates.log_density[improbable] < result.log_density)
+
+
+def test_an_upright_target_is_turned_when_every_spot_is_taken_as_it_stands(tmp_path, shipped, monkeypatch):
+    # Two bars leave a slot right of the knife, far too narrow for a stick standing along y.
+    data = {"objects": [table(), box("knife", 0.0, 0.6, size=(0.02, 0.18, 0.01)),
+                        box("stick", -0.4, 0.4, size=(0.03, 0.25, 0.02)),
+                        box("bar_a", 0.27, 0.685, size=(0.5, 0.04, 0.05)),
+                        box("bar_b", 0.27, 0.515, size=(0.5, 0.04, 0.05))]}  # fmt: skip
+    scene = load_scene(write_json(tmp_path / "s.json", data))
+    result = place(scene, "right", "stick", ["knife"], shipped, samples=500, seed=0)
+    assert result.yaw != 0 and result.yaw in placer.TURNS and result.counts()["yaw"] == result.yaw
+    half = np.radians(result.yaw) / 2
+    assert result.orientation == pytest.approx((0, 0, np.sin(half), np.cos(half)))
+    assert result.log_density >= placer.density_floor(shipped.get("right"))
+    turned = scene.moved("stick", result.position, orientation=result.orientation)
+    assert not FeasibilityChecker(turned, "stick").collides(result.position)
+
+    monkeypatch.setattr(placer, "TURNS", ())  # as it stands, no draw finds room
+    with pytest.raises(JobFailed, match="in 4 draws"):
+        place(scene, "right", "stick", ["knife"], shipped, samples=500, seed=0)

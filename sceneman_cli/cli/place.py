@@ -159,7 +159,7 @@ def place_cli(
         plot_placement(scene, result, plot)
         info(f"wrote {plot}", quiet)
     if emit is Emit.scene:
-        new_scene = scene.moved(result.target, result.position, base_dir=Path.cwd())
+        new_scene = scene.moved(result.target, result.position, Path.cwd(), result.orientation)
         typer.echo(pretty_json(new_scene.model_dump(mode="json")), nl=False)
     else:
         typer.echo(json.dumps({**output, "scene": scene_path}, indent=2))

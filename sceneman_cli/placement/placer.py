@@ -40,6 +40,8 @@ FLOOR_QUANTILE = 0.05
 FLOOR_SAMPLES = 4096
 # When every likely spot is taken, up to this many further batches of candidates are drawn (same seed).
 EXTRA_DRAWS = 3
+# Then turns of an upright target about the vertical, nearest first: 15, -15, 30, -30, ..., 180 degrees.
+TURNS = tuple(sign * step for step in range(15, 180, 15) for sign in (1, -1)) + (180,)
 _floors: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
@@ -79,6 +81,7 @@ class Placement:
     candidates: Candidates
     best: list[int] = field(default_factory=list)
     draws: int = 1  # batches of candidates drawn: more than 1 when every likely spot of the first was taken
+    yaw: float = 0  # degrees the target was turned about the vertical (0: as it stood)
 
     @property
     def log_density(self) -> float:
@@ -92,6 +95,7 @@ class Placement:
             "feasible": int(np.sum(status == Verdict.FEASIBLE.value)),
             "best": len(self.best),
             "draws": self.draws,
+            "yaw": self.yaw,
             "rejected": {v.value: int(np.sum(status == v.value)) for v in REJECTIONS},
         }
 
@@ -167,17 +171,8 @@ def place(
 
     rng = np.random.default_rng(seed)
     checker = scene_geometry(scene).checker(target, params)
-    mean_h, sd_h = distribution.mean_rh_[1], math.sqrt(distribution.cov_rh_[1, 1])
     floor = density_floor(distribution)
-
-    def off_level(settled_positions: np.ndarray) -> np.ndarray:
-        bottoms = settled_positions + (bottom_now - current)
-        h = frame.to_cylindrical(bottoms)[:, 2]
-        expected = frame.to_cartesian(
-            np.column_stack([np.zeros(len(h)), np.zeros(len(h)), np.full(len(h), mean_h)])
-        )
-        lifted = np.abs(bottoms[:, 2] - expected[:, 2]) > LEVEL_SLACK
-        return (np.abs(h - mean_h) > LEVEL_SIGMAS * sd_h) & lifted
+    level = _LevelCheck(frame, bottom_now - current, distribution)
 
     batches = []
     threshold = -np.inf
@@ -185,48 +180,43 @@ def place(
         coordinates = distribution.sample(samples, rng)
         log_density = distribution.logpdf(coordinates)
         positions = frame.to_cartesian(coordinates) - (bottom_now - current)  # bottom centroid -> position
-        status = np.full(samples, UNCHECKED, dtype=object)
-        status[log_density < floor] = Verdict.IMPROBABLE.value
-        settled = positions.copy()
-        order = np.argsort(-log_density, kind="stable")
-        order = order[log_density[order] >= floor]
-        start, size = 0, FIRST_CHUNK
-        while start < len(order):
-            chunk = order[start : start + size]
-            start, size = start + size, size * 2
-            if not check_all and log_density[chunk[0]] < threshold:
-                break
-            verdicts, chunk_settled = checker.settle(positions[chunk])
-            settled[chunk] = chunk_settled
-            lifted = off_level(chunk_settled)
-            undecided = np.array([v is None and not off for v, off in zip(verdicts, lifted, strict=True)])
-            screened, neighbours = checker.screen(chunk_settled, only=undecided)
-            for k, (index, verdict, off) in enumerate(zip(chunk, verdicts, lifted, strict=True)):
-                if not check_all and log_density[index] < threshold:
-                    break
-                if verdict is None and off:
-                    verdict = Verdict.OFF_LEVEL
-                if verdict is None:
-                    hit = screened[k] == HIT or (
-                        screened[k] == EXACT and checker.collides_exactly(settled[index], neighbours[k])
-                    )
-                    verdict = Verdict.COLLISION if hit else Verdict.FEASIBLE
-                status[index] = verdict.value
-                if verdict is Verdict.FEASIBLE and threshold == -np.inf:
-                    threshold = log_density[index] + math.log(BEST_FRACTION)
-        batches.append(Candidates(coordinates, log_density, positions, settled, status.astype(str)))
+        batch, threshold = _check(checker, coordinates, log_density, positions, floor, level, check_all)
+        batches.append(batch)
         if threshold > -np.inf:
             break
+    orientation, yaw = target_obj.orientation, 0
+    if threshold == -np.inf and _upright(target_obj.orientation):
+        # Every likely spot is taken for the target as it stands: turn it about the vertical (a fork that
+        # fits in front of a plate only crosswise), checking the first draw's candidates again.
+        first = batches[0]
+        for yaw in TURNS:
+            orientation = _turned(target_obj.orientation, yaw)
+            turned_scene = scene.moved(target, current, orientation=orientation)
+            turned_box = aabb_of(turned_scene, turned_scene.get(target))
+            offset = turned_box.bottom_centroid - current
+            # a size-aware frame measures the gap with the target's extent, which the turn changes
+            turned_frame = RelationFrame.build(
+                models.frame(relation), reference_aabb(scene, references), turned_box.bottom_centroid,
+                turned_box.size,
+            )  # fmt: skip
+            turned_level = _LevelCheck(turned_frame, offset, distribution)
+            positions = turned_frame.to_cartesian(first.coordinates) - offset
+            turned_checker = scene_geometry(turned_scene).checker(target, params)
+            batch, threshold = _check(turned_checker, first.coordinates, first.log_density, positions, floor,
+                                      turned_level, check_all)  # fmt: skip
+            if threshold > -np.inf:
+                batches.append(batch)
+                break
+        else:
+            orientation, yaw = target_obj.orientation, 0
 
-    candidates = _joined(batches)
+    candidates = batches[-1] if yaw else _joined(batches)
+    draws = len(batches) - (1 if yaw else 0)
     log_density, settled = candidates.log_density, candidates.settled
     feasible = np.flatnonzero(candidates.status == Verdict.FEASIBLE.value)
     if len(feasible) == 0:
-        message = _failure(
-            candidates, len(batches), scene, target, params, references, get_relation(relation)
-        )
-        failed = Placement(relation, target, list(references), None, target_obj.orientation, -1, candidates,
-                           draws=len(batches))  # fmt: skip
+        message = _failure(candidates, draws, scene, target, params, references, get_relation(relation))
+        failed = Placement(relation, target, list(references), None, orientation, -1, candidates, draws=draws)
         raise NoFeasiblePlacement(message, failed)
     best = feasible[log_density[feasible] >= threshold]
     chosen = int(best[np.argmin(np.linalg.norm(settled[best] - current, axis=1))])  # eq. (30)
@@ -235,12 +225,84 @@ def place(
         target,
         list(references),
         settled[chosen],
-        target_obj.orientation,
+        orientation,
         chosen,
         candidates,
         best.tolist(),
-        draws=len(batches),
+        draws=draws,
+        yaw=yaw,
     )
+
+
+class _LevelCheck:
+    """Off level: a settled candidate whose height coordinate lies further than LEVEL_SIGMAS from the
+    model's mean height and more than LEVEL_SLACK above or below where that height puts it."""
+
+    def __init__(self, frame: RelationFrame, bottom_offset: np.ndarray, distribution):
+        self.frame, self.offset = frame, bottom_offset
+        self.mean_h, self.sd_h = distribution.mean_rh_[1], math.sqrt(distribution.cov_rh_[1, 1])
+
+    def __call__(self, settled_positions: np.ndarray) -> np.ndarray:
+        bottoms = settled_positions + self.offset
+        h = self.frame.to_cylindrical(bottoms)[:, 2]
+        zeros = np.zeros(len(h))
+        expected = self.frame.to_cartesian(np.column_stack([zeros, zeros, np.full(len(h), self.mean_h)]))
+        lifted = np.abs(bottoms[:, 2] - expected[:, 2]) > LEVEL_SLACK
+        return (np.abs(h - self.mean_h) > LEVEL_SIGMAS * self.sd_h) & lifted
+
+
+def _check(checker, coordinates, log_density, positions, floor, off_level, check_all):
+    """Verdicts of one batch in decreasing density (below ``floor``: improbable, unchecked); checking
+    stops below BEST_FRACTION of the first feasible density unless ``check_all``. Returns the batch and
+    that threshold (-inf: nothing feasible)."""
+    n = len(log_density)
+    status = np.full(n, UNCHECKED, dtype=object)
+    status[log_density < floor] = Verdict.IMPROBABLE.value
+    settled = positions.copy()
+    order = np.argsort(-log_density, kind="stable")
+    order = order[log_density[order] >= floor]
+    threshold = -np.inf
+    start, size = 0, FIRST_CHUNK
+    while start < len(order):
+        chunk = order[start : start + size]
+        start, size = start + size, size * 2
+        if not check_all and log_density[chunk[0]] < threshold:
+            break
+        verdicts, chunk_settled = checker.settle(positions[chunk])
+        settled[chunk] = chunk_settled
+        lifted = off_level(chunk_settled)
+        undecided = np.array([v is None and not off for v, off in zip(verdicts, lifted, strict=True)])
+        screened, neighbours = checker.screen(chunk_settled, only=undecided)
+        for k, (index, verdict, off) in enumerate(zip(chunk, verdicts, lifted, strict=True)):
+            if not check_all and log_density[index] < threshold:
+                break
+            if verdict is None and off:
+                verdict = Verdict.OFF_LEVEL
+            if verdict is None:
+                hit = screened[k] == HIT or (
+                    screened[k] == EXACT and checker.collides_exactly(settled[index], neighbours[k])
+                )
+                verdict = Verdict.COLLISION if hit else Verdict.FEASIBLE
+            status[index] = verdict.value
+            if verdict is Verdict.FEASIBLE and threshold == -np.inf:
+                threshold = log_density[index] + math.log(BEST_FRACTION)
+    return Candidates(coordinates, log_density, positions, settled, status.astype(str)), threshold
+
+
+def _upright(quaternion) -> bool:
+    """Turned about the vertical only (so that turning it further about the vertical keeps it standing)."""
+    x, y, z, w = quaternion
+    return abs(x) < 1e-9 and abs(y) < 1e-9
+
+
+def _turned(quaternion, degrees: float) -> tuple[float, float, float, float]:
+    """``quaternion`` [x, y, z, w] followed by a turn of ``degrees`` about the vertical."""
+    half = math.radians(degrees) / 2
+    _, _, z, w = quaternion
+    c, s = math.cos(half), math.sin(half)
+    turned = (0.0, 0.0, s * w + c * z, c * w - s * z)
+    norm = math.hypot(turned[2], turned[3])
+    return (0.0, 0.0, turned[2] / norm, turned[3] / norm)
 
 
 MAX_BLOCKER_CHECKS = 100  # the likeliest colliding candidates whose obstacle the failure message names

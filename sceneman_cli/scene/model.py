@@ -224,14 +224,23 @@ class Scene(_OmitsUnsetOptionals):
         # realpath, not resolve(): a symlink loop must become "not found", not a RuntimeError
         return Path(os.path.realpath(self._base_dir / obj.geometry.path))
 
-    def moved(self, object_id: str, position: Vector3, base_dir: str | Path | None = None) -> Scene:
-        """A copy with one object at a new position; mesh paths are rewritten relative to ``base_dir``."""
+    def moved(
+        self,
+        object_id: str,
+        position: Vector3,
+        base_dir: str | Path | None = None,
+        orientation: Quaternion | None = None,
+    ) -> Scene:
+        """A copy with one object at a new position (and orientation, when given); mesh paths are rewritten
+        relative to ``base_dir``."""
         base_dir = Path(base_dir) if base_dir is not None else None
         new = self.model_copy(deep=True)
         rebase = base_dir is not None and base_dir.resolve() != self._base_dir.resolve()
         for obj in new.objects:
             if obj.id == object_id:
                 obj.position = tuple(float(c) for c in position)  # type: ignore[assignment]
+                if orientation is not None:
+                    obj.orientation = tuple(float(c) for c in orientation)  # type: ignore[assignment]
             if rebase and isinstance(obj.geometry, MeshGeometry):
                 obj.geometry.path = relative_path(self.mesh_path(obj), base_dir)  # type: ignore[arg-type]
         new._base_dir = base_dir if base_dir is not None else self._base_dir
