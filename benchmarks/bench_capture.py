@@ -130,7 +130,7 @@ def figure_photo(placements=None, seed: int = 0):
         placements or FIGURE_PLACEMENTS(),
         np.random.default_rng(seed),
         noise=1.0,
-        extra_markers=[(30, 0.05, (0.42, 0.05))],
+        extra_markers=[(30, 0.05, (0.42, 0.05))],  # as write_poses says
     )
     return image, camera, catalog, base
 
@@ -148,6 +148,25 @@ def FIGURE_PLACEMENTS():  # noqa: N802  (a constant that needs the library impor
         "mug": Placement(0.3, 0.2, 2.0),
         "sponge": Placement(0.12, 0.7, 0.6),
     }
+
+
+def write_poses(path: Path) -> None:
+    """The figure's scene as a poses file for `sceneman markers render`, one object a line."""
+    import json
+
+    objects = [f"    {json.dumps(oid)}: {json.dumps(vars(p))}" for oid, p in FIGURE_PLACEMENTS().items()]
+    markers = [{"id": 30, "size": 0.05, "x": 0.42, "y": 0.05}]
+    camera = f'  "eye": {json.dumps(list(FIGURE_EYE))}, "look_at": {json.dumps(list(FIGURE_TARGET))},'
+    lines = [
+        "{",
+        camera,
+        '  "objects": {',
+        ",\n".join(objects),
+        "  },",
+        f'  "markers": {json.dumps(markers)}',
+        "}",
+    ]
+    path.write_text("\n".join(lines) + "\n")
 
 
 def figure(path: Path) -> None:
@@ -170,6 +189,7 @@ def examples(folder: Path) -> None:
     from sceneman_cli.capture.synthetic import Placement, board_views, chessboard_texture
 
     folder.mkdir(parents=True, exist_ok=True)
+    write_poses(folder / "poses.json")
     image, camera, _, _ = figure_photo()
     quality = [cv2.IMWRITE_JPEG_QUALITY, 92]
     cv2.imwrite(str(folder / "photo.jpg"), image, quality)

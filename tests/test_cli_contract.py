@@ -149,7 +149,7 @@ def test_every_command_that_draws_at_random_takes_a_seed():
     assert set(SEEDED) == {
         "place", "parse", "eval-language", "eval-placement", "gen-commands", "gen-scenes", "simulate-demos",
         "train-ner", "collect", "context fit", "context label", "context experiment", "concepts fit",
-        "concepts simulate", "concepts split",
+        "concepts simulate", "concepts split", "markers render",
     }  # fmt: skip
 
 

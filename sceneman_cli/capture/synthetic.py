@@ -314,3 +314,86 @@ def board_views(
         renderer.texture(texture, corners)
         views.append(renderer.finish(rng, blur, noise))
     return views
+
+
+# What `sceneman markers render` reads: where the camera stands and where each catalogued object stands.
+MAX_RENDER_PIXELS = 4096 * 4096  # the supersampled canvas is 4x this many pixels of 3 bytes
+MAX_POSE_COORDINATE = 100.0  # m
+
+
+def _poses_models():
+    from pydantic import BaseModel, ConfigDict, Field
+
+    strict = ConfigDict(extra="forbid", allow_inf_nan=False)
+    coordinate = Field(ge=-MAX_POSE_COORDINATE, le=MAX_POSE_COORDINATE)
+
+    class Stand(BaseModel):
+        model_config = strict
+        x: float = coordinate
+        y: float = coordinate
+        yaw: float = Field(0.0, ge=-10.0, le=10.0)  # rad
+        support: float = Field(0.0, ge=0.0, le=MAX_POSE_COORDINATE)  # height of what it stands on (m)
+
+    class StrayMarker(BaseModel):
+        model_config = strict
+        id: int = Field(ge=0)
+        size: float = Field(gt=0.0, le=1.0)
+        x: float = coordinate
+        y: float = coordinate
+
+    class Poses(BaseModel):
+        model_config = strict
+        eye: tuple[float, float, float]
+        look_at: tuple[float, float, float] = (0.0, 0.3, 0.0)
+        objects: dict[str, Stand]
+        markers: list[StrayMarker] = Field(default_factory=list, max_length=1000)
+
+    return Poses
+
+
+def load_poses(path, catalog) -> tuple[np.ndarray, np.ndarray, dict[str, Placement], list]:
+    """A poses file (JSON or YAML): the camera's ``eye`` and ``look_at`` points (m, world frame) and, per
+    catalogued object id, ``x``, ``y``, ``yaw`` (rad) and ``support`` (the height it stands on); optional
+    stray ``markers`` (``id``, ``size``, ``x``, ``y``). Returns the camera pose and the placements."""
+    from pydantic import ValidationError
+
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.fileio import display_name, load_yaml
+    from sceneman_cli.validation import raise_for
+
+    source = display_name(path)
+    try:
+        poses = _poses_models().model_validate(load_yaml(path))
+    except ValidationError as exc:
+        raise_for(exc, source)
+    eye, target = np.asarray(poses.eye, dtype=float), np.asarray(poses.look_at, dtype=float)
+    if not np.all(np.abs(np.concatenate([eye, target])) <= MAX_POSE_COORDINATE):
+        raise InputError(f"{source}: eye and look_at must lie within ±{MAX_POSE_COORDINATE:g} m")
+    if np.linalg.norm(target - eye) < 1e-6:
+        raise InputError(f"{source}: eye and look_at are the same point")
+    if np.linalg.norm(np.cross(target - eye, (0.0, 0.0, 1.0))) < 1e-9:
+        raise InputError(f"{source}: the camera looks straight up or down; tilt it (move look_at sideways)")
+    known = {obj.id for obj in catalog.objects}
+    unknown = sorted(set(poses.objects) - known)
+    if unknown:
+        raise InputError(f"{source}: objects: {', '.join(unknown)} not in the catalog (it has "
+                         f"{', '.join(sorted(known))})")  # fmt: skip
+    placements = {oid: Placement(s.x, s.y, s.yaw, s.support) for oid, s in poses.objects.items()}
+    strays = [(m.id, m.size, (m.x, m.y)) for m in poses.markers]
+    rotation, translation = look_at(eye, target)
+    return rotation, translation, placements, strays
+
+
+def render_photo(camera: Camera, catalog, base_dir, poses_path, seed: int = 0) -> np.ndarray:
+    """The photo a camera at the poses file's eye would take of the catalog's objects standing as it says."""
+    from sceneman_cli.errors import InputError
+
+    if camera.width * camera.height > MAX_RENDER_PIXELS:
+        raise InputError(f"camera: {camera.width} x {camera.height} pixels is larger than the renderer draws "
+                         f"(at most {MAX_RENDER_PIXELS:,} pixels)")  # fmt: skip
+    rotation, translation, placements, strays = load_poses(poses_path, catalog)
+    try:
+        return render_tabletop(camera, rotation, translation, catalog, base_dir, placements,
+                               np.random.default_rng(seed), extra_markers=strays)  # fmt: skip
+    except ValueError as exc:  # a drawn point behind the camera
+        raise InputError(f"{poses_path}: {exc} (move the eye back or the objects into view)") from None

@@ -1,4 +1,5 @@
-"""`sceneman markers print|check`: printable marker sheets and catalog checks."""
+"""`sceneman markers print|board|check|render`: printable marker sheets, catalog checks and synthetic
+photos of a catalog's objects."""
 
 from __future__ import annotations
 
@@ -9,10 +10,11 @@ from typing import Annotated
 import typer
 
 from sceneman_cli.cli._app import info, printable, reports_errors, stderr_console, sub_app
-from sceneman_cli.cli.options import Json, Output, Quiet
+from sceneman_cli.cli.options import Json, Output, Quiet, Seed
 
 markers_app = sub_app(
-    "markers", "Markers: print a catalog's markers or a calibration board, check a catalog."
+    "markers",
+    "Markers: print a catalog's markers or a calibration board, check a catalog, render a test photo.",
 )
 
 
@@ -136,6 +138,46 @@ def check_cli(
         return
     stderr_console().print(_table(document))
     info(f"{catalog}: ok ({len(objects)} objects, {len(document['furniture'])} furniture)")
+
+
+@markers_app.command("render")
+@reports_errors
+def render_cli(
+    catalog: Path = typer.Argument(..., help="Marker catalog (markers.yaml)."),
+    camera: Path = typer.Option(..., "--camera", "-c", help="Intrinsics (ROS camera_info YAML)."),
+    poses: Path = typer.Option(
+        ..., "--poses", metavar="JSON", help="Where the camera and each catalogued object stand."
+    ),
+    output: Output("PNG photo to write.") = ...,
+    seed: Seed = 0,
+    quiet: Quiet = False,
+) -> None:
+    """Render the photo the camera would take of the table with the catalog's objects standing as the poses
+    file says: the world marker, each object as its box or cylinder with its marker on top, lens
+    distortion, blur and sensor noise (the seed draws the noise). Test a catalog before printing it:
+    `sceneman capture` on the photo should find every object where the poses put it.
+
+    The poses file: {"eye": [x, y, z], "look_at": [x, y, z], "objects": {ID: {"x", "y", "yaw", "support"}},
+    "markers": [{"id", "size", "x", "y"}]}, metres and radians in the world marker's frame; "support" is
+    the height an object stands on, "markers" optional stray markers.
+
+    \b
+    Example:
+      sceneman markers render datasets/capture/markers.yaml -c examples/capture/camera.yaml \\
+        --poses examples/capture/poses.json -o photo.png
+    """
+    from sceneman_cli.capture.camera import load_camera
+    from sceneman_cli.capture.drawing import write_png
+    from sceneman_cli.capture.markers import load_catalog
+    from sceneman_cli.capture.synthetic import render_photo
+    from sceneman_cli.fileio import check_output_format, check_output_path
+
+    check_output_format(output, (".png",), "a PNG photo")
+    check_output_path(output, (catalog, camera, poses))
+    loaded, base_dir = load_catalog(catalog)
+    image = render_photo(load_camera(camera), loaded, base_dir, poses, seed)
+    write_png(image, output)
+    info(f"wrote {output} ({image.shape[1]} x {image.shape[0]})", quiet)
 
 
 def _table(document: dict):
