@@ -41,6 +41,9 @@ class RelationSpec:
     direction: float | None = None  # radians about +z from +x (the agent's right), for directional relations
     min_distance: float | None = None  # metres from every reference ("far" starts here)
     paper_count: int | None = None  # demonstrations in the paper's Table I
+    # Where the relation holds beyond its model's likely spots, searched when those are all taken:
+    # "segment" (the middle of the line between two references), "hull" (inside the references' hull).
+    region: str | None = None
 
     def declaration(self) -> dict:
         """What a dataset line or a model file records to declare this relation again elsewhere."""
@@ -86,8 +89,8 @@ RELATIONS: dict[str, RelationSpec] = {
         RelationSpec(
             "far_from", _S, "far from", default_frame=_METRES, min_distance=FAR_DISTANCE, paper_count=6
         ),
-        RelationSpec("between", _S, "between", 2, 2, default_frame=_BOX, paper_count=10),
-        RelationSpec("among", _S, "among", 2, default_frame=_BOX, paper_count=8),
+        RelationSpec("between", _S, "between", 2, 2, default_frame=_BOX, paper_count=10, region="segment"),
+        RelationSpec("among", _S, "among", 2, default_frame=_BOX, paper_count=8, region="hull"),
         RelationSpec("closer_to", _D, "closer to", default_frame=_DYN, paper_count=19),
         RelationSpec("further_from", _D, "further from", default_frame=_DYN, paper_count=10),
         RelationSpec("other_side", _D, "on the other side of", default_frame=_DYN, paper_count=15),

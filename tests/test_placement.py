@@ -7,13 +7,14 @@ import trimesh
 from sceneman_cli.errors import InputError, JobFailed
 from sceneman_cli.placement import placer
 from sceneman_cli.placement.feasibility import FeasibilityChecker, Verdict
+from sceneman_cli.placement.judge import judge
 from sceneman_cli.placement.placer import place
 from sceneman_cli.relations.cylindrical import CylindricalDistribution
 from sceneman_cli.relations.modelfile import RelationModels
 from sceneman_cli.scene import load_scene
 from sceneman_cli.scene.geometry import aabb_of, local_mesh, pose_matrix
 
-from .conftest import SHIPPED_MODEL, SHIPPED_SCENE, TABLE_TOP, box, table, write_json
+from .conftest import SHIPPED_MODEL, SHIPPED_SCENE, TABLE_TOP, box, cylinder, table, write_json
 
 
 @pytest.fixture(scope="module")
@@ -196,3 +197,32 @@ def test_an_upright_target_is_turned_when_every_spot_is_taken_as_it_stands(tmp_p
     monkeypatch.setattr(placer, "TURNS", ())  # as it stands, no draw finds room
     with pytest.raises(JobFailed, match="in 4 draws"):
         place(scene, "right", "stick", ["knife"], shipped, samples=500, seed=0)
+
+
+@pytest.mark.parametrize("relation", ["between", "among"])
+def test_between_and_among_find_room_beside_what_fills_their_middle(tmp_path, shipped, relation):
+    # A bowl fills the middle of the line between the cups (and of the three cups' triangle); the salt
+    # shaker is round, so turning it cannot help.
+    if relation == "between":
+        cups = [cylinder("red_cup", -0.25, 0.6), cylinder("green_cup", 0.25, 0.6)]
+        bowl = cylinder("bowl", 0.0, 0.6, radius=0.08, height=0.06)
+    else:
+        cups = [
+            cylinder("red_cup", -0.4, 0.45),
+            cylinder("green_cup", 0.4, 0.45),
+            cylinder("blue_cup", 0, 0.95),
+        ]
+        bowl = cylinder("bowl", 0.0, 0.7, radius=0.13, height=0.06)
+    data = {"objects": [table(), *cups, bowl, cylinder("salt", -0.45, 0.3, radius=0.03, height=0.08)]}
+    scene = load_scene(write_json(tmp_path / "s.json", data))
+    references = [c["id"] for c in cups]
+    result = place(scene, relation, "salt", references, shipped, samples=500, seed=0)
+    assert (
+        result.widened
+        and result.counts()["widened"]
+        and result.log_density < placer.density_floor(shipped.get(relation))
+    )  # beyond the model's likely spots, inside the relation's region
+    verdict = judge(scene, relation, "salt", references, result.position)
+    assert verdict.ok, verdict.problems
+    x, y, _ = result.position
+    assert (abs(x) < 0.25 and abs(y - 0.6) < 0.05) if relation == "between" else 0.45 < y < 0.95

@@ -82,6 +82,7 @@ class Placement:
     best: list[int] = field(default_factory=list)
     draws: int = 1  # batches of candidates drawn: more than 1 when every likely spot of the first was taken
     yaw: float = 0  # degrees the target was turned about the vertical (0: as it stood)
+    widened: bool = False  # found in the relation's region (RelationSpec.region) beyond the model's spots
 
     @property
     def log_density(self) -> float:
@@ -96,6 +97,7 @@ class Placement:
             "best": len(self.best),
             "draws": self.draws,
             "yaw": self.yaw,
+            "widened": self.widened,
             "rejected": {v.value: int(np.sum(status == v.value)) for v in REJECTIONS},
         }
 
@@ -210,8 +212,23 @@ def place(
         else:
             orientation, yaw = target_obj.orientation, 0
 
-    candidates = batches[-1] if yaw else _joined(batches)
-    draws = len(batches) - (1 if yaw else 0)
+    widened = False
+    spec = get_relation(relation)
+    if threshold == -np.inf and spec.region is not None:
+        # Every likely spot is taken, but the relation holds further out: anywhere in the middle of the
+        # line between two references, anywhere inside the hull of several. Draw spots there, ranked by
+        # the model's density (they lie below its floor, within the relation by construction).
+        centres = np.array([aabb_of(scene, scene.get(r)).bottom_centroid for r in references])
+        bottoms = region_spots(spec.region, centres, samples, rng)
+        coordinates = frame.to_cylindrical(bottoms)
+        log_density = distribution.logpdf(coordinates)
+        positions = bottoms - (bottom_now - current)
+        batch, threshold = _check(checker, coordinates, log_density, positions, -np.inf, level, check_all)
+        if threshold > -np.inf:
+            batches, yaw, orientation, widened = [*batches, batch], 0, target_obj.orientation, True
+
+    candidates = batches[-1] if yaw or widened else _joined(batches)
+    draws = len(batches) - (1 if yaw or widened else 0)
     log_density, settled = candidates.log_density, candidates.settled
     feasible = np.flatnonzero(candidates.status == Verdict.FEASIBLE.value)
     if len(feasible) == 0:
@@ -231,6 +248,7 @@ def place(
         best.tolist(),
         draws=draws,
         yaw=yaw,
+        widened=widened,
     )
 
 
@@ -287,6 +305,41 @@ def _check(checker, coordinates, log_density, positions, floor, off_level, check
             if verdict is Verdict.FEASIBLE and threshold == -np.inf:
                 threshold = log_density[index] + math.log(BEST_FRACTION)
     return Candidates(coordinates, log_density, positions, settled, status.astype(str)), threshold
+
+
+SEGMENT_MIDDLE = 0.7  # the share of the line between two references that is "between" them
+SEGMENT_OFF = 0.02  # m: how far off that line a spot may lie
+HULL_SHRINK = 0.7  # "among": the references' hull shrunk towards their centroid
+HULL_ROUNDS = 20  # rejection rounds drawing spots inside it
+
+
+def region_spots(region: str, centres: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """Up to ``n`` bottom-centre spots spread uniformly over a relation's region, at the references' level."""
+    level = centres[:, 2].mean()
+    if region == "segment" or len(centres) < 3:
+        a, b = centres[0, :2], centres[-1, :2]
+        along = rng.uniform((1 - SEGMENT_MIDDLE) / 2, (1 + SEGMENT_MIDDLE) / 2, n)
+        normal = np.array([a[1] - b[1], b[0] - a[0]]) / max(np.linalg.norm(b - a), 1e-9)
+        xy = a + along[:, None] * (b - a) + rng.uniform(-SEGMENT_OFF, SEGMENT_OFF, n)[:, None] * normal
+    else:
+        from scipy.spatial import Delaunay, QhullError
+
+        middle = centres[:, :2].mean(axis=0)
+        corners = middle + HULL_SHRINK * (centres[:, :2] - middle)
+        try:
+            hull = Delaunay(corners)
+        except QhullError:  # references in a line: between the outermost two
+            ends = centres[np.argsort(np.linalg.norm(centres[:, :2] - corners[0], axis=1))[[0, -1]]]
+            return region_spots("segment", ends, n, rng)
+        low, high = corners.min(axis=0), corners.max(axis=0)
+        xy = np.empty((0, 2))
+        for _ in range(HULL_ROUNDS):  # rejection from the bounding box; a sliver of a hull keeps fewer
+            draws = rng.uniform(low, high, (2 * n, 2))
+            xy = np.vstack([xy, draws[hull.find_simplex(draws) >= 0]])
+            if len(xy) >= n:
+                break
+        xy = xy[:n]
+    return np.column_stack([xy, np.full(len(xy), level)])
 
 
 def _upright(quaternion) -> bool:
