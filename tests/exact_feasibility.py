@@ -226,20 +226,26 @@ class ExactChecker:
                 continue
             settled[i, 2] += support - bottoms[i]
             touching = hit_z[i] >= support - self.params.contact_tolerance
-            verdicts[i] = None if self._stable(touching) else Verdict.UNSTABLE
+            verdicts[i] = self._stability(touching)
         return verdicts, settled
 
-    def _stable(self, touching: np.ndarray) -> bool:
-        """Enough of the footprint touches, and the centre of mass is over the touching part by the
-        margin (memoised per contact pattern: it depends on nothing else)."""
+    def _stability(self, touching: np.ndarray) -> Verdict | None:
+        """Enough of the footprint touches (else over the edge), and the centre of mass is over the
+        touching part by the margin, which the touching part's own width may shrink (else outside);
+        memoised per contact pattern: it depends on nothing else."""
         key = np.packbits(touching).tobytes()
         if key not in self._stable_for_contacts:
             contact = hull_2d(self.probes[touching])
             area = contact.volume if contact is not None else 0.0
             share = area / self.footprint_area if self.footprint_area > 0 else 0.0
-            self._stable_for_contacts[key] = share >= self.params.min_support and inside_by(
-                self.com_offset[:2], self.probes[touching], self.margin
-            )
+            margin = min(self.margin, self.params.margin_for(smallest_width(self.probes[touching])))
+            if share < self.params.min_support:
+                verdict = Verdict.OVER_EDGE
+            elif inside_by(self.com_offset[:2], self.probes[touching], margin):
+                verdict = None
+            else:
+                verdict = Verdict.COM_OUTSIDE
+            self._stable_for_contacts[key] = verdict
         return self._stable_for_contacts[key]
 
     def collides(self, position: np.ndarray) -> bool:

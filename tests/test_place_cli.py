@@ -16,8 +16,16 @@ def test_place_prints_one_json_object(cli, scene_file):
     assert out["relation"] == "left" and out["target"] == "apple_tea" and out["references"] == ["mint_tea"]
     assert len(out["position"]) == 3 and out["orientation"] == [0.0, 0.0, 0.0, 1.0]
     counts = out["counts"]
-    assert counts["sampled"] == 300 and counts["feasible"] >= 1 and set(counts["rejected"]) == {
-        "off_furniture", "unsupported", "unstable", "collision", "off_level", "improbable"}  # fmt: skip
+    reasons = {
+        "off_furniture",
+        "unsupported",
+        "over_edge",
+        "com_outside",
+        "collision",
+        "off_level",
+        "improbable",
+    }
+    assert counts["sampled"] == 300 and counts["feasible"] >= 1 and set(counts["rejected"]) == reasons
     assert counts["draws"] == 1
     assert out["density"] > 0 and out["seed"] == 3 and out["model"].endswith("relations.yaml")
     assert out["position"][0] < 0.05 - 0.035  # left of the mint tea

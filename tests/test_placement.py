@@ -137,7 +137,7 @@ def test_feasibility_verdicts(tmp_path):
     verdicts, settled = checker.check(positions)
     assert verdicts == [
         Verdict.FEASIBLE, Verdict.FEASIBLE, Verdict.UNSUPPORTED, Verdict.OFF_FURNITURE, Verdict.COLLISION,
-        Verdict.FEASIBLE, Verdict.UNSTABLE, Verdict.COLLISION, Verdict.UNSTABLE,
+        Verdict.FEASIBLE, Verdict.OVER_EDGE, Verdict.COLLISION, Verdict.OVER_EDGE,
     ]  # fmt: skip
     assert settled[1, 2] == pytest.approx(z) and settled[5, 2] == pytest.approx(TABLE_TOP + 0.2 + 0.0625)
 

@@ -28,14 +28,26 @@ def sponge_at(x: float) -> np.ndarray:
     return np.array([x, 0.5, TABLE_TOP + SPONGE[2] / 2])
 
 
-def test_half_overhanging_sponge_is_unstable_though_its_centre_of_mass_is_inside():
+def test_half_overhanging_sponge_is_over_the_edge_though_its_centre_of_mass_is_inside():
     checker = FeasibilityChecker(sponge_scene(), "sponge")
     centre_1mm_inside = sponge_at(TABLE_RIGHT_EDGE - 0.001)
     verdicts, _ = checker.check(np.array([centre_1mm_inside, sponge_at(TABLE_RIGHT_EDGE - 0.006)]))
-    assert verdicts == [Verdict.UNSTABLE, Verdict.UNSTABLE]  # half over the edge; 45 % over it
+    assert verdicts == [Verdict.OVER_EDGE, Verdict.OVER_EDGE]  # half over the edge; 45 % over it
     # without a margin or a support share, the old rule accepted the first one
     lax = FeasibilityChecker(sponge_scene(), "sponge", FeasibilityParams(stability_margin=0, min_support=0))
     assert lax.check(centre_1mm_inside[None])[0] == [Verdict.FEASIBLE]
+
+
+def test_over_the_edge_and_centre_of_mass_outside_are_told_apart():
+    # A 5 cm cube 55 % on the table: over the edge at the 60 % support share; asked for 30 % only, it has
+    # enough support, but its centre of mass is 2.5 mm from the edge, inside the 1 cm margin.
+    scene = scene_from_data({"objects": [table(), box("cube", 0.0, 0.5, size=(0.05, 0.05, 0.05))]}, "s.json",
+                            Path("."))  # fmt: skip
+    at = np.array([[TABLE_RIGHT_EDGE - 0.05 * 0.05, 0.5, TABLE_TOP + 0.025]])
+    assert FeasibilityChecker(scene, "cube").check(at)[0] == [Verdict.OVER_EDGE]
+    lenient = FeasibilityChecker(scene, "cube", FeasibilityParams(min_support=0.3))
+    assert lenient.check(at)[0] == [Verdict.COM_OUTSIDE]
+    assert lenient.check(at - [0.012, 0, 0])[0] == [Verdict.FEASIBLE]
 
 
 def test_small_overhangs_and_full_support_are_stable():
@@ -57,7 +69,7 @@ def test_overhang_left_as_the_only_option_is_reported():
         {"objects": [table(), box("sponge", 0.0, 0.5, size=SPONGE), cube]}, "s.json", Path(".")
     )
     models = RelationModels.load(SHIPPED_MODEL)
-    with pytest.raises(JobFailed, match=r"rejected: 0 off furniture, \d+ unsupported, [1-9]\d* unstable"):
+    with pytest.raises(JobFailed, match=r"rejected: 0 off furniture, \d+ unsupported, [1-9]\d* over edge"):
         place(scene, "on_top", "sponge", ["cube"], models, samples=200, seed=0)
 
 

@@ -8,7 +8,8 @@ bottom. It is then stable when
   least the stability margin: ``stability_margin`` (1 cm), but never more than a quarter of the
   footprint's smallest width (a 2 cm wide object needs 5 mm), so that small objects can stand at all;
 * and that hull covers at least ``min_support`` (60 %) of the footprint's area: a sponge half over the
-  table edge with its centre of mass just inside is rejected as ``unstable``, as a person would;
+  table edge with its centre of mass just inside is rejected as ``over_edge``, as a person would (a
+  centre of mass outside the contact area is ``com_outside``);
 
 and collision-free when, released ``clearance`` above the surface, it keeps at least ``clearance`` from
 every other object (exact geometry via python-fcl).
@@ -51,7 +52,8 @@ class Verdict(str, Enum):
     FEASIBLE = "feasible"
     OFF_FURNITURE = "off_furniture"  # nothing at all under the footprint
     UNSUPPORTED = "unsupported"  # the surface under it is further than the settle tolerance
-    UNSTABLE = "unstable"  # centre of mass not over the supporting contact area
+    OVER_EDGE = "over_edge"  # less than min_support of the footprint rests on the support
+    COM_OUTSIDE = "com_outside"  # the centre of mass is not inside the contact area by the margin
     COLLISION = "collision"  # penetrates, or comes closer than the clearance to, another object
     # (set by the placer) settles at a height the relation was never demonstrated at, e.g. onto a can
     # beside the references when the relation keeps the target on their level
@@ -307,7 +309,7 @@ class FeasibilityChecker:
         self.footprint_area = full.volume if full is not None else 0.0  # a 2D hull's "volume" is its area
         self.margin = self.params.margin_for(_width(self.probes)) if len(self.probes) else 0.0
         # Stability depends only on which probes touch the support: memoise it per contact pattern.
-        self._stable_for_contacts: dict[bytes, bool] = {}
+        self._stable_for_contacts: dict[bytes, Verdict | None] = {}
 
     def _region(self, xy_lower, xy_upper, z_upper, z_lower=-np.inf) -> np.ndarray:
         """Indices of the other objects whose boxes meet the box around a whole chunk of candidates: a
@@ -383,15 +385,21 @@ class FeasibilityChecker:
                 continue
             settled[i, 2] += support - bottoms[i]
             touching = hit_z[i] >= support - self.params.contact_tolerance
-            verdicts[i] = None if self._stable(touching) else Verdict.UNSTABLE
+            verdicts[i] = self._stability(touching)
         return verdicts, settled
 
-    def _stable(self, touching: np.ndarray) -> bool:
+    def _stability(self, touching: np.ndarray) -> Verdict | None:
+        """None when stable, else why not (memoised per contact pattern: it depends on nothing else). The
+        margin shrinks with the contact area's width too: a block on a narrow top needs less of it."""
         key = np.packbits(touching).tobytes()
         if key not in self._stable_for_contacts:
-            self._stable_for_contacts[key] = self._supported_share(touching) >= self.params.min_support and (
-                _inside_hull(self.com_offset[:2], self.probes[touching], self.margin)
-            )
+            contact = self.probes[touching]
+            if self._supported_share(touching) < self.params.min_support:
+                verdict = Verdict.OVER_EDGE
+            else:
+                margin = min(self.margin, self.params.margin_for(_width(contact)))
+                verdict = None if _inside_hull(self.com_offset[:2], contact, margin) else Verdict.COM_OUTSIDE
+            self._stable_for_contacts[key] = verdict
         return self._stable_for_contacts[key]
 
     def _supported_share(self, touching: np.ndarray) -> float:

@@ -11,9 +11,9 @@ import numpy as np
 from sceneman_cli.plotting import pyplot, save_png
 
 COLOURS = {"target": "#2ca02c", "reference": "#e6b400", "furniture": "#d9d9d9", "other": "#8c9fb5"}
-# one per rejection, in the order of feasibility.REJECTIONS: off furniture, unsupported, unstable,
-# collision, off level, improbable
-REJECTION_PALETTE = ("#7f7f7f", "#9467bd", "#ff7f0e", "#b22222", "#17becf", "#bcbd22")
+# one per rejection, in the order of feasibility.REJECTIONS: off furniture, unsupported, over the edge,
+# centre of mass outside, collision, off level, improbable
+REJECTION_PALETTE = ("#7f7f7f", "#9467bd", "#ff7f0e", "#e377c2", "#b22222", "#17becf", "#bcbd22")
 
 
 def _outline(vertices: np.ndarray, axes: tuple[int, int]) -> np.ndarray:
