@@ -204,6 +204,7 @@ def place(
     relation: str | None = None,
     target: str | None = None,
     references: list[str] | None = None,
+    also: list[tuple[str, list[str]]] | None = None,
     models: RelationModels | str | Path | list[str | Path] | None = None,
     samples: int | None = None,
     seed: int = 0,
@@ -220,8 +221,9 @@ def place(
     Give a ``command`` ("put the tea left of the milk"), parsed by the NER model and grounded in the
     scene, or ``relation``, ``target`` and ``references`` (object ids). ``models`` is a loaded model set,
     a YAML path, a list of them (used together; a relation in one only), or ``None`` for the shipped one.
-    The same ``seed`` gives the same position. With ``strict=True`` an ambiguous grounding raises
-    :class:`JobFailed` instead of picking a candidate.
+    ``also`` lists further (relation, references) the target must fulfil too (a compound request: "left
+    of the plate and close to the bowl"). The same ``seed`` gives the same position. With ``strict=True``
+    an ambiguous grounding raises :class:`JobFailed` instead of picking a candidate.
     ``samples`` (the number of candidates) and the feasibility options (``clearance``,
     ``settle_tolerance``, ``stability_margin``, ``min_support``, in metres but the last, a share of the
     footprint) default, when ``None``, to what ``sceneman place`` uses (see ``sceneman place -h``).
@@ -253,6 +255,14 @@ def place(
         if found:
             raise JobFailed(*(a.describe() for a in found))
     result, output = place_request(
-        scene, models, options, relation, target, references, command=command, parser=parser
+        scene,
+        models,
+        options,
+        relation,
+        target,
+        references,
+        command=command,
+        parser=parser,
+        also=[(rid, [refs] if isinstance(refs, str) else list(refs)) for rid, refs in also or []],
     )
     return PlacementResult(scene, result, output)

@@ -2,9 +2,11 @@ import json
 
 import pytest
 
+from sceneman_cli.relations.modelfile import RelationModels
 from sceneman_cli.scene import load_scene
 
-from .conftest import SHIPPED_MODEL, SHIPPED_SCENE, box, table, write_json
+from .conftest import REPO, SHIPPED_MODEL, SHIPPED_SCENE, box, table, write_json
+from .hostile import one_error_line
 
 PLACE = ["--relation", "left", "--target", "apple_tea", "--ref", "mint_tea"]
 
@@ -185,3 +187,56 @@ def test_a_turned_target_is_written_turned(cli, tmp_path):
     assert stick["orientation"] == pytest.approx(placed["orientation"]) and stick[
         "position"
     ] == pytest.approx(placed["position"])
+
+
+def test_a_compound_request_fulfils_every_relation(cli, tmp_path):
+    from sceneman_cli.placement.placer import density_floor
+
+    shipped = RelationModels.load(SHIPPED_MODEL)
+    scene = REPO / "examples" / "scene.json"
+    request = ("-r", "left", "-t", "apple_tea", "--ref", "mint_tea", "--also", "close_to:coffee_can")
+    result = cli("place", scene, *request)
+    assert result.exit_code == 0, result.stderr
+    out = json.loads(result.stdout)
+    left, close = out["relations"]
+    assert (left["relation"], left["references"], close["relation"], close["references"]) == (
+        "left", ["mint_tea"], "close_to", ["coffee_can"])  # fmt: skip
+    assert left["log_density"] >= density_floor(shipped.get("left"))
+    assert close["log_density"] >= density_floor(shipped.get("close_to"))
+    assert out["log_density"] == pytest.approx(left["log_density"] + close["log_density"])
+    x, _, _ = out["position"]
+    assert x < 0.495 and abs(x - 0.257) < 0.2  # left of the mint tea, near the coffee can
+
+    batch = tmp_path / "q.jsonl"
+    line = {
+        "scene": str(scene),
+        "target": "apple_tea",
+        "relations": [
+            {"relation": "left", "references": ["mint_tea"]},
+            {"relation": "close_to", "references": ["coffee_can"]},
+        ],
+    }
+    batch.write_text(json.dumps(line) + "\n")
+    [answer] = [json.loads(x) for x in cli("place", "--batch", batch).stdout.splitlines()]
+    assert answer["position"] == pytest.approx(out["position"]) and len(answer["relations"]) == 2
+
+    impossible = cli(
+        "place", scene, "-r", "left", "-t", "apple_tea", "--ref", "mint_tea", "--also", "close_to:milk"
+    )
+    assert impossible.exit_code == 1 and "improbable)" in impossible.stderr  # the milk is at the other end
+    line = one_error_line(
+        cli("place", scene, "put the apple tea left of the mint tea", "--also", "close_to:milk")
+    )
+    assert "go with a structured request" in line
+    line = one_error_line(cli("place", scene, *request[:6], "--also", "close_to"))
+    assert "--also: expected RELATION:REF" in line
+    line = one_error_line(cli("place", scene, *request[:6], "--also", "left:mint_tea"))
+    assert "asked twice" in line
+
+
+def test_the_api_takes_further_relations():
+    import sceneman
+
+    result = sceneman.place(REPO / "examples" / "scene.json", relation="left", target="apple_tea",
+                            references=["mint_tea"], also=[("close_to", "coffee_can")])  # fmt: skip
+    assert [r["relation"] for r in result.to_dict()["relations"]] == ["left", "close_to"]

@@ -31,12 +31,19 @@ def place_cli(
     refs: list[str] | None = typer.Option(
         None, "--ref", help="Id of a reference object (repeat for several)."
     ),
+    also: list[str] | None = typer.Option(
+        None,
+        "--also",
+        metavar="RELATION:REF[,REF]",
+        help="A further relation the target must fulfil too, e.g. close_to:bowl (repeat for several).",
+    ),  # fmt: skip
     batch: Path | None = typer.Option(
         None,
         "--batch",
         metavar="JSONL",
         help='Queries, one JSON line each: {"scene", "command"} or {"scene", "relation", "target", '
-        '"references"}, optionally "samples" and "seed"; "-" reads stdin. Relative scene paths are '
+        '"references"} (or "relations": [{"relation", "references"}, ...] for a compound request), '
+        'optionally "samples" and "seed"; "-" reads stdin. Relative scene paths are '
         "resolved against the batch file's folder (for stdin: the working directory).",
     ),  # fmt: skip
     model: Models(
@@ -70,15 +77,17 @@ def place_cli(
 ) -> None:
     """Find a collision-free, stable position for the target that fulfils the relation.
 
-    Give a COMMAND in words, or --relation/--target/--ref. Samples candidates from the relation's
-    model, discards infeasible ones and picks the best (Sec. V-C of the paper). With --batch, answers
-    one JSON line per query. An ambiguous grounding is named on stderr (--strict: exit 1). Exit
-    status 1 when no candidate is feasible, 2 for bad input.
+    Give a COMMAND in words, or --relation/--target/--ref (and --also for a compound request: every
+    relation must hold, the candidates ranked by the product of their densities). Samples candidates
+    from the relation's model, discards infeasible ones and picks the best (Sec. V-C of the paper).
+    With --batch, answers one JSON line per query. An ambiguous grounding is named on stderr (--strict:
+    exit 1). Exit status 1 when no candidate is feasible, 2 for bad input.
 
     \b
     Examples:
       sceneman place examples/scene.json "put the apple tea left of the mint tea"
       sceneman place examples/scene.json -r between -t apple_tea --ref milk --ref orange_juice
+      sceneman place examples/scene.json -r left -t apple_tea --ref mint_tea --also close_to:coffee_can
       sceneman place --batch examples/queries.jsonl
     """
     import json
@@ -87,7 +96,7 @@ def place_cli(
     from sceneman_cli.fileio import check_png_path, pretty_json
     from sceneman_cli.placement.options import check_samples, request_form_problem
     from sceneman_cli.placement.placer import NoFeasiblePlacement
-    from sceneman_cli.placement.requests import PlaceOptions, place_request, run_batch
+    from sceneman_cli.placement.requests import PlaceOptions, parse_also, place_request, run_batch
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
     from sceneman_cli.scene import load_scene
 
@@ -144,6 +153,7 @@ def place_cli(
         result, output = place_request(
             scene, models, options, relation, target, refs, command=command,
             parser=parser() if command is not None else None, model_source=model_source,
+            also=[parse_also(text) for text in also or []],
         )  # fmt: skip
     except NoFeasiblePlacement as failed:
         if plot is not None:  # the picture says where the candidates were and why each was rejected

@@ -68,6 +68,8 @@ class Candidates:
     positions: np.ndarray  # (K, 3) target positions before settling
     settled: np.ndarray  # (K, 3) positions after settling (equal to ``positions`` where unchecked)
     status: np.ndarray  # (K,) Verdict values or "unchecked"
+    # (1 + extra relations, K): each relation's own log density; ``log_density`` is their sum
+    relation_log_density: np.ndarray | None = None
 
 
 @dataclass
@@ -83,6 +85,7 @@ class Placement:
     draws: int = 1  # batches of candidates drawn: more than 1 when every likely spot of the first was taken
     yaw: float = 0  # degrees the target was turned about the vertical (0: as it stood)
     widened: bool = False  # found in the relation's region (RelationSpec.region) beyond the model's spots
+    also: list[tuple[str, list[str]]] = field(default_factory=list)  # further relations it must fulfil
 
     @property
     def log_density(self) -> float:
@@ -112,8 +115,16 @@ class Placement:
             "density": math.exp(self.log_density),
             "log_density": self.log_density,
             "coordinates": {"r": r, "phi": phi, "h": h},
+            **({"relations": self.relations()} if self.also else {}),
             "counts": self.counts(),
         }
+
+    def relations(self) -> list[dict]:
+        """Every relation of a compound request with its own density at the chosen spot."""
+        per = self.candidates.relation_log_density[:, self.chosen]
+        pairs = [(self.relation, list(self.references)), *self.also]
+        return [{"relation": rid, "references": refs, "density": math.exp(float(v)), "log_density": float(v)}
+                for (rid, refs), v in zip(pairs, per, strict=True)]  # fmt: skip
 
 
 def validate_request(scene: Scene, relation: str, target: str, references: list[str]) -> RelationSpec:
@@ -150,8 +161,11 @@ def place(
     params: FeasibilityParams | None = None,
     check_all: bool = False,
     model_source: str = "model",
+    also: list[tuple[str, list[str]]] = (),
 ) -> Placement:
-    """Find a feasible position for ``target`` fulfilling ``relation`` to ``references``.
+    """Find a feasible position for ``target`` fulfilling ``relation`` to ``references`` (and every
+    (relation, references) of ``also``: candidates are drawn from the first relation, must lie above
+    every relation's density floor, and are ranked by the product of the densities).
 
     Candidates are checked in decreasing density; once the first feasible one fixes the maximum feasible
     density, checking stops at the first candidate below 0.9 of it. This selects exactly what checking
@@ -162,7 +176,13 @@ def place(
     if seed is not None and seed < 0:
         raise InputError(f"seed: must be >= 0 (got {seed})")
     validate_request(scene, relation, target, references)
+    also = [(rid, list(refs)) for rid, refs in also]
+    for rid, refs in also:
+        validate_request(scene, rid, target, refs)
+    if len({(rid, tuple(sorted(refs))) for rid, refs in [(relation, references), *also]}) < 1 + len(also):
+        raise InputError("a relation is asked twice with the same references")
     distribution = models.get(relation, model_source)
+    extras = [(models.get(rid, model_source), rid, refs) for rid, refs in also]
     target_obj = scene.get(target)
     current = np.asarray(target_obj.position, dtype=float)
     target_box = aabb_of(scene, target_obj)
@@ -176,13 +196,37 @@ def place(
     floor = density_floor(distribution)
     level = _LevelCheck(frame, bottom_now - current, distribution)
 
+    def scored(coordinates, log_density, bottoms, box, below_floor_ok=False):
+        """(sum of the log densities, within every floor, per relation) of candidates at ``bottoms``."""
+        per = [log_density]
+        inside = np.ones(len(log_density), bool) if below_floor_ok else log_density >= floor
+        for extra, rid, refs in extras:
+            extra_frame = RelationFrame.build(models.frame(rid), reference_aabb(scene, refs),
+                                              box.bottom_centroid, box.size)  # fmt: skip
+            density = extra.logpdf(extra_frame.to_cylindrical(bottoms))
+            per.append(density)
+            inside &= density >= density_floor(extra)
+        per = np.array(per)
+        return per.sum(axis=0), inside, per
+
     batches = []
     threshold = -np.inf
+    extra_frames = [RelationFrame.build(models.frame(rid), reference_aabb(scene, refs), bottom_now,
+                                        target_box.size) for _, rid, refs in extras]  # fmt: skip
     for _ in range(1 + EXTRA_DRAWS):
         coordinates = distribution.sample(samples, rng)
+        if extras:  # a compound request draws from every relation, so that their overlap is found
+            drawn = [frame.to_cartesian(coordinates)]
+            drawn += [
+                f.to_cartesian(extra.sample(samples, rng))
+                for (extra, _, _), f in zip(extras, extra_frames, strict=True)
+            ]
+            coordinates = frame.to_cylindrical(np.vstack(drawn))
         log_density = distribution.logpdf(coordinates)
-        positions = frame.to_cartesian(coordinates) - (bottom_now - current)  # bottom centroid -> position
-        batch, threshold = _check(checker, coordinates, log_density, positions, floor, level, check_all)
+        bottoms = frame.to_cartesian(coordinates)
+        positions = bottoms - (bottom_now - current)  # bottom centroid -> position
+        scores = scored(coordinates, log_density, bottoms, target_box)
+        batch, threshold = _check(checker, coordinates, *scores, positions, level, check_all)
         batches.append(batch)
         if threshold > -np.inf:
             break
@@ -202,10 +246,12 @@ def place(
                 turned_box.size,
             )  # fmt: skip
             turned_level = _LevelCheck(turned_frame, offset, distribution)
-            positions = turned_frame.to_cartesian(first.coordinates) - offset
+            bottoms = turned_frame.to_cartesian(first.coordinates)
             turned_checker = scene_geometry(turned_scene).checker(target, params)
-            batch, threshold = _check(turned_checker, first.coordinates, first.log_density, positions, floor,
-                                      turned_level, check_all)  # fmt: skip
+            primary = distribution.logpdf(first.coordinates)
+            batch, threshold = _check(turned_checker, first.coordinates,
+                                      *scored(first.coordinates, primary, bottoms, turned_box),
+                                      bottoms - offset, turned_level, check_all)  # fmt: skip
             if threshold > -np.inf:
                 batches.append(batch)
                 break
@@ -223,7 +269,9 @@ def place(
         coordinates = frame.to_cylindrical(bottoms)
         log_density = distribution.logpdf(coordinates)
         positions = bottoms - (bottom_now - current)
-        batch, threshold = _check(checker, coordinates, log_density, positions, -np.inf, level, check_all)
+        batch, threshold = _check(checker, coordinates,
+                                  *scored(coordinates, log_density, bottoms, target_box, below_floor_ok=True),
+                                  positions, level, check_all)  # fmt: skip
         if threshold > -np.inf:
             batches, yaw, orientation, widened = [*batches, batch], 0, target_obj.orientation, True
 
@@ -233,7 +281,8 @@ def place(
     feasible = np.flatnonzero(candidates.status == Verdict.FEASIBLE.value)
     if len(feasible) == 0:
         message = _failure(candidates, draws, scene, target, params, references, get_relation(relation))
-        failed = Placement(relation, target, list(references), None, orientation, -1, candidates, draws=draws)
+        failed = Placement(relation, target, list(references), None, orientation, -1, candidates, draws=draws,
+                           also=also)  # fmt: skip
         raise NoFeasiblePlacement(message, failed)
     best = feasible[log_density[feasible] >= threshold]
     chosen = int(best[np.argmin(np.linalg.norm(settled[best] - current, axis=1))])  # eq. (30)
@@ -249,6 +298,7 @@ def place(
         draws=draws,
         yaw=yaw,
         widened=widened,
+        also=also,
     )
 
 
@@ -269,16 +319,16 @@ class _LevelCheck:
         return (np.abs(h - self.mean_h) > LEVEL_SIGMAS * self.sd_h) & lifted
 
 
-def _check(checker, coordinates, log_density, positions, floor, off_level, check_all):
-    """Verdicts of one batch in decreasing density (below ``floor``: improbable, unchecked); checking
-    stops below BEST_FRACTION of the first feasible density unless ``check_all``. Returns the batch and
-    that threshold (-inf: nothing feasible)."""
+def _check(checker, coordinates, log_density, inside, per_relation, positions, off_level, check_all):
+    """Verdicts of one batch in decreasing density (outside a relation's floor, ``~inside``: improbable,
+    unchecked); checking stops below BEST_FRACTION of the first feasible density unless ``check_all``.
+    Returns the batch and that threshold (-inf: nothing feasible)."""
     n = len(log_density)
     status = np.full(n, UNCHECKED, dtype=object)
-    status[log_density < floor] = Verdict.IMPROBABLE.value
+    status[~inside] = Verdict.IMPROBABLE.value
     settled = positions.copy()
     order = np.argsort(-log_density, kind="stable")
-    order = order[log_density[order] >= floor]
+    order = order[inside[order]]
     threshold = -np.inf
     start, size = 0, FIRST_CHUNK
     while start < len(order):
@@ -304,7 +354,8 @@ def _check(checker, coordinates, log_density, positions, floor, off_level, check
             status[index] = verdict.value
             if verdict is Verdict.FEASIBLE and threshold == -np.inf:
                 threshold = log_density[index] + math.log(BEST_FRACTION)
-    return Candidates(coordinates, log_density, positions, settled, status.astype(str)), threshold
+    batch = Candidates(coordinates, log_density, positions, settled, status.astype(str), per_relation)
+    return batch, threshold
 
 
 SEGMENT_MIDDLE = 0.7  # the share of the line between two references that is "between" them
@@ -364,8 +415,10 @@ MAX_BLOCKER_CHECKS = 100  # the likeliest colliding candidates whose obstacle th
 def _joined(batches: list[Candidates]) -> Candidates:
     if len(batches) == 1:
         return batches[0]
-    return Candidates(*(np.concatenate([getattr(b, f) for b in batches]) for f in
-                        ("coordinates", "log_density", "positions", "settled", "status")))  # fmt: skip
+    fields = ("coordinates", "log_density", "positions", "settled", "status")
+    joined = [np.concatenate([getattr(b, f) for b in batches]) for f in fields]
+    per = [b.relation_log_density for b in batches]
+    return Candidates(*joined, None if per[0] is None else np.concatenate(per, axis=1))
 
 
 def _failure(

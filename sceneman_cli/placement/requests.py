@@ -39,13 +39,16 @@ def place_request(
     parser=None,
     model_source: str = "model",
     entities: list | None = None,
+    also: list[tuple[str, list[str]]] = (),
 ) -> tuple[Placement, dict]:
     """Place from either a structured request or a command (parsed and grounded by ``parser``).
 
     Returns the placement and its JSON output; a command's output adds the command, its phrases, the
-    grounding and any ambiguity.
+    grounding and any ambiguity. ``also`` adds relations of a structured request (a compound request).
     """
     extra: dict = {}
+    if command is not None and also:
+        raise InputError("further relations (--also) go with a structured request, not a command")
     if command is not None:
         parsed = parser.parse(command, scene, entities=entities, seed=options.seed)
         grounding = parsed.grounding
@@ -54,9 +57,26 @@ def place_request(
         extra = {k: v for k, v in parsed.to_dict().items() if k != "entities"}
     result = place(
         scene, relation, target, list(references), models, samples=options.samples, seed=options.seed,
-        params=options.params, check_all=options.check_all, model_source=model_source,
+        params=options.params, check_all=options.check_all, model_source=model_source, also=also,
     )  # fmt: skip
     return result, {**result.to_dict(), **extra, "model": model_source, "seed": options.seed}
+
+
+def parse_also(text: str) -> tuple[str, list[str]]:
+    """``RELATION:REF[,REF...]`` (``--also``) as (relation, references)."""
+    relation, _, refs = text.partition(":")
+    references = [r.strip() for r in refs.split(",") if r.strip()]
+    if not relation.strip() or not references:
+        raise InputError(f"--also: expected RELATION:REF[,REF...], e.g. close_to:bowl (got {text!r})")
+    return relation.strip(), references
+
+
+class RelationRequest(BaseModel):
+    """One (relation, references) of a compound batch line."""
+
+    model_config = ConfigDict(extra="forbid")
+    relation: str = Field(min_length=1)
+    references: list[str] = Field(min_length=1)
 
 
 class BatchQuery(BaseModel):
@@ -68,11 +88,18 @@ class BatchQuery(BaseModel):
     relation: str | None = None
     target: str | None = None
     references: list[str] | None = None
+    # a compound request: relations[0] as "relation"/"references", the rest fulfilled too
+    relations: list[RelationRequest] | None = Field(default=None, min_length=1, max_length=8)
     samples: int | None = Field(default=None, ge=1, le=MAX_SAMPLES)
     seed: int | None = Field(default=None, ge=0)
 
     @model_validator(mode="after")
     def _one_form(self) -> BatchQuery:
+        if self.relations is not None:
+            if self.command is not None or self.relation is not None or self.references is not None:
+                raise ValueError('"relations" replaces "relation" and "references" (and takes no "command")')
+            first = self.relations[0]
+            self.relation, self.references = first.relation, list(first.references)
         names = ('"command"', '"relation"', '"target"', '"references"')
         problem = request_form_problem(self.command, self.relation, self.target, self.references, names)
         if problem:
@@ -171,6 +198,7 @@ def _answer(number, query, entities, base, scenes, models, options, parser, mode
         _, output = place_request(
             scenes[scene_path], models, line_options, query.relation, query.target, query.references,
             command=query.command, parser=parser, model_source=model_source, entities=entities,
+            also=[(r.relation, list(r.references)) for r in (query.relations or [])[1:]],
         )  # fmt: skip
         return ExitStatus.OK, {"line": number, **output}
     except SceneManError as exc:
