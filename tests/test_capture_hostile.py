@@ -276,8 +276,10 @@ def test_objects_a_wild_camera_puts_far_away_are_left_out(cli, tmp_path):
 
 def test_a_page_too_large_for_memory_is_refused_with_the_resolution_that_fits(cli, tmp_path):
     catalog = tmp_path / "markers.yaml"
-    catalog.write_text("dictionary: DICT_4X4_50\nworld: {marker: 0, size: 0.3}\n")  # needs an A2 page
-    line = one_error_line(cli("markers", "print", catalog, "-o", tmp_path / "sheet.png", "--dpi", 1200))
+    catalog.write_text("dictionary: DICT_4X4_50\nworld: {marker: 0, size: 0.3}\n")  # an A2 page
+    line = one_error_line(
+        cli("markers", "print", catalog, "-o", tmp_path / "sheet.png", "--dpi", 1200, "--paper", "a2")
+    )
     assert line == (
         "sceneman: error: --dpi 1200: the A2 page would have 557 megapixels, more than the 150 a page may "
         "have; give --dpi 622 or less"

@@ -129,10 +129,13 @@ def test_printed_sheets_hold_every_marker_at_its_true_size(cli, tmp_path):
     markers, _ = write_setup(tmp_path)
     out = tmp_path / "sheet.png"
     dpi = 150
-    result = cli("markers", "print", markers, "-o", out, "--dpi", dpi)
+    refused = cli("markers", "print", markers, "-o", out, "--dpi", dpi)  # A4: the 20 cm world marker
+    assert refused.exit_code == 2 and "does not fit on A4: give --paper a3" in refused.stderr
+    assert not any(tmp_path.glob("sheet*.png"))
+    result = cli("markers", "print", markers, "-o", out, "--dpi", dpi, "--paper", "a3")
     assert result.exit_code == 0, result.stderr
     pages = sorted(tmp_path.glob("sheet*.png"))
-    assert len(pages) >= 2 and "A3" in result.stderr  # the 20 cm world marker needs a larger page
+    assert len(pages) >= 1 and "(A3, 150 dpi)" in result.stderr and "A4" not in result.stderr
     catalog, _ = load_catalog(markers)
     sizes = {catalog.world.marker: catalog.world.size} | {o.marker: o.size for o in catalog.objects}
     detector = cv2.aruco.ArucoDetector(get_dictionary(catalog.dictionary), cv2.aruco.DetectorParameters())

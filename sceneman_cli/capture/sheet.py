@@ -95,7 +95,8 @@ def _footprint(item: SheetItem, bits: int, pen: _Pen) -> tuple[float, float]:
 
 
 def _layout(items: list[SheetItem], bits: int, pen: _Pen, paper: str) -> list[tuple[list[Placed], str]]:
-    """Rows of items on pages of ``paper``; an item too large for it gets a page of its own."""
+    """Rows of items on pages of ``paper``, as many pages as needed; an item too large for it is an error
+    naming the smallest sheet that holds it (a sheet printed "fit to page" would be the wrong size)."""
     width, height = PAPERS_MM[paper]
 
     def usable_height(name: str) -> float:
@@ -110,13 +111,14 @@ def _layout(items: list[SheetItem], bits: int, pen: _Pen, paper: str) -> list[tu
         if w > width - 2 * MARGIN_MM or h > usable_height(paper):
             fits = [
                 n
-                for n in ("a4", "a3", "a2")
+                for n in ("a4", "letter", "a3", "a2")
                 if w <= PAPERS_MM[n][0] - 2 * MARGIN_MM and h <= usable_height(n)
             ]
-            if not fits:
-                raise InputError(f"marker {item.marker} ({item.size * 1000:g} mm) does not fit on A2 paper")
-            pages.append(([(item, MARGIN_MM, MARGIN_MM)], fits[0]))
-            continue
+            larger = f"give --paper {fits[0]}" if fits else "no sheet here holds it (A2 at most)"
+            raise InputError(
+                f"marker {item.marker} ({item.size * 1000:g} mm, {w:.0f} mm with its border and label) does "
+                f"not fit on {paper.upper()}: {larger}, or use a smaller marker"
+            )
         if x + w > width - MARGIN_MM:
             x, y, row = MARGIN_MM, y + row + GAP_MM, 0.0
         if y + h > MARGIN_MM + usable_height(paper):
