@@ -3,6 +3,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from .conftest import REPO
@@ -26,6 +27,16 @@ def test_the_rendered_photo_is_captured_where_the_poses_put_the_objects(cli, tmp
     assert set(located) == set(poses)
     for oid, (x, y, _) in located.items():
         assert (x, y) == pytest.approx((poses[oid]["x"], poses[oid]["y"]), abs=0.004), oid
+
+    # the camera's pose in the scene (a ROS transform of its optical frame): at the eye, looking at look_at
+    camera = json.loads(scene.read_text())["camera"]
+    document = json.loads(POSES.read_text())
+    assert (camera["frame_id"], camera["child_frame_id"]) == ("world", "camera_optical")
+    assert camera["translation"] == pytest.approx(document["eye"], abs=0.005)
+    x, y, z, w = camera["rotation"]
+    forward = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])  # R @ (0, 0, 1)
+    sight = np.subtract(document["look_at"], document["eye"])
+    assert np.degrees(np.arccos(forward @ sight / np.linalg.norm(sight))) < 1.0
 
     again = tmp_path / "again.png"
     assert cli("markers", "render", CATALOG, "-c", CAMERA, "--poses", POSES, "-o", again, "-q").stderr == ""

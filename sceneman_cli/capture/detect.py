@@ -18,7 +18,7 @@ import numpy as np
 from sceneman_cli.capture.camera import Camera
 from sceneman_cli.capture.markers import MarkedObject, MarkerCatalog, get_dictionary
 from sceneman_cli.errors import InputError
-from sceneman_cli.scene.model import Scene, SceneObject
+from sceneman_cli.scene.model import CameraTransform, Scene, SceneObject
 
 # A marker square on its plane whose side differs from the catalog's by more than this share (or by more
 # than SIDE_PIXEL_NOISE pixels of its shortest side in the image, for small or foreshortened markers) does
@@ -47,6 +47,20 @@ class WorldPose:
     @property
     def camera_centre(self) -> np.ndarray:
         return -self.rotation.T @ self.translation
+
+    def camera_transform(self) -> CameraTransform | None:
+        """The camera's optical frame in the world (scene) frame, as a ROS transform (None where a wild
+        camera file puts it beyond the coordinates a scene may have)."""
+        from scipy.spatial.transform import Rotation
+
+        from sceneman_cli.scene.model import MAX_COORDINATE
+
+        if not np.all(np.abs(self.camera_centre) <= MAX_COORDINATE):  # also False for NaN
+            return None
+
+        x, y, z, w = Rotation.from_matrix(self.rotation.T).as_quat()  # scalar last, as ROS
+        centre = tuple(float(c) for c in self.camera_centre)
+        return CameraTransform(translation=centre, rotation=(float(x), float(y), float(z), float(w)))
 
     def rvec_tvec(self, rotation_world: np.ndarray, origin_world: np.ndarray):
         """OpenCV rvec/tvec of a frame given in world coordinates (for drawing its axes)."""
@@ -301,7 +315,10 @@ def capture_scene(
         raise InputError(
             f"{source}: no catalogued object visible and no furniture in the catalog; nothing to write"
         )
-    scene = Scene(objects=objects).with_base_dir(base_dir)
+    camera_pose = world.camera_transform()
+    if camera_pose is None:
+        warnings.append(f"{source}: the camera is placed at no plausible place; its pose is not written")
+    scene = Scene(objects=objects, camera=camera_pose).with_base_dir(base_dir)
     return CaptureResult(scene, world, detections, located, missing, unknown, warnings, catalog.world.marker)
 
 

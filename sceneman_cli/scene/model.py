@@ -128,12 +128,33 @@ class SceneObject(_OmitsUnsetOptionals):
     @field_validator("orientation")
     @classmethod
     def _unit_quaternion(cls, q: Quaternion) -> Quaternion:
-        largest = max(abs(c) for c in q)
-        if largest < 1e-9:
-            raise ValueError(f"quaternion must be non-zero (got {list(q)})")
-        scaled = [c / largest for c in q]  # scaling first keeps huge components from overflowing
-        norm = math.sqrt(sum(c * c for c in scaled))
-        return tuple(c / norm for c in scaled)  # type: ignore[return-value]
+        return unit_quaternion(q)
+
+
+def unit_quaternion(q: Quaternion) -> Quaternion:
+    largest = max(abs(c) for c in q)
+    if largest < 1e-9:
+        raise ValueError(f"quaternion must be non-zero (got {list(q)})")
+    scaled = [c / largest for c in q]  # scaling first keeps huge components from overflowing
+    norm = math.sqrt(sum(c * c for c in scaled))
+    return tuple(c / norm for c in scaled)  # type: ignore[return-value]
+
+
+class CameraTransform(BaseModel):
+    """Where the camera that took the scene stood, as a ROS transform (``geometry_msgs/Transform``): the
+    pose of ``child_frame_id`` (the camera's optical frame, REP-103: x right, y down, z forward) in
+    ``frame_id`` (the scene's frame), translation in metres and rotation as a quaternion [x, y, z, w]."""
+
+    model_config = _STRICT
+    frame_id: str = Field("world", min_length=1, max_length=MAX_NAME_LENGTH)
+    child_frame_id: str = Field("camera_optical", min_length=1, max_length=MAX_NAME_LENGTH)
+    translation: Vector3
+    rotation: Quaternion
+
+    @field_validator("rotation")
+    @classmethod
+    def _unit_rotation(cls, q: Quaternion) -> Quaternion:
+        return unit_quaternion(q)
 
 
 class RelationFact(_OmitsUnsetOptionals):
@@ -178,11 +199,12 @@ class SceneContext(BaseModel):
 
 class Scene(_OmitsUnsetOptionals):
     model_config = _STRICT
-    _omit_when_none = ("context",)
+    _omit_when_none = ("context", "camera")
     version: Literal[1] = SCENE_VERSION
     objects: list[SceneObject] = Field(min_length=1, max_length=MAX_OBJECTS)
     relations: list[RelationFact] = Field(default_factory=list)
     context: SceneContext | None = None
+    camera: CameraTransform | None = None  # written by ``sceneman capture``
 
     # Folder that relative mesh paths are resolved against (the scene file's folder).
     _base_dir: Path = PrivateAttr(default_factory=Path.cwd)
