@@ -82,7 +82,7 @@ bench-speed: $(STAMP)
 
 # A larger property-based campaign than the suite's (new random inputs each run; prints how many it tried).
 fuzz: $(STAMP)
-	SCENEMAN_FUZZ_SCALE=20 $(BIN)/python -m pytest -q tests/test_fuzz*.py
+	SCENEMAN_FUZZ_SCALE=30 $(BIN)/python -m pytest -q tests/test_fuzz*.py
 
 # The small dataset in examples/, ingested from the example scenes and recording folder.
 examples: $(STAMP)

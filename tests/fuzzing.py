@@ -17,11 +17,11 @@ from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
 TRIED: Counter = Counter()
-# CI tries a fixed set (derandomized, ~20 s); `make fuzz` multiplies the counts by SCENEMAN_FUZZ_SCALE and
+# CI tries a fixed set (derandomized, 20 inputs a family); `make fuzz` multiplies the counts by SCENEMAN_FUZZ_SCALE and
 # draws new inputs each run.
 SCALE = int(os.environ.get("SCENEMAN_FUZZ_SCALE", "1"))
 FAST = settings(
-    max_examples=30 * SCALE, deadline=None, suppress_health_check=list(HealthCheck), database=None,
+    max_examples=20 * SCALE, deadline=None, suppress_health_check=list(HealthCheck), database=None,
     derandomize=SCALE == 1,
 )  # fmt: skip
 

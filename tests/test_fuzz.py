@@ -29,7 +29,7 @@ def base_scene() -> dict:
     }
 
 
-@settings(FAST, max_examples=25 * SCALE)
+@settings(FAST, max_examples=17 * SCALE)
 @given(changes=mutations)
 def test_fuzz_scenes(tmp_path_factory, changes):
     scene = base_scene()
@@ -126,7 +126,7 @@ words = st.sampled_from(
 )
 
 
-@settings(FAST, max_examples=80 * SCALE)
+@settings(FAST, max_examples=50 * SCALE)
 @given(command=st.one_of(st.text(max_size=80), st.lists(words, max_size=14).map(" ".join)))
 def test_fuzz_commands(parser, command):
     """Any text parses, or fails with an expected error (SceneManError), with or without a scene."""

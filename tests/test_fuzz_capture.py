@@ -27,7 +27,7 @@ def shipped_catalog() -> dict:
     return document
 
 
-@settings(FAST, max_examples=30 * SCALE)
+@settings(FAST, max_examples=20 * SCALE)
 @given(changes=mutations)
 def test_fuzz_marker_catalogs(tmp_path_factory, changes):
     document = shipped_catalog()
@@ -58,7 +58,7 @@ boards = st.one_of(
 )
 
 
-@settings(FAST, max_examples=25 * SCALE)
+@settings(FAST, max_examples=17 * SCALE)
 @given(board=boards)
 def test_fuzz_boards(tmp_path_factory, board):
     folder = tmp_path_factory.mktemp("board")

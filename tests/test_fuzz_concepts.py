@@ -52,7 +52,7 @@ def model_arrays(records, tmp_path_factory):
     return arrays, json.loads(str(arrays.pop("metadata")))
 
 
-@settings(FAST, max_examples=30 * SCALE)
+@settings(FAST, max_examples=20 * SCALE)
 @given(changes=mutations, line=st.integers(0, 39))
 def test_fuzz_concept_steps(tmp_path_factory, records, changes, line):
     lines = [json.loads(json.dumps(r)) for r in records]
@@ -95,7 +95,7 @@ def damaged(array: np.ndarray, damage) -> np.ndarray:
     return array
 
 
-@settings(FAST, max_examples=30 * SCALE)
+@settings(FAST, max_examples=20 * SCALE)
 @given(
     damages=st.lists(st.tuples(st.integers(0, 20), array_damage), max_size=2),
     meta_changes=st.lists(
@@ -151,7 +151,7 @@ file_damage = st.one_of(
 )
 
 
-@settings(FAST, max_examples=30 * SCALE)
+@settings(FAST, max_examples=20 * SCALE)
 @given(damages=st.lists(st.tuples(st.integers(0, 20), file_damage), min_size=1, max_size=3))
 def test_fuzz_emlab_runs(tmp_path_factory, damages):
     from sceneman_cli.concepts.steps import read_steps

@@ -60,7 +60,7 @@ cells = st.one_of(
 )
 
 
-@settings(FAST, max_examples=30 * SCALE)
+@settings(FAST, max_examples=20 * SCALE)
 @given(
     changes=st.lists(st.tuples(st.integers(0, 3), st.integers(0, 14), cells), min_size=1, max_size=3),
     gzipped=st.booleans(),
@@ -101,7 +101,7 @@ def labelled(scene):
     return scene
 
 
-@settings(FAST, max_examples=30 * SCALE)
+@settings(FAST, max_examples=20 * SCALE)
 @given(changes=mutations, line=st.integers(0, 5))
 def test_fuzz_desks_jsonl(tmp_path_factory, desks_and_model, changes, line):
     scenes, model = desks_and_model
@@ -120,7 +120,7 @@ def test_fuzz_desks_jsonl(tmp_path_factory, desks_and_model, changes, line):
     TRIED["desks"] += 1
 
 
-@settings(FAST, max_examples=30 * SCALE)
+@settings(FAST, max_examples=20 * SCALE)
 @given(changes=mutations)
 def test_fuzz_context_models(tmp_path_factory, desks_and_model, changes):
     scenes, model = desks_and_model

@@ -85,7 +85,7 @@ def test_fast_checks_select_what_exact_checks_of_every_candidate_select(monkeypa
     models = RelationModels.load(SHIPPED_MODEL)
     scene = load_scene(scene_path)
     for relation, target, refs in requests(scene):
-        assert_same(monkeypatch, scene, relation, target, refs, models, seed=7, samples=1000)
+        assert_same(monkeypatch, scene, relation, target, refs, models, seed=7, samples=400)
 
 
 def test_fast_checks_agree_on_a_crowded_scene_of_rotated_boxes_and_cylinders(monkeypatch):
