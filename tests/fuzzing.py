@@ -17,8 +17,8 @@ from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
 TRIED: Counter = Counter()
-# CI tries a fixed set (derandomized, 20 inputs a family); `make fuzz` multiplies the counts by SCENEMAN_FUZZ_SCALE and
-# draws new inputs each run.
+# CI tries a fixed set (derandomized, about 20 inputs a family); `make fuzz` multiplies the counts by
+# SCENEMAN_FUZZ_SCALE and draws new inputs each run.
 SCALE = int(os.environ.get("SCENEMAN_FUZZ_SCALE", "1"))
 FAST = settings(
     max_examples=20 * SCALE, deadline=None, suppress_health_check=list(HealthCheck), database=None,
