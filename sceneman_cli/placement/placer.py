@@ -164,8 +164,12 @@ def place(
     also: list[tuple[str, list[str]]] = (),
 ) -> Placement:
     """Find a feasible position for ``target`` fulfilling ``relation`` to ``references`` (and every
-    (relation, references) of ``also``: candidates are drawn from the first relation, must lie above
-    every relation's density floor, and are ranked by the product of the densities).
+    (relation, references) of ``also``: candidates are drawn from every relation, must lie above every
+    relation's density floor, and are ranked by the product of the densities).
+
+    A candidate below the relation's density floor is never chosen. When no likely spot is free, more
+    batches are drawn, then an upright target is turned about the vertical, then (``between``, ``among``)
+    spots are drawn over the whole region where the relation holds.
 
     Candidates are checked in decreasing density; once the first feasible one fixes the maximum feasible
     density, checking stops at the first candidate below 0.9 of it. This selects exactly what checking
