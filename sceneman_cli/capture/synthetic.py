@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
 from sceneman_cli.capture.camera import Camera
 
@@ -321,34 +322,32 @@ MAX_RENDER_PIXELS = 4096 * 4096  # the supersampled canvas is 4x this many pixel
 MAX_POSE_COORDINATE = 100.0  # m
 
 
-def _poses_models():
-    from pydantic import BaseModel, ConfigDict, Field
+_STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
+_COORDINATE = Field(ge=-MAX_POSE_COORDINATE, le=MAX_POSE_COORDINATE)
 
-    strict = ConfigDict(extra="forbid", allow_inf_nan=False)
-    coordinate = Field(ge=-MAX_POSE_COORDINATE, le=MAX_POSE_COORDINATE)
 
-    class Stand(BaseModel):
-        model_config = strict
-        x: float = coordinate
-        y: float = coordinate
-        yaw: float = Field(0.0, ge=-10.0, le=10.0)  # rad
-        support: float = Field(0.0, ge=0.0, le=MAX_POSE_COORDINATE)  # height of what it stands on (m)
+class _Stand(BaseModel):
+    model_config = _STRICT
+    x: float = _COORDINATE
+    y: float = _COORDINATE
+    yaw: float = Field(0.0, ge=-10.0, le=10.0)  # rad
+    support: float = Field(0.0, ge=0.0, le=MAX_POSE_COORDINATE)  # height of what it stands on (m)
 
-    class StrayMarker(BaseModel):
-        model_config = strict
-        id: int = Field(ge=0)
-        size: float = Field(gt=0.0, le=1.0)
-        x: float = coordinate
-        y: float = coordinate
 
-    class Poses(BaseModel):
-        model_config = strict
-        eye: tuple[float, float, float]
-        look_at: tuple[float, float, float] = (0.0, 0.3, 0.0)
-        objects: dict[str, Stand]
-        markers: list[StrayMarker] = Field(default_factory=list, max_length=1000)
+class _StrayMarker(BaseModel):
+    model_config = _STRICT
+    id: int = Field(ge=0)
+    size: float = Field(gt=0.0, le=1.0)
+    x: float = _COORDINATE
+    y: float = _COORDINATE
 
-    return Poses
+
+class _Poses(BaseModel):
+    model_config = _STRICT
+    eye: tuple[float, float, float]
+    look_at: tuple[float, float, float] = (0.0, 0.3, 0.0)
+    objects: dict[str, _Stand]
+    markers: list[_StrayMarker] = Field(default_factory=list, max_length=1000)
 
 
 def load_poses(path, catalog) -> tuple[np.ndarray, np.ndarray, dict[str, Placement], list]:
@@ -363,7 +362,7 @@ def load_poses(path, catalog) -> tuple[np.ndarray, np.ndarray, dict[str, Placeme
 
     source = display_name(path)
     try:
-        poses = _poses_models().model_validate(load_yaml(path))
+        poses = _Poses.model_validate(load_yaml(path))
     except ValidationError as exc:
         raise_for(exc, source)
     eye, target = np.asarray(poses.eye, dtype=float), np.asarray(poses.look_at, dtype=float)

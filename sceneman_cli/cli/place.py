@@ -149,6 +149,14 @@ def place_cli(
     if plot is not None:
         meshes = [scene.mesh_path(o) for o in scene.objects if o.geometry.type == "mesh"]
         check_png_path(plot, (scene_path, *model_paths, *meshes))
+
+    def draw(placement) -> None:
+        if plot is not None:
+            from sceneman_cli.placement.plotting import plot_placement
+
+            plot_placement(scene, placement, plot)
+            info(f"wrote {plot}", quiet)
+
     try:
         result, output = place_request(
             scene, models, options, relation, target, refs, command=command,
@@ -156,18 +164,10 @@ def place_cli(
             also=[parse_also(text) for text in also or []],
         )  # fmt: skip
     except NoFeasiblePlacement as failed:
-        if plot is not None:  # the picture says where the candidates were and why each was rejected
-            from sceneman_cli.placement.plotting import plot_placement
-
-            plot_placement(scene, failed.placement, plot)
-            info(f"wrote {plot}", quiet)
+        draw(failed.placement)  # where the candidates were and why each was rejected
         raise
     report_ambiguity(output, strict, quiet=quiet)
-    if plot is not None:
-        from sceneman_cli.placement.plotting import plot_placement
-
-        plot_placement(scene, result, plot)
-        info(f"wrote {plot}", quiet)
+    draw(result)
     if emit is Emit.scene:
         new_scene = scene.moved(result.target, result.position, Path.cwd(), result.orientation)
         typer.echo(pretty_json(new_scene.model_dump(mode="json")), nl=False)

@@ -179,7 +179,7 @@ def place(
     check_samples(samples)
     if seed is not None and seed < 0:
         raise InputError(f"seed: must be >= 0 (got {seed})")
-    validate_request(scene, relation, target, references)
+    spec = validate_request(scene, relation, target, references)
     also = [(rid, list(refs)) for rid, refs in also]
     for rid, refs in also:
         validate_request(scene, rid, target, refs)
@@ -200,13 +200,16 @@ def place(
     floor = density_floor(distribution)
     level = _LevelCheck(frame, bottom_now - current, distribution)
 
-    def scored(coordinates, log_density, bottoms, box, below_floor_ok=False):
+    def frames_for(box) -> list[RelationFrame]:
+        """The further relations' frames for the target with bounding box ``box``."""
+        return [RelationFrame.build(models.frame(rid), reference_aabb(scene, refs), box.bottom_centroid,
+                                    box.size) for _, rid, refs in extras]  # fmt: skip
+
+    def scored(log_density, bottoms, extra_frames, below_floor_ok=False):
         """(sum of the log densities, within every floor, per relation) of candidates at ``bottoms``."""
         per = [log_density]
         inside = np.ones(len(log_density), bool) if below_floor_ok else log_density >= floor
-        for extra, rid, refs in extras:
-            extra_frame = RelationFrame.build(models.frame(rid), reference_aabb(scene, refs),
-                                              box.bottom_centroid, box.size)  # fmt: skip
+        for (extra, _, _), extra_frame in zip(extras, extra_frames, strict=True):
             density = extra.logpdf(extra_frame.to_cylindrical(bottoms))
             per.append(density)
             inside &= density >= density_floor(extra)
@@ -215,8 +218,7 @@ def place(
 
     batches = []
     threshold = -np.inf
-    extra_frames = [RelationFrame.build(models.frame(rid), reference_aabb(scene, refs), bottom_now,
-                                        target_box.size) for _, rid, refs in extras]  # fmt: skip
+    extra_frames = frames_for(target_box)
     for _ in range(1 + EXTRA_DRAWS):
         coordinates = distribution.sample(samples, rng)
         if extras:  # a compound request draws from every relation, so that their overlap is found
@@ -229,7 +231,7 @@ def place(
         log_density = distribution.logpdf(coordinates)
         bottoms = frame.to_cartesian(coordinates)
         positions = bottoms - (bottom_now - current)  # bottom centroid -> position
-        scores = scored(coordinates, log_density, bottoms, target_box)
+        scores = scored(log_density, bottoms, extra_frames)
         batch, threshold = _check(checker, coordinates, *scores, positions, level, check_all)
         batches.append(batch)
         if threshold > -np.inf:
@@ -252,9 +254,9 @@ def place(
             turned_level = _LevelCheck(turned_frame, offset, distribution)
             bottoms = turned_frame.to_cartesian(first.coordinates)
             turned_checker = scene_geometry(turned_scene).checker(target, params)
-            primary = distribution.logpdf(first.coordinates)
+            primary = first.relation_log_density[0]  # the first relation's: the turn changes the others'
             batch, threshold = _check(turned_checker, first.coordinates,
-                                      *scored(first.coordinates, primary, bottoms, turned_box),
+                                      *scored(primary, bottoms, frames_for(turned_box)),
                                       bottoms - offset, turned_level, check_all)  # fmt: skip
             if threshold > -np.inf:
                 batches.append(batch)
@@ -263,7 +265,6 @@ def place(
             orientation, yaw = target_obj.orientation, 0
 
     widened = False
-    spec = get_relation(relation)
     if threshold == -np.inf and spec.region is not None:
         # Every likely spot is taken, but the relation holds further out: anywhere in the middle of the
         # line between two references, anywhere inside the hull of several. Draw spots there, ranked by
@@ -274,7 +275,7 @@ def place(
         log_density = distribution.logpdf(coordinates)
         positions = bottoms - (bottom_now - current)
         batch, threshold = _check(checker, coordinates,
-                                  *scored(coordinates, log_density, bottoms, target_box, below_floor_ok=True),
+                                  *scored(log_density, bottoms, extra_frames, below_floor_ok=True),
                                   positions, level, check_all)  # fmt: skip
         if threshold > -np.inf:
             batches, yaw, orientation, widened = [*batches, batch], 0, target_obj.orientation, True
@@ -284,7 +285,7 @@ def place(
     log_density, settled = candidates.log_density, candidates.settled
     feasible = np.flatnonzero(candidates.status == Verdict.FEASIBLE.value)
     if len(feasible) == 0:
-        message = _failure(candidates, draws, scene, target, params, references, get_relation(relation))
+        message = _failure(candidates, draws, scene, target, params, references, spec)
         failed = Placement(relation, target, list(references), None, orientation, -1, candidates, draws=draws,
                            also=also)  # fmt: skip
         raise NoFeasiblePlacement(message, failed)

@@ -182,12 +182,9 @@ class RelationModels:
     def get(self, relation_id: str, source: str = "model") -> CylindricalDistribution:
         if relation_id not in self.distributions:
             fitted = ", ".join(self.distributions) or "none"
-            shipped = relation_id in BUILTIN and default_model_path().exists()
-            also = (
-                f" (the shipped {default_model_path().name} has it: give that model file too)"
-                if shipped
-                else ""
-            )
+            shipped = default_model_path()
+            has_it = relation_id in BUILTIN and shipped.exists()
+            also = f" (the shipped {shipped.name} has it: give that model file too)" if has_it else ""
             raise InputError(
                 f"{source}: has no model for relation {relation_id!r}; fitted relations: {fitted}{also}"
             )
