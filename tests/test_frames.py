@@ -80,3 +80,34 @@ def test_merged_references_form_one_abstract_object():
     )
     assert merged.bottom_centroid == pytest.approx([0.0, 0.0, 0.0])
     assert merged.size == pytest.approx([0.5, 0.1, 0.2])
+
+
+def test_every_frame_name_has_one_registered_map_and_each_relation_type_one_paper_frame():
+    from sceneman_cli.relations.frames import FRAMES, FrameKind, paper_frame
+
+    assert set(FRAMES) == set(FrameKind)
+    assert all(FRAMES[kind].kind is kind for kind in FrameKind)
+    assert paper_frame(RelationType.STATIC) is FrameKind.REFERENCE
+    assert paper_frame(RelationType.DYNAMIC) is FrameKind.DYNAMIC
+
+
+def test_the_frames_a_relation_may_be_fitted_in_come_from_the_registry(monkeypatch):
+    from sceneman_cli.relations import frames
+
+    assert frames.candidate_frames(RelationType.STATIC) == (
+        frames.FrameKind.REFERENCE,
+        frames.FrameKind.SIZE_AWARE,
+        frames.FrameKind.METRIC,
+    )
+    monkeypatch.delitem(frames.FRAMES, frames.FrameKind.METRIC)
+    assert frames.FrameKind.METRIC not in frames.candidate_frames(RelationType.STATIC)
+
+
+@pytest.mark.parametrize("kind", ["reference", "size_aware", "metric", "dynamic"])
+def test_every_registered_frame_inverts_itself(kind):
+    from sceneman_cli.relations.frames import FrameKind
+
+    box = reference_box([0.1, -0.2, 0.0], [0.2, 0.1, 0.3])
+    frame = RelationFrame.build(FrameKind(kind), box, np.array([0.6, 0.1, 0.0]), np.array([0.05, 0.08, 0.1]))
+    targets = np.random.default_rng(0).uniform(-1, 1, (20, 3))
+    assert frame.to_cartesian(frame.to_cylindrical(targets)) == pytest.approx(targets, abs=1e-9)

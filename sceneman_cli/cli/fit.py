@@ -94,9 +94,9 @@ def frame_overrides(values: list[str]) -> dict:
     """``--frame`` values as {relation id: FrameKind}; a bare FRAME applies to every static relation."""
     from sceneman_cli.errors import InputError
     from sceneman_cli.relation_catalog import RELATIONS, RelationType
-    from sceneman_cli.relations.frames import STATIC_FRAMES, FrameKind
+    from sceneman_cli.relations.frames import FrameKind, candidate_frames
 
-    names = ", ".join(k.value for k in STATIC_FRAMES)
+    names = ", ".join(k.value for k in candidate_frames(RelationType.STATIC))
     overrides = {}
     for value in values:
         relation, _, name = value.rpartition("=")

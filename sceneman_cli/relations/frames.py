@@ -14,6 +14,9 @@ Four frames (``FrameKind``), all cylindrical about the vertical through the refe
 * ``metric``: plain metres (r, phi, h): for relations whose demonstrations keep a constant distance.
 * ``dynamic`` (eq. 22): relative to the target's initial polar position (r/r0, phi - phi0, (h - h0)/dz).
 
+Each frame is one :class:`FrameMap` subclass registered under its name (:data:`FRAMES`); which frames a
+relation may be fitted in and the paper's frame per relation type are read from that registry.
+
 Densities in different frames live in different units; :meth:`RelationFrame.log_det_jacobian` gives
 log|det d(r, phi, h)/d(x, y, z)| so that a frame's log density plus it is a log density in scene metres.
 """
@@ -36,23 +39,12 @@ MIN_JACOBIAN_RADIUS = 1e-4
 
 
 class FrameKind(str, Enum):
+    """The frames' names, as model files write them; each is implemented by one :class:`FrameMap`."""
+
     REFERENCE = "reference"
     SIZE_AWARE = "size_aware"
     METRIC = "metric"
     DYNAMIC = "dynamic"
-
-
-STATIC_FRAMES = (FrameKind.REFERENCE, FrameKind.SIZE_AWARE, FrameKind.METRIC)
-
-
-def candidate_frames(relation_type: RelationType) -> tuple[FrameKind, ...]:
-    """The frames a relation of this type may be fitted in (dynamic relations keep the paper's)."""
-    return STATIC_FRAMES if relation_type is RelationType.STATIC else (FrameKind.DYNAMIC,)
-
-
-def paper_frame(relation_type: RelationType) -> FrameKind:
-    """The paper's frame for a relation type: what model files without a frame (schema 1) mean."""
-    return FrameKind.REFERENCE if relation_type is RelationType.STATIC else FrameKind.DYNAMIC
 
 
 def wrap_angle(phi: np.ndarray) -> np.ndarray:
@@ -85,6 +77,133 @@ def extent_along(half_size: np.ndarray, phi: np.ndarray) -> np.ndarray:
         )
 
 
+class FrameMap:
+    """How one frame kind maps a target's offset from the references' bottom centroid to (r, phi, h).
+
+    Subclasses register themselves with :func:`register_frame`; adding a frame is one subclass (and its name
+    in :class:`FrameKind`). ``frame`` is the :class:`RelationFrame` holding the references' size and, when
+    the map says it needs them, the target's initial position or size; every method works on one point per
+    row, with the frame's arrays either single or one row per point (:meth:`RelationFrame.build_many`).
+    """
+
+    kind: FrameKind
+    relation_type: RelationType  # the type of relation that may be fitted in it
+    paper: bool = False  # the paper's frame for its relation type (what files without a frame mean)
+    needs_initial: bool = False  # relative to the target's position at t0
+    needs_target_size: bool = False
+
+    def to_cylindrical(self, frame: RelationFrame, local: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def to_local(self, frame: RelationFrame, coords: np.ndarray) -> np.ndarray:
+        """Exact inverse of :meth:`to_cylindrical` (eq. 28)."""
+        raise NotImplementedError
+
+    def log_det_jacobian(self, frame: RelationFrame, local: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+FRAMES: dict[FrameKind, FrameMap] = {}
+
+
+def register_frame(cls: type[FrameMap]) -> type[FrameMap]:
+    """Class decorator: make a frame map available under its kind."""
+    FRAMES[cls.kind] = cls()
+    return cls
+
+
+def candidate_frames(relation_type: RelationType) -> tuple[FrameKind, ...]:
+    """The frames a relation of this type may be fitted in (dynamic relations keep the paper's)."""
+    return tuple(kind for kind, frame_map in FRAMES.items() if frame_map.relation_type is relation_type)
+
+
+def paper_frame(relation_type: RelationType) -> FrameKind:
+    """The paper's frame for a relation type: what model files without a frame (schema 1) mean."""
+    return next(k for k, m in FRAMES.items() if m.paper and m.relation_type is relation_type)
+
+
+def _horizontal_radius(local: np.ndarray) -> np.ndarray:
+    return np.maximum(np.hypot(local[:, 0], local[:, 1]), MIN_JACOBIAN_RADIUS)
+
+
+@register_frame
+class ReferenceFrame(FrameMap):
+    """The paper's static frame (eq. 16-17): offsets scaled by the references' half sizes and height."""
+
+    kind, relation_type, paper = FrameKind.REFERENCE, RelationType.STATIC, True
+
+    def to_cylindrical(self, frame, local):
+        return cylindrical(local / frame.scale())
+
+    def to_local(self, frame, coords):
+        return cartesian(coords) * frame.scale()
+
+    def log_det_jacobian(self, frame, local):
+        scale = frame.scale()
+        return -np.log(_horizontal_radius(local / scale)) - np.sum(np.log(scale), axis=-1)
+
+
+@register_frame
+class SizeAwareFrame(FrameMap):
+    """r in units of the touching distance along the azimuth; h as in the reference frame."""
+
+    kind, relation_type, needs_target_size = FrameKind.SIZE_AWARE, RelationType.STATIC, True
+
+    def to_cylindrical(self, frame, local):
+        coords = cylindrical(local)
+        touching = frame.touching(coords[:, 1])
+        return np.column_stack([coords[:, 0] / touching, coords[:, 1], coords[:, 2] / frame.size[..., 2]])
+
+    def to_local(self, frame, coords):
+        touching = frame.touching(coords[:, 1])
+        return cartesian(
+            np.column_stack([coords[:, 0] * touching, coords[:, 1], coords[:, 2] * frame.size[2]])
+        )
+
+    def log_det_jacobian(self, frame, local):
+        touching = frame.touching(np.arctan2(local[:, 1], local[:, 0]))
+        return -np.log(_horizontal_radius(local)) - np.log(touching) - np.log(frame.size[..., 2])
+
+
+@register_frame
+class MetricFrame(FrameMap):
+    """Plain metres (r, phi, h)."""
+
+    kind, relation_type = FrameKind.METRIC, RelationType.STATIC
+
+    def to_cylindrical(self, frame, local):
+        return cylindrical(local)
+
+    def to_local(self, frame, coords):
+        return cartesian(coords)
+
+    def log_det_jacobian(self, frame, local):
+        return -np.log(_horizontal_radius(local))
+
+
+@register_frame
+class DynamicFrame(FrameMap):
+    """Relative to the target's initial polar position (eq. 22): (r/r0, phi - phi0, (h - h0)/dz)."""
+
+    kind, relation_type, paper, needs_initial = FrameKind.DYNAMIC, RelationType.DYNAMIC, True, True
+
+    def to_cylindrical(self, frame, local):
+        coords = cylindrical(local)
+        r0, phi0, h0 = frame.initial[..., 0], frame.initial[..., 1], frame.initial[..., 2]
+        return np.column_stack(
+            [coords[:, 0] / r0, wrap_angle(coords[:, 1] - phi0), (coords[:, 2] - h0) / frame.size[..., 2]]
+        )
+
+    def to_local(self, frame, coords):
+        r0, phi0, h0 = frame.initial
+        return cartesian(
+            np.column_stack([coords[:, 0] * r0, coords[:, 1] + phi0, coords[:, 2] * frame.size[2] + h0])
+        )
+
+    def log_det_jacobian(self, frame, local):
+        return -np.log(_horizontal_radius(local)) - np.log(frame.initial[..., 0]) - np.log(frame.size[..., 2])
+
+
 @dataclass(frozen=True)
 class RelationFrame:
     """Maps a target's bottom-projected centroid to the relation's cylindrical coordinates and back."""
@@ -110,14 +229,14 @@ class RelationFrame:
         if flat:
             raise InputError(f"the references' bounding box has no extent along {', '.join(flat)}")
         initial = None
-        if kind is FrameKind.DYNAMIC:
+        if FRAMES[kind].needs_initial:
             initial = cylindrical(np.asarray(target_before, dtype=float) - origin)[0]
             if initial[0] < MIN_INITIAL_RADIUS:
                 raise InputError(
                     "dynamic relation undefined: the target starts directly above or below the references' "
                     f"centre (horizontal distance {initial[0]:.2g} m)"
                 )
-        if kind is FrameKind.SIZE_AWARE:
+        if FRAMES[kind].needs_target_size:
             if target_size is None:
                 raise InputError(
                     "the size-aware frame needs the target's size (re-ingest the demonstrations)"
@@ -147,54 +266,33 @@ class RelationFrame:
         )
         bad = ~np.all(size > 1e-9, axis=1)
         initial = None
-        if kind is FrameKind.DYNAMIC:
+        if FRAMES[kind].needs_initial:
             initial = cylindrical(target_before - origin)
             bad |= initial[:, 0] < MIN_INITIAL_RADIUS
-        if kind is FrameKind.SIZE_AWARE:
+        if FRAMES[kind].needs_target_size:
             bad |= ~np.all(target_size[:, :2] > 1e-9, axis=1)
         first = int(np.flatnonzero(bad)[0]) if bad.any() else None
         return cls(kind, origin, size, initial, target_size), first
 
-    def _touching(self, phi: np.ndarray) -> np.ndarray:
+    @property
+    def map(self) -> FrameMap:
+        return FRAMES[self.kind]
+
+    def touching(self, phi: np.ndarray) -> np.ndarray:
         """Centre distance at which the references' and the target's boxes touch along ``phi``."""
         return extent_along(self.size[..., :2] / 2, phi) + extent_along(self.target_size[..., :2] / 2, phi)
 
-    def _scale(self) -> np.ndarray:
+    def scale(self) -> np.ndarray:
+        """The reference frame's per-axis units: the references' half sizes in x, y and height in z."""
         return np.stack([self.size[..., 0] / 2.0, self.size[..., 1] / 2.0, self.size[..., 2]], axis=-1)
 
     def to_cylindrical(self, bottoms: np.ndarray) -> np.ndarray:
         local = np.atleast_2d(np.asarray(bottoms, dtype=float)) - self.origin  # eq. (15)
-        if self.kind is FrameKind.REFERENCE:
-            return cylindrical(local / self._scale())  # eq. (16-17)
-        coords = cylindrical(local)  # eq. (21)
-        if self.kind is FrameKind.METRIC:
-            return coords
-        if self.kind is FrameKind.SIZE_AWARE:
-            touching = self._touching(coords[:, 1])
-            return np.column_stack([coords[:, 0] / touching, coords[:, 1], coords[:, 2] / self.size[..., 2]])
-        r0, phi0, h0 = self.initial[..., 0], self.initial[..., 1], self.initial[..., 2]
-        return np.column_stack(  # eq. (22)
-            [coords[:, 0] / r0, wrap_angle(coords[:, 1] - phi0), (coords[:, 2] - h0) / self.size[..., 2]]
-        )
+        return self.map.to_cylindrical(self, local)
 
     def to_cartesian(self, coords: np.ndarray) -> np.ndarray:
         """Exact inverse of :meth:`to_cylindrical` (eq. 28)."""
-        coords = np.atleast_2d(np.asarray(coords, dtype=float))
-        if self.kind is FrameKind.REFERENCE:
-            local = cartesian(coords) * self._scale()
-        elif self.kind is FrameKind.METRIC:
-            local = cartesian(coords)
-        elif self.kind is FrameKind.SIZE_AWARE:
-            touching = self._touching(coords[:, 1])
-            local = cartesian(
-                np.column_stack([coords[:, 0] * touching, coords[:, 1], coords[:, 2] * self.size[2]])
-            )
-        else:
-            r0, phi0, h0 = self.initial
-            local = cartesian(
-                np.column_stack([coords[:, 0] * r0, coords[:, 1] + phi0, coords[:, 2] * self.size[2] + h0])
-            )
-        return local + self.origin
+        return self.map.to_local(self, np.atleast_2d(np.asarray(coords, dtype=float))) + self.origin
 
     def log_det_jacobian(self, bottoms: np.ndarray) -> np.ndarray:
         """log|det d(r, phi, h)/d(x, y, z)| at each point: frame log density + this = log density in m^-3.
@@ -202,16 +300,4 @@ class RelationFrame:
         Cylindrical coordinates contribute log(1/rho) (rho the horizontal distance in the scaled plane);
         every axis scaled by 1/s contributes -log s.
         """
-        local = np.atleast_2d(np.asarray(bottoms, dtype=float)) - self.origin
-        if self.kind is FrameKind.REFERENCE:
-            scale = self._scale()
-            scaled = local / scale
-            rho = np.maximum(np.hypot(scaled[:, 0], scaled[:, 1]), MIN_JACOBIAN_RADIUS)
-            return -np.log(rho) - np.sum(np.log(scale), axis=-1)
-        rho = np.maximum(np.hypot(local[:, 0], local[:, 1]), MIN_JACOBIAN_RADIUS)
-        if self.kind is FrameKind.METRIC:
-            return -np.log(rho)
-        if self.kind is FrameKind.SIZE_AWARE:
-            touching = self._touching(np.arctan2(local[:, 1], local[:, 0]))
-            return -np.log(rho) - np.log(touching) - np.log(self.size[..., 2])
-        return -np.log(rho) - np.log(self.initial[..., 0]) - np.log(self.size[..., 2])
+        return self.map.log_det_jacobian(self, np.atleast_2d(np.asarray(bottoms, dtype=float)) - self.origin)
