@@ -349,6 +349,28 @@ def write_stdout(text: str) -> None:
         ) from None
 
 
+def emit(data: Any, fmt: str = "json", dest: str | Path | None = None) -> None:
+    """Every answer a command gives, printed or written: ``fmt`` "json" (indented), "line" (one line, what a
+    batch prints per query), "jsonl" (``data`` a list: a record per line) or "scene" (:func:`pretty_json`);
+    ``data`` that is already text (a TSV, say) goes as it is. ``dest`` None or "-" is standard output,
+    anything else a file written atomically. A non-finite number, which JSON cannot hold, is never written."""
+
+    encode = {
+        "json": lambda: json.dumps(data, indent=2, allow_nan=False) + "\n",
+        "line": lambda: json.dumps(data, allow_nan=False) + "\n",
+        "jsonl": lambda: "".join(json.dumps(record, allow_nan=False) + "\n" for record in data),
+        "scene": lambda: json.dumps(data, allow_nan=False) and pretty_json(data),
+    }[fmt]
+    try:
+        text = data if isinstance(data, str) else encode()
+    except ValueError:
+        raise InputError("the answer holds a number JSON cannot (NaN or infinity)") from None
+    if dest is None or str(dest) == "-":
+        write_stdout(text)
+    else:
+        write_atomic(dest, text)
+
+
 def pretty_json(data: Any) -> str:
     """Indented JSON with lists of numbers kept on one line (readable scene files); strings are untouched."""
     import math

@@ -1,11 +1,12 @@
-"""Reading and writing files: the pretty scene JSON, outputs without a standard-output form."""
+"""Reading and writing files: the pretty scene JSON, one way to give an answer, outputs without a
+standard-output form."""
 
 import json
 
 import pytest
 
 from sceneman_cli.errors import InputError
-from sceneman_cli.fileio import check_output_path, pretty_json
+from sceneman_cli.fileio import check_output_path, emit, pretty_json
 
 from .conftest import REPO
 
@@ -103,3 +104,25 @@ def test_finite_number_names_where_and_what(text, message):
     with pytest.raises(InputError) as error:
         finite_number(text, "f:1", " (try 1.5)")
     assert error.value.problems == [message]
+
+
+def test_emit_gives_each_json_style_to_stdout_or_atomically_to_a_file(tmp_path, capsys):
+    records = [{"a": 1}, {"b": [0.5, 2]}]
+    emit(records, "jsonl")
+    assert [json.loads(line) for line in capsys.readouterr().out.splitlines()] == records
+    emit({"a": [1, 2]}, "line", "-")
+    assert capsys.readouterr().out == '{"a": [1, 2]}\n'
+    emit({"position": [0.0, 1.0]}, "scene", tmp_path / "s.json")
+    assert (tmp_path / "s.json").read_text() == '{\n  "position": [0.0, 1.0]\n}\n'
+    emit("t\tx\n", dest=tmp_path / "r.tsv")
+    assert (tmp_path / "r.tsv").read_text() == "t\tx\n" and capsys.readouterr().out == ""
+
+
+def test_emit_refuses_a_number_json_cannot_hold_and_leaves_the_file_as_it_was(tmp_path):
+    path = tmp_path / "answer.json"
+    path.write_text("{}\n")
+    for style in ("json", "line", "jsonl", "scene"):
+        data = [{"x": float("nan")}] if style == "jsonl" else {"x": float("inf")}
+        with pytest.raises(InputError, match="NaN or infinity"):
+            emit(data, style, path)
+    assert path.read_text() == "{}\n"

@@ -66,7 +66,7 @@ def calibrate_cli(
     fx, fy = result.camera.focal
     cx, cy = result.camera.matrix[0, 2], result.camera.matrix[1, 2]
     if json_report:
-        import json
+        from sceneman_cli.fileio import emit
 
         camera = {
             "width": int(result.camera.width),
@@ -85,7 +85,7 @@ def calibrate_cli(
             "rejected": result.rejected,
             "camera": camera,
         }
-        typer.echo(json.dumps(document, indent=2))
+        emit(document)
         return
     info(
         f"RMS reprojection error {result.rms:.3f} px over {len(result.view_errors)} views; "

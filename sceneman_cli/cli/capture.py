@@ -58,7 +58,7 @@ def capture_cli(
         write_png(draw_capture(photo, intrinsics, result, base_dir), plot)
     by_id = {obj.id: obj for obj in catalog.objects}
     if json_report:
-        import json
+        from sceneman_cli.fileio import emit
 
         located = [
             {"id": r.entry.id, "support": r.support, "position": r.position.tolist(), "yaw": float(r.yaw)}
@@ -72,7 +72,7 @@ def capture_cli(
             "unknown": [int(m) for m in result.unknown],
             "warnings": result.warnings,
         }
-        typer.echo(json.dumps(document, indent=2))
+        emit(document)
         return
     for note in result.warnings:
         warn(note, quiet)

@@ -81,23 +81,18 @@ def import_cli(
     Example:
       sceneman context import path/to/kth/xml -o desks.jsonl
     """
-    import json
 
     from sceneman_cli.cli._app import info, warn
     from sceneman_cli.context.kth import desk_files, read_desk_folder
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_format, check_output_path, write_atomic, write_stdout
+    from sceneman_cli.fileio import check_output_format, check_output_path, emit
 
     if not xml_dir.is_dir():
         raise InputError(f"{xml_dir}: not a folder of desk XML files")
     check_output_path(output, tuple(desk_files(xml_dir)))  # never one of the desk files it reads
     check_output_format(output, (".jsonl",), "JSONL (a scene a line)")
     scenes = read_desk_folder(xml_dir, lambda text: warn(text, quiet))
-    text = "".join(json.dumps(scene) + "\n" for scene in scenes)
-    if str(output) == "-":
-        write_stdout(text)
-    else:
-        write_atomic(output, text)
+    emit(scenes, "jsonl", output)
     n_objects = sum(len(scene["objects"]) for scene in scenes)
     info(f"{len(scenes)} scenes, {n_objects} objects -> {output}", quiet)
 
@@ -249,9 +244,7 @@ def label_cli(
         check_output_format,
         check_output_path,
         display_name,
-        pretty_json,
-        write_atomic,
-        write_stdout,
+        emit,
     )
     from sceneman_cli.scene import load_scene
 
@@ -308,11 +301,7 @@ def label_cli(
         obj["posterior"] = {
             classes[c]: round(float(posterior[k, c]), 6) for c in ranked if posterior[k, c] >= 1e-6
         }
-    text = pretty_json(result)
-    if to_stdout:
-        write_stdout(text)
-    else:
-        write_atomic(output, text)  # type: ignore[arg-type]
+    emit(result, "scene", output)
     if unsure and not unlikely:
         shown = ", ".join(unsure[:5]) + (", ..." if len(unsure) > 5 else "")
         warn(
@@ -409,10 +398,10 @@ def experiment_cli(
         plot_reliability(rows, reliability)
     records = summary(rows)
     if json_report:
-        import json
+        from sceneman_cli.fileio import emit
 
         document = {"output": str(output), "rows": len(rows), "tasks": len(tasks), "summary": records}
-        typer.echo(json.dumps(document, indent=2))
+        emit(document)
         return
     for line in summary_table(records).splitlines():
         info(line, quiet)

@@ -41,7 +41,7 @@ def check_cli(
         for rid in RELATIONS
     }
     if json_report:
-        import json
+        from sceneman_cli.fileio import emit
 
         document = {
             "folder": str(folder),
@@ -51,7 +51,7 @@ def check_cli(
             "warnings": report.warnings,
             "problems": report.problems,
         }
-        typer.echo(json.dumps(document, indent=2))
+        emit(document)
     else:
         for note in report.warnings:
             warn(note, quiet)

@@ -25,15 +25,13 @@ def demos_info_cli(
     Example:
       sceneman demos info examples/demos.jsonl
     """
-    import json
-
     from sceneman_cli.collection.dataset import read_dataset
     from sceneman_cli.collection.summary import dataset_summary
-    from sceneman_cli.fileio import display_name
+    from sceneman_cli.fileio import display_name, emit
 
     summary = dataset_summary(read_dataset(dataset))
     if json_report:
-        typer.echo(json.dumps(summary, indent=2))
+        emit(summary)
         return
     if quiet:
         return

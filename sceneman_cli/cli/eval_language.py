@@ -30,13 +30,12 @@ def eval_language_cli(
     Example:
       sceneman eval-language datasets/language_eval/cases.jsonl
     """
-    import json
-
+    from sceneman_cli.fileio import emit
     from sceneman_cli.language.pipeline import CommandParser
     from sceneman_cli.language.pipeline_scores import evaluate, read_cases
 
     report = evaluate(read_cases(cases), CommandParser(ner, seed=seed), cases).to_dict()
-    typer.echo(json.dumps(report, indent=2))
+    emit(report)
     if not (quiet or json_report):
         from rich.table import Table
 

@@ -40,9 +40,8 @@ def eval_placement_cli(
     Example:
       sceneman eval-placement datasets/placement_eval/commands.jsonl
     """
-    import json
-
     from sceneman_cli.errors import InputError
+    from sceneman_cli.fileio import emit
     from sceneman_cli.placement.judged_cases import evaluate_placements, generated_cases, read_placement_cases
     from sceneman_cli.placement.options import check_samples
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
@@ -76,7 +75,7 @@ def eval_placement_cli(
     with progress("placing", len(case_list), quiet) as advance:
         report = evaluate_placements(case_list, scene_for, models, samples, seed, parser, lambda: advance())
     document = report.to_dict()
-    typer.echo(json.dumps(document, indent=2))
+    emit(document)
     if not (quiet or json_report):
         from rich.table import Table
 

@@ -39,7 +39,6 @@ def fit_cli(
     Example:
       sceneman fit examples/demos.jsonl -o relations.yaml --plot relations.png
     """
-    import json
     import os
 
     from sceneman_cli.collection.dataset import stream_fit_records
@@ -50,6 +49,7 @@ def fit_cli(
         check_output_path,
         check_png_path,
         display_name,
+        emit,
     )
     from sceneman_cli.relations.fitting import RelationFitter, group_demonstrations
     from sceneman_cli.relations.modelfile import provenance_for
@@ -84,7 +84,7 @@ def fit_cli(
     if json_report:
         document = models.to_document()
         report = {"output": str(output), "plot": str(plot) if plot else None, **document}
-        typer.echo(json.dumps(report, indent=2))
+        emit(report)
     elif not quiet:
         source = display_name(dataset)
         stderr_console().print(parameter_table(models, f"{count} demonstrations from {source}"))

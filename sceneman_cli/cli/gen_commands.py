@@ -46,10 +46,9 @@ def gen_commands_cli(
     Example:
       sceneman gen-commands -n 6000 --seed 1 --split train -o train.jsonl
     """
-    import json
 
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_format, check_output_path, write_atomic, write_atomic_bytes
+    from sceneman_cli.fileio import check_output_format, check_output_path, emit, write_atomic_bytes
     from sceneman_cli.language.generate import generate_commands, iter_docs
     from sceneman_cli.language.templates import default_templates_dir, load_templates
 
@@ -87,10 +86,6 @@ def gen_commands_cli(
         nlp = spacy.blank("en")
         write_atomic_bytes(output, DocBin(docs=iter_docs(nlp, report.commands)).to_bytes())
     else:
-        text = "".join(json.dumps(c.to_dict()) + "\n" for c in report.commands)
-        if str(output) == "-":
-            typer.echo(text, nl=False)
-        else:
-            write_atomic(output, text)
+        emit([c.to_dict() for c in report.commands], "jsonl", output)
     where = "" if str(output) == "-" else f" to {output}"
     info(f"wrote {len(report.commands)} commands ({split.value} split){where}", quiet)

@@ -80,12 +80,12 @@ def ingest_cli(
     check_output_path(output, tuple(p for pair in pairs for p in pair[:2]), stdout=False)
     report = ingest(pairs, output, declared)
     if json_report:
-        import json
+        from sceneman_cli.fileio import emit
 
         added = [{"id": r.id, "relation": r.relation, "target": r.target, **r.source} for r in report.added]
         document = {"output": str(output), "added": added, "duplicates": report.duplicates,
                     "warnings": report.warnings}  # fmt: skip
-        typer.echo(json.dumps(document, indent=2))
+        emit(document)
         return
     for note in report.warnings:
         warn(note, quiet)

@@ -130,9 +130,9 @@ def check_cli(
         "furniture": [item.id for item in loaded.furniture],
     }
     if json_report:
-        import json
+        from sceneman_cli.fileio import emit
 
-        typer.echo(json.dumps(document, indent=2))
+        emit(document)
         return
     if quiet:
         return

@@ -38,9 +38,8 @@ def parse_cli(
     Example:
       sceneman parse "put the tea left of the milk" --scene examples/scene.json
     """
-    import json
-
     from sceneman_cli.errors import InputError, JobFailed
+    from sceneman_cli.fileio import emit
     from sceneman_cli.language.pipeline import CommandParser, check_command
     from sceneman_cli.scene import load_scene
 
@@ -59,6 +58,6 @@ def parse_cli(
     missing = [role for role in ("relation", "target") if not parsed.phrases.to_dict()[role]]
     missing += [] if parsed.phrases.references else ["reference"]
     report_ambiguity(output, strict, quiet=quiet)
-    typer.echo(json.dumps(output, indent=2))
+    emit(output)
     if missing:
         raise JobFailed(f"no {' and no '.join(missing)} phrase found in {command!r}")

@@ -90,10 +90,10 @@ def place_cli(
       sceneman place examples/scene.json -r left -t apple_tea --ref mint_tea --also close_to:coffee_can
       sceneman place --batch examples/queries.jsonl
     """
-    import json
 
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_png_path, pretty_json
+    from sceneman_cli.fileio import check_png_path
+    from sceneman_cli.fileio import emit as write_answer
     from sceneman_cli.placement.options import check_samples, request_form_problem
     from sceneman_cli.placement.placer import NoFeasiblePlacement
     from sceneman_cli.placement.requests import PlaceOptions, parse_also, place_request, run_batch
@@ -143,7 +143,7 @@ def place_cli(
                 status, output = exc.status, {"line": output["line"], "error": "; ".join(exc.problems),
                                               "status": int(exc.status)}  # fmt: skip
             worst = max(worst, int(status))
-            typer.echo(json.dumps(output))
+            write_answer(output, "line")
         raise typer.Exit(worst)
     scene = load_scene(scene_path)
     if plot is not None:
@@ -170,6 +170,6 @@ def place_cli(
     draw(result)
     if emit is Emit.scene:
         new_scene = scene.moved(result.target, result.position, Path.cwd(), result.orientation)
-        typer.echo(pretty_json(new_scene.model_dump(mode="json")), nl=False)
+        write_answer(new_scene.model_dump(mode="json"), "scene")
     else:
-        typer.echo(json.dumps({**output, "scene": scene_path}, indent=2))
+        write_answer({**output, "scene": scene_path})

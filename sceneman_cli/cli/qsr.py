@@ -74,9 +74,7 @@ def qsr_cli(
         check_output_format,
         check_output_path,
         display_name,
-        pretty_json,
-        write_atomic,
-        write_stdout,
+        emit,
     )
     from sceneman_cli.qsr import compute, get_calculus
     from sceneman_cli.qsr.output import jsonl_text, relation_facts, tsv_text
@@ -104,13 +102,9 @@ def qsr_cli(
         scene = dict(loaded.scene_data or {})
         kept = [f for f in scene.get("relations", []) if f.get("calculus") not in set(calculi)]
         scene["relations"] = kept + relation_facts(results)
-        text = pretty_json(scene)
+        emit(scene, "scene", output)
     else:
-        text = tsv_text(results) if output_format is Layout.tsv else jsonl_text(results)
-    if to_stdout:
-        write_stdout(text)
-    else:
-        write_atomic(output, text)  # type: ignore[arg-type]
+        emit(tsv_text(results) if output_format is Layout.tsv else jsonl_text(results), dest=output)
 
 
 def _relation_cap(engines: list, max_relations: int, source: str):

@@ -33,11 +33,9 @@ def show_cli(
     Example:
       sceneman show datasets/relations.yaml --plot relations.png --dataset datasets/demos.jsonl
     """
-    import json
-
     from sceneman_cli.cli.fit import parameter_table
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_png_path
+    from sceneman_cli.fileio import check_png_path, emit
     from sceneman_cli.relations.modelfile import RelationModels
 
     if dataset is not None and plot is None:
@@ -51,7 +49,7 @@ def show_cli(
 
         plot_models(models, plot, demonstrations=demonstrations)
     if json_report:
-        typer.echo(json.dumps({"model": str(model), **models.to_document()}, indent=2))
+        emit({"model": str(model), **models.to_document()})
     elif not quiet:
         p = models.provenance
         title = f"{model}: {p['demonstrations']} demonstrations of {p['dataset']} (sceneman {p['sceneman']})"

@@ -57,7 +57,7 @@ def train_ner_cli(
             on_batch=lambda epoch, done: step(0, completed=done, description=f"epoch {epoch}"),
         )  # fmt: skip
     if json_report:
-        import json
+        from sceneman_cli.fileio import emit
 
         document = {
             "output": str(output),
@@ -66,7 +66,7 @@ def train_ner_cli(
             "per_label": result.per_label,
             "scores": result.scores,
         }
-        typer.echo(json.dumps(document, indent=2))
+        emit(document)
     elif not quiet:
         from rich.table import Table
 

@@ -24,9 +24,8 @@ def validate_cli(
     Example:
       sceneman validate examples/scene.json examples/before.json examples/after.json
     """
-    import json
-
     from sceneman_cli.errors import InputError
+    from sceneman_cli.fileio import emit
     from sceneman_cli.scene import load_scene
 
     problems, report = [], []
@@ -41,6 +40,6 @@ def validate_cli(
         info(f"{path}: ok ({len(scene.objects)} objects)", quiet or json_report)
     if json_report:
         valid = sum(entry["ok"] for entry in report)
-        typer.echo(json.dumps({"scenes": report, "valid": valid, "invalid": len(report) - valid}, indent=2))
+        emit({"scenes": report, "valid": valid, "invalid": len(report) - valid})
     if problems:
         raise InputError(*problems)

@@ -34,18 +34,10 @@ def parse_at(text: str) -> tuple[float, ...]:
 
 
 def emit(data: dict) -> None:
-    """The JSON answer on stdout; a closed stdout is an error, never a silent success, and a non-finite
-    number (which JSON cannot hold) is never printed."""
-    import json
+    """A query's JSON answer on stdout (see :func:`sceneman_cli.fileio.emit`)."""
+    from sceneman_cli.fileio import emit as write_answer
 
-    from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import pretty_json, write_stdout
-
-    try:
-        json.dumps(data, allow_nan=False)
-    except ValueError:
-        raise InputError("the model gives no finite answer to this query (NaN or infinity)") from None
-    write_stdout(pretty_json(data))
+    write_answer(data, "scene")
 
 
 def check_step_file(output: str | Path, inputs: tuple = ()) -> None:
@@ -58,11 +50,8 @@ def check_step_file(output: str | Path, inputs: tuple = ()) -> None:
 
 def write_jsonl(output: str | Path, steps: list[dict], inputs: tuple = ()) -> None:
     from sceneman_cli.concepts.steps import write_steps
-    from sceneman_cli.fileio import write_atomic, write_stdout
+    from sceneman_cli.fileio import emit
 
-    text = write_steps(steps)
-    if str(output) == "-":
-        write_stdout(text)
-        return
-    check_step_file(output, inputs)
-    write_atomic(output, text)
+    if str(output) != "-":
+        check_step_file(output, inputs)
+    emit(write_steps(steps), dest=output)

@@ -172,14 +172,14 @@ def fit_cli(
 
         plot_concepts(model, plot, positions=data.position, assignments=model.assignments_)
     if json_report:
-        import json
+        from sceneman_cli.fileio import emit
 
         document = {
             "output": str(output),
             "concepts": concept_rows(model, top=len(model.weights_)),
             "log_joint": float(model.log_joint_[-1]),
         }
-        typer.echo(json.dumps(document, indent=2))
+        emit(document)
     elif not quiet:
         console.print(concept_table(model, f"{len(model.weights_)} concepts from {display_name(steps_file)}"))
 

@@ -32,11 +32,9 @@ def simulate_cli(
     Example:
       sceneman concepts simulate -o steps.jsonl --truth truth.json --seed 0
     """
-    import json
-
     from sceneman_cli.concepts.simulate import simulate_home
     from sceneman_cli.errors import InputError
-    from sceneman_cli.fileio import check_output_format, check_output_path, write_atomic
+    from sceneman_cli.fileio import check_output_format, check_output_path, emit
 
     check_step_file(output)
     if truth is not None:
@@ -51,6 +49,6 @@ def simulate_cli(
     records, facts = simulate_home(steps, seed, word_rate)
     write_jsonl(output, records)
     if truth is not None:
-        write_atomic(truth, json.dumps(facts, indent=2) + "\n")
+        emit(facts, dest=truth)
     named = sum(1 for r in records if r["words"])
     info(f"{len(records)} steps, {named} with words, {len(facts['places'])} places", quiet)
