@@ -153,3 +153,56 @@ def test_relation_phrases_stop_at_the_next_noun(tmp_path, parser):
     grounding = ground(parser, scene, "put the milk on the table", [Entity("REL", "on the table", 13, 25)])
     assert grounding.relation.id == "on_top" and grounding.relation.matched == "on"
     assert [r.id for r in grounding.references] == ["table"]
+
+
+def test_a_compound_command_grounds_every_relation_with_its_own_references(kitchen, parser):
+    command = "put the milk left of the mint tea and close to the orange juice"
+    grounding = ground(parser, kitchen, command)
+    assert (grounding.relation.id, grounding.target.id, [r.id for r in grounding.references]) == (
+        "left", "milk", ["mint_tea"])  # fmt: skip
+    [(relation, references)] = grounding.also
+    assert (relation.id, [r.id for r in references]) == ("close_to", ["orange_juice"])
+    phrases = parser.parse(command, kitchen, []).phrases.to_dict()
+    assert phrases["also"] == [{"relation": "close to", "references": ["orange juice"]}]
+
+    commas = ground(parser, kitchen, "place the milk in front of the apple tea, next to the mint tea")
+    assert [(c.id, [r.id for r in refs]) for c, refs in commas.also] == [("close_to", ["mint_tea"])]
+    two = ground(
+        parser, kitchen, "put the milk left of the orange juice and between the apple tea and mint tea"
+    )
+    assert two.relation.id == "left" and [r.id for r in two.also[0][1]] == ["apple_tea", "mint_tea"]
+
+
+def test_one_relation_with_a_list_of_references_is_not_a_compound_command(kitchen, parser):
+    grounding = ground(parser, kitchen, "put the milk between the apple tea and the mint tea")
+    assert grounding.relation.id == "between" and grounding.also == []
+    assert [r.id for r in grounding.references] == ["apple_tea", "mint_tea"]
+    assert "also" not in grounding.to_dict()
+
+
+def test_a_further_relation_must_have_the_references_its_relation_takes(kitchen, parser):
+    with pytest.raises(InputError, match="between"):
+        ground(parser, kitchen, "put the milk left of the orange juice and between the apple tea")
+
+
+def test_a_relation_said_again_after_a_correction_replaces_the_first(kitchen, parser):
+    grounding = ground(
+        parser, kitchen, "put the milk on top of the mint tea? no wait, on top of the apple tea"
+    )
+    assert (grounding.relation.id, [r.id for r in grounding.references], grounding.also) == (
+        "on_top", ["apple_tea"], [])  # fmt: skip
+    fixed = ground(parser, kitchen, "put the milk left of the mint tea... no, behind the orange juice")
+    assert (fixed.relation.id, [r.id for r in fixed.references]) == ("behind", ["orange_juice"])
+    kept = ground(parser, kitchen, "put the milk left of the mint tea and not far from the orange juice")
+    assert [(c.id, [r.id for r in refs]) for c, refs in kept.also] == [("close_to", ["orange_juice"])]
+
+
+def test_the_furniture_a_command_puts_the_target_on_is_no_further_relation(kitchen, parser):
+    for command in (
+        "put the milk left of the mint tea on the table",
+        "put the milk on the table left of the mint tea",
+    ):
+        grounding = ground(parser, kitchen, command)
+        assert (grounding.relation.id, [r.id for r in grounding.references], grounding.also) == (
+            "left", ["mint_tea"], [])  # fmt: skip
+    assert ground(parser, kitchen, "put the milk on the table").relation.id == "on_top"

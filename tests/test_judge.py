@@ -96,6 +96,27 @@ def test_eval_placement_cli_structured_and_end_to_end(cli, tmp_path, scene):
     assert cli("eval-placement").exit_code == 2
 
 
+def test_eval_placement_judges_every_relation_of_a_compound_case(cli, tmp_path):
+    size = (0.08, 0.08, 0.1)
+    objects = [table(), box("cup", -0.3, 0.4, size=(0.06, 0.06, 0.1)), box("jar", 0.0, 0.6, size=size),
+               box("tin", 0.22, 0.6, size=size)]  # fmt: skip
+    write_json(tmp_path / "s.json", {"objects": objects})
+    cases = tmp_path / "cases.jsonl"
+    lines = [
+        {"scene": "s.json", "command": "put the cup left of the tin and close to the jar",
+         "relation": "left", "target": "cup", "references": ["tin"],
+         "also": [{"relation": "close_to", "references": ["jar"]}]},
+        {"scene": "s.json", "command": "put the cup left of the tin", "relation": "left",
+         "target": "cup", "references": ["tin"], "also": [{"relation": "close_to", "references": ["jar"]}]},
+    ]  # fmt: skip
+    cases.write_text("".join(json.dumps(line) + "\n" for line in lines))
+    report = json.loads(cli("eval-placement", cases, "--samples", "300").stdout)
+    assert report["modes"]["structured"]["all"] == {"valid": 2, "total": 2, "share": 1.0}
+    [missed] = report["failures"]  # the second command leaves the further relation out
+    assert missed["case"] == 2 and missed["mode"] == "end_to_end"
+    assert missed["problems"][0] == "further relations [] (meant [('close_to', ['jar'])])"
+
+
 @pytest.mark.parametrize(
     "name, cases_at_least, scenes_at_least",
     [("commands.jsonl", 100, 3), ("holdout.jsonl", 30, 2), ("holdout2.jsonl", 100, 3)],

@@ -240,3 +240,15 @@ def test_the_api_takes_further_relations():
     result = sceneman.place(REPO / "examples" / "scene.json", relation="left", target="apple_tea",
                             references=["mint_tea"], also=[("close_to", "coffee_can")])  # fmt: skip
     assert [r["relation"] for r in result.to_dict()["relations"]] == ["left", "close_to"]
+
+
+def test_a_compound_command_is_placed_as_the_structured_request_it_says(cli):
+    scene = REPO / "examples" / "scene.json"
+    spoken = cli("place", scene, "put the apple tea left of the mint tea and close to the coffee can")
+    structured = cli("place", scene, "-r", "left", "-t", "apple_tea", "--ref", "mint_tea",
+                     "--also", "close_to:coffee_can")  # fmt: skip
+    assert spoken.exit_code == 0 == structured.exit_code, spoken.stderr
+    said, asked = json.loads(spoken.stdout), json.loads(structured.stdout)
+    assert said["position"] == pytest.approx(asked["position"])
+    assert [(r["relation"], r["references"]) for r in said["relations"]] == [
+        ("left", ["mint_tea"]), ("close_to", ["coffee_can"])]  # fmt: skip

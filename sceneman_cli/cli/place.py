@@ -78,7 +78,8 @@ def place_cli(
     """Find a collision-free, stable position for the target that fulfils the relation.
 
     Give a COMMAND in words, or --relation/--target/--ref (and --also for a compound request: every
-    relation must hold, the candidates ranked by the product of their densities). Samples candidates
+    relation must hold, the candidates ranked by the product of their densities; a command in words may
+    combine relations too, "left of the mint tea and close to the coffee can"). Samples candidates
     from the relation's model, discards infeasible ones and picks the best (Sec. V-C of the paper).
     With --batch, answers one JSON line per query. An ambiguous grounding is named on stderr (--strict:
     exit 1). Exit status 1 when no candidate is feasible, 2 for bad input.
@@ -88,6 +89,7 @@ def place_cli(
       sceneman place examples/scene.json "put the apple tea left of the mint tea"
       sceneman place examples/scene.json -r between -t apple_tea --ref milk --ref orange_juice
       sceneman place examples/scene.json -r left -t apple_tea --ref mint_tea --also close_to:coffee_can
+      sceneman place examples/scene.json "put the apple tea left of the mint tea and close to the coffee can"
       sceneman place --batch examples/queries.jsonl
     """
     import json

@@ -6,12 +6,13 @@ refusal for callers that would rather ask the user (``--strict``).
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 
 @dataclass(frozen=True)
 class Ambiguity:
-    role: str  # "target", "references[0]", "relation"
+    role: str  # "target", "references[0]", "relation", "also[0].references[0]"
     phrase: str | None
     candidates: list[str]
     chosen: str
@@ -22,11 +23,15 @@ class Ambiguity:
 
 
 def _phrase(phrases: dict, role: str) -> str | None:
-    if role.startswith("references["):
-        index = int(role[len("references[") : -1])
-        refs = phrases.get("references") or []
-        return refs[index] if index < len(refs) else None
-    return phrases.get(role)
+    match = re.fullmatch(r"(?:also\[(\d+)\]\.)?references\[(\d+)\]", role)
+    if match is None:
+        return phrases.get(role)
+    clause, index = match.groups()
+    if clause is not None:
+        clauses = phrases.get("also") or []
+        phrases = clauses[int(clause)] if int(clause) < len(clauses) else {}
+    refs = phrases.get("references") or []
+    return refs[int(index)] if int(index) < len(refs) else None
 
 
 def ambiguities(output: dict) -> list[Ambiguity]:
@@ -38,8 +43,11 @@ def ambiguities(output: dict) -> list[Ambiguity]:
     relation = grounding.get("relation") or {}
     if "ambiguous" in relation and relation["ambiguous"]:  # parse without a scene
         ties.setdefault("relation", relation["ambiguous"])
+    further = [r for clause in grounding.get("also") or [] for r in clause["references"]]
     chosen_ids = [
-        h["id"] for h in [grounding.get("target"), relation, *(grounding.get("references") or [])] if h
+        h["id"]
+        for h in [grounding.get("target"), relation, *(grounding.get("references") or []), *further]
+        if h
     ]
     for role, candidates in ties.items():
         if role == "relation":

@@ -131,14 +131,22 @@ class Grounding:
     references: list[Hypothesis]
     ambiguous: dict[str, list[str]] = field(default_factory=dict)  # phrase key -> all tied candidate ids
     dropped: list[str] = field(default_factory=list)  # reference phrases that only named a chosen object
+    # a compound command's further relations, each with its references, in the command's order
+    also: list[tuple[Hypothesis, list[Hypothesis]]] = field(default_factory=list)
 
     def to_dict(self) -> dict:
-        return {
+        out = {
             "relation": self.relation.to_dict(),
             "target": self.target.to_dict(),
             "references": [r.to_dict() for r in self.references],
             "dropped": self.dropped,
         }
+        if self.also:
+            out["also"] = [
+                {"relation": relation.to_dict(), "references": [r.to_dict() for r in references]}
+                for relation, references in self.also
+            ]
+        return out
 
 
 @dataclass
@@ -150,9 +158,13 @@ class Phrases:
     references: list[str]
     fallback: list[str] = field(default_factory=list)  # which phrases came from the whole command
     ignored: list[str] = field(default_factory=list)  # NER object phrases that matched no object
+    also: list[tuple[str, list[str]]] = field(default_factory=list)  # a compound command's further clauses
 
     def to_dict(self) -> dict:
-        return {"relation": self.relation, "target": self.target, "references": self.references}
+        out = {"relation": self.relation, "target": self.target, "references": self.references}
+        if self.also:
+            out["also"] = [{"relation": r, "references": refs} for r, refs in self.also]
+        return out
 
 
 def _whole_words(phrase: str) -> re.Pattern:
@@ -310,6 +322,70 @@ def assign_roles(
     return target, references, ignored
 
 
+MAX_CLAUSES = 4  # relations one command may combine ("left of the plate, close to the bowl and ...")
+
+
+def list_after(
+    command: str, mentions: list, start: int, stop, modifiers: set[str], until: int | None = None
+) -> list:
+    """The mentions listed right after ``start`` (joined by "and", commas or determiners), up to the
+    mention ``stop`` and before the position ``until``."""
+    listed: list = []
+    for mention in (m for m in mentions if m.start >= start and (until is None or m.end <= until)):
+        if mention is stop or (listed and not _joins_list(command, listed[-1], mention, modifiers)):
+            break
+        listed.append(mention)
+    return listed
+
+
+def compound_clauses(command: str, relations, first, masked: list[tuple[int, int]]) -> list:
+    """Every relation phrase of a command, in order, when it has more than one ("put the cup left of the
+    plate and close to the bowl"); just ``first`` otherwise. A further phrase that is unclear is not one."""
+    matches = [first]
+    while len(matches) < MAX_CLAUSES:
+        try:
+            found = relations.match(command, [*masked, *((m.start, m.end) for m in matches)])
+        except InputError:
+            break
+        if found is None:
+            break
+        matches.append(found)
+    return sorted(matches, key=lambda m: m.start)
+
+
+# Words that take back what was just said: "on top of the box? no wait, on top of the tin".
+CORRECTION = re.compile(r"\b(?:no|nope|not|sorry|rather|actually|instead|wait|i mean)\b", re.IGNORECASE)
+
+
+def corrected_from(command: str, clauses: list, mentions: list, modifiers: set[str]) -> int:
+    """The index of the last clause that corrects the ones before it (0: none does)."""
+    for k in range(len(clauses) - 1, 0, -1):
+        said = list_after(command, mentions, clauses[k - 1].end, None, modifiers)
+        start = max([clauses[k - 1].end, *(m.end for m in said if m.end <= clauses[k].start)])
+        # a fuzzy match may have taken the cue in ("no, in front of" for "in front of")
+        spoken = re.findall(r"[\w']+", clauses[k].text)
+        leading = " ".join(spoken[: max(len(spoken) - len(clauses[k].phrase.split()), 0)])
+        if CORRECTION.search(command[start : clauses[k].start] + " " + leading):
+            return k
+    return 0
+
+
+def names_support(references: list, clause, scene: Scene) -> bool:
+    """Whether a clause only says what the target stands on ("... on the table"): furniture the placer finds
+    the target's support on anyway, not a further relation to fulfil."""
+    return clause.relation == "on_top" and all(
+        not scene.get(oid).movable for m in references for oid in m.ids
+    )
+
+
+def _relation_hypothesis(match) -> Hypothesis:
+    relation = Hypothesis(
+        match.relation, match.end - match.start, match.text, match.kind == "exact", match.kind
+    )
+    relation.phrase, relation.distance = match.phrase, match.distance
+    return relation
+
+
 def _hypothesis(oid: str, mention) -> Hypothesis:
     corrected = mention.corrected or None
     return Hypothesis(
@@ -348,10 +424,33 @@ def ground_in_scene(
         raise InputError(
             f"no known relation phrase in {command!r}{words}; known relations: {', '.join(RELATIONS)}"
         )
-    mentions = finder.find(command, exclude=[(match.start, match.end)])
+    further: list[tuple] = []  # a compound command's (relation match, reference mentions) after the first
+    clauses = compound_clauses(command, relations, match, [(m.start, m.end) for m in exact_mentions])
+    mentions = None
+    if len(clauses) > 1:
+        mentions = finder.find(command, exclude=[(m.start, m.end) for m in clauses])
+        first = (clauses[0].start, clauses[0].end)
+        target = assign_roles(command, mentions, first, entities, modifiers)[0]
+        clauses = clauses[corrected_from(command, clauses, mentions, modifiers) :]
+        ends = [c.start for c in clauses[1:]] + [None]
+        listed = [
+            list_after(command, mentions, c.end, target, modifiers, end)
+            for c, end in zip(clauses, ends, strict=True)
+        ]
+        said = [
+            (c, refs) for c, refs in zip(clauses, listed, strict=True) if not names_support(refs, c, scene)
+        ]
+        # a compound command names its target first and objects after every relation phrase, before the next
+        if target is not None and target.end <= first[0] and all(listed) and said:
+            (match, _), further = said[0], said[1:]
+        else:
+            mentions = None
+    if mentions is None:
+        mentions = finder.find(command, exclude=[(match.start, match.end)])
     target, references, ignored = assign_roles(
         command, mentions, (match.start, match.end), entities, modifiers
     )
+    ignored = [m for m in ignored if not any(m in refs for _, refs in further)]
     if target is None:
         before = command[: match.start].strip(" ,")
         ner = [e.text for e in entities if e.label == "TRG"]
@@ -372,6 +471,11 @@ def ground_in_scene(
         raise InputError(f"target {target.ids[0]!r} ({normalise(target.text)!r}) is not movable")
     # resolve unique mentions first, so that "the tea next to the mint tea" leaves the apple tea
     slots = [("target", target, movable)] + [(f"references[{i}]", m, m.ids) for i, m in enumerate(references)]
+    slots += [
+        (f"also[{j}].references[{i}]", m, m.ids)
+        for j, (_, refs) in enumerate(further)
+        for i, m in enumerate(refs)
+    ]
     chosen: dict[str, list[str]] = {}
     ambiguous: dict[str, list[str]] = {}
     dropped: list[str] = []
@@ -379,7 +483,7 @@ def ground_in_scene(
         taken = {oid for picked in chosen.values() for oid in picked}
         free = [oid for oid in ids if oid not in taken]
         if not free:
-            if key != "target" and len(references) > 1:
+            if key.startswith("references") and len(references) > 1:
                 dropped.append(mention.text)
                 continue
             raise InputError(
@@ -399,14 +503,23 @@ def ground_in_scene(
         for i, mention in enumerate(references)
         for oid in chosen.get(f"references[{i}]", [])
     ]
-    relation = Hypothesis(
-        match.relation, match.end - match.start, match.text, match.kind == "exact", match.kind
-    )
-    relation.phrase, relation.distance = match.phrase, match.distance
-    grounding = Grounding(relation, target_hypothesis, kept, ambiguous, dropped)
-    problem = RELATIONS[match.relation].reference_count_problem(len(kept))
-    if problem:
-        raise InputError(f"{problem}: {command!r}")
+    also = [
+        (
+            _relation_hypothesis(clause),
+            [
+                _hypothesis(oid, m)
+                for i, m in enumerate(refs)
+                for oid in chosen.get(f"also[{j}].references[{i}]", [])
+            ],
+        )
+        for j, (clause, refs) in enumerate(further)
+    ]
+    grounding = Grounding(_relation_hypothesis(match), target_hypothesis, kept, ambiguous, dropped, also)
+    for relation, refs in [(grounding.relation, kept), *also]:
+        problem = RELATIONS[relation.id].reference_count_problem(len(refs))
+        if problem:
+            raise InputError(f"{problem}: {command!r}")
     phrases = Phrases(match.text, target.text, [m.text for m in references])
+    phrases.also = [(clause.text, [m.text for m in refs]) for clause, refs in further]
     phrases.ignored = [m.text for m in ignored]
     return phrases, grounding

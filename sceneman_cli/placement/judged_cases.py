@@ -1,9 +1,11 @@
 """Placement evaluation: run structured or spoken requests and judge every result by geometry alone.
 
 Cases are JSONL lines ``{"scene", "relation", "target", "references"}`` with an optional ``command``
-(what a person said; the structured fields are then the intended reading). With a command a case is run
-twice: end to end (parse, ground, place, judged against the intended reading: moving the wrong object or
-using the wrong relation fails) and structured (the intended reading placed directly).
+(what a person said; the structured fields are then the intended reading) and, for a compound
+request, ``"also": [{"relation", "references"}, ...]``: the further relations, judged at the same spot.
+With a command a case is run twice: end to end (parse, ground, place, judged against the intended
+reading: moving the wrong object or using the wrong relation fails) and structured (the intended reading
+placed directly).
 """
 
 from __future__ import annotations
@@ -27,14 +29,25 @@ from sceneman_cli.scene.model import RelationId, Scene
 from sceneman_cli.validation import raise_for
 
 
+class FurtherRelation(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    relation: RelationId
+    references: list[str] = Field(min_length=1)
+
+
 class PlacementCase(BaseModel):
     model_config = ConfigDict(extra="forbid")
     scene: str = Field(min_length=1)
     relation: RelationId
     target: str = Field(min_length=1)
     references: list[str] = Field(min_length=1)
+    also: list[FurtherRelation] = Field(default_factory=list, max_length=7)
     command: str | None = None
     note: str | None = None
+
+    def relations(self) -> list[tuple[str, list[str]]]:
+        """Every (relation, references) the request asks for, the first relation first."""
+        return [(self.relation, self.references), *((r.relation, r.references) for r in self.also)]
 
 
 def read_placement_cases(path: Path) -> list[PlacementCase]:
@@ -48,9 +61,10 @@ def read_placement_cases(path: Path) -> list[PlacementCase]:
             raise InputError(f"{path}:{number}: invalid JSON: {exc.msg}") from None
         except ValidationError as exc:
             raise_for(exc, f"{path}:{number}")
-        if case.relation not in READABLE:
+        unread = [relation for relation, _ in case.relations() if relation not in READABLE]
+        if unread:
             raise InputError(
-                f"{path}:{number}: relation: the judge has no geometric reading of {case.relation!r}"
+                f"{path}:{number}: relation: the judge has no geometric reading of {unread[0]!r}"
             )
         cases.append(case)
     if not cases:
@@ -94,29 +108,45 @@ class PlacementReport:
 
 
 def _run(scene, case: PlacementCase, models, samples: int, seed: int, parser=None) -> dict:
-    """One placement judged against the intended reading; a dict with ok, problems and what was done."""
-    relation, target, references = case.relation, case.target, case.references
+    """One placement judged against the intended reading; a dict with ok, problems and what was done.
+
+    Every relation of the request is judged at the chosen spot, with the target turned as it was placed."""
+    asked = case.relations()
+    said, target = asked, case.target
     done: dict = {}
     try:
         if parser is not None:
             grounding = parser.parse(case.command, scene, seed=seed).grounding
-            relation, target = grounding.relation.id, grounding.target.id
-            references = [r.id for r in grounding.references]
-            done = {"relation": relation, "target": target, "references": references}
-        result = place(scene, relation, target, references, models, samples=samples, seed=seed)
+            target = grounding.target.id
+            said = [(grounding.relation.id, [r.id for r in grounding.references])]
+            said += [(clause.id, [r.id for r in refs]) for clause, refs in grounding.also]
+            done = {"relation": said[0][0], "target": target, "references": said[0][1]}
+            if len(said) > 1:
+                done["also"] = [{"relation": r, "references": refs} for r, refs in said[1:]]
+        (relation, references), *also = said
+        result = place(scene, relation, target, references, models, samples=samples, seed=seed, also=also)
     except SceneManError as exc:
         return {"ok": False, "problems": [exc.problems[0]], **done}
     wrong = [
         f"{key} {got!r} (meant {want!r})"
         for key, got, want in (
-            ("relation", relation, case.relation),
+            ("relation", said[0][0], case.relation),
             ("target", target, case.target),
-            ("references", sorted(references), sorted(case.references)),
+            ("references", sorted(said[0][1]), sorted(case.references)),
+            (
+                "further relations",
+                [(r, sorted(f)) for r, f in said[1:]],
+                [(r, sorted(f)) for r, f in asked[1:]],
+            ),
         )
         if got != want
     ]
-    verdict = judge(scene, case.relation, case.target, case.references, result.position)
-    problems = wrong + verdict.problems
+    turned = scene.moved(case.target, scene.get(case.target).position, orientation=result.orientation)
+    problems = wrong + [
+        problem
+        for relation, references in asked
+        for problem in judge(turned, relation, case.target, references, result.position).problems
+    ]
     return {"ok": not problems, "problems": problems, **done, "position": [float(v) for v in result.position]}
 
 
@@ -137,7 +167,7 @@ def evaluate_placements(
     report = PlacementReport()
     for number, case in enumerate(cases, start=1):
         scene = scene_loader(case.scene)
-        if not has_room(scene, case.relation, case.target, case.references):
+        if not all(has_room(scene, r, case.target, refs) for r, refs in case.relations()):
             report.no_room.append({"case": number, **case.model_dump(exclude_none=True)})
             if on_case:
                 on_case()

@@ -44,7 +44,8 @@ def place_request(
     """Place from either a structured request or a command (parsed and grounded by ``parser``).
 
     Returns the placement and its JSON output; a command's output adds the command, its phrases, the
-    grounding and any ambiguity. ``also`` adds relations of a structured request (a compound request).
+    grounding and any ambiguity. ``also`` adds relations of a structured request, as a compound command's
+    further relation phrases do ("put the cup left of the plate and close to the bowl").
     """
     extra: dict = {}
     if command is not None and also:
@@ -54,6 +55,7 @@ def place_request(
         grounding = parsed.grounding
         relation, target = grounding.relation.id, grounding.target.id
         references = [r.id for r in grounding.references]
+        also = [(clause.id, [r.id for r in refs]) for clause, refs in grounding.also]
         extra = {k: v for k, v in parsed.to_dict().items() if k != "entities"}
     result = place(
         scene, relation, target, list(references), models, samples=options.samples, seed=options.seed,
