@@ -114,3 +114,17 @@ def test_gen_commands_errors(cli, tmp_path):
     )
     result = cli("gen-commands", "-n", "5", "-o", tmp_path / "x.jsonl", "--templates", bad)
     assert result.exit_code == 2 and "commands.yaml: train[0]: missing {rel}, {refs}" in result.stderr
+
+
+def test_a_relation_the_templates_leave_out_is_said_by_its_spec_phrase(tmp_path):
+    import yaml
+
+    shipped = load_templates.__globals__["default_templates_dir"]()
+    for name in ("commands.yaml", "objects.yaml"):
+        (tmp_path / name).write_text((shipped / name).read_text())
+    phrasings = yaml.safe_load((shipped / "relations.yaml").read_text())
+    del phrasings["among"]
+    (tmp_path / "relations.yaml").write_text(yaml.safe_dump(phrasings))
+    templates = load_templates(tmp_path)
+    assert templates.relation_phrases["among"] == ["among"]
+    assert len(templates.relation_phrases["left"]) > 1 and "left of" in templates.relation_phrases["left"]

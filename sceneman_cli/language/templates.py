@@ -18,7 +18,7 @@ from pydantic import (
 )
 
 from sceneman_cli.errors import InputError
-from sceneman_cli.relation_catalog import BUILTIN, RELATIONS
+from sceneman_cli.relation_catalog import RELATIONS
 from sceneman_cli.scene.model import RelationId
 from sceneman_cli.validation import raise_for
 
@@ -106,25 +106,21 @@ def _validated(model, path: Path):
 def load_templates(folder: Path | None = None) -> Templates:
     """Load and check the three template files; errors name the file and entry.
 
-    ``relations.yaml`` needs phrases for every built-in relation and may add phrases for user-defined
-    relations that are registered (declared by a loaded dataset or model file).
+    ``relations.yaml`` adds phrasings to the phrase each relation's spec gives (built in, or declared by a
+    loaded dataset or model file); a relation it does not list is said by its spec's phrase alone.
     """
     folder = folder or default_templates_dir()
     relations = _validated(_RelationsFile, folder / "relations.yaml").root
     commands = _validated(_CommandsFile, folder / "commands.yaml")
     objects = _validated(_ObjectsFile, folder / "objects.yaml")
-    missing = [rid for rid in BUILTIN if rid not in relations]
-    if missing:
-        raise InputError(f"{folder / 'relations.yaml'}: no phrases for {', '.join(missing)}")
     names = [n for group in objects.names.values() for n in group]
     if len(names) != len(set(names)):
         raise InputError(f"{folder / 'objects.yaml'}: names repeat")
     if any(not words for words in objects.modifiers.values()):
         raise InputError(f"{folder / 'objects.yaml'}: every modifier kind needs words")
     phrases = {rid: [p.lower() for p in relations.get(rid, [])] for rid in RELATIONS}
-    for rid, spec in RELATIONS.items():  # a user-defined relation is also said the way it was declared
-        if spec.user_defined:
-            phrases[rid] += [p for p in (spec.phrase, *spec.phrases) if p not in phrases[rid]]
+    for rid, spec in RELATIONS.items():  # every relation is also said the way its spec says it
+        phrases[rid] += [p for p in (spec.phrase, *spec.phrases) if p not in phrases[rid]]
     return Templates(
         phrases,
         {"train": commands.train, "dev": commands.dev},
