@@ -13,8 +13,9 @@ REPO = Path(__file__).resolve().parents[1]
 # independent of each other.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("sceneman_cli", "errors"),  # the version; the error types
-    # reading and writing files; pydantic problems as one line each; the scikit-learn estimator conventions
-    ("fileio", "validation", "estimator"),
+    # reading and writing files; pydantic problems as one line each; the scikit-learn estimator conventions;
+    # where independent tasks run (here, local processes, a dask cluster)
+    ("fileio", "validation", "estimator", "parallel"),
     ("plotting",),  # matplotlib on the Agg backend, figures written atomically
     ("qsr", "relation_catalog"),  # the qualitative calculi; the placing relations (Table I and the user's)
     ("scene",),  # objects, poses, geometry and relation facts (eq. 1)

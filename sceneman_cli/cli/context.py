@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 
 from sceneman_cli.cli._app import reports_errors, sub_app
-from sceneman_cli.cli.options import Jobs, Json, Model, Output, Plot, Quiet, Seed, check_jobs
+from sceneman_cli.cli.options import Jobs, Json, Model, Output, Plot, Quiet, Scheduler, Seed
 
 context_app = sub_app(
     "context", "Scene context: correct an unreliable object classifier from how desks are arranged."
@@ -340,6 +340,7 @@ def experiment_cli(
         "products); repeat for both.",
     ),
     jobs: Jobs = 2,
+    scheduler: Scheduler = None,
     output: Output("results.csv to write.") = ...,
     plot: Plot("Also draw Fig. 2/3-like panels to this PNG.") = None,
     reliability: Path | None = typer.Option(
@@ -369,8 +370,9 @@ def experiment_cli(
         summary_table,
     )
     from sceneman_cli.fileio import check_output_format, check_output_path, check_png_path, write_atomic
+    from sceneman_cli.parallel import check_workers
 
-    check_jobs(jobs)
+    check_workers(jobs, scheduler)
     inputs = _data_files(data)
     check_output_path(output, inputs, stdout=False)
     check_output_format(output, (".csv",), "CSV")
@@ -386,7 +388,9 @@ def experiment_cli(
     protocols = list(dict.fromkeys(chosen.value for chosen in protocol))
     tasks = plan_experiment(desks, protocols, pas, tps, folds, seed, search.value, fusions)
     with progress("folds", len(tasks), quiet) as step:
-        rows = run_experiment(tasks, jobs, step, on_warning=lambda text: warn(text, quiet))
+        rows = run_experiment(
+            tasks, jobs, step, on_warning=lambda text: warn(text, quiet), scheduler=scheduler
+        )
     write_atomic(output, results_csv(rows))
     if plot is not None:
         from sceneman_cli.context.plotting import plot_results

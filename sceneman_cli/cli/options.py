@@ -10,16 +10,13 @@ the others mean the same everywhere and are plain types.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
 from sceneman_cli.estimator import MAX_SEED
-
-# Parallel workers: more than 4 per CPU only adds memory and start-up time.
-MAX_JOBS = 4 * (os.cpu_count() or 1)
+from sceneman_cli.parallel import SCHEDULER_HELP
 
 QUIET_HELP = "Print nothing but results (no progress, tables or warnings)."
 JSON_HELP = "Print the report as one JSON object on stdout instead of a table on stderr."
@@ -33,8 +30,9 @@ Seed = Annotated[
     int,
     typer.Option("--seed", min=0, max=MAX_SEED, help="Random seed; the same seed gives the same result."),
 ]
-# The upper bound depends on the machine, so it is checked by check_jobs, not shown in the help.
+# The upper bound depends on the machine, so it is checked by parallel.check_workers, not shown in the help.
 Jobs = Annotated[int, typer.Option("--jobs", "-j", min=1, help="Parallel workers (at most 4 x the CPUs).")]
+Scheduler = Annotated[str | None, typer.Option("--scheduler", metavar="ADDRESS", help=SCHEDULER_HELP)]
 Ner = Annotated[Path | None, typer.Option("--ner", help="NER model folder [default: shipped].")]
 
 
@@ -56,10 +54,3 @@ def Models(description: str) -> Any:
 def Plot(description: str) -> Any:
     """``--plot PNG``: a picture the command also draws; ``description`` says of what."""
     return Annotated[Path | None, typer.Option("--plot", metavar="PNG", help=description)]
-
-
-def check_jobs(jobs: int) -> None:
-    from sceneman_cli.errors import InputError
-
-    if jobs > MAX_JOBS:
-        raise InputError(f"--jobs: must be within 1 to {MAX_JOBS} (4 x the CPUs; got {jobs})")

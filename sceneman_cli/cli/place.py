@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 
 from sceneman_cli.cli._app import app, info, report_ambiguity, reports_errors
-from sceneman_cli.cli.options import Models, Ner, Plot, Quiet, Seed, Strict
+from sceneman_cli.cli.options import Jobs, Models, Ner, Plot, Quiet, Scheduler, Seed, Strict
 from sceneman_cli.placement.options import DEFAULT_SAMPLES, FeasibilityParams
 
 DEFAULTS = FeasibilityParams()
@@ -46,6 +46,8 @@ def place_cli(
         'optionally "samples" and "seed"; "-" reads stdin. Relative scene paths are '
         "resolved against the batch file's folder (for stdin: the working directory).",
     ),  # fmt: skip
+    jobs: Jobs = 1,
+    scheduler: Scheduler = None,
     model: Models(
         "Relation models YAML [default: shipped]; repeat it to use several files together (a relation in "
         "one only)."
@@ -81,7 +83,8 @@ def place_cli(
     relation must hold, the candidates ranked by the product of their densities; a command in words may
     combine relations too, "left of the mint tea and close to the coffee can"). Samples candidates
     from the relation's model, discards infeasible ones and picks the best (Sec. V-C of the paper).
-    With --batch, answers one JSON line per query. An ambiguous grounding is named on stderr (--strict:
+    With --batch, answers one JSON line per query, in the file's order (also with --jobs or --scheduler,
+    which answer blocks of 256 lines in parallel). An ambiguous grounding is named on stderr (--strict:
     exit 1). Exit status 1 when no candidate is feasible, 2 for bad input.
 
     \b
@@ -96,6 +99,7 @@ def place_cli(
     from sceneman_cli.errors import InputError
     from sceneman_cli.fileio import check_png_path
     from sceneman_cli.fileio import emit as write_answer
+    from sceneman_cli.parallel import check_workers
     from sceneman_cli.placement.options import check_samples, request_form_problem
     from sceneman_cli.placement.placer import NoFeasiblePlacement
     from sceneman_cli.placement.requests import PlaceOptions, parse_also, place_request, run_batch
@@ -109,11 +113,14 @@ def place_cli(
         min_support=min_support,
     )
     check_samples(samples)  # before any loading, so that a batch fails at once
+    check_workers(jobs, scheduler)
     structured = relation is not None or target is not None or bool(refs)
     if batch is not None and (scene_path or structured or plot or emit is Emit.scene):
         raise InputError(
             "--batch takes its scenes and commands from the file; drop SCENE, COMMAND and options"
         )
+    if batch is None and (jobs != 1 or scheduler is not None):
+        raise InputError("--jobs and --scheduler answer the lines of a --batch file; one query runs here")
     if batch is None:
         if scene_path is None:
             raise InputError("give a SCENE (or --batch FILE)")
@@ -138,7 +145,7 @@ def place_cli(
         from sceneman_cli.errors import JobFailed
 
         worst = 0
-        for status, output in run_batch(batch, models, options, parser, model_source):
+        for status, output in run_batch(batch, models, options, parser, model_source, jobs, scheduler):
             try:
                 report_ambiguity(output, strict, where=f"{batch}:{output['line']}: ", quiet=quiet)
             except JobFailed as exc:

@@ -23,6 +23,7 @@ import sys
 import time
 
 import numpy as np
+from joblib import delayed
 
 from sceneman_cli.concepts.model import PAPER, SpatialConcepts
 from sceneman_cli.concepts.scores import (
@@ -35,6 +36,8 @@ from sceneman_cli.concepts.scores import (
     word_accuracy,
 )
 from sceneman_cli.concepts.steps import Step, split_steps, to_arrays
+from sceneman_cli.errors import SceneManError
+from sceneman_cli.parallel import SCHEDULER_HELP, check_workers, run_tasks
 
 MODELS = {
     "default": {"depth_weighting": False},
@@ -114,37 +117,53 @@ def simulated_run(seed: int, n_steps: int = 2000, n_test: int = 60, n_iter: int 
     return out
 
 
-def emlab_run(steps: list[Step], seed: int, folds: int = 4, n_iter: int = 100) -> dict:
+EMLAB_FOLDS = 4
+
+
+def emlab_fold(steps: list[Step], seed: int, fold_index: int, folds: int = EMLAB_FOLDS, n_iter: int = 100):
+    """One fold of :func:`emlab_run`: every model's hits on the fold's hidden words, and whether each
+    hidden name was said in training. The fold split is drawn from ``seed`` alone, so the folds of one
+    seed can run anywhere, in any order."""
     named = [i for i, s in enumerate(steps) if s.words]
     rng = np.random.default_rng(seed)
-    splits = np.array_split(rng.permutation(named), folds)
+    hidden = set(np.array_split(rng.permutation(named), folds)[fold_index].tolist())
     hits: dict[str, list[bool]] = {}
-    learnable = []
-    for fold in splits:
-        hidden = set(fold.tolist())
-        train = [s.model_copy(update={"words": None}) if i in hidden else s for i, s in enumerate(steps)]
-        test = [steps[i] for i in sorted(hidden)]
-        train_phrases = {" ".join(s.words[0].casefold().split()) for s in train if s.words}
-        learnable += [" ".join(s.words[0].casefold().split()) in train_phrases for s in test]
-        for name, options in MODELS.items():
-            if name == "paper, weighted BoO":
-                continue  # the EMLab objects have no depth
-            model = SpatialConcepts(random_state=seed, n_iter=n_iter, **options).fit(train)
-            use = tuple(m for m in model.modalities if m != "words")
-            cues = {name: use}
-            if "objects" in use and len(use) > 1:
-                cues[f"{name} (objects only)"] = ("objects",)
-            data = model.arrays(test)
-            for label, cue in cues.items():
-                result = word_accuracy(model, data, cue)
-                hits.setdefault(label, []).extend(p["true"] == p["predicted"] for p in result["predictions"])
-        train_arrays = to_arrays(train)
-        test_arrays = to_arrays(test, labels=train_arrays.labels, vocabulary=train_arrays.vocabulary)
-        rows = list(range(test_arrays.n))
-        predicted = nearest_labelled_phrases(train_arrays, test_arrays)
-        hits.setdefault(NEAREST, []).extend(
-            p == test_arrays.phrases[i] for p, i in zip(predicted, rows, strict=True)
-        )
+    train = [s.model_copy(update={"words": None}) if i in hidden else s for i, s in enumerate(steps)]
+    test = [steps[i] for i in sorted(hidden)]
+    train_phrases = {" ".join(s.words[0].casefold().split()) for s in train if s.words}
+    learnable = [" ".join(s.words[0].casefold().split()) in train_phrases for s in test]
+    for name, options in MODELS.items():
+        if name == "paper, weighted BoO":
+            continue  # the EMLab objects have no depth
+        model = SpatialConcepts(random_state=seed, n_iter=n_iter, **options).fit(train)
+        use = tuple(m for m in model.modalities if m != "words")
+        cues = {name: use}
+        if "objects" in use and len(use) > 1:
+            cues[f"{name} (objects only)"] = ("objects",)
+        data = model.arrays(test)
+        for label, cue in cues.items():
+            result = word_accuracy(model, data, cue)
+            hits.setdefault(label, []).extend(p["true"] == p["predicted"] for p in result["predictions"])
+    train_arrays = to_arrays(train)
+    test_arrays = to_arrays(test, labels=train_arrays.labels, vocabulary=train_arrays.vocabulary)
+    rows = list(range(test_arrays.n))
+    predicted = nearest_labelled_phrases(train_arrays, test_arrays)
+    hits[NEAREST] = [p == test_arrays.phrases[i] for p, i in zip(predicted, rows, strict=True)]
+    return hits, learnable
+
+
+def emlab_run(steps: list[Step], seed: int, folds: int = EMLAB_FOLDS, n_iter: int = 100) -> dict:
+    return emlab_result([emlab_fold(steps, seed, k, folds, n_iter) for k in range(folds)])
+
+
+def emlab_result(fold_results: list) -> dict:
+    """One seed's figures from its folds' :func:`emlab_fold` results, in fold order."""
+    hits: dict[str, list[bool]] = {}
+    learnable: list[bool] = []
+    for fold_hits, fold_learnable in fold_results:
+        for name, fold_hit in fold_hits.items():
+            hits.setdefault(name, []).extend(fold_hit)
+        learnable += fold_learnable
     result = {name: float(np.mean(v)) for name, v in hits.items()}
     result["_learnable"] = float(np.mean(learnable))
     return result
@@ -230,15 +249,22 @@ SPCO_HEADERS = ("ARI default", "ARI paper", "ARI words-only", "ARI longest word"
                 "names default", "names paper", "names nearest step")  # fmt: skip
 
 
-def spco_table(logs: dict[str, list[Step]], seeds: int, n_iter: int = 100) -> tuple[str, dict]:
-    """Markdown, one row per log: median [min, max] over the seeds of every model's figures."""
+def spco_table(
+    logs: dict[str, list[Step]], seeds: int, n_iter: int = 100, jobs: int = 1, scheduler: str | None = None
+) -> tuple[str, dict]:
+    """Markdown, one row per log: median [min, max] over the seeds of every model's figures. The
+    (log, seed) runs go to ``jobs`` processes or the dask cluster at ``scheduler``."""
     lines = [
         "| log (true places) | " + " | ".join(SPCO_HEADERS) + " |",
         "|---" * (len(SPCO_HEADERS) + 1) + "|",
     ]
+    tasks = [
+        delayed(spco_run)(steps, seed, n_iter=n_iter) for steps in logs.values() for seed in range(seeds)
+    ]
+    done = iter(run_tasks(tasks, jobs, scheduler))
     results = {}
     for log, steps in logs.items():
-        runs = [spco_run(steps, seed, n_iter=n_iter) for seed in range(seeds)]
+        runs = [next(done) for _ in range(seeds)]
         results[log] = runs
         cells = [_median([r[name].get(key) for r in runs], digits=0 if key == "clusters" else 2)
                  for key, name in SPCO_COLUMNS]  # fmt: skip
@@ -266,22 +292,40 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--json", default=None, help="Also write every figure to this JSON file.")
     parser.add_argument("--png", default=None, help="spco: also draw the ARI per log to this PNG.")
+    parser.add_argument(
+        "--jobs", "-j", type=int, default=1, help="Local worker processes for the seeds and folds."
+    )
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS", help=SCHEDULER_HELP)
     args = parser.parse_args(argv)
+    try:
+        check_workers(args.jobs, args.scheduler)
+        _tables(args)
+    except SceneManError as exc:
+        for problem in exc.problems:
+            print(f"{parser.prog}: error: {problem}", file=sys.stderr)
+        raise SystemExit(int(exc.status)) from None
+
+
+def _tables(args) -> None:
     start = time.time()
+
+    def runs_of(tasks: list) -> list:
+        return list(run_tasks(tasks, args.jobs, args.scheduler))
+
     if args.which == "spco":
         from pathlib import Path
 
         from sceneman_cli.concepts.steps import read_steps
 
         logs = {Path(p).stem: read_steps(p) for p in args.logs}
-        table, runs = spco_table(logs, args.seeds, args.iterations)
+        table, runs = spco_table(logs, args.seeds, args.iterations, args.jobs, args.scheduler)
         print(table)
         if args.png:
             from sceneman_cli.concepts.plotting import plot_log_scores
 
             plot_log_scores(runs, [*SPCO_MODELS, LONGEST_WORD, KMEANS], args.png)
     elif args.which == "sim":
-        runs = [simulated_run(seed, n_iter=args.iterations) for seed in range(args.seeds)]
+        runs = runs_of([delayed(simulated_run)(seed, n_iter=args.iterations) for seed in range(args.seeds)])
         names = [*MODELS, NEAREST]
         columns = [("word_from_objects", "place word from objects (Table 2)"),
                    ("word_from_position_objects", "place word from position + objects"),
@@ -310,7 +354,9 @@ def main(argv: list[str] | None = None) -> None:
         steps = (
             read_steps(source) if source.is_file() else [Step.model_validate(s) for s in read_emlab(source)]
         )
-        runs = [emlab_run(steps, seed, n_iter=args.iterations) for seed in range(args.seeds)]
+        folds = runs_of([delayed(emlab_fold)(steps, seed, k, n_iter=args.iterations)
+                         for seed in range(args.seeds) for k in range(EMLAB_FOLDS)])  # fmt: skip
+        runs = [emlab_result(folds[i : i + EMLAB_FOLDS]) for i in range(0, len(folds), EMLAB_FOLDS)]
         print(f"| model | held-out word accuracy ({args.seeds} seeds, mean ± sd) |")
         print("|---|---|")
         for name in [k for k in runs[0] if not k.startswith("_")]:

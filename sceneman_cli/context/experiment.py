@@ -265,8 +265,8 @@ class Calibration:
 def evaluate_collecting_warnings(*args) -> tuple[list[dict], list[str]]:
     """:func:`evaluate`, and the library warnings it raised as ``Category: message`` lines.
 
-    A joblib worker is another process: its warnings would be printed there in Python's multi-line
-    format, once per worker; they go back to the command with the rows instead.
+    A worker is another process (joblib's, or a dask cluster's): its warnings would be printed there in
+    Python's multi-line format, once per worker; they go back to the command with the rows instead.
     """
     import warnings
 
@@ -309,17 +309,18 @@ def plan_experiment(
 
 def run_experiment(
     tasks: list, n_jobs: int = 2, on_task: Callable[[], None] | None = None,
-    on_warning: Callable[[str], None] | None = None,
+    on_warning: Callable[[str], None] | None = None, scheduler: str | None = None,
 ) -> list[dict]:  # fmt: skip
-    """Run the tasks in parallel (joblib); the rows sorted by protocol, model, PA, TP and fold.
+    """Run the tasks in ``n_jobs`` processes, or on the dask cluster at ``scheduler``; the rows sorted by
+    protocol, model, PA, TP and fold.
 
     ``on_warning`` gets each distinct warning the tasks raised, once.
     """
-    from joblib import Parallel
+    from sceneman_cli.parallel import run_tasks
 
     rows: list[dict] = []
     seen: set[str] = set()
-    for result, warned in Parallel(n_jobs=n_jobs, return_as="generator_unordered")(tasks):
+    for result, warned in run_tasks(tasks, n_jobs, scheduler, ordered=False):
         rows.extend(result)
         for text in warned:
             if text not in seen and on_warning is not None:

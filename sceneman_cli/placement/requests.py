@@ -118,6 +118,8 @@ def run_batch(
     options: PlaceOptions,
     parser_factory: Callable[[], object],
     model_source: str,
+    jobs: int = 1,
+    scheduler: str | None = None,
 ) -> Iterator[tuple[int, dict]]:
     """Answer the lines of a JSONL file of :class:`BatchQuery` (``-``: stdin), one output per line.
 
@@ -126,34 +128,58 @@ def run_batch(
     directory for stdin); each scene and the NER model load once, and every query on a scene shares its
     geometry. Commands go through the NER in blocks (``nlp.pipe``). A line's ``seed`` (default: the
     command line's) fixes its placement and its grounding ties alike; its ``samples`` its K.
+
+    With ``jobs`` > 1 or a dask ``scheduler`` address, each block is a task for a local worker process or
+    the cluster (loading the scenes it names, and the NER once per worker); the outputs still come in line
+    order, the same as here.
     """
     from sceneman_cli.fileio import STDIN, display_name, read_text
 
     base = Path.cwd() if str(path) == STDIN else path.parent
     lines = [(n, line) for n, line in enumerate(read_text(path).splitlines(), start=1) if line.strip()]
-    scenes: dict[Path, Scene] = {}
-    state = {"parser": None}
-    for start in range(0, len(lines), BATCH_BLOCK):
-        block = [
-            _read_query(number, line, display_name(path))
-            for number, line in lines[start : start + BATCH_BLOCK]
-        ]
-        commands = [q.command for _, q in block if isinstance(q, BatchQuery) and q.command is not None]
-        entities = iter([])
-        if commands:
-            if state["parser"] is None:
-                try:
-                    state["parser"] = parser_factory()
-                except SceneManError as exc:
-                    block = [
-                        (n, exc if isinstance(q, BatchQuery) and q.command is not None else q)
-                        for n, q in block
-                    ]
-            if state["parser"] is not None:
-                entities = iter(_entities(state["parser"], commands))
-        for number, query in block:
-            ents = next(entities) if isinstance(query, BatchQuery) and query.command is not None else None
-            yield _answer(number, query, ents, base, scenes, models, options, state["parser"], model_source)
+    blocks = [lines[start : start + BATCH_BLOCK] for start in range(0, len(lines), BATCH_BLOCK)]
+    shared = (display_name(path), base, models, options)
+    if jobs == 1 and scheduler is None:
+        scenes: dict[Path, Scene] = {}
+        state = {"parser": None}
+        for block in blocks:
+            yield from _answer_block(block, *shared, parser_factory, model_source, scenes, state)
+        return
+    from joblib import delayed
+
+    from sceneman_cli.parallel import OncePerProcess, run_tasks
+
+    parser = OncePerProcess(parser_factory)
+    tasks = [delayed(_answered_block)(block, *shared, parser, model_source) for block in blocks]
+    for answers in run_tasks(tasks, jobs, scheduler):
+        yield from answers
+
+
+def _answer_block(block, name, base, models, options, parser_factory, model_source, scenes, state):
+    """The answers to one block of (line number, text), the scenes and the parser kept for the next."""
+    queries = [_read_query(number, line, name) for number, line in block]
+    commands = [q.command for _, q in queries if isinstance(q, BatchQuery) and q.command is not None]
+    entities = iter([])
+    if commands:
+        if state["parser"] is None:
+            try:
+                state["parser"] = parser_factory()
+            except SceneManError as exc:
+                queries = [
+                    (n, exc if isinstance(q, BatchQuery) and q.command is not None else q) for n, q in queries
+                ]
+        if state["parser"] is not None:
+            entities = iter(_entities(state["parser"], commands))
+    for number, query in queries:
+        ents = next(entities) if isinstance(query, BatchQuery) and query.command is not None else None
+        yield _answer(number, query, ents, base, scenes, models, options, state["parser"], model_source)
+
+
+def _answered_block(block, name, base, models, options, parser_factory, model_source) -> list:
+    """:func:`_answer_block` as one task on a worker: its own scenes, the worker's parser."""
+    return list(
+        _answer_block(block, name, base, models, options, parser_factory, model_source, {}, {"parser": None})
+    )
 
 
 def _read_query(number: int, line: str, name: str):
