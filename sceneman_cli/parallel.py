@@ -4,8 +4,8 @@ dask.distributed cluster (``--scheduler``).
 A task is a joblib ``delayed`` call, ``(function, args, kwargs)``, that carries everything it depends on,
 its seed included, so where it runs does not change what it returns; :func:`run_tasks` hands the results
 back in task order (or as they finish, for a caller that sorts them), so that a run on a cluster writes
-what a local run writes. The cluster's workers must reach the same files at the same paths as this
-machine (a shared file system), as a task may read a scene or a mesh that a path names.
+what a local run writes. A task that reads files (a ``place --batch`` block reads its scenes) reads them
+by absolute path, so the cluster's workers must see them at the same paths (a shared file system).
 """
 
 from __future__ import annotations
@@ -22,9 +22,9 @@ MAX_JOBS = 4 * (os.cpu_count() or 1)
 CONNECT_TIMEOUT = 10.0  # seconds to reach the scheduler before giving up
 INSTALL_HINT = "pip install 'sceneman[distributed]'"
 SCHEDULER_HELP = (
-    "Run the work on the dask.distributed cluster whose scheduler is at this address, e.g. tcp://host:8786 "
-    "(as `dask scheduler` prints it), instead of --jobs local processes; the output is a local run's. "
-    "Its workers must see the input files at the same paths."
+    "Run the work on the dask.distributed cluster whose scheduler is at ADDRESS, e.g. tcp://host:8786 "
+    "(as `dask scheduler` prints it), instead of --jobs local processes; the output is the same. Needs "
+    f"`{INSTALL_HINT}` here and the same sceneman on the cluster."
 )
 # The transports dask.distributed speaks; a port is 1 to 65535.
 _ADDRESS = re.compile(r"^(?:tcp|tls|ws|wss|ucx|inproc)://[^\s/:]+(?::(\d{1,5}))?(?:/[^\s]*)?$")

@@ -3,7 +3,19 @@ import sys
 
 from sceneman_cli import __version__
 
-HEAVY = ["scipy", "trimesh", "matplotlib", "spacy", "cv2", "fcl", "sklearn", "yaml", "pydantic"]
+HEAVY = [
+    "scipy",
+    "trimesh",
+    "matplotlib",
+    "spacy",
+    "cv2",
+    "fcl",
+    "sklearn",
+    "yaml",
+    "pydantic",
+    "dask",
+    "distributed",
+]
 
 
 def test_importing_the_cli_loads_no_heavy_module():

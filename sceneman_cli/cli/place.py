@@ -84,8 +84,9 @@ def place_cli(
     combine relations too, "left of the mint tea and close to the coffee can"). Samples candidates
     from the relation's model, discards infeasible ones and picks the best (Sec. V-C of the paper).
     With --batch, answers one JSON line per query, in the file's order (also with --jobs or --scheduler,
-    which answer blocks of 256 lines in parallel). An ambiguous grounding is named on stderr (--strict:
-    exit 1). Exit status 1 when no candidate is feasible, 2 for bad input.
+    which answer blocks of 256 lines in parallel; a cluster's workers read the scenes at the same paths).
+    An ambiguous grounding is named on stderr (--strict: exit 1). Exit status 1 when no candidate is
+    feasible, 2 for bad input.
 
     \b
     Examples:

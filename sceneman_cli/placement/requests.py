@@ -135,7 +135,7 @@ def run_batch(
     """
     from sceneman_cli.fileio import STDIN, display_name, read_text
 
-    base = Path.cwd() if str(path) == STDIN else path.parent
+    base = Path.cwd() if str(path) == STDIN else path.parent.resolve()  # the same on every worker
     lines = [(n, line) for n, line in enumerate(read_text(path).splitlines(), start=1) if line.strip()]
     blocks = [lines[start : start + BATCH_BLOCK] for start in range(0, len(lines), BATCH_BLOCK)]
     shared = (display_name(path), base, models, options)
