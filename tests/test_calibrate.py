@@ -1,5 +1,7 @@
 """`sceneman calibrate` on rendered board photos: the focal length within 1 %, refusals, the YAML."""
 
+import json
+
 import cv2
 import numpy as np
 import pytest
@@ -102,3 +104,129 @@ def test_a_photo_given_many_times_is_one_view(cli, tmp_path, chessboard_views):
     assert len(lines) == 4 and lines[3].startswith(
         "sceneman: error: the board was found in 2 of 2 distinct images; calibration needs at least 3"
     )
+
+
+def opencv_asymmetric_points(cols, rows, spacing):
+    """OpenCV's calibration sample: circle j of row i of an asymmetric grid at ((2j + i % 2) s, i s)."""
+    return np.array(
+        [[(2 * j + i % 2) * spacing, i * spacing, 0] for i in range(rows) for j in range(cols)], np.float32
+    )
+
+
+def opencv_symmetric_points(cols, rows, spacing):
+    return np.array([[j * spacing, i * spacing, 0] for i in range(rows) for j in range(cols)], np.float32)
+
+
+@pytest.mark.parametrize(
+    "board, grid_flag, points",
+    [
+        ("acircles:4x11:0.02", cv2.CALIB_CB_ASYMMETRIC_GRID, opencv_asymmetric_points),
+        ("circles:7x5:0.03", cv2.CALIB_CB_SYMMETRIC_GRID, opencv_symmetric_points),
+    ],
+)
+def test_circle_grid_calibration_agrees_with_opencv_on_the_same_detections(
+    cli, tmp_path, board, grid_flag, points
+):
+    from sceneman_cli.capture.calibration import parse_board
+    from sceneman_cli.capture.synthetic import circle_grid_texture
+
+    texture, extent = circle_grid_texture(parse_board(board))
+    views = write_views(tmp_path, board_views(TRUE, texture, extent, 7, np.random.default_rng(2)))
+    out = tmp_path / "camera.yaml"
+    result = cli("calibrate", *views, "--board", board, "-o", out, "--json")
+    assert result.exit_code == 0, result.stderr
+    report = json.loads(result.stdout)
+    # the oracle: OpenCV's own detector and calibrateCamera, with the object points of its sample
+    _, size, spacing = board.split(":")
+    cols, rows = map(int, size.split("x"))
+    objects, pixels = [], []
+    for path in views:
+        gray = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2GRAY)
+        found, centres = cv2.findCirclesGrid(gray, (cols, rows), flags=grid_flag)
+        if not found:
+            found, centres = cv2.findCirclesGrid(
+                gray, (cols, rows), flags=grid_flag | cv2.CALIB_CB_CLUSTERING
+            )
+        if found:
+            objects.append(points(cols, rows, float(spacing)))
+            pixels.append(centres)
+    assert len(objects) == len(report["views"]) >= 5
+    rms, matrix, _, _, _ = cv2.calibrateCamera(
+        objects, pixels, (960, 540), None, None, flags=cv2.CALIB_FIX_K3
+    )
+    camera = load_camera(out)
+    for got, want in zip(camera.focal, (matrix[0, 0], matrix[1, 1]), strict=True):
+        assert abs(got / want - 1) < 0.001
+    assert report["rms"] == pytest.approx(rms, rel=1e-3)
+    for got, want in zip(camera.focal, TRUE.focal, strict=True):  # and both near the truth
+        assert abs(got / want - 1) < 0.01
+
+
+def test_a_circle_grid_is_printed_at_true_size(cli, tmp_path):
+    out = tmp_path / "board.png"
+    result = cli("markers", "board", "acircles:4x11:0.02", "-o", out, "--dpi", "72")
+    assert result.exit_code == 0, result.stderr
+    page = cv2.imread(str(out), cv2.IMREAD_GRAYSCALE)
+    found, centres = cv2.findCirclesGrid(page, (4, 11), flags=cv2.CALIB_CB_ASYMMETRIC_GRID)
+    assert found
+    centres = centres.reshape(11, 4, 2)
+    in_row = np.linalg.norm(np.diff(centres, axis=1), axis=2).mean() / (72 / 25.4)
+    between_rows = np.linalg.norm(centres[2:] - centres[:-2], axis=2).mean() / 2 / (72 / 25.4)
+    assert in_row == pytest.approx(40.0, abs=0.1) and between_rows == pytest.approx(20.0, abs=0.1)
+
+
+@pytest.mark.parametrize("board", ["chessboard:9x6:0.3", "circles:4x3:0.25", "acircles:4x5:0.21"])
+def test_a_square_or_spacing_over_20_cm_is_asked_about(cli, tmp_path, chessboard_views, board):
+    result = cli("calibrate", *chessboard_views[:2], "--board", board, "-o", tmp_path / "c.yaml")
+    assert result.exit_code == 2  # the board is not in the photos; the warning came first
+    assert result.stderr.startswith(f"sceneman: warning: --board {board}: a ")
+    assert "metres?" in result.stderr.splitlines()[0]
+    result = cli("calibrate", *chessboard_views[:2], "--board", "circles:4x3:0.2", "-o", tmp_path / "c.yaml")
+    assert "metres?" not in result.stderr
+
+
+def test_fixed_parameters_are_held_as_asked(cli, tmp_path, chessboard_views):
+    board = ("--board", "chessboard:9x6:0.025")
+    free = cli("calibrate", *chessboard_views, *board, "-o", tmp_path / "free.yaml", "--json")
+    held = cli(
+        "calibrate", *chessboard_views, *board, "-o", tmp_path / "held.yaml", "--json",
+        "--fix-aspect-ratio", "--fix-principal-point", "--zero-tangent",
+    )  # fmt: skip
+    assert free.exit_code == held.exit_code == 0, held.stderr
+    free, held = json.loads(free.stdout), json.loads(held.stdout)
+    assert held["fixed"] == {"aspect_ratio": True, "principal_point": True, "tangent": True}
+    assert not any(free["fixed"].values())
+    f, h = free["camera"], held["camera"]
+    assert f["fx"] != f["fy"] and h["fx"] == h["fy"]
+    assert (f["cx"], f["cy"]) != ((960 - 1) / 2, (540 - 1) / 2) and (h["cx"], h["cy"]) == (479.5, 269.5)
+    assert all(f["distortion"][2:4]) and h["distortion"][2:4] == [0.0, 0.0]
+    assert held["rms"] >= free["rms"]  # fewer free parameters fit no better
+    assert abs(h["fx"] / TRUE.focal[0] - 1) < 0.01
+
+
+def test_the_report_has_each_views_error_and_the_coverage_picture(cli, tmp_path, chessboard_views):
+    from matplotlib.path import Path as Outline
+
+    plot = tmp_path / "coverage.png"
+    result = cli(
+        "calibrate", *chessboard_views, "--board", "chessboard:9x6:0.025", "-o", tmp_path / "c.yaml",
+        "--json", "--plot", plot,
+    )  # fmt: skip
+    assert result.exit_code == 0, result.stderr
+    report = json.loads(result.stdout)
+    errors = np.array(list(report["views"].values()))
+    assert sorted(report["views"]) == sorted(map(str, chessboard_views)) and np.all(errors > 0)
+    # every view has the same 54 corners, so the overall RMS is the root mean square of the views' RMS
+    assert report["rms"] == pytest.approx(np.sqrt(np.mean(errors**2)), rel=1e-4)
+    # the share of the image inside some view's board outline, counted here on a grid of pixels
+    ys, xs = np.mgrid[0:540:4, 0:960:4]
+    grid = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    inside = np.zeros(len(grid), bool)
+    for path in chessboard_views:
+        gray = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+        found, corners = cv2.findChessboardCorners(gray, (9, 6))
+        hull = cv2.convexHull(corners).reshape(-1, 2)
+        inside |= Outline(hull).contains_points(grid)
+    assert report["coverage"] == pytest.approx(inside.mean(), abs=0.03)
+    picture = cv2.imread(str(plot))
+    assert picture.shape[1] > 600 and len(np.unique(picture.reshape(-1, 3), axis=0)) > 20

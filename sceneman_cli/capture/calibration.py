@@ -1,8 +1,13 @@
-"""Camera intrinsics from photos of a chessboard or a ChArUco board (OpenCV's calibrateCamera).
+"""Camera intrinsics from photos of a chessboard, a ChArUco board or a circle grid (OpenCV's calibrateCamera).
 
-Boards are given as ``chessboard:COLSxROWS:SQUARE`` (inner corners, square side in metres) or
-``charuco:SQUARES_XxSQUARES_Y:SQUARE:MARKER:DICTIONARY``. Like ROS's camera_calibration, two radial
-coefficients are estimated by default (k3 fixed at 0: a third one overfits a few views).
+Boards are given as ``chessboard:COLSxROWS:SQUARE`` (inner corners, square side in metres),
+``charuco:SQUARES_XxSQUARES_Y:SQUARE:MARKER:DICTIONARY``, ``circles:COLSxROWS:SPACING`` (a symmetric grid of
+COLS circles a row, centres SPACING apart) or ``acircles:COLSxROWS:SPACING`` (OpenCV's asymmetric grid, as its
+printed ``acircles_pattern`` of 4x11: COLS circles a row, every other row shifted by half a row's spacing;
+as in OpenCV's calibration sample, circle j of row i is at ((2j + i mod 2) SPACING, i SPACING), so SPACING is
+the distance between rows and half the distance between neighbours in a row). Like ROS's
+camera_calibration, two radial coefficients are estimated by default (k3 fixed at 0: a third one overfits
+a few views).
 """
 
 from __future__ import annotations
@@ -22,10 +27,10 @@ MIN_CORNERS = 6  # per ChArUco view; fewer leave the view's pose ill-determined
 
 @dataclass(frozen=True)
 class BoardSpec:
-    kind: str  # "chessboard" or "charuco"
-    cols: int  # chessboard: inner corners across; charuco: squares across
+    kind: str  # "chessboard", "charuco", "circles" or "acircles"
+    cols: int  # chessboard: inner corners across; charuco: squares across; circle grids: circles a row
     rows: int
-    square: float
+    square: float  # circle grids: the spacing
     marker: float = 0.0
     dictionary: str = ""
 
@@ -39,23 +44,71 @@ class BoardSpec:
         )
 
     def object_points(self) -> np.ndarray:
-        """Chessboard inner corners in the board frame, row by row (findChessboardCornersSB's order)."""
-        grid = np.mgrid[0 : self.cols, 0 : self.rows].T.reshape(-1, 2) * self.square
+        """Chessboard inner corners or circle centres in the board frame, row by row (as detected)."""
+        grid = np.mgrid[0 : self.cols, 0 : self.rows].T.reshape(-1, 2).astype(float)
+        if self.kind == "acircles":
+            grid[:, 0] = 2 * grid[:, 0] + grid[:, 1] % 2
+        grid *= self.square
         return np.hstack([grid, np.zeros((len(grid), 1))]).astype(np.float32)
 
+    @property
+    def label(self) -> str:
+        """The board as ``--board`` takes it."""
+        text = f"{self.kind}:{self.cols}x{self.rows}:{self.square:g}"
+        return f"{text}:{self.marker:g}:{self.dictionary}" if self.kind == "charuco" else text
 
-BOARD_HELP = "chessboard:COLSxROWS:SQUARE (inner corners) or charuco:SQUARES_XxSQUARES_Y:SQUARE:MARKER:DICT"
+    def warnings(self) -> list[str]:
+        """A square or spacing above LARGE_SQUARE is allowed but more likely a slip of units."""
+        what = "spacing" if self.kind in CIRCLE_GRIDS else "square"
+        if self.square <= LARGE_SQUARE:
+            return []
+        return [
+            f"--board {self.label}: a {what} of {self.square:g} m ({self.square * 100:g} cm); metres? "
+            f"sizes are in metres (25 mm is 0.025)"
+        ]
+
+
+BOARD_HELP = (
+    "chessboard:COLSxROWS:SQUARE (inner corners), charuco:SQUARES_XxSQUARES_Y:SQUARE:MARKER:DICT, "
+    "circles:COLSxROWS:SPACING or acircles:COLSxROWS:SPACING"
+)
+CIRCLE_GRIDS = ("circles", "acircles")
 # A printed board's squares: from 2 mm (hardly printable) to 50 cm; sizes are in metres, so 25 means 25 m,
 # which is millimetres meant as metres. More than 50 squares a side is not a board anyone prints.
 MIN_SQUARE = 0.002
 MAX_SQUARE = 0.5
 MAX_BOARD_SIDE = 50
+LARGE_SQUARE = 0.2  # larger squares are printable, but more often centimetres meant as metres
+
+
+# Circle radius as a share of the spacing: the asymmetric grid's neighbours are 1.41 spacings apart.
+CIRCLE_RADIUS = {"circles": 0.25, "acircles": 0.35}
+
+
+def circle_grid_image(spec: BoardSpec, pixels_per_metre: float) -> np.ndarray:
+    """The circle grid as printed: black discs on white, one spacing of margin around the outer circles.
+
+    The board frame's x runs to the right and its y down the image, as in ``object_points``.
+    """
+    import cv2
+
+    centres = spec.object_points()[:, :2].astype(float)
+    margin = spec.square
+    width, height = centres.max(axis=0) + 2 * margin
+    image = np.full((round(height * pixels_per_metre), round(width * pixels_per_metre)), 255, np.uint8)
+    shift = 4  # sub-pixel centres: cv2.circle takes fixed-point coordinates
+    radius = round(CIRCLE_RADIUS[spec.kind] * spec.square * pixels_per_metre * (1 << shift))
+    for x, y in (centres + margin) * pixels_per_metre - 0.5:
+        centre = (round(x * (1 << shift)), round(y * (1 << shift)))
+        cv2.circle(image, centre, radius, 0, -1, cv2.LINE_AA, shift)
+    return image
 
 
 def parse_board(text: str) -> BoardSpec:
     number = r"(\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"
     chess = re.fullmatch(rf"chessboard:(\d+)x(\d+):({number})", text)
     charuco = re.fullmatch(rf"charuco:(\d+)x(\d+):({number}):({number}):(\w+)", text)
+    circles = re.fullmatch(rf"(a?circles):(\d+)x(\d+):({number})", text)
     if chess:
         cols, rows = _grid(text, chess[1], chess[2], "inner corners")
         square = float(chess[3])
@@ -72,6 +125,11 @@ def parse_board(text: str) -> BoardSpec:
             )
         _check_dictionary(text, cols, rows, dictionary)
         return BoardSpec("charuco", cols, rows, square, marker, dictionary)
+    if circles:
+        cols, rows = _grid(text, circles[2], circles[3], "circles")
+        spacing = float(circles[4])
+        _check_length(text, "the spacing", spacing)
+        return BoardSpec(circles[1], cols, rows, spacing)
     raise InputError(f"--board {text!r}: expected {BOARD_HELP}, e.g. chessboard:9x6:0.025")
 
 
@@ -125,8 +183,9 @@ def find_board(gray: np.ndarray, spec: BoardSpec) -> tuple[np.ndarray, np.ndarra
     """(object points, image points) of the board in one view, or None when it is not found."""
     import cv2
 
-    if spec.kind == "chessboard":
-        corners = _chessboard_corners(gray, (spec.cols, spec.rows))
+    if spec.kind in ("chessboard", *CIRCLE_GRIDS):
+        find = _chessboard_corners if spec.kind == "chessboard" else _circle_centres
+        corners = find(gray, spec)
         return None if corners is None else (spec.object_points(), corners)
     board = spec.charuco_board()
     corners, ids, _, _ = cv2.aruco.CharucoDetector(board).detectBoard(gray)
@@ -136,7 +195,31 @@ def find_board(gray: np.ndarray, spec: BoardSpec) -> tuple[np.ndarray, np.ndarra
     return objects.reshape(-1, 3).astype(np.float32), pixels.reshape(-1, 2).astype(np.float32)
 
 
-def _chessboard_corners(gray: np.ndarray, pattern: tuple[int, int]) -> np.ndarray | None:
+def _circle_centres(gray: np.ndarray, spec: BoardSpec) -> np.ndarray | None:
+    """Circle centres by findCirclesGrid: OpenCV's defaults first, then its clustering grid finder (more
+    robust to perspective), then both with a blob detector sized to the image.
+
+    The default blob detector takes blobs of 25 to 5,000 pixels, too small for circles in a close-up
+    photo of a few megapixels; the last tries take blobs up to the image's area shared among the circles.
+    """
+    import cv2
+
+    if min(gray.shape[:2]) < MIN_BOARD_PHOTO_SIDE:
+        return None
+    pattern = (spec.cols, spec.rows)
+    grid = cv2.CALIB_CB_SYMMETRIC_GRID if spec.kind == "circles" else cv2.CALIB_CB_ASYMMETRIC_GRID
+    parameters = cv2.SimpleBlobDetector_Params()
+    parameters.minArea = 10
+    parameters.maxArea = max(5000.0, gray.size / (spec.cols * spec.rows))
+    for detector in (cv2.SimpleBlobDetector_create(), cv2.SimpleBlobDetector_create(parameters)):
+        for flags in (grid, grid | cv2.CALIB_CB_CLUSTERING):
+            found, centres = cv2.findCirclesGrid(gray, pattern, flags=flags, blobDetector=detector)
+            if found:
+                return centres.reshape(-1, 2).astype(np.float32)
+    return None
+
+
+def _chessboard_corners(gray: np.ndarray, spec: BoardSpec) -> np.ndarray | None:
     """Inner corners: the classic detector refined by cornerSubPix, else the sector-based detector.
 
     On rendered views the classic corners give focal lengths within 0.1 %, the sector-based ones (more
@@ -146,6 +229,7 @@ def _chessboard_corners(gray: np.ndarray, pattern: tuple[int, int]) -> np.ndarra
 
     if min(gray.shape[:2]) < MIN_BOARD_PHOTO_SIDE:  # OpenCV's detectors assert on tiny images
         return None
+    pattern = (spec.cols, spec.rows)
     flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
     found, corners = cv2.findChessboardCorners(gray, pattern, flags)
     if found:
@@ -168,6 +252,40 @@ class Calibration:
     rms: float  # pixels, over every corner of every used view
     view_errors: dict[str, float]  # per used view, rms pixels
     rejected: list[str] = field(default_factory=list)  # views where the board was not found
+    view_points: dict[str, np.ndarray] = field(default_factory=dict)  # per used view, the board's pixels
+
+    def coverage(self, cells: int = 64) -> float:
+        """The share of the image inside the outline (convex hull) of the board in at least one view."""
+        import cv2
+
+        scale = cells / max(self.camera.width, self.camera.height)
+        mask = np.zeros((round(self.camera.height * scale), round(self.camera.width * scale)), np.uint8)
+        for pixels in self.view_points.values():
+            hull = cv2.convexHull(np.round(pixels * scale).astype(np.int32))
+            cv2.fillConvexPoly(mask, hull, 1)
+        return float(mask.mean())
+
+
+@dataclass(frozen=True)
+class Fixed:
+    """What calibrateCamera holds fixed (OpenCV's CALIB_FIX_ASPECT_RATIO, CALIB_FIX_PRINCIPAL_POINT,
+    CALIB_ZERO_TANGENT_DIST): square pixels, the principal point at the image centre, no tangential
+    distortion. Each removes parameters a few views determine poorly."""
+
+    aspect_ratio: bool = False
+    principal_point: bool = False
+    tangent: bool = False
+
+    def flags(self, k_coefficients: int) -> int:
+        import cv2
+
+        chosen = (
+            (k_coefficients == 2, cv2.CALIB_FIX_K3),
+            (self.aspect_ratio, cv2.CALIB_FIX_ASPECT_RATIO),
+            (self.principal_point, cv2.CALIB_FIX_PRINCIPAL_POINT),
+            (self.tangent, cv2.CALIB_ZERO_TANGENT_DIST),
+        )
+        return sum(flag for wanted, flag in chosen if wanted)
 
 
 def distinct_views(paths, on_duplicate=None) -> Iterator[tuple[str, np.ndarray]]:
@@ -204,6 +322,7 @@ def calibrate(
     k_coefficients: int = 2,
     name: str = "camera",
     on_view=None,
+    fixed: Fixed = Fixed(),
 ) -> Calibration:
     """Intrinsics from views of the board; ``views`` is iterated once (photos can be read one at a time)."""
     from sceneman_cli.capture import opencv
@@ -238,10 +357,11 @@ def calibrate(
             "chessboard is counted in inner corners) and take more views with the whole board in the picture"
         )
     height, width = size
-    flags = cv2.CALIB_FIX_K3 if k_coefficients == 2 else 0
+    # the initial matrix only matters for a fixed aspect ratio, which OpenCV takes from it: square pixels
+    initial = np.eye(3)
     try:
         rms, matrix, distortion, rvecs, tvecs = cv2.calibrateCamera(
-            objects, pixels, (width, height), None, None, flags=flags
+            objects, pixels, (width, height), initial, None, flags=fixed.flags(k_coefficients)
         )
     except cv2.error:
         raise InputError(
@@ -257,4 +377,4 @@ def calibrate(
         np.all(np.isfinite(camera.matrix)) and np.all(np.isfinite(camera.distortion)) and np.isfinite(rms)
     ):
         raise InputError(f"the {len(used)} views do not determine the camera; take views from more angles")
-    return Calibration(camera, float(rms), errors, rejected)
+    return Calibration(camera, float(rms), errors, rejected, dict(zip(used, pixels, strict=True)))

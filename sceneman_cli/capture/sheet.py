@@ -178,7 +178,8 @@ def render_sheets(catalog: MarkerCatalog, dpi: int, paper: str) -> list[tuple[np
 
 
 def render_board(spec, dpi: int, paper: str) -> tuple[np.ndarray, str]:
-    """A calibration board (``calibration.BoardSpec``) at true size on the smallest fitting page.
+    """A calibration board (``calibration.BoardSpec``: chessboard, ChArUco or circle grid) at true size on
+    the smallest fitting page.
 
     The page is ``paper`` upright or turned, else a larger ISO A size.
     """
@@ -186,13 +187,15 @@ def render_board(spec, dpi: int, paper: str) -> tuple[np.ndarray, str]:
 
     if paper not in PAPERS_MM:
         raise InputError(f"--paper: expected one of {', '.join(PAPERS_MM)} (got {paper!r})")
+    from sceneman_cli.capture.calibration import CIRCLE_GRIDS, circle_grid_image
+
     pen = _Pen(dpi)
-    if spec.kind == "chessboard":
-        squares, label = (spec.cols + 1, spec.rows + 1), f"chessboard:{spec.cols}x{spec.rows}:{spec.square:g}"
+    if spec.kind in CIRCLE_GRIDS:
+        board = circle_grid_image(spec, pen.px * 1000)
+        board_mm = (board.shape[1] / pen.px, board.shape[0] / pen.px)
     else:
-        squares = (spec.cols, spec.rows)
-        label = f"charuco:{spec.cols}x{spec.rows}:{spec.square:g}:{spec.marker:g}:{spec.dictionary}"
-    board_mm = (squares[0] * spec.square * 1000, squares[1] * spec.square * 1000)
+        squares = (spec.cols + 1, spec.rows + 1) if spec.kind == "chessboard" else (spec.cols, spec.rows)
+        board_mm = (squares[0] * spec.square * 1000, squares[1] * spec.square * 1000)
     margin = BOARD_MARGIN_MM
     need = (board_mm[0] + 2 * margin, board_mm[1] + 2 * margin + SCALE_BAR_SPACE_MM)
     for name in [paper] + [n for n in ("a4", "a3", "a2") if n != paper]:
@@ -210,13 +213,15 @@ def render_board(spec, dpi: int, paper: str) -> tuple[np.ndarray, str]:
     if spec.kind == "chessboard":
         cell = np.add.outer(np.arange(squares[1]), np.arange(squares[0])) % 2 == 1  # top-left square black
         board = cv2.resize(np.where(cell, 255, 0).astype(np.uint8), size_px, interpolation=cv2.INTER_NEAREST)
-    else:
+    elif spec.kind == "charuco":
         board = spec.charuco_board().generateImage(size_px, marginSize=0)
     x0, y0 = pen.at(margin, margin)
     page[y0 : y0 + board.shape[0], x0 : x0 + board.shape[1]] = board
     bar = height - margin - 2
     cv2.rectangle(page, pen.at(margin, bar - 2), pen.at(margin + SCALE_BAR_MM, bar), 0, -1)
-    pen.write(page, f"100 mm: print at 100 % and check this bar.   --board {label}", margin, bar - 3, 0.8)
+    pen.write(
+        page, f"100 mm: print at 100 % and check this bar.   --board {spec.label}", margin, bar - 3, 0.8
+    )
     return page, name
 
 

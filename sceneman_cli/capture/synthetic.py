@@ -287,6 +287,18 @@ def chessboard_texture(cols: int, rows: int, square_px: int = 40) -> np.ndarray:
     return np.pad(board, square_px, constant_values=255)
 
 
+def circle_grid_texture(spec, pixels_per_spacing: int = 40) -> tuple[np.ndarray, tuple[float, float]]:
+    """A circle grid (``calibration.BoardSpec`` of kind circles or acircles) as printed, and its extent in
+    metres (width, height) for ``board_views``."""
+    from sceneman_cli.capture.calibration import circle_grid_image
+
+    image = circle_grid_image(spec, pixels_per_spacing / spec.square)
+    return image, (
+        image.shape[1] * spec.square / pixels_per_spacing,
+        image.shape[0] * spec.square / pixels_per_spacing,
+    )
+
+
 def board_views(
     camera: Camera,
     texture: np.ndarray,

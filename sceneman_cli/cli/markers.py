@@ -9,7 +9,7 @@ from typing import Annotated
 
 import typer
 
-from sceneman_cli.cli._app import info, printable, reports_errors, stderr_console, sub_app
+from sceneman_cli.cli._app import info, printable, reports_errors, stderr_console, sub_app, warn
 from sceneman_cli.cli.options import Json, Output, Quiet, Seed
 
 markers_app = sub_app(
@@ -75,7 +75,7 @@ def board_cli(
     ),
     quiet: Quiet = False,
 ) -> None:
-    """A printable calibration board at true size (chessboard or ChArUco) for `sceneman calibrate`.
+    """A printable calibration board at true size (chessboard, ChArUco, circle grid) for `sceneman calibrate`.
 
     Glue the print flat onto something rigid; measure a square and give that size to --board.
 
@@ -88,7 +88,10 @@ def board_cli(
     from sceneman_cli.fileio import check_png_path, write_atomic_bytes
 
     check_png_path(output)
-    page, sheet_paper = render_board(parse_board(board), dpi, paper.value)
+    spec = parse_board(board)
+    for note in spec.warnings():
+        warn(note, quiet)
+    page, sheet_paper = render_board(spec, dpi, paper.value)
     write_atomic_bytes(output, png_bytes(page, dpi))
     info(f"wrote {output} ({sheet_paper.upper()}, {dpi} dpi)", quiet)
 
