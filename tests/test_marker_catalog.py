@@ -185,3 +185,126 @@ def test_printed_calibration_boards_are_found_at_their_true_size(cli, tmp_path, 
     # pixels per metre on the page, from corner to corner, against the print resolution
     scale = np.linalg.norm(pixels[-1] - pixels[0]) / np.linalg.norm(objects[-1] - objects[0])
     assert scale == pytest.approx(dpi / 0.0254, rel=0.01)
+
+
+POINTS_PER_MM = 72 / 25.4  # PDF units are points
+
+
+def pdf_pages(path):
+    """Each page of a PDF as (media box, filled paths): every path is the list of its closed polygons in
+    points. Reads the page objects and their content streams itself (zlib), knowing only the path
+    operators m, l, h, f and n."""
+    import re
+    import zlib
+
+    data = path.read_bytes()
+
+    def body(number: bytes) -> bytes:
+        return re.search(rb"(?<![0-9])" + number + rb" 0 obj(.*?)endobj", data, re.S)[1]
+
+    pages = []
+    kids = re.search(rb"/Type /Pages.*?/Kids \[([^\]]*)\]", data, re.S)[1]
+    for page in re.findall(rb"(\d+) 0 R", kids):
+        header = body(page)
+        box = [float(v) for v in re.search(rb"/MediaBox \[([^\]]*)\]", header)[1].split()]
+        contents = body(re.search(rb"/Contents (\d+) 0 R", header)[1])
+        stream = re.search(rb"stream\r?\n(.*?)\r?\nendstream", contents, re.S)[1]
+        text = zlib.decompress(stream).decode("latin-1")
+        numbers, polygons, current, filled = [], [], [], []
+        for token in text.split():
+            if re.fullmatch(r"-?\d+(\.\d*)?", token):
+                numbers.append(float(token))
+                continue
+            if token == "m":
+                current = [numbers[-2:]]
+            elif token == "l":
+                current.append(numbers[-2:])
+            elif token == "h":
+                polygons.append(current)
+            elif token == "f":
+                filled.append(polygons)
+                polygons = []
+            elif token == "n":
+                polygons = []
+            numbers = []
+        pages.append((box, filled))
+    return pages
+
+
+def drawn_markers(box, filled, dictionary, pixels_per_point=2.0):
+    """The ArUco markers on a page drawn from its filled paths of more than one polygon (id -> side in mm)."""
+    width, height = box[2] - box[0], box[3] - box[1]
+    page = np.full((round(height * pixels_per_point), round(width * pixels_per_point)), 255, np.uint8)
+    for polygons in filled:
+        if len(polygons) > 1:
+            for polygon in polygons:
+                points = np.array(polygon) * [1, -1] + [0, height]  # PDF's y runs upwards
+                cv2.fillPoly(
+                    page, [np.round(points * pixels_per_point * 16).astype(np.int32)], 0, cv2.LINE_8, 4
+                )
+    detector = cv2.aruco.ArucoDetector(dictionary, cv2.aruco.DetectorParameters())
+    corners, ids, _ = detector.detectMarkers(page)
+    sides = {}
+    for marker, quad in zip(() if ids is None else ids.ravel(), corners, strict=True):
+        side_px = np.linalg.norm(np.diff(quad.reshape(4, 2), axis=0), axis=1).mean()
+        sides[int(marker)] = side_px / pixels_per_point / POINTS_PER_MM
+    return sides
+
+
+@pytest.mark.parametrize("paper, size_mm", [("a4", (210.0, 297.0)), ("letter", (215.9, 279.4))])
+def test_a_pdf_sheet_is_vector_and_true_size(cli, tmp_path, paper, size_mm):
+    from sceneman_cli.capture.markers import get_dictionary, load_catalog
+
+    from .conftest import REPO
+
+    example = REPO / "datasets" / "capture" / "markers.yaml"
+    out = tmp_path / "sheet.pdf"
+    result = cli("markers", "print", example, "-o", out, "--paper", paper)
+    assert result.exit_code == 0, result.stderr
+    catalog, _ = load_catalog(example)
+    sizes = {catalog.world.marker: catalog.world.size} | {o.marker: o.size for o in catalog.objects}
+    pages = pdf_pages(out)
+    assert f"wrote {out} ({len(pages)} {paper.upper()} page" in result.stderr
+    seen = {}
+    for box, filled in pages:
+        assert box[2:] == pytest.approx([s * POINTS_PER_MM for s in size_mm], abs=1e-6)
+        found = drawn_markers(box, filled, get_dictionary(catalog.dictionary))
+        assert not set(found) & set(seen)  # each marker on one page
+        seen |= found
+    assert set(seen) == set(sizes)
+    for marker, side_mm in seen.items():
+        assert side_mm == pytest.approx(sizes[marker] * 1000, abs=0.3), marker
+    # the black square's outline, read exactly from the path: the 50 mm marker 1 is 50 mm
+    outlines = [
+        np.ptp(np.vstack([np.array(p) for p in polygons]), axis=0) / POINTS_PER_MM
+        for _, filled in pages
+        for polygons in filled
+        if len(polygons) > 1
+    ]
+    assert sum(np.allclose(extent, [50.0, 50.0], atol=1e-4) for extent in outlines) == sum(
+        1 for size in sizes.values() if size == 0.05
+    )
+
+
+def test_markers_are_packed_onto_as_few_pages_as_their_area_allows(cli, tmp_path):
+    """Markers of 5 and 3 cm in turn: laid out in catalog order, rows break early and pages run short."""
+    import math
+
+    from sceneman_cli.capture.markers import load_catalog
+    from sceneman_cli.capture.sheet import MARGIN_MM, SCALE_BAR_SPACE_MM, _footprint, _Pen, sheet_items
+
+    objects = "\n".join(
+        f"  - {{marker: {k}, size: {0.03 if k % 2 else 0.05}, id: o{k}, name: o{k}, "
+        "geometry: {type: box, size: [0.1, 0.1, 0.05]}}"
+        for k in range(1, 19)
+    )
+    path = tmp_path / "many.yaml"
+    path.write_text(f"dictionary: DICT_4X4_50\nworld: {{marker: 0, size: 0.05}}\nobjects:\n{objects}\n")
+    out = tmp_path / "sheet.pdf"
+    result = cli("markers", "print", path, "-o", out)
+    assert result.exit_code == 0, result.stderr
+    catalog, _ = load_catalog(path)
+    pen = _Pen(300)
+    area = sum(np.prod(_footprint(item, 4, pen)) for item in sheet_items(catalog))
+    usable = (210 - 2 * MARGIN_MM) * (297 - 2 * MARGIN_MM - SCALE_BAR_SPACE_MM)
+    assert len(pdf_pages(out)) == math.ceil(area / usable)

@@ -1,8 +1,9 @@
 """Printable marker sheets: every catalogued marker at its true size, labelled, with a scale bar.
 
-Pages are laid out at ``dpi`` pixels per inch and written as PNG with that resolution recorded, so a
-viewer or printer at 100 % (no "fit to page") reproduces the sizes. A marker that does not fit the paper
-gets a page of the smallest ISO A size that holds it.
+Pages are laid out at ``dpi`` pixels per inch and written as PNG with that resolution recorded, or as
+one vector PDF of pages at the paper's size, so a viewer or printer at 100 % (no "fit to page")
+reproduces the sizes. A marker too large for the paper is refused, naming the sheet that holds it; the
+markers are packed onto as few pages as a shelf packing finds.
 """
 
 from __future__ import annotations
@@ -95,19 +96,20 @@ def _footprint(item: SheetItem, bits: int, pen: _Pen) -> tuple[float, float]:
 
 
 def _layout(items: list[SheetItem], bits: int, pen: _Pen, paper: str) -> list[tuple[list[Placed], str]]:
-    """Rows of items on pages of ``paper``, as many pages as needed; an item too large for it is an error
-    naming the smallest sheet that holds it (a sheet printed "fit to page" would be the wrong size)."""
+    """The items on as few pages of ``paper`` as a shelf packing finds: tallest first, each on the first
+    row (of any page) with room for it, else on a new row, else on a new page (first fit by decreasing
+    height). An item too large for the paper is an error naming the smallest sheet that holds it (a sheet
+    printed "fit to page" would be the wrong size)."""
     width, height = PAPERS_MM[paper]
 
     def usable_height(name: str) -> float:
         return PAPERS_MM[name][1] - 2 * MARGIN_MM - SCALE_BAR_SPACE_MM
 
-    pages: list[tuple[list[Placed], str]] = []
-    current: list[Placed] = []
-    x = y = MARGIN_MM
-    row = 0.0
-    for item in items:
-        w, h = _footprint(item, bits, pen)
+    sized = sorted(((item, *_footprint(item, bits, pen)) for item in items), key=lambda entry: -entry[2])
+    pages: list[list[Placed]] = []
+    bottoms: list[float] = []  # per page, where its lowest row ends
+    rows: list[list] = []  # page, top, height, next free x
+    for item, w, h in sized:
         if w > width - 2 * MARGIN_MM or h > usable_height(paper):
             fits = [
                 n
@@ -119,17 +121,26 @@ def _layout(items: list[SheetItem], bits: int, pen: _Pen, paper: str) -> list[tu
                 f"marker {item.marker} ({item.size * 1000:g} mm, {w:.0f} mm with its border and label) does "
                 f"not fit on {paper.upper()}: {larger}, or use a smaller marker"
             )
-        if x + w > width - MARGIN_MM:
-            x, y, row = MARGIN_MM, y + row + GAP_MM, 0.0
-        if y + h > MARGIN_MM + usable_height(paper):
-            pages.append((current, paper))
-            current, x, y, row = [], MARGIN_MM, MARGIN_MM, 0.0
-        current.append((item, x, y))
-        x += w + GAP_MM
-        row = max(row, h)
-    if current:
-        pages.append((current, paper))
-    return pages
+        row = next((r for r in rows if r[3] + w <= width - MARGIN_MM and h <= r[2]), None)
+        if row is None:
+            page = next(
+                (
+                    k
+                    for k, bottom in enumerate(bottoms)
+                    if bottom + GAP_MM + h <= MARGIN_MM + usable_height(paper)
+                ),
+                None,
+            )
+            if page is None:
+                pages.append([])
+                bottoms.append(MARGIN_MM - GAP_MM)
+                page = len(pages) - 1
+            row = [page, bottoms[page] + GAP_MM, h, MARGIN_MM]
+            bottoms[page] = row[1] + h
+            rows.append(row)
+        pages[row[0]].append((item, row[3], row[1]))
+        row[3] += w + GAP_MM
+    return [(placed, paper) for placed in pages]
 
 
 def check_page_size(width_mm: float, height_mm: float, dpi: int, paper: str) -> None:
@@ -234,3 +245,67 @@ def png_bytes(page: np.ndarray, dpi: int) -> bytes:
     buffer = io.BytesIO()
     Image.fromarray(page).save(buffer, format="PNG", dpi=(dpi, dpi))
     return buffer.getvalue()
+
+
+def _marker_path(dictionary, marker: int, left: float, top: float, side: float):
+    """The marker's black modules as one filled path (rows of abutting squares merged into rectangles),
+    in page millimetres; one path, so that no viewer draws seams between neighbouring modules."""
+    import cv2
+    from matplotlib.path import Path as VectorPath
+
+    modules = cv2.aruco.generateImageMarker(dictionary, marker, dictionary.markerSize + 2, borderBits=1) == 0
+    module = side / len(modules)
+    vertices, codes = [], []
+    for r, row in enumerate(modules):
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], row.astype(np.int8), [0]])))
+        for start, stop in zip(edges[::2], edges[1::2], strict=True):
+            x0, x1 = left + start * module, left + stop * module
+            y0, y1 = top + r * module, top + (r + 1) * module
+            vertices += [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
+            codes += [VectorPath.MOVETO, VectorPath.LINETO, VectorPath.LINETO, VectorPath.LINETO]
+            codes.append(VectorPath.CLOSEPOLY)
+    return VectorPath(vertices, codes)
+
+
+def pdf_bytes(catalog: MarkerCatalog, paper: str) -> tuple[bytes, list[str]]:
+    """The sheets as one vector PDF, a page of ``paper`` each at true size (PDF units are points, 1/72
+    inch: a 50 mm marker is 141.73 units wide), and the paper name of each page."""
+    import io
+
+    from matplotlib.backends.backend_pdf import PdfPages
+    from matplotlib.patches import PathPatch, Rectangle
+
+    from sceneman_cli.plotting import pyplot
+
+    if paper not in PAPERS_MM:
+        raise InputError(f"--paper: expected one of {', '.join(PAPERS_MM)} (got {paper!r})")
+    plt = pyplot()
+    dictionary = get_dictionary(catalog.dictionary)
+    pages = _layout(sheet_items(catalog), dictionary.markerSize, _Pen(300), paper)
+    label_pt = LABEL_MM / 25.4 * 72
+    buffer = io.BytesIO()
+    # no creation date: the same catalog gives the same bytes
+    with PdfPages(buffer, metadata={"Creator": "sceneman markers print", "CreationDate": None}) as pdf:
+        for placed, name in pages:
+            width, height = PAPERS_MM[name]
+            fig = plt.figure(figsize=(width / 25.4, height / 25.4))
+            ax = fig.add_axes((0, 0, 1, 1))
+            ax.set_xlim(0, width)
+            ax.set_ylim(height, 0)  # millimetres from the top-left corner, as on the PNG pages
+            ax.axis("off")
+            for item, left, top in placed:
+                quiet = quiet_zone_mm(item, dictionary.markerSize)
+                side = item.size * 1000
+                path = _marker_path(dictionary, item.marker, left + quiet, top + quiet, side)
+                ax.add_patch(PathPatch(path, facecolor="black", edgecolor="none", lw=0))
+                outer = side + 2 * quiet
+                ax.add_patch(Rectangle((left, top), outer, outer, fill=False, edgecolor="0.75", lw=0.4))
+                for k, line in enumerate(item.lines):
+                    ax.text(left, top + outer + (k + 1) * 1.8 * LABEL_MM, line, fontsize=label_pt)
+            bar = height - MARGIN_MM - 2
+            ax.add_patch(Rectangle((MARGIN_MM, bar - 2), SCALE_BAR_MM, 2, facecolor="black", lw=0))
+            note = "100 mm: print at 100 % (no fit to page) and check this bar"
+            ax.text(MARGIN_MM, bar - 3, note, fontsize=0.8 * label_pt)
+            pdf.savefig(fig)
+            plt.close(fig)
+    return buffer.getvalue(), [name for _, name in pages]

@@ -34,23 +34,34 @@ Dpi = Annotated[int, typer.Option("--dpi", min=72, max=1200, help="Printer resol
 @reports_errors
 def print_cli(
     catalog: Path = typer.Argument(..., help="Marker catalog (markers.yaml)."),
-    output: Output("PNG to write; more pages get -2, -3 ...") = ...,
+    output: Output("PNG to write (more pages get -2, -3 ...) or a PDF (vector, one page a sheet).") = ...,
     dpi: Dpi = 300,
     paper: Paper = typer.Option(Paper.a4, "--paper", case_sensitive=False, help="Sheet size."),
     quiet: Quiet = False,
 ) -> None:
     """A printable sheet of the catalog's markers at their true sizes, labelled with object names.
 
-    Print at 100 % (no "fit to page") and check the 100 mm scale bar with a ruler.
+    Print at 100 % (no "fit to page") and check the 100 mm scale bar with a ruler. A PDF holds every
+    page at the paper's size, drawn as vectors (--dpi is for PNG).
 
     \b
     Example:
-      sceneman markers print markers.yaml -o sheet.png --dpi 300
+      sceneman markers print markers.yaml -o sheet.pdf --paper letter
     """
     from sceneman_cli.capture.markers import load_catalog
-    from sceneman_cli.capture.sheet import png_bytes, render_sheets
-    from sceneman_cli.fileio import check_png_path, write_atomic_bytes
+    from sceneman_cli.capture.sheet import pdf_bytes, png_bytes, render_sheets
+    from sceneman_cli.errors import InputError
+    from sceneman_cli.fileio import check_output_path, check_png_path, write_atomic_bytes
 
+    if output.suffix.lower() == ".pdf":
+        check_output_path(output, (catalog,))
+        if output.exists() and output.read_bytes()[:5] != b"%PDF-":
+            raise InputError(f"{output}: exists and is not a PDF; refusing to overwrite it")
+        loaded, _ = load_catalog(catalog)
+        document, papers = pdf_bytes(loaded, paper.value)
+        write_atomic_bytes(output, document)
+        info(f"wrote {output} ({len(papers)} {papers[0].upper()} page{'s' * (len(papers) > 1)})", quiet)
+        return
     check_png_path(output, (catalog,))
     loaded, _ = load_catalog(catalog)
     pages = render_sheets(loaded, dpi, paper.value)
