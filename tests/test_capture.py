@@ -156,3 +156,29 @@ def test_capture_never_overwrites_its_inputs(cli, setup):
         "capture", image, "-c", camera, "--markers", markers, "-o", folder / "s.json", "--plot", image
     )
     assert result.exit_code == 2 and "is also an input" in result.stderr
+
+
+def test_the_plot_draws_the_world_axes_where_the_true_camera_sees_them(cli, setup):
+    from sceneman_cli.capture.camera import load_camera
+    from sceneman_cli.capture.synthetic import look_at
+
+    from .capture_setup import VIEWS
+
+    folder, markers, camera = setup
+    image = photo(folder, "axes.png", {"mug": Placement(0.3, 0.45)})
+    plot = folder / "detections.png"
+    result = cli(
+        "capture", image, "-c", camera, "--markers", markers, "-o", folder / "s.json", "--plot", plot
+    )
+    assert result.exit_code == 0, result.stderr
+    drawn = cv2.imread(str(plot)).astype(int)
+    intrinsics = load_camera(camera)
+    rotation, translation = look_at(*VIEWS[0])
+    rvec, _ = cv2.Rodrigues(rotation)
+    for axis, colour in enumerate(([0, 0, 255], [0, 200, 0], [255, 0, 0])):  # x red, y green, z blue (BGR)
+        points = np.zeros((4, 3))
+        points[:, axis] = [0.05, 0.1, 0.15, 0.18]  # along the 20 cm axis, clear of its arrow head
+        pixels, _ = cv2.projectPoints(points, rvec, translation, intrinsics.matrix, intrinsics.distortion)
+        for u, v in np.round(pixels.reshape(-1, 2)).astype(int):
+            near = drawn[v - 2 : v + 3, u - 2 : u + 3].reshape(-1, 3)
+            assert np.min(np.abs(near - colour).sum(axis=1)) < 40, (axis, u, v)

@@ -13,8 +13,9 @@ GREEN, RED, YELLOW, WHITE, BLACK = (60, 200, 60), (40, 40, 230), (0, 210, 255), 
 
 
 def draw_capture(image: np.ndarray, camera: Camera, result: CaptureResult, base_dir: Path) -> np.ndarray:
-    """The photo with marker outlines (catalogued green, unknown red), world axes (20 cm) and, per object,
-    its axes (5 cm), its bounding box as located and its name."""
+    """The photo with marker outlines (catalogued green, unknown red), the world axes (20 cm, projected
+    with the camera pose the scene records) and, per object, its axes (5 cm), its bounding box as located
+    and its name."""
     import cv2
 
     from sceneman_cli.scene.geometry import local_mesh
@@ -31,7 +32,8 @@ def draw_capture(image: np.ndarray, camera: Camera, result: CaptureResult, base_
         )
     world = result.world
     rvec, tvec = world.rvec_tvec(np.eye(3), np.zeros(3))
-    cv2.drawFrameAxes(canvas, camera.matrix, camera.distortion, rvec, tvec, 0.2, 2 * scale)
+    if result.scene.camera is not None:
+        _draw_world_axes(canvas, camera, result.scene.camera, scale)
     for located in result.located:
         rotation = yaw_matrix(located.yaw)
         obj = result.scene.get(located.entry.id)
@@ -59,6 +61,39 @@ def draw_capture(image: np.ndarray, camera: Camera, result: CaptureResult, base_
                 canvas, label, anchor, cv2.FONT_HERSHEY_SIMPLEX, 0.65 * scale, colour, thickness, cv2.LINE_AA
             )
     return canvas
+
+
+WORLD_AXES = 0.2  # m: longer than the world marker's half side, so the axes stand out of it
+AXIS_COLOURS = ((0, 0, 255), (0, 200, 0), (255, 0, 0))  # BGR: x red, y green, z blue
+
+
+def world_axes_pixels(camera: Camera, pose, length: float = WORLD_AXES) -> np.ndarray:
+    """Where the scene's origin and the tips of its x, y and z axes (``length`` m) appear in the photo,
+    projected with the camera pose the scene records (its optical frame in the world, a ROS transform)."""
+    import cv2
+    from scipy.spatial.transform import Rotation
+
+    camera_in_world = Rotation.from_quat(pose.rotation).as_matrix()
+    rotation = camera_in_world.T  # world to camera
+    translation = -rotation @ np.asarray(pose.translation, dtype=float)
+    rvec, _ = cv2.Rodrigues(rotation)
+    points = np.vstack([np.zeros(3), length * np.eye(3)])
+    pixels, _ = cv2.projectPoints(points, rvec, translation, camera.matrix, camera.distortion)
+    return pixels.reshape(4, 2)
+
+
+def _draw_world_axes(canvas: np.ndarray, camera: Camera, pose, scale: int) -> None:
+    import cv2
+
+    origin, *tips = np.round(world_axes_pixels(camera, pose)).astype(int)
+    for tip, colour, name in zip(tips, AXIS_COLOURS, "xyz", strict=True):
+        cv2.arrowedLine(canvas, tuple(origin), tuple(tip), colour, 2 * scale, cv2.LINE_AA, tipLength=0.08)
+        anchor = tuple(
+            int(v) for v in tip + (tip - origin) / max(np.linalg.norm(tip - origin), 1) * 12 * scale
+        )
+        cv2.putText(
+            canvas, name, anchor, cv2.FONT_HERSHEY_SIMPLEX, 0.7 * scale, colour, 2 * scale, cv2.LINE_AA
+        )
 
 
 def write_png(image: np.ndarray, path: Path) -> None:
