@@ -90,17 +90,92 @@ def test_missing_and_unknown_markers_are_reported_and_plotted(cli, setup):
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_a_stacked_object_whose_support_is_hidden_gets_its_height_from_its_marker_size(cli, setup):
+def test_a_stacked_object_whose_support_is_out_of_the_catalog_gets_its_height_from_its_marker_size(
+    cli, setup
+):
     folder, markers, camera = setup
-    # the tuna can stands on the apple tea, whose marker it covers
+    # the tuna can stands on the apple tea, whose marker it covers; then the catalog forgets the teas and
+    # the mug (as tall or nearly: each would be taken for the hidden support)
     placements = {"apple_tea": Placement(0.2, 0.4), "tuna_can": Placement(0.2, 0.4, support=0.125)}
     image = photo(folder, "c.png", placements)
+    expected = truth(folder, placements)["tuna_can"]
+    lines = markers.read_text().splitlines()
+    markers.write_text("\n".join(line for line in lines if "_tea" not in line and "mug" not in line))
     out = folder / "scene.json"
     result = cli("capture", image, "-c", camera, "--markers", markers, "-o", out)
     assert result.exit_code == 0, result.stderr
     assert "tuna_can: neither the table nor a detected object explains" in result.stderr
-    z = load_scene(out).get("tuna_can").position[2]
-    assert z == pytest.approx(truth(folder, placements)["tuna_can"][2], abs=0.015)
+    assert load_scene(out).get("tuna_can").position[2] == pytest.approx(expected[2], abs=0.015)
+
+
+BOOK_AND_TAPE = """\
+  - {marker: 14, size: 0.04, id: tape, name: tape roll,
+     geometry: {type: cylinder, radius: 0.035, height: 0.05}}
+  - {marker: 15, size: 0.05, id: book, name: book, geometry: {type: box, size: [0.21, 0.15, BOOK]}}
+"""
+# the tape roll stands on the book's marker, the mug and the apple tea on the table
+ON_THE_BOOK = {
+    "book": Placement(0.15, 0.35, 0.2),
+    "tape": Placement(0.15, 0.35, support=0.05),
+    "mug": Placement(0.4, 0.3),
+    "apple_tea": Placement(-0.05, 0.35),
+}
+
+
+@pytest.mark.parametrize("rests_on", [False, True])
+def test_an_object_on_a_hidden_support_is_placed_on_its_top_and_named(cli, setup, rests_on):
+    folder, markers, camera = setup
+    text = markers.read_text().replace("furniture:", BOOK_AND_TAPE.replace("BOOK", "0.05") + "furniture:")
+    if rests_on:
+        text = text.replace("id: tape,", "id: tape, rests_on: book,")
+    markers.write_text(text)
+    image = photo(folder, "book.png", ON_THE_BOOK)
+    out = folder / "scene.json"
+    result = cli("capture", image, "-c", camera, "--markers", markers, "-o", out, "--json")
+    assert result.exit_code == 0, result.stderr
+    report = json.loads(result.stdout)
+    tape = next(r for r in report["located"] if r["id"] == "tape")
+    assert tape["support"] == "book"
+    assert np.linalg.norm(np.array(tape["position"]) - truth(folder, ON_THE_BOOK)["tape"]) < 0.01
+    reason = "its rests_on" if rests_on else "its marker's apparent size"
+    assert any(
+        f": tape: stands on book ({reason}), whose marker is not visible" in w for w in report["warnings"]
+    )
+    assert not any(": mug:" in w or ": apple_tea:" in w for w in report["warnings"])  # on the visible table
+
+
+@pytest.mark.parametrize(
+    "book, kept, message",
+    [
+        # taken for another hidden object of about the book's height
+        (0.05, ("mug", "apple_tea", "tuna_can", "tray", "tape"), ": tape: stands on "),
+        # no plane explains its marker: its height from its marker's size
+        (0.05, ("mug", "apple_tea", "tape"), ": tape: neither the table nor a detected object explains"),
+        # a book of 4 cm, not in the catalog: the table explains its marker, barely
+        (0.04, ("mug", "apple_tea", "tape"), ": tape: its marker looks +"),
+        # a thin book: its marker's size cannot tell the book from the table
+        (
+            0.025,
+            ("mug", "apple_tea", "tape", "book"),
+            ": tape: placed on the table, but it may stand on book",
+        ),
+    ],
+)
+def test_an_object_on_a_hidden_or_unknown_support_is_near_or_named(cli, setup, book, kept, message):
+    folder, markers, camera = setup
+    full = markers.read_text().replace("furniture:", BOOK_AND_TAPE.replace("BOOK", str(book)) + "furniture:")
+    markers.write_text(full)
+    image = photo(folder, "book.png", ON_THE_BOOK | {"tape": Placement(0.15, 0.35, support=book)})
+    expected = truth(folder, ON_THE_BOOK | {"tape": Placement(0.15, 0.35, support=book)})["tape"]
+    entries = full.split("\nfurniture:")[0].split("\n  - ")  # the header, then one entry each
+    kept_entries = [e for e in entries[1:] if any(f"id: {o}," in e for o in kept)]
+    markers.write_text("\n  - ".join([entries[0], *kept_entries]))
+    out = folder / "scene.json"
+    result = cli("capture", image, "-c", camera, "--markers", markers, "-o", out)
+    assert result.exit_code == 0, result.stderr
+    assert message in result.stderr
+    if "neither" in message:  # the height from the marker's size
+        assert np.linalg.norm(np.array(load_scene(out).get("tape").position) - expected) < 0.01
 
 
 def test_missing_world_marker_is_an_error(cli, setup):

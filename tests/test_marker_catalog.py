@@ -44,6 +44,12 @@ def catalog_with(tmp_path, old: str, new: str):
         ),
         ("id: apple_tea,", "id: mug,", "objects[1].id: duplicate object id 'mug' (also objects[0].id)"),
         ("id: mug, name: mug,", "id: mug, name: mug, colour: red,", "objects[0].colour: unknown field"),
+        (
+            "id: mug,",
+            "id: mug, rests_on: plate,",
+            "objects[0].rests_on: no object 'plate' in objects (ids: mug, apple_tea, mint_tea",
+        ),
+        ("id: mug,", "id: mug, rests_on: mug,", "objects[0].rests_on: mug on mug: objects cannot rest on"),
     ],
 )
 def test_bad_catalogs_are_refused_with_the_field(cli, tmp_path, old, new, message):
@@ -308,3 +314,17 @@ def test_markers_are_packed_onto_as_few_pages_as_their_area_allows(cli, tmp_path
     area = sum(np.prod(_footprint(item, 4, pen)) for item in sheet_items(catalog))
     usable = (210 - 2 * MARGIN_MM) * (297 - 2 * MARGIN_MM - SCALE_BAR_SPACE_MM)
     assert len(pdf_pages(out)) == math.ceil(area / usable)
+
+
+def test_objects_resting_on_each_other_in_a_circle_are_refused(cli, tmp_path):
+    path = tmp_path / "circle.yaml"
+    text = CATALOG.replace("id: mug,", "id: mug, rests_on: tray,").replace(
+        "id: tray,", "id: tray, rests_on: mug,"
+    )
+    path.write_text(text)
+    result = cli("markers", "check", path)
+    assert result.exit_code == 2
+    assert (
+        f"{path}: objects[0].rests_on: mug on tray on mug: objects cannot rest on each other" in result.stderr
+    )
+    assert f"{path}: objects[5].rests_on: tray on mug on tray:" in result.stderr

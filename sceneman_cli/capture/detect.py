@@ -5,7 +5,9 @@ marker gives a good tilt (about 0.2 deg for 20 cm at 1 m). A small object marker
 depth (centimetres at 1 m), so objects are localised on a plane instead: the marker lies parallel to the
 table at a height known from the catalog, and its four corner rays are intersected with that plane. A 2D
 rigid fit (Kabsch) of the marker's square to the four points gives the position and yaw. The marker's own
-PnP depth only chooses the support: the table or the top of another detected object (stacked objects).
+PnP depth only orders the objects, lowest first, so that a support is located before what it carries;
+the support (the table, a located object's top, or the catalogued top of an object whose marker is
+covered) is the plane on which the square has its catalogued side, nearest the height its size gives.
 """
 
 from __future__ import annotations
@@ -29,6 +31,16 @@ SIDE_PIXEL_NOISE = 1.5
 SMALL_MARKER_PX = 12
 # A stacked object's xy must fall within the supporting object's footprint grown by this margin (m).
 SUPPORT_MARGIN = 0.02
+# A marker whose side on the chosen plane exceeds the catalog's by more than this share of the tolerance
+# above is localised with a warning: on rendered photos a marker on its true plane is within 2.5 % (5 %
+# for a small one at a grazing angle; SIDE_TOLERANCE is 8 %), one 4-5 cm above the plane tried 5-8 %
+# larger.
+DOUBT_SHARE = 0.5
+# Objects on the table needed to measure a photo's scale of marker sides.
+MIN_SCALE_MARKERS = 2
+# The share of the camera's height above a marker by which the height its side gives may be off: twice
+# the 1 % scatter of the sides of markers on their true plane in rendered photos.
+SIZE_HEIGHT_NOISE = 0.02
 
 
 @dataclass(frozen=True)
@@ -75,9 +87,10 @@ class Located:
     entry: MarkedObject
     position: np.ndarray  # the object's centre in the scene frame
     yaw: float  # radians about +z
-    support: str  # "table" or the id of the object it stands on
+    support: str  # "table", the id of the object it stands on, or "unknown"
     fit_error: float  # rms distance (m) between the fitted square and the intersected corners
     side_ratio: float  # measured side / catalogued side
+    doubt: str = ""  # why its height is not known from a visible support
 
 
 @dataclass
@@ -280,10 +293,42 @@ def capture_scene(
         centre_world = world.rotation.T @ (translation - world.translation)
         candidates.append((float(centre_world[2]), d, entry))
     candidates.sort(key=lambda c: c[0])  # lowest first, so that supports are known before what they carry
+    seen_ids = {entries[d.marker].id for d in detections if d.marker in entries}
+    hidden = [obj for obj in catalog.objects if obj.id not in seen_ids]
+    located, placed, notes = _locate_all(candidates, catalog, hidden, world, camera, base_dir, source, 1.0)
+    # The markers of objects standing on the table measure this photo's scale of marker sides (the
+    # detector's corners sit a little inside the squares: 1-2 % on rendered photos); with it, the size
+    # of a marker tells a 3 cm support from a 5 cm one.
+    on_table = [r.side_ratio for r in located if r.support == "table" and not r.doubt]
+    if len(on_table) >= MIN_SCALE_MARKERS:
+        scale = float(np.median(on_table))
+        located, placed, notes = _locate_all(
+            candidates, catalog, hidden, world, camera, base_dir, source, scale
+        )
+    warnings += notes
+    missing = [obj.id for obj in catalog.objects if obj.id not in placed]
+    objects = [obj.model_copy(deep=True) for obj in catalog.furniture]
+    objects += [placed[obj.id] for obj in catalog.objects if obj.id in placed]  # in catalog order
+    if not objects:
+        raise InputError(
+            f"{source}: no catalogued object visible and no furniture in the catalog; nothing to write"
+        )
+    camera_pose = world.camera_transform()
+    if camera_pose is None:
+        warnings.append(f"{source}: the camera is placed at no plausible place; its pose is not written")
+    scene = Scene(objects=objects, camera=camera_pose).with_base_dir(base_dir)
+    return CaptureResult(scene, world, detections, located, missing, unknown, warnings, catalog.world.marker)
+
+
+def _locate_all(candidates, catalog, hidden, world, camera, base_dir, source, side_scale):
+    """Locate the detected objects, lowest marker first; the located objects, their scene objects and
+    the warnings."""
     located: list[Located] = []
     placed: dict[str, SceneObject] = {}
-    for pnp_height, detection, entry in candidates:
-        result = _locate(detection, entry, pnp_height, world, camera, base_dir, placed)
+    warnings: list[str] = []
+    for _, detection, entry in candidates:
+        tops = _hidden_tops(catalog, hidden, placed, base_dir)
+        result = _locate(detection, entry, world, camera, base_dir, placed, tops, side_scale)
         if result is None:
             warnings.append(
                 f"{source}: marker {detection.marker} ({entry.id}): its corner rays miss its plane"
@@ -306,65 +351,110 @@ def capture_scene(
                 f"apparent size; its height ({result.position[2]:.3f} m) comes from that size (less "
                 "accurate). Is it standing on something out of view, or are its size or geometry wrong?"
             )
+        elif result.doubt:
+            warnings.append(f"{source}: {entry.id}: {result.doubt}")
         located.append(result)
         placed[entry.id] = _scene_object(result)
-    missing = [obj.id for obj in catalog.objects if obj.id not in placed]
-    objects = [obj.model_copy(deep=True) for obj in catalog.furniture]
-    objects += [placed[obj.id] for obj in catalog.objects if obj.id in placed]  # in catalog order
-    if not objects:
-        raise InputError(
-            f"{source}: no catalogued object visible and no furniture in the catalog; nothing to write"
-        )
-    camera_pose = world.camera_transform()
-    if camera_pose is None:
-        warnings.append(f"{source}: the camera is placed at no plausible place; its pose is not written")
-    scene = Scene(objects=objects, camera=camera_pose).with_base_dir(base_dir)
-    return CaptureResult(scene, world, detections, located, missing, unknown, warnings, catalog.world.marker)
+    return located, placed, warnings
 
 
-def _locate(detection, entry, pnp_height, world, camera, base_dir, placed) -> Located | None:
-    """The object on the first support plane (nearest the marker's PnP height) that explains its marker.
+def _hidden_tops(catalog, hidden, placed, base_dir) -> dict[str, float]:
+    """The top height of each catalogued object whose marker is not seen, were it standing where the
+    catalog's ``rests_on`` says (on a located object's top, on another hidden object, else on the table)."""
+    from sceneman_cli.scene.geometry import aabb_of
 
-    A plane explains the marker when the object's centre falls on the support's footprint and the
-    marker's square, intersected with the plane, has the catalogued side. When none does (it stands on
-    something that is not in view), the height follows from the square's side instead (``support`` is
-    ``"unknown"``): all intersections scale about the camera centre, so side ~ (camera height - plane).
+    def surface(obj) -> float:
+        below = catalog.resting_chain(obj.id)
+        if not below:
+            return 0.0
+        support = below[0]
+        if support.id in placed:
+            scene_object = placed[support.id]
+            return float(
+                aabb_of(Scene(objects=[scene_object]).with_base_dir(base_dir), scene_object).upper[2]
+            )
+        return surface(support) + support.height(base_dir)
+
+    return {obj.id: surface(obj) + obj.height(base_dir) for obj in hidden}
+
+
+def _locate(detection, entry, world, camera, base_dir, placed, hidden_tops, side_scale) -> Located | None:
+    """The object on the support plane that explains its marker best.
+
+    A plane explains the marker when the marker's square, intersected with it, has the catalogued side
+    (and, for a located object's top, the centre falls on its footprint). The candidates are the table,
+    the tops of the objects located so far and the tops of catalogued objects whose marker is not seen
+    (``hidden_tops``: covered, typically by this very object). Of those that explain it, the object's
+    ``rests_on`` is taken if it is among them, else the one nearest the height the square's size gives:
+    all intersections scale about the camera centre, so the side ~ (camera height - plane height). When
+    none explains it (it stands on something not in view), that height is used (``support`` is
+    ``"unknown"``). A height not known from a visible support is explained in ``doubt``. ``side_scale``
+    is the side ratio that markers on their true plane show in this photo (1 when not measured).
     """
     from sceneman_cli.scene.geometry import aabb_of
 
     above = entry.marker_height(base_dir)
     rays = camera_rays(camera, detection.corners)
     tolerance = max(SIDE_TOLERANCE, SIDE_PIXEL_NOISE / shortest_side(detection))
-    supports = [("table", 0.0)]
-    footprints = {}
-    for oid, obj in placed.items():
-        box = aabb_of(Scene(objects=[obj]).with_base_dir(base_dir), obj)
-        supports.append((oid, float(box.upper[2])))
-        footprints[oid] = box
-    supports.sort(key=lambda s: abs(s[1] + above - pnp_height))
-    for support, top in supports:
-        fitted = _fit_on_plane(world, rays, top + above, entry)
-        if fitted is None:
-            continue
-        centre, yaw, error, ratio = fitted
-        if support != "table":
-            box = footprints[support]
-            if not np.all(
-                (box.lower[:2] - SUPPORT_MARGIN <= centre) & (centre <= box.upper[:2] + SUPPORT_MARGIN)
-            ):
-                continue
-        if abs(ratio - 1) <= tolerance:
-            return _located(entry, centre, top + above, yaw, support, error, ratio, base_dir)
-    fitted = _fit_on_plane(world, rays, above, entry)
-    if fitted is None:
+    on_table = _fit_on_plane(world, rays, above, entry)
+    if on_table is None:
         return None
     camera_height = world.camera_centre[2]
-    height = camera_height - (camera_height - above) / fitted[3]
-    fitted = _fit_on_plane(world, rays, height, entry)
-    if fitted is None:
-        return None
-    centre, yaw, error, ratio = fitted
-    return _located(entry, centre, height, yaw, "unknown", error, ratio, base_dir)
+    sized_height = camera_height - (camera_height - above) * side_scale / on_table[3]  # the marker's face
+    supports = [("table", 0.0, None)]
+    for oid, obj in placed.items():
+        box = aabb_of(Scene(objects=[obj]).with_base_dir(base_dir), obj)
+        supports.append((oid, float(box.upper[2]), box))
+    supports += [(oid, top, None) for oid, top in hidden_tops.items() if oid != entry.id]
+    explaining = []
+    for support, top, box in supports:
+        fitted = _fit_on_plane(world, rays, top + above, entry)
+        if fitted is None or abs(fitted[3] / side_scale - 1) > tolerance:
+            continue
+        centre = fitted[0]
+        if box is not None and not np.all(
+            (box.lower[:2] - SUPPORT_MARGIN <= centre) & (centre <= box.upper[:2] + SUPPORT_MARGIN)
+        ):
+            continue
+        explaining.append((support, top, fitted))
+    if not explaining:
+        fitted = _fit_on_plane(world, rays, sized_height, entry)
+        if fitted is None:
+            return None
+        centre, yaw, error, ratio = fitted
+        return _located(entry, centre, sized_height, yaw, "unknown", error, ratio, base_dir)
+    declared = [e for e in explaining if e[0] == entry.rests_on]
+    ranked = sorted(explaining, key=lambda e: abs(e[1] + above - sized_height))
+    support, top, (centre, yaw, error, ratio) = (declared or ranked)[0]
+    # hidden objects whose tops the marker's size cannot tell from the chosen plane
+    band = abs(top + above - sized_height) + SIZE_HEIGHT_NOISE * (camera_height - sized_height)
+    rivals = [
+        e
+        for e in ranked
+        if e[0] in hidden_tops and e[0] != support and abs(e[1] + above - sized_height) < band
+    ]
+    doubt = ""
+    if support not in hidden_tops and rivals:
+        names = ", ".join(f"{oid} (top at {rival_top:.3f} m)" for oid, rival_top, _ in rivals)
+        doubt = (
+            f"placed on {'the table' if support == 'table' else support}, but it may stand on {names}, whose "
+            "marker is not visible: its marker's size cannot tell them apart. Give it rests_on in the "
+            "catalog if it does"
+        )
+    elif support in hidden_tops:
+        reason = "its rests_on" if declared else "its marker's apparent size"
+        doubt = (
+            f"stands on {support} ({reason}), whose marker is not visible (covered?); its height comes "
+            f"from {support}'s catalogued top at {top:.3f} m, and {support} is not in the scene"
+        )
+    elif ratio / side_scale - 1 > DOUBT_SHARE * tolerance:  # larger: nearer the camera, on something
+        doubt = (
+            f"its marker looks {100 * (ratio / side_scale - 1):+.0f} % the catalogued size on "
+            f"{'the table' if support == 'table' else support}, which puts what it stands on at about "
+            f"{sized_height - above:.3f} m, not {top:.3f} m; placed on {support} anyway. Is it standing on "
+            "something not in the catalog (give it a marker or rests_on), or are its size or geometry wrong?"
+        )
+    return _located(entry, centre, top + above, yaw, support, error, ratio, base_dir, doubt)
 
 
 def _plausible(located: Located) -> bool:
@@ -386,10 +476,10 @@ def _fit_on_plane(world, rays, height, entry):
     return None if points is None else fit_square(points[:, :2], entry.size)
 
 
-def _located(entry, centre, marker_height, yaw, support, error, ratio, base_dir) -> Located:
+def _located(entry, centre, marker_height, yaw, support, error, ratio, base_dir, doubt="") -> Located:
     marker_centre = np.array([*centre, marker_height])
     position = marker_centre + yaw_matrix(yaw) @ np.asarray(entry.centre_offset(base_dir))
-    return Located(entry, position, yaw, support, error, ratio)
+    return Located(entry, position, yaw, support, error, ratio, doubt)
 
 
 def _scene_object(located: Located) -> SceneObject:

@@ -4,7 +4,9 @@ Marker frames follow OpenCV's convention: x right and y up in the printed marker
 marker's ``size`` is the side of its black square in metres. The world marker lies on the table with its top
 edge away from the viewer, so its frame is the scene frame (+x right, +y forward, +z up) and its centre is
 the scene's origin. An object's marker is on its top face, parallel to the table; ``offset`` is the object's
-centre in the marker's frame (by default the centre of the top face: ``[0, 0, -height / 2]``).
+centre in the marker's frame (by default the centre of the top face: ``[0, 0, -height / 2]``). ``rests_on``
+names the catalogued object it usually stands on, whose top gives its height when that object's marker
+is covered (by it, typically).
 """
 
 from __future__ import annotations
@@ -87,6 +89,11 @@ class MarkedObject(BaseModel):
     movable: bool = True
     geometry: Geometry
     offset: Vector3 | None = None
+    rests_on: str | None = Field(None, min_length=1)
+
+    def height(self, base_dir: Path) -> float:
+        """From the object's lowest point to its highest (standing upright)."""
+        return sum(self._extent(base_dir))
 
     def centre_offset(self, base_dir: Path) -> tuple[float, float, float]:
         """The object's centre in the marker frame (the given offset, or the top face's centre)."""
@@ -177,7 +184,30 @@ class MarkerCatalog(BaseModel):
             if oid in ids:
                 found.append(f"{where}: duplicate object id {oid!r} (also {ids[oid]})")
             ids.setdefault(oid, where)
+        objects = {o.id: o for o in self.objects}
+        for i, obj in enumerate(self.objects):
+            where = f"objects[{i}].rests_on"
+            if obj.rests_on is None:
+                continue
+            if obj.rests_on not in objects:
+                found.append(f"{where}: no object {obj.rests_on!r} in objects (ids: {', '.join(objects)})")
+                continue
+            chain, below = [obj.id], obj.rests_on
+            while below is not None and below not in chain and below in objects:
+                chain.append(below)
+                below = objects[below].rests_on
+            if below in chain:
+                found.append(f"{where}: {' on '.join([*chain, below])}: objects cannot rest on each other")
         return found
+
+    def resting_chain(self, oid: str) -> list[MarkedObject]:
+        """The objects below ``oid`` by ``rests_on``, nearest first (``problems`` has ruled out cycles)."""
+        objects = {o.id: o for o in self.objects}
+        chain, below = [], objects[oid].rests_on
+        while below is not None:
+            chain.append(objects[below])
+            below = objects[below].rests_on
+        return chain
 
     def by_marker(self) -> dict[int, MarkedObject]:
         return {obj.marker: obj for obj in self.objects}
