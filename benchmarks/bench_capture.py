@@ -92,12 +92,20 @@ def localisation(world_size: float, scenes: int, seed: int):
 
 def calibration(kind: str, seeds: int):
     from sceneman_cli.capture.calibration import calibrate, parse_board
-    from sceneman_cli.capture.synthetic import board_views, camera_for, chessboard_texture
+    from sceneman_cli.capture.synthetic import (
+        board_views,
+        camera_for,
+        chessboard_texture,
+        circle_grid_texture,
+    )
 
     truth = camera_for(960, 540, 700.0, distortion=[-0.12, 0.05, 0, 0, 0])
     if kind == "chessboard":
         spec = parse_board("chessboard:9x6:0.025")
         texture, extent = chessboard_texture(9, 6), (12 * 0.025, 9 * 0.025)
+    elif kind in ("circles", "acircles"):
+        spec = parse_board("circles:7x5:0.03" if kind == "circles" else "acircles:4x11:0.02")
+        texture, extent = circle_grid_texture(spec)
     else:
         spec = parse_board("charuco:7x5:0.04:0.03:DICT_4X4_50")
         texture, extent = spec.charuco_board().generateImage((9 * 60, 7 * 60), marginSize=60), (0.36, 0.28)
@@ -241,7 +249,7 @@ def main() -> None:
     print()
     print("| board | seeds | focal error: median / max (%) | RMS reprojection: median (px) |")
     print("|---|---|---|---|")
-    for kind in ("chessboard", "charuco"):
+    for kind in ("chessboard", "charuco", "circles", "acircles"):
         errors, rms = calibration(kind, 5)
         print(f"| {kind} | 5 | {np.median(errors):.2f} / {errors.max():.2f} | {np.median(rms):.3f} |")
 
