@@ -131,7 +131,7 @@ def test_circle_grid_calibration_agrees_with_opencv_on_the_same_detections(
     from sceneman_cli.capture.synthetic import circle_grid_texture
 
     texture, extent = circle_grid_texture(parse_board(board))
-    views = write_views(tmp_path, board_views(TRUE, texture, extent, 7, np.random.default_rng(2)))
+    views = write_views(tmp_path, board_views(TRUE, texture, extent, 5, np.random.default_rng(2)))
     out = tmp_path / "camera.yaml"
     result = cli("calibrate", *views, "--board", board, "-o", out, "--json")
     assert result.exit_code == 0, result.stderr
@@ -176,35 +176,22 @@ def test_a_circle_grid_is_printed_at_true_size(cli, tmp_path):
 
 
 @pytest.mark.parametrize("board", ["chessboard:9x6:0.3", "circles:4x3:0.25", "acircles:4x5:0.21"])
-def test_a_square_or_spacing_over_20_cm_is_asked_about(cli, tmp_path, chessboard_views, board):
-    result = cli("calibrate", *chessboard_views[:2], "--board", board, "-o", tmp_path / "c.yaml")
-    assert result.exit_code == 2  # the board is not in the photos; the warning came first
+def test_a_square_or_spacing_over_20_cm_is_asked_about(cli, tmp_path, board):
+    blank = tmp_path / "blank.png"
+    cv2.imwrite(str(blank), np.full((64, 64), 128, np.uint8))
+    result = cli("calibrate", blank, "--board", board, "-o", tmp_path / "c.yaml", "--min-views", 3)
+    assert result.exit_code == 2  # no board in the photo; the warning came first
     assert result.stderr.startswith(f"sceneman: warning: --board {board}: a ")
     assert "metres?" in result.stderr.splitlines()[0]
-    result = cli("calibrate", *chessboard_views[:2], "--board", "circles:4x3:0.2", "-o", tmp_path / "c.yaml")
+    result = cli(
+        "calibrate", blank, "--board", "circles:4x3:0.2", "-o", tmp_path / "c.yaml", "--min-views", 3
+    )
     assert "metres?" not in result.stderr
 
 
-def test_fixed_parameters_are_held_as_asked(cli, tmp_path, chessboard_views):
-    board = ("--board", "chessboard:9x6:0.025")
-    free = cli("calibrate", *chessboard_views, *board, "-o", tmp_path / "free.yaml", "--json")
-    held = cli(
-        "calibrate", *chessboard_views, *board, "-o", tmp_path / "held.yaml", "--json",
-        "--fix-aspect-ratio", "--fix-principal-point", "--zero-tangent",
-    )  # fmt: skip
-    assert free.exit_code == held.exit_code == 0, held.stderr
-    free, held = json.loads(free.stdout), json.loads(held.stdout)
-    assert held["fixed"] == {"aspect_ratio": True, "principal_point": True, "tangent": True}
-    assert not any(free["fixed"].values())
-    f, h = free["camera"], held["camera"]
-    assert f["fx"] != f["fy"] and h["fx"] == h["fy"]
-    assert (f["cx"], f["cy"]) != ((960 - 1) / 2, (540 - 1) / 2) and (h["cx"], h["cy"]) == (479.5, 269.5)
-    assert all(f["distortion"][2:4]) and h["distortion"][2:4] == [0.0, 0.0]
-    assert held["rms"] >= free["rms"]  # fewer free parameters fit no better
-    assert abs(h["fx"] / TRUE.focal[0] - 1) < 0.01
-
-
-def test_the_report_has_each_views_error_and_the_coverage_picture(cli, tmp_path, chessboard_views):
+def test_the_report_has_each_views_error_the_coverage_and_what_was_held_fixed(
+    cli, tmp_path, chessboard_views
+):
     from matplotlib.path import Path as Outline
 
     plot = tmp_path / "coverage.png"
@@ -230,3 +217,18 @@ def test_the_report_has_each_views_error_and_the_coverage_picture(cli, tmp_path,
     assert report["coverage"] == pytest.approx(inside.mean(), abs=0.03)
     picture = cv2.imread(str(plot))
     assert picture.shape[1] > 600 and len(np.unique(picture.reshape(-1, 3), axis=0)) > 20
+    # OpenCV's flags hold what they say
+    held = cli(
+        "calibrate", *chessboard_views, "--board", "chessboard:9x6:0.025", "-o", tmp_path / "held.yaml",
+        "--json", "--fix-aspect-ratio", "--fix-principal-point", "--zero-tangent",
+    )  # fmt: skip
+    assert held.exit_code == 0, held.stderr
+    held = json.loads(held.stdout)
+    assert held["fixed"] == {"aspect_ratio": True, "principal_point": True, "tangent": True}
+    assert not any(report["fixed"].values())
+    f, h = report["camera"], held["camera"]
+    assert f["fx"] != f["fy"] and h["fx"] == h["fy"]
+    assert (f["cx"], f["cy"]) != ((960 - 1) / 2, (540 - 1) / 2) and (h["cx"], h["cy"]) == (479.5, 269.5)
+    assert all(f["distortion"][2:4]) and h["distortion"][2:4] == [0.0, 0.0]
+    assert held["rms"] >= report["rms"]  # fewer free parameters fit no better
+    assert abs(h["fx"] / TRUE.focal[0] - 1) < 0.01

@@ -9,7 +9,7 @@ import pytest
 from sceneman_cli.capture.synthetic import Placement
 from sceneman_cli.scene import load_scene
 
-from .capture_setup import angle_difference, photo, truth, write_setup, yaw_of
+from .capture_setup import CATALOG, angle_difference, photo, truth, write_setup, yaw_of
 
 TABLETOP = {
     "mug": Placement(-0.30, 0.30, 0.4),
@@ -113,69 +113,91 @@ BOOK_AND_TAPE = """\
      geometry: {type: cylinder, radius: 0.035, height: 0.05}}
   - {marker: 15, size: 0.05, id: book, name: book, geometry: {type: box, size: [0.21, 0.15, BOOK]}}
 """
-# the tape roll stands on the book's marker, the mug and the apple tea on the table
-ON_THE_BOOK = {
-    "book": Placement(0.15, 0.35, 0.2),
-    "tape": Placement(0.15, 0.35, support=0.05),
-    "mug": Placement(0.4, 0.3),
-    "apple_tea": Placement(-0.05, 0.35),
-}
 
 
-@pytest.mark.parametrize("rests_on", [False, True])
-def test_an_object_on_a_hidden_support_is_placed_on_its_top_and_named(cli, setup, rests_on):
-    folder, markers, camera = setup
-    text = markers.read_text().replace("furniture:", BOOK_AND_TAPE.replace("BOOK", "0.05") + "furniture:")
-    if rests_on:
-        text = text.replace("id: tape,", "id: tape, rests_on: book,")
-    markers.write_text(text)
-    image = photo(folder, "book.png", ON_THE_BOOK)
-    out = folder / "scene.json"
-    result = cli("capture", image, "-c", camera, "--markers", markers, "-o", out, "--json")
-    assert result.exit_code == 0, result.stderr
-    report = json.loads(result.stdout)
-    tape = next(r for r in report["located"] if r["id"] == "tape")
-    assert tape["support"] == "book"
-    assert np.linalg.norm(np.array(tape["position"]) - truth(folder, ON_THE_BOOK)["tape"]) < 0.01
-    reason = "its rests_on" if rests_on else "its marker's apparent size"
-    assert any(
-        f": tape: stands on book ({reason}), whose marker is not visible" in w for w in report["warnings"]
-    )
-    assert not any(": mug:" in w or ": apple_tea:" in w for w in report["warnings"])  # on the visible table
+def on_the_book(book: float) -> dict:
+    """The tape roll on the book's marker, the mug and the apple tea on the table."""
+    return {
+        "book": Placement(0.15, 0.35, 0.2),
+        "tape": Placement(0.15, 0.35, support=book),
+        "mug": Placement(0.4, 0.3),
+        "apple_tea": Placement(-0.05, 0.35),
+    }
+
+
+@pytest.fixture(scope="module")
+def book_photos(tmp_path_factory):
+    """A photo of the tape roll on a book of each height, with where the tape roll truly is."""
+    photos = {}
+    for book in (0.05, 0.04, 0.025):
+        folder = tmp_path_factory.mktemp(f"book{book}")
+        markers, _ = write_setup(folder)
+        markers.write_text(
+            CATALOG.replace("furniture:", BOOK_AND_TAPE.replace("BOOK", str(book)) + "furniture:")
+        )
+        image = cv2.imread(str(photo(folder, "book.png", on_the_book(book))))
+        photos[book] = (folder, image, truth(folder, on_the_book(book))["tape"])
+    return photos
+
+
+ALL = None
 
 
 @pytest.mark.parametrize(
-    "book, kept, message",
+    "book, kept, rests_on, message",
     [
-        # taken for another hidden object of about the book's height
-        (0.05, ("mug", "apple_tea", "tuna_can", "tray", "tape"), ": tape: stands on "),
-        # no plane explains its marker: its height from its marker's size
-        (0.05, ("mug", "apple_tea", "tape"), ": tape: neither the table nor a detected object explains"),
+        # the book in the catalog: on its catalogued top, from the tape roll's marker size or its rests_on
+        (
+            0.05,
+            ALL,
+            False,
+            ": tape: stands on book (its marker's apparent size), whose marker is not visible",
+        ),
+        (0.05, ALL, True, ": tape: stands on book (its rests_on), whose marker is not visible"),
+        # not: taken for another hidden object of about the book's height, and said so
+        (0.05, ("mug", "apple_tea", "tuna_can", "tray", "tape"), False, ": tape: stands on "),
+        # not, nor anything as tall: no plane explains its marker, its height comes from the marker's size
+        (
+            0.05,
+            ("mug", "apple_tea", "tape"),
+            False,
+            ": tape: neither the table nor a detected object explains",
+        ),
         # a book of 4 cm, not in the catalog: the table explains its marker, barely
-        (0.04, ("mug", "apple_tea", "tape"), ": tape: its marker looks +"),
+        (0.04, ("mug", "apple_tea", "tape"), False, ": tape: its marker looks +"),
         # a thin book: its marker's size cannot tell the book from the table
         (
             0.025,
             ("mug", "apple_tea", "tape", "book"),
+            False,
             ": tape: placed on the table, but it may stand on book",
         ),
     ],
 )
-def test_an_object_on_a_hidden_or_unknown_support_is_near_or_named(cli, setup, book, kept, message):
-    folder, markers, camera = setup
-    full = markers.read_text().replace("furniture:", BOOK_AND_TAPE.replace("BOOK", str(book)) + "furniture:")
-    markers.write_text(full)
-    image = photo(folder, "book.png", ON_THE_BOOK | {"tape": Placement(0.15, 0.35, support=book)})
-    expected = truth(folder, ON_THE_BOOK | {"tape": Placement(0.15, 0.35, support=book)})["tape"]
+def test_an_object_on_a_hidden_support_is_within_1_cm_or_named(book_photos, book, kept, rests_on, message):
+    from sceneman_cli.capture.camera import load_camera
+    from sceneman_cli.capture.detect import capture_scene
+    from sceneman_cli.capture.markers import load_catalog
+
+    folder, image, expected = book_photos[book]
+    full = (folder / "markers.yaml").read_text()
     entries = full.split("\nfurniture:")[0].split("\n  - ")  # the header, then one entry each
-    kept_entries = [e for e in entries[1:] if any(f"id: {o}," in e for o in kept)]
-    markers.write_text("\n  - ".join([entries[0], *kept_entries]))
-    out = folder / "scene.json"
-    result = cli("capture", image, "-c", camera, "--markers", markers, "-o", out)
-    assert result.exit_code == 0, result.stderr
-    assert message in result.stderr
-    if "neither" in message:  # the height from the marker's size
-        assert np.linalg.norm(np.array(load_scene(out).get("tape").position) - expected) < 0.01
+    kept_entries = [e for e in entries[1:] if kept is ALL or any(f"id: {o}," in e for o in kept)]
+    text = "\n  - ".join([entries[0], *kept_entries])
+    if rests_on:
+        text = text.replace("id: tape,", "id: tape, rests_on: book,")
+    variant = folder / "variant.yaml"
+    variant.write_text(text)
+    catalog, base = load_catalog(variant)
+    result = capture_scene(image, load_camera(folder / "camera.yaml"), catalog, base, "book.png")
+    named = [w for w in result.warnings if message in w]
+    assert len(named) == 1, result.warnings
+    tape = next(r for r in result.located if r.entry.id == "tape")
+    error = np.linalg.norm(tape.position - expected)
+    if kept is ALL or "neither" in message:
+        assert error < 0.01
+    if kept is ALL:
+        assert tape.support == "book" and len(result.warnings) == 1  # nothing said of the mug or the tea
 
 
 def test_missing_world_marker_is_an_error(cli, setup):

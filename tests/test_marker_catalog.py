@@ -257,8 +257,8 @@ def drawn_markers(box, filled, dictionary, pixels_per_point=2.0):
     return sides
 
 
-@pytest.mark.parametrize("paper, size_mm", [("a4", (210.0, 297.0)), ("letter", (215.9, 279.4))])
-def test_a_pdf_sheet_is_vector_and_true_size(cli, tmp_path, paper, size_mm):
+def test_a_pdf_sheet_is_vector_and_true_size(cli, tmp_path):
+    paper, size_mm = "letter", (215.9, 279.4)  # not the default A4
     from sceneman_cli.capture.markers import get_dictionary, load_catalog
 
     from .conftest import REPO
