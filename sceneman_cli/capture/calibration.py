@@ -85,6 +85,12 @@ LARGE_SQUARE = 0.2  # larger squares are printable, but more often centimetres m
 CIRCLE_RADIUS = {"circles": 0.25, "acircles": 0.35}
 
 
+def circle_grid_extent(spec: BoardSpec) -> tuple[float, float]:
+    """Width and height (m) of the printed circle grid: its outer centres and a spacing around them."""
+    width, height = spec.object_points()[:, :2].max(axis=0) + 2 * spec.square
+    return float(width), float(height)
+
+
 def circle_grid_image(spec: BoardSpec, pixels_per_metre: float) -> np.ndarray:
     """The circle grid as printed: black discs on white, one spacing of margin around the outer circles.
 
@@ -94,7 +100,7 @@ def circle_grid_image(spec: BoardSpec, pixels_per_metre: float) -> np.ndarray:
 
     centres = spec.object_points()[:, :2].astype(float)
     margin = spec.square
-    width, height = centres.max(axis=0) + 2 * margin
+    width, height = circle_grid_extent(spec)
     image = np.full((round(height * pixels_per_metre), round(width * pixels_per_metre)), 255, np.uint8)
     shift = 4  # sub-pixel centres: cv2.circle takes fixed-point coordinates
     radius = round(CIRCLE_RADIUS[spec.kind] * spec.square * pixels_per_metre * (1 << shift))

@@ -198,12 +198,11 @@ def render_board(spec, dpi: int, paper: str) -> tuple[np.ndarray, str]:
 
     if paper not in PAPERS_MM:
         raise InputError(f"--paper: expected one of {', '.join(PAPERS_MM)} (got {paper!r})")
-    from sceneman_cli.capture.calibration import CIRCLE_GRIDS, circle_grid_image
+    from sceneman_cli.capture.calibration import CIRCLE_GRIDS, circle_grid_extent, circle_grid_image
 
     pen = _Pen(dpi)
     if spec.kind in CIRCLE_GRIDS:
-        board = circle_grid_image(spec, pen.px * 1000)
-        board_mm = (board.shape[1] / pen.px, board.shape[0] / pen.px)
+        board_mm = tuple(side * 1000 for side in circle_grid_extent(spec))
     else:
         squares = (spec.cols + 1, spec.rows + 1) if spec.kind == "chessboard" else (spec.cols, spec.rows)
         board_mm = (squares[0] * spec.square * 1000, squares[1] * spec.square * 1000)
@@ -226,6 +225,8 @@ def render_board(spec, dpi: int, paper: str) -> tuple[np.ndarray, str]:
         board = cv2.resize(np.where(cell, 255, 0).astype(np.uint8), size_px, interpolation=cv2.INTER_NEAREST)
     elif spec.kind == "charuco":
         board = spec.charuco_board().generateImage(size_px, marginSize=0)
+    else:
+        board = circle_grid_image(spec, pen.px * 1000)
     x0, y0 = pen.at(margin, margin)
     page[y0 : y0 + board.shape[0], x0 : x0 + board.shape[1]] = board
     bar = height - margin - 2
