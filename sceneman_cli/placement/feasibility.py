@@ -35,10 +35,12 @@ import numpy as np
 
 from sceneman_cli.placement.options import FeasibilityParams
 from sceneman_cli.scene.geometry import (
+    CYLINDER_SECTIONS,
+    Shape,
     centre_of_mass_offset,
-    local_mesh,
-    oriented_vertices,
+    hull3d_vertices,
     rotation_matrix,
+    shape_of,
 )
 from sceneman_cli.scene.model import Scene
 
@@ -66,8 +68,8 @@ class Verdict(str, Enum):
 REJECTIONS = [v for v in Verdict if v is not Verdict.FEASIBLE]
 
 
-def _convex_hull_2d(points: np.ndarray) -> np.ndarray | None:
-    """Indices of the 2D convex hull, or None for fewer than 3 non-collinear points."""
+def _qhull_2d(points: np.ndarray) -> np.ndarray | None:
+    """Indices of the 2D convex hull in qhull's order, or None for fewer than 3 non-collinear points."""
     from scipy.spatial import ConvexHull, QhullError
 
     if len(points) < 3:
@@ -78,16 +80,57 @@ def _convex_hull_2d(points: np.ndarray) -> np.ndarray | None:
         return None
 
 
-def _hull(polygon: np.ndarray):
-    """The 2D convex hull of ``polygon``, or None for a point or line contact (it would tip)."""
-    from scipy.spatial import ConvexHull, QhullError
+def _ccw_hull(points: np.ndarray) -> np.ndarray | None:
+    """Indices of the 2D convex hull counter-clockwise (Andrew's monotone chain), or None when it has no
+    area (a point or line contact, which would tip)."""
+    if len(points) < 3:
+        return None
+    order = np.lexsort((points[:, 1], points[:, 0]))
+    chain: list[int] = []
+    for sweep in (order, order[::-1]):  # the lower hull, then the upper one
+        start = len(chain)
+        for i in sweep:
+            while len(chain) >= start + 2:
+                o, a = points[chain[-2]], points[chain[-1]]
+                if (a[0] - o[0]) * (points[i, 1] - o[1]) - (a[1] - o[1]) * (points[i, 0] - o[0]) > 0:
+                    break
+                chain.pop()
+            chain.append(int(i))
+        chain.pop()  # each half's last point starts the other half
+    corners = np.array(chain)
+    if len(corners) < 3:
+        return None
+    ring = points[corners]
+    scale = np.ptp(points, axis=0).max()
+    if _area(ring) <= FLAT_AREA * scale**2:  # collinear up to rounding
+        return None
+    return corners
 
-    if len(polygon) < 3:
-        return None
-    try:
-        return ConvexHull(polygon)
-    except QhullError:
-        return None
+
+# a hull thinner than this share of its extent squared is a line to rounding (qhull rejects those too)
+FLAT_AREA = 1e-12
+
+
+def _area(ring: np.ndarray) -> float:
+    x, y = ring[:, 0], ring[:, 1]
+    return float(0.5 * (x @ np.roll(y, -1) - y @ np.roll(x, -1)))
+
+
+class _Hull2D:
+    """A 2D convex polygon: its area and its edges as half-planes a x + b y + c <= 0 (unit normals)."""
+
+    def __init__(self, ring: np.ndarray):
+        edges = np.roll(ring, -1, axis=0) - ring
+        normals = np.column_stack([edges[:, 1], -edges[:, 0]])  # outward for a counter-clockwise ring
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        self.equations = np.column_stack([normals, -np.sum(normals * ring, axis=1)])
+        self.volume = _area(ring)  # named as scipy's: a 2D hull's "volume" is its area
+
+
+def _hull(polygon: np.ndarray) -> _Hull2D | None:
+    """The 2D convex hull of ``polygon``, or None for a point or line contact (it would tip)."""
+    corners = _ccw_hull(polygon)
+    return None if corners is None else _Hull2D(polygon[corners])
 
 
 def _inside_hull(point: np.ndarray, polygon: np.ndarray, margin: float) -> bool:
@@ -105,11 +148,15 @@ def _width(points: np.ndarray) -> float:
     return float(np.min(projections.max(axis=0) - projections.min(axis=0)))
 
 
-def footprint_probes(vertices: np.ndarray, band: float) -> np.ndarray:
-    """xy points over the target's underside (relative to its position) used to find what supports it."""
+def footprint_probes(vertices: np.ndarray, band: float, few_corners: bool = False) -> np.ndarray:
+    """xy points over the target's underside (relative to its position) used to find what supports it.
+
+    Which probes a ring of more than MAX_HULL_PROBES corners keeps depends on where qhull starts it;
+    ``few_corners`` says the underside has fewer (a box's four), whose probes are the same in any order.
+    """
     z_min = vertices[:, 2].min()
     bottom = np.unique(np.round(vertices[vertices[:, 2] <= z_min + band][:, :2], 9), axis=0)
-    hull = _convex_hull_2d(bottom)
+    hull = _ccw_hull(bottom) if few_corners else _qhull_2d(bottom)
     if hull is None:
         return bottom
     ring = bottom[hull]
@@ -124,42 +171,46 @@ def footprint_probes(vertices: np.ndarray, band: float) -> np.ndarray:
     return np.vstack([centre, *rings])
 
 
-_INTERSECTORS: dict[int, tuple[object, object]] = {}
+_INTERSECTORS: dict[int, tuple[Shape, object]] = {}
 
 
-def _intersector(mesh):
-    """A ray intersector per (cached, immutable) local mesh, so its spatial index is built once.
+def _intersector(shape: Shape):
+    """A ray intersector per (cached, immutable) shape, so its spatial index is built once.
 
     Intel Embree (embreex) is ~30x faster than trimesh's pure-numpy caster; where no embreex wheel exists
     the numpy one gives the same answers up to Embree's float32 precision (well below a micrometre here).
     """
-    key = id(mesh)
+    key = id(shape)
     if key not in _INTERSECTORS:
         try:
             from trimesh.ray.ray_pyembree import RayMeshIntersector
         except ImportError:
             from trimesh.ray.ray_triangle import RayMeshIntersector
-        _INTERSECTORS[key] = (mesh, RayMeshIntersector(mesh))
+        _INTERSECTORS[key] = (shape, RayMeshIntersector(shape.mesh))
     return _INTERSECTORS[key][1]
 
 
-_BVH: dict[int, tuple[object, object]] = {}
+_BVH: dict[int, tuple[Shape, object]] = {}
 
 
-def _bvh(mesh):
-    """fcl's BVH of a (cached, immutable) local mesh, built once."""
-    key = id(mesh)
+def _bvh(shape: Shape):
+    """fcl's BVH of a (cached, immutable) shape's triangles, built once."""
+    key = id(shape)
     if key not in _BVH:
-        from trimesh.collision import mesh_to_BVH
+        import fcl
 
-        _BVH[key] = (mesh, mesh_to_BVH(mesh))
+        bvh = fcl.BVHModel()
+        bvh.beginModel(num_tris_=len(shape.faces), num_vertices_=len(shape.vertices))
+        bvh.addSubModel(verts=shape.vertices, triangles=shape.faces)
+        bvh.endModel()
+        _BVH[key] = (shape, bvh)
     return _BVH[key][1]
 
 
-def _fcl_object(mesh, rotation: np.ndarray, translation: np.ndarray):
+def _fcl_object(shape: Shape, rotation: np.ndarray, translation: np.ndarray):
     import fcl
 
-    return fcl.CollisionObject(_bvh(mesh), fcl.Transform(np.array(rotation), np.array(translation)))
+    return fcl.CollisionObject(_bvh(shape), fcl.Transform(np.array(rotation), np.array(translation)))
 
 
 # Slack of the exact footprint and inside tests: far above float error, far below any tolerance.
@@ -167,51 +218,68 @@ INSIDE_SLACK = 1e-7
 MAX_COLLISION_VERTICES = 48
 
 
-def _hull3d_vertices(points: np.ndarray) -> np.ndarray:
-    from scipy.spatial import ConvexHull, QhullError
+def _hull_at(shape: Shape, rotation: np.ndarray, offset: np.ndarray | float = 0.0) -> np.ndarray:
+    """Up to MAX_COLLISION_VERTICES of the shape's hull vertices rotated and moved by ``offset``."""
+    if shape.kind == "mesh":
+        vertices = hull3d_vertices(shape.vertices @ rotation.T + offset)
+    else:  # a primitive's hull vertices are known: only their order (lexicographic) is left to find
+        vertices = np.unique((shape.hull_points @ rotation.T + offset).round(12), axis=0)
+    pick = np.linspace(0, len(vertices) - 1, min(len(vertices), MAX_COLLISION_VERTICES)).round()
+    return vertices[pick.astype(int)]
 
-    unique = np.unique(points.round(12), axis=0)
-    try:
-        return unique[ConvexHull(unique).vertices]
-    except (QhullError, ValueError):  # flat or too few points: all of them
-        return unique
+
+def _upright(rotation: np.ndarray) -> bool:
+    return abs(abs(rotation[2, 2]) - 1.0) <= 1e-12
 
 
 class SceneGeometry:
-    """What feasibility needs of every object of one scene, built once (see :func:`scene_geometry`)."""
+    """What feasibility needs of every object of one scene (see :func:`scene_geometry`).
+
+    Built up front, in closed form for boxes and cylinders, only what the broad phase reads: every
+    object's box and whether it stands upright. The rest (cross-sections, hull vertices, fcl objects,
+    ray casters) is made on first use, for the objects the broad phase finds near a candidate.
+    """
 
     def __init__(self, scene: Scene):
         self.scene = scene
         objects = scene.objects
         self.index = {obj.id: j for j, obj in enumerate(objects)}
-        self.meshes = [local_mesh(scene, obj) for obj in objects]
+        self.shapes = [shape_of(scene, obj) for obj in objects]
         self.rotations = np.array([rotation_matrix(obj.orientation) for obj in objects]).reshape(-1, 3, 3)
         self.centres = np.array([obj.position for obj in objects], dtype=float).reshape(-1, 3)
-        lower, upper, planes, upright = [], [], [], []
-        for mesh, rotation, centre in zip(self.meshes, self.rotations, self.centres, strict=True):
-            local = np.asarray(mesh.vertices).view(np.ndarray)
-            corners = local @ rotation.T + centre  # boxes of the collision meshes themselves
-            lower.append(corners.min(axis=0))
-            upper.append(corners.max(axis=0))
-            prism = self._upright_prism(mesh, local, rotation)
-            upright.append(prism is not None)
-            planes.append(prism)
-        self.lower = np.array(lower).reshape(-1, 3)
-        self.upper = np.array(upper).reshape(-1, 3)
-        self.upright = np.array(upright, dtype=bool)
-        self.planes = planes  # (E, 3) half-planes a x + b y + c <= 0 in the object's own xy, or None
+        n = len(objects)
+        self.lower, self.upper = np.empty((n, 3)), np.empty((n, 3))
+        self.upright = np.abs(np.abs(self.rotations[:, 2, 2]) - 1.0) <= 1e-12
+        self._planes: dict[int, np.ndarray] = {}
+        kinds = np.array([shape.kind for shape in self.shapes])
+        for kind in ("box", "cylinder"):
+            rows = np.flatnonzero(kinds == kind)
+            if len(rows):  # the boxes of the collision shapes themselves, all of a kind at once
+                points = np.stack([self.shapes[j].hull_points for j in rows])
+                world = np.matmul(points, self.rotations[rows].transpose(0, 2, 1)) + self.centres[rows, None]
+                self.lower[rows], self.upper[rows] = world.min(axis=1), world.max(axis=1)
+        for j in np.flatnonzero(kinds == "mesh"):
+            shape, rotation = self.shapes[j], self.rotations[j]
+            corners = shape.vertices @ rotation.T + self.centres[j]
+            self.lower[j], self.upper[j] = corners.min(axis=0), corners.max(axis=0)
+            prism = self._upright_prism(shape, rotation)
+            self.upright[j] = prism is not None
+            if prism is not None:
+                self._planes[j] = prism
         self._fcl: dict[int, object] = {}
         self._hull_vertices: dict[int, np.ndarray] = {}
         self._checkers: dict[tuple, FeasibilityChecker] = {}
 
     @staticmethod
-    def _upright_prism(mesh, local: np.ndarray, rotation: np.ndarray) -> np.ndarray | None:
-        """Half-planes of a box's or cylinder's cross-section when its axis stands vertical, else None."""
-        from sceneman_cli.scene.geometry import CYLINDER_SECTIONS
-
-        if abs(abs(rotation[2, 2]) - 1.0) > 1e-12 or len(local) > 2 * CYLINDER_SECTIONS + 2:
+    def _upright_prism(shape: Shape, rotation: np.ndarray) -> np.ndarray | None:
+        """Half-planes of the cross-section of a box, a cylinder or a straight convex prism mesh when its
+        axis stands vertical, else None."""
+        if not _upright(rotation):
             return None
-        if not mesh.is_convex:
+        if shape.kind != "mesh":
+            return shape.cross_section
+        local = shape.vertices
+        if len(local) > 2 * CYLINDER_SECTIONS + 2 or not shape.mesh.is_convex:
             return None
         z = local[:, 2]
         on_caps = np.isclose(z, z.min(), atol=1e-12) | np.isclose(z, z.max(), atol=1e-12)
@@ -224,18 +292,21 @@ class SceneGeometry:
             return None  # not a straight prism
         return hull.equations
 
+    def planes(self, j: int) -> np.ndarray:
+        """Upright object ``j``'s cross-section as half-planes in its own xy."""
+        if j not in self._planes:
+            self._planes[j] = self.shapes[j].cross_section
+        return self._planes[j]
+
     def hull_vertices(self, j: int) -> np.ndarray:
         """Up to MAX_COLLISION_VERTICES vertices of object ``j``'s convex hull, in the world frame."""
         if j not in self._hull_vertices:
-            local = np.asarray(self.meshes[j].vertices).view(np.ndarray)
-            vertices = _hull3d_vertices(local @ self.rotations[j].T + self.centres[j])
-            pick = np.linspace(0, len(vertices) - 1, min(len(vertices), MAX_COLLISION_VERTICES)).round()
-            self._hull_vertices[j] = vertices[pick.astype(int)]
+            self._hull_vertices[j] = _hull_at(self.shapes[j], self.rotations[j], self.centres[j])
         return self._hull_vertices[j]
 
     def fcl_object(self, j: int):
         if j not in self._fcl:
-            self._fcl[j] = _fcl_object(self.meshes[j], self.rotations[j], self.centres[j])
+            self._fcl[j] = _fcl_object(self.shapes[j], self.rotations[j], self.centres[j])
         return self._fcl[j]
 
     def local_xy(self, j: int, points: np.ndarray) -> np.ndarray:
@@ -243,7 +314,7 @@ class SceneGeometry:
 
     def inside_footprint(self, j: int, points: np.ndarray, slack: float = 0.0) -> np.ndarray:
         """Whether points lie over (or under) upright prism ``j``'s cross-section, ``slack`` inside it."""
-        planes = self.planes[j]
+        planes = self.planes(j)
         return np.all(self.local_xy(j, points) @ planes[:, :2].T + planes[:, 2] <= -slack, axis=1)
 
     def checker(self, target_id: str, params: FeasibilityParams | None = None) -> FeasibilityChecker:
@@ -288,22 +359,20 @@ class FeasibilityChecker:
         self.geometry = geometry or scene_geometry(scene)
         target = scene.get(target_id)
         self.target_index = self.geometry.index[target_id]
-        self.target_mesh = local_mesh(scene, target)
+        self.target_shape = shape_of(scene, target)
         self.rotation = rotation_matrix(target.orientation)
-        vertices = oriented_vertices(scene, target)
+        vertices = self.target_shape.vertices @ self.rotation.T
         self.target_lower = vertices.min(axis=0)  # AABB relative to the position
         self.target_upper = vertices.max(axis=0)
         height = self.target_upper[2] - self.target_lower[2]
-        self.probes = footprint_probes(vertices, band=max(1e-3, 0.02 * height))
+        few_corners = self.target_shape.kind == "box"
+        self.probes = footprint_probes(vertices, band=max(1e-3, 0.02 * height), few_corners=few_corners)
         self.probe_lower = self.probes.min(axis=0) if len(self.probes) else np.zeros(2)
         self.probe_upper = self.probes.max(axis=0) if len(self.probes) else np.zeros(2)
         # points of the target for the sure-collision screen: its extreme vertices (those of its convex
         # hull), which are the first to enter an obstacle
-        hull_vertices = _hull3d_vertices(vertices)
-        pick = np.linspace(0, len(hull_vertices) - 1, min(len(hull_vertices), MAX_COLLISION_VERTICES))
-        self.collision_vertices = hull_vertices[pick.round().astype(int)]
-        local = np.asarray(self.target_mesh.vertices).view(np.ndarray)
-        self.target_planes = SceneGeometry._upright_prism(self.target_mesh, local, self.rotation)
+        self.collision_vertices = _hull_at(self.target_shape, self.rotation)
+        self.target_planes = SceneGeometry._upright_prism(self.target_shape, self.rotation)
         self.com_offset = centre_of_mass_offset(scene, target)
         full = _hull(self.probes)
         self.footprint_area = full.volume if full is not None else 0.0  # a 2D hull's "volume" is its area
@@ -358,7 +427,7 @@ class FeasibilityChecker:
             rotation, centre = geo.rotations[j], geo.centres[j]
             local_origins = (origins - centre) @ rotation
             local_down = np.tile(-rotation[2, :3], (len(rays), 1))  # world -z in the object's frame
-            locations, index, _ = _intersector(geo.meshes[j]).intersects_location(
+            locations, index, _ = _intersector(geo.shapes[j]).intersects_location(
                 local_origins, local_down, multiple_hits=False
             )
             if len(index):
@@ -476,7 +545,7 @@ class FeasibilityChecker:
 
         reach = self._reach()
         lifted = np.asarray(position, dtype=float) + [0.0, 0.0, self.params.clearance]
-        target = _fcl_object(self.target_mesh, self.rotation, lifted)
+        target = _fcl_object(self.target_shape, self.rotation, lifted)
         for j in neighbours:
             other = self.geometry.fcl_object(int(j))
             if reach == 0:
