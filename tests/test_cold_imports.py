@@ -22,3 +22,32 @@ def test_structured_place_imports_neither_spacy_nor_scipy_stats():
     out = subprocess.run([sys.executable, "-c", PROBE, str(SHIPPED_SCENE)], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout.strip().replace("'", '"')) == []
+
+
+LIGHT_PROBE = """
+import sys
+from typer.testing import CliRunner
+from sceneman_cli.cli import app
+scene, trace = sys.argv[1:]
+for args in (["--help"], ["validate", scene], ["qsr", trace, "-c", "tpcc", "-c", "rcc8", "-c", "cardir"],
+             ["place", scene, "-r", "left", "-t", "apple_tea", "--ref", "mint_tea"]):
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, (args, result.output)
+print(sorted({m.split(".")[0] for m in sys.modules} & {"scipy", "trimesh", "sklearn", "spacy", "matplotlib"}))
+"""
+
+
+def test_help_validate_qsr_and_structured_place_on_primitives_import_no_heavy_library(tmp_path):
+    """Boxes and cylinders need no mesh library, the density no scipy: none of them is imported."""
+    scene = json.loads(SHIPPED_SCENE.read_text())
+    for obj in scene["objects"]:
+        if obj["geometry"]["type"] == "mesh":  # a bowl or a mug as the cylinder around it
+            obj["geometry"] = {"type": "cylinder", "radius": 0.06, "height": 0.08}
+    path = tmp_path / "primitives.json"
+    path.write_text(json.dumps(scene))
+    trace = SHIPPED_SCENE.parents[2] / "examples" / "trace.csv"
+    out = subprocess.run(
+        [sys.executable, "-c", LIGHT_PROBE, str(path), str(trace)], capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout.strip().replace("'", '"')) == []

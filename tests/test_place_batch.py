@@ -40,3 +40,30 @@ def test_relative_scenes_are_found_beside_the_batch_file_and_commands_match_sing
     for command, output in zip(commands[:2], outputs, strict=False):
         single = json.loads(cli("place", folder / "scene.json", command, "-k", "60").stdout)
         assert output["position"] == single["position"] and output["grounding"] == single["grounding"]
+
+
+def test_a_scene_file_loads_once_per_batch_until_it_changes(tmp_path, monkeypatch):
+    import sceneman_cli.scene as scene_package
+    from sceneman_cli.placement.requests import PlaceOptions, run_batch
+    from sceneman_cli.relations.modelfile import RelationModels
+
+    from .conftest import SHIPPED_MODEL
+
+    scene_file = tmp_path / "scene.json"
+    scene_file.write_text(SCENE)
+    query = {"scene": "scene.json", "relation": "left", "target": "apple_tea", "references": ["mint_tea"],
+             "samples": 40}  # fmt: skip
+    batch = tmp_path / "q.jsonl"
+    batch.write_text((json.dumps(query) + "\n") * 4)
+    loads = []
+    real_load = scene_package.load_scene
+    monkeypatch.setattr(scene_package, "load_scene", lambda path: loads.append(path) or real_load(path))
+    answers = run_batch(batch, RelationModels.load(SHIPPED_MODEL), PlaceOptions(40, 0), lambda: None, "m")
+    first, second = next(answers)[1], next(answers)[1]
+    assert len(loads) == 1 and first["position"] == second["position"]
+    moved = json.loads(SCENE)
+    mint = next(o for o in moved["objects"] if o["id"] == "mint_tea")
+    mint["position"][1] += 0.05  # the reference moves: "left of" it moves with it
+    scene_file.write_text(json.dumps(moved, indent=1))
+    third, fourth = next(answers)[1], next(answers)[1]
+    assert len(loads) == 2 and third["position"] == fourth["position"] != first["position"]

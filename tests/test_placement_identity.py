@@ -25,8 +25,11 @@ class ExactGeometry:
     def __init__(self, scene):
         self.scene = scene
 
-    def checker(self, target, params=None):
-        return ExactChecker(self.scene, target, params)
+    def checker(self, target, params=None, orientation=None):
+        scene = self.scene
+        if orientation is not None:  # the target turned where it stands
+            scene = scene.moved(target, scene.get(target).position, orientation=orientation)
+        return ExactChecker(scene, target, params)
 
 
 def exact_place(monkeypatch, *args, **kwargs):

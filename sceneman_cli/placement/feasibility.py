@@ -35,10 +35,12 @@ import numpy as np
 
 from sceneman_cli.placement.options import FeasibilityParams
 from sceneman_cli.scene.geometry import (
+    BOX_SIGNS,
     CYLINDER_SECTIONS,
     Shape,
     centre_of_mass_offset,
     hull3d_vertices,
+    rotation_matrices,
     rotation_matrix,
     shape_of,
 )
@@ -85,17 +87,19 @@ def _ccw_hull(points: np.ndarray) -> np.ndarray | None:
     area (a point or line contact, which would tip)."""
     if len(points) < 3:
         return None
-    order = np.lexsort((points[:, 1], points[:, 0]))
+    xy = points.tolist()  # plain floats: a Python loop over numpy scalars is ten times slower
+    order = sorted(range(len(xy)), key=xy.__getitem__)
     chain: list[int] = []
     for sweep in (order, order[::-1]):  # the lower hull, then the upper one
         start = len(chain)
         for i in sweep:
+            px, py = xy[i]
             while len(chain) >= start + 2:
-                o, a = points[chain[-2]], points[chain[-1]]
-                if (a[0] - o[0]) * (points[i, 1] - o[1]) - (a[1] - o[1]) * (points[i, 0] - o[0]) > 0:
+                (ox, oy), (ax, ay) = xy[chain[-2]], xy[chain[-1]]
+                if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > 0:
                     break
                 chain.pop()
-            chain.append(int(i))
+            chain.append(i)
         chain.pop()  # each half's last point starts the other half
     corners = np.array(chain)
     if len(corners) < 3:
@@ -244,22 +248,23 @@ class SceneGeometry:
         self.scene = scene
         objects = scene.objects
         self.index = {obj.id: j for j, obj in enumerate(objects)}
-        self.shapes = [shape_of(scene, obj) for obj in objects]
-        self.rotations = np.array([rotation_matrix(obj.orientation) for obj in objects]).reshape(-1, 3, 3)
+        self.rotations = rotation_matrices([obj.orientation for obj in objects])
         self.centres = np.array([obj.position for obj in objects], dtype=float).reshape(-1, 3)
         n = len(objects)
         self.lower, self.upper = np.empty((n, 3)), np.empty((n, 3))
         self.upright = np.abs(np.abs(self.rotations[:, 2, 2]) - 1.0) <= 1e-12
+        self._shapes: dict[int, Shape] = {}
         self._planes: dict[int, np.ndarray] = {}
-        kinds = np.array([shape.kind for shape in self.shapes])
-        for kind in ("box", "cylinder"):
-            rows = np.flatnonzero(kinds == kind)
-            if len(rows):  # the boxes of the collision shapes themselves, all of a kind at once
-                points = np.stack([self.shapes[j].hull_points for j in rows])
-                world = np.matmul(points, self.rotations[rows].transpose(0, 2, 1)) + self.centres[rows, None]
-                self.lower[rows], self.upper[rows] = world.min(axis=1), world.max(axis=1)
-        for j in np.flatnonzero(kinds == "mesh"):
-            shape, rotation = self.shapes[j], self.rotations[j]
+        kinds = [obj.geometry.type for obj in objects]
+        boxes = [j for j, kind in enumerate(kinds) if kind == "box"]
+        if boxes:  # a box's corners straight from its size: no shape needed to find its AABB
+            half = np.array([objects[j].geometry.size for j in boxes]) / 2.0
+            self._set_bounds(boxes, BOX_SIGNS[None] * half[:, None])
+        cylinders = [j for j, kind in enumerate(kinds) if kind == "cylinder"]
+        if cylinders:
+            self._set_bounds(cylinders, np.stack([self.shape(j).hull_points for j in cylinders]))
+        for j in (j for j, kind in enumerate(kinds) if kind == "mesh"):
+            shape, rotation = self.shape(j), self.rotations[j]
             corners = shape.vertices @ rotation.T + self.centres[j]
             self.lower[j], self.upper[j] = corners.min(axis=0), corners.max(axis=0)
             prism = self._upright_prism(shape, rotation)
@@ -269,6 +274,16 @@ class SceneGeometry:
         self._fcl: dict[int, object] = {}
         self._hull_vertices: dict[int, np.ndarray] = {}
         self._checkers: dict[tuple, FeasibilityChecker] = {}
+
+    def _set_bounds(self, rows: list[int], local_points: np.ndarray) -> None:
+        """The world AABBs of objects ``rows`` (the boxes of the collision shapes themselves) at once."""
+        world = np.matmul(local_points, self.rotations[rows].transpose(0, 2, 1)) + self.centres[rows, None]
+        self.lower[rows], self.upper[rows] = world.min(axis=1), world.max(axis=1)
+
+    def shape(self, j: int) -> Shape:
+        if j not in self._shapes:
+            self._shapes[j] = shape_of(self.scene, self.scene.objects[j])
+        return self._shapes[j]
 
     @staticmethod
     def _upright_prism(shape: Shape, rotation: np.ndarray) -> np.ndarray | None:
@@ -295,18 +310,18 @@ class SceneGeometry:
     def planes(self, j: int) -> np.ndarray:
         """Upright object ``j``'s cross-section as half-planes in its own xy."""
         if j not in self._planes:
-            self._planes[j] = self.shapes[j].cross_section
+            self._planes[j] = self.shape(j).cross_section
         return self._planes[j]
 
     def hull_vertices(self, j: int) -> np.ndarray:
         """Up to MAX_COLLISION_VERTICES vertices of object ``j``'s convex hull, in the world frame."""
         if j not in self._hull_vertices:
-            self._hull_vertices[j] = _hull_at(self.shapes[j], self.rotations[j], self.centres[j])
+            self._hull_vertices[j] = _hull_at(self.shape(j), self.rotations[j], self.centres[j])
         return self._hull_vertices[j]
 
     def fcl_object(self, j: int):
         if j not in self._fcl:
-            self._fcl[j] = _fcl_object(self.shapes[j], self.rotations[j], self.centres[j])
+            self._fcl[j] = _fcl_object(self.shape(j), self.rotations[j], self.centres[j])
         return self._fcl[j]
 
     def local_xy(self, j: int, points: np.ndarray) -> np.ndarray:
@@ -317,12 +332,18 @@ class SceneGeometry:
         planes = self.planes(j)
         return np.all(self.local_xy(j, points) @ planes[:, :2].T + planes[:, 2] <= -slack, axis=1)
 
-    def checker(self, target_id: str, params: FeasibilityParams | None = None) -> FeasibilityChecker:
-        """The target's checker on this scene, built once per (target, parameters)."""
+    def checker(
+        self, target_id: str, params: FeasibilityParams | None = None, orientation: tuple | None = None
+    ) -> FeasibilityChecker:
+        """The target's checker on this scene, built once per (target, parameters, orientation).
+
+        ``orientation`` turns the target (a quaternion): the rest of the scene, and this geometry of it,
+        stay as they are, since a target never meets itself.
+        """
         params = params or FeasibilityParams()
-        key = (target_id, params)
+        key = (target_id, params, orientation)
         if key not in self._checkers:
-            self._checkers[key] = FeasibilityChecker(self.scene, target_id, params, geometry=self)
+            self._checkers[key] = FeasibilityChecker(self.scene, target_id, params, self, orientation)
         return self._checkers[key]
 
 
@@ -334,11 +355,12 @@ def scene_geometry(scene: Scene) -> SceneGeometry:
     """The scene's :class:`SceneGeometry`, cached per scene object (scenes are never changed in place:
     ``Scene.moved`` returns a new one), so that every query of a batch on one scene shares it."""
     key = id(scene)
-    cached = _SCENE_GEOMETRY.get(key)
+    cached = _SCENE_GEOMETRY.pop(key, None)
     if cached is None or cached.scene is not scene:
         if len(_SCENE_GEOMETRY) >= MAX_CACHED_SCENES:
-            _SCENE_GEOMETRY.pop(next(iter(_SCENE_GEOMETRY)))
-        cached = _SCENE_GEOMETRY[key] = SceneGeometry(scene)
+            _SCENE_GEOMETRY.pop(next(iter(_SCENE_GEOMETRY)))  # the least recently used
+        cached = SceneGeometry(scene)
+    _SCENE_GEOMETRY[key] = cached
     return cached
 
 
@@ -354,10 +376,13 @@ class FeasibilityChecker:
         target_id: str,
         params: FeasibilityParams | None = None,
         geometry: SceneGeometry | None = None,
+        orientation: tuple | None = None,
     ):
         self.params = params or FeasibilityParams()
         self.geometry = geometry or scene_geometry(scene)
         target = scene.get(target_id)
+        if orientation is not None:
+            target = target.model_copy(update={"orientation": orientation})
         self.target_index = self.geometry.index[target_id]
         self.target_shape = shape_of(scene, target)
         self.rotation = rotation_matrix(target.orientation)
@@ -427,7 +452,7 @@ class FeasibilityChecker:
             rotation, centre = geo.rotations[j], geo.centres[j]
             local_origins = (origins - centre) @ rotation
             local_down = np.tile(-rotation[2, :3], (len(rays), 1))  # world -z in the object's frame
-            locations, index, _ = _intersector(geo.shapes[j]).intersects_location(
+            locations, index, _ = _intersector(geo.shape(j)).intersects_location(
                 local_origins, local_down, multiple_hits=False
             )
             if len(index):

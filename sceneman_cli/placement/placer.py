@@ -243,8 +243,7 @@ def place(
         first = batches[0]
         for yaw in TURNS:
             orientation = _turned(target_obj.orientation, yaw)
-            turned_scene = scene.moved(target, current, orientation=orientation)
-            turned_box = aabb_of(turned_scene, turned_scene.get(target))
+            turned_box = aabb_of(scene, target_obj.model_copy(update={"orientation": orientation}))
             offset = turned_box.bottom_centroid - current
             # a size-aware frame measures the gap with the target's extent, which the turn changes
             turned_frame = RelationFrame.build(
@@ -253,7 +252,7 @@ def place(
             )  # fmt: skip
             turned_level = _LevelCheck(turned_frame, offset, distribution)
             bottoms = turned_frame.to_cartesian(first.coordinates)
-            turned_checker = scene_geometry(turned_scene).checker(target, params)
+            turned_checker = scene_geometry(scene).checker(target, params, orientation)
             primary = first.relation_log_density[0]  # the first relation's: the turn changes the others'
             batch, threshold = _check(turned_checker, first.coordinates,
                                       *scored(primary, bottoms, frames_for(turned_box)),

@@ -121,15 +121,16 @@ def run_batch(
 
     Yields (exit status, output) per line; a failed line yields ``{"line", "error", "status"}`` and the
     batch goes on. Relative scene paths are resolved against the batch file's folder (the working
-    directory for stdin); each scene and the NER model load once, and every query on a scene shares its
-    geometry. Commands go through the NER in blocks (``nlp.pipe``). A line's ``seed`` (default: the
-    command line's) fixes its placement and its grounding ties alike; its ``samples`` its K.
+    directory for stdin); each scene (until its file changes) and the NER model load once, and every
+    query on a scene shares its geometry. Commands go through the NER in blocks (``nlp.pipe``). A
+    line's ``seed`` (default: the command line's) fixes its placement and its grounding ties alike; its
+    ``samples`` its K.
     """
     from sceneman_cli.fileio import STDIN, display_name, read_text
 
     base = Path.cwd() if str(path) == STDIN else path.parent
     lines = [(n, line) for n, line in enumerate(read_text(path).splitlines(), start=1) if line.strip()]
-    scenes: dict[Path, Scene] = {}
+    scenes: dict[tuple, Scene] = {}  # by (path, size, modification time)
     state = {"parser": None}
     for start in range(0, len(lines), BATCH_BLOCK):
         block = [
@@ -183,20 +184,38 @@ def _entities(parser, commands: list[str]) -> list:
     return [next(found) if command in valid else None for command in commands]
 
 
-def _answer(number, query, entities, base, scenes, models, options, parser, model_source):
+def _cached_scene(scenes: dict, path: Path) -> Scene:
+    """The scene at ``path``, loaded again only when the file changed (its size or modification time);
+    the most recently used MAX_CACHED_SCENES stay loaded, and with them their geometry."""
+    import os
+
+    from sceneman_cli.placement.feasibility import MAX_CACHED_SCENES
     from sceneman_cli.scene import load_scene
 
     try:
+        info = os.stat(path)
+        key = (path, info.st_size, info.st_mtime_ns)
+    except OSError:  # load_scene names the missing file
+        key = (path, None, None)
+    if key in scenes:
+        scenes[key] = scenes.pop(key)  # most recently used last
+    else:
+        if len(scenes) >= MAX_CACHED_SCENES:
+            scenes.pop(next(iter(scenes)))
+        scenes[key] = load_scene(path)
+    return scenes[key]
+
+
+def _answer(number, query, entities, base, scenes, models, options, parser, model_source):
+    try:
         if isinstance(query, SceneManError):
             raise query
-        scene_path = (base / query.scene).resolve()
-        if scene_path not in scenes:
-            scenes[scene_path] = load_scene(scene_path)
+        scene = _cached_scene(scenes, (base / query.scene).resolve())
         seed = options.seed if query.seed is None else query.seed
         samples = options.samples if query.samples is None else query.samples
         line_options = PlaceOptions(samples, seed, options.params, options.check_all)
         _, output = place_request(
-            scenes[scene_path], models, line_options, query.relation, query.target, query.references,
+            scene, models, line_options, query.relation, query.target, query.references,
             command=query.command, parser=parser, model_source=model_source, entities=entities,
             also=[(r.relation, list(r.references)) for r in (query.relations or [])[1:]],
         )  # fmt: skip

@@ -41,14 +41,20 @@ class AABB:
         return [[float(v) for v in self.lower], [float(v) for v in self.upper]]
 
 
+def rotation_matrices(quaternions) -> np.ndarray:
+    """(n, 3, 3) rotations of n quaternions [x, y, z, w] (scalar last, normalised first, as scipy's)."""
+    q = np.asarray(quaternions, dtype=float).reshape(-1, 4)
+    x, y, z, w = (q / np.sqrt(np.sum(q * q, axis=1, keepdims=True))).T
+    matrices = np.empty((len(q), 3, 3))
+    matrices[:, 0] = np.column_stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)])
+    matrices[:, 1] = np.column_stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)])
+    matrices[:, 2] = np.column_stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)])
+    return matrices
+
+
 @functools.lru_cache(maxsize=4096)
 def _rotation(quaternion: tuple[float, ...]) -> np.ndarray:
-    x, y, z, w = np.asarray(quaternion, dtype=float) / np.linalg.norm(quaternion)
-    matrix = np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])  # fmt: skip
+    matrix = rotation_matrices(quaternion)[0]
     matrix.flags.writeable = False  # shared by the cache
     return matrix
 
@@ -56,7 +62,8 @@ def _rotation(quaternion: tuple[float, ...]) -> np.ndarray:
 def rotation_matrix(quaternion: tuple[float, float, float, float]) -> np.ndarray:
     """3x3 rotation of a quaternion given as [x, y, z, w] (scalar last, normalised first, as scipy's).
 
-    Plain numpy, cached: scipy's ``Rotation.from_quat`` cost more than the rest of a placement query.
+    Plain numpy, cached: scipy's ``Rotation.from_quat`` cost more than the rest of a placement query;
+    :func:`rotation_matrices` turns a whole scene's at once, to the same bits.
     """
     return _rotation(tuple(float(v) for v in quaternion))
 
@@ -120,14 +127,14 @@ class Shape:
 
 
 # trimesh's triangulation of a box whose corners are ordered as below (x slowest, z fastest)
-_BOX_SIGNS = np.array([[x, y, z] for x in (-1.0, 1.0) for y in (-1.0, 1.0) for z in (-1.0, 1.0)])
+BOX_SIGNS = np.array([[x, y, z] for x in (-1.0, 1.0) for y in (-1.0, 1.0) for z in (-1.0, 1.0)])
 _BOX_FACES = np.array([[1, 3, 0], [4, 1, 0], [0, 3, 2], [2, 4, 0], [1, 7, 3], [5, 1, 4], [5, 7, 1],
                        [3, 7, 2], [6, 4, 2], [2, 7, 6], [6, 5, 4], [7, 5, 6]])  # fmt: skip
 
 
 @functools.lru_cache(maxsize=4096)
 def _box_shape(size: tuple[float, float, float]) -> Shape:
-    return Shape("box", _BOX_SIGNS * (np.asarray(size) / 2.0), _BOX_FACES.copy())
+    return Shape("box", BOX_SIGNS * (np.asarray(size) / 2.0), _BOX_FACES.copy())
 
 
 def _prism_faces(sections: int) -> np.ndarray:
