@@ -1,18 +1,26 @@
-"""Speed benchmarks of issue 10; prints figures and ratios side by side in one run (`make bench-speed`).
+"""Speed of placement, start-up and `sceneman qsr`, figures and ratios side by side in one run
+(`make bench-speed`); the machine may be shared, so the ratios are what to read.
 
 * place / numpy floor per relation, K = 1000, on every shipped scene (the floor: drawing K candidates
   from the relation's distribution and scoring them in plain numpy, plus the frame transform);
 * place on synthetic scenes of N = 10 / 50 / 200 / 1,000 boxes (on a table that grows with N) and with
   K = 100 / 1,000 / 10,000 candidates, with the growth exponents d log t / d log N and d log t / d log K;
+* a fresh scene's first placement (its geometry not yet built) at 10 and 1,999 boxes;
 * cold structured `place` and cold `place "command"` next to `python -c "import typer"`;
-* `place --batch` of 1,000 structured queries next to separate calls (estimated from a sample of them);
+* `place --batch` of 1,000 structured lines naming scene files, per query against the floor, against
+  the same queries in-process and against separate calls (estimated from a sample of them);
+* `sceneman qsr` (tpcc + rcc8 + cardir on 20,000 states, one process) against QSRlib's in-process
+  request (the peer in ../shared/peers/qsrlib_py3; skipped when it is missing);
 * parse throughput (commands/s grounded in their scenes);
-* `sceneman fit` wall time and peak RSS at 10k and 100k lines (``--quick``: 10k only).
+* `sceneman fit` wall time and peak RSS at 10k and 100k lines (``--quick``: 10k only);
+
+and at the end the table of the aims those ratios are held to, each marked met or not.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import statistics
@@ -83,7 +91,7 @@ def frame_for(scene, models, relation, target, refs):
     )
 
 
-def bench_relations(models, repeat: int) -> None:
+def bench_relations(models, repeat: int) -> dict:
     from sceneman_cli.errors import JobFailed
     from sceneman_cli.placement.placer import place
     from sceneman_cli.scene import load_scene
@@ -116,9 +124,13 @@ def bench_relations(models, repeat: int) -> None:
         )
     values = list(per_relation.values())
     worst = max(per_relation, key=per_relation.get)
-    print(f"  median over relations {statistics.median(values):.1f} (aim <= 10), "
+    print(f"  median over relations {statistics.median(values):.1f} (aim <= 8), "
           f"worst relation {worst} {per_relation[worst]:.1f} (aim <= 15)")  # fmt: skip
     bench_infeasible(scenes, models)
+    return {
+        "in-process median place / floor": (statistics.median(values), "<=", 8),
+        f"worst relation ({worst}) place / floor": (per_relation[worst], "<=", 15),
+    }
 
 
 def bench_infeasible(scenes, models) -> None:
@@ -201,44 +213,77 @@ def bench_scaling(models, repeat: int) -> None:
         print(f"  N={n}: growth exponent in K {exponent(ks, table[i]):.2f}")
 
 
-def bench_cold() -> None:
+def bench_fresh(models, repeat: int = 5) -> dict:
+    """The first placement on a scene just loaded (its geometry not built yet), at 10 and 1,999 boxes."""
+    from sceneman_cli.placement.placer import place
+
+    place(grid_scene(10, seed=99), "left", "box_0", ["box_1"], models, seed=0)  # imports, model caches
+    first, built = {}, {}
+    for n in (10, 1999):
+        scenes = [grid_scene(n, seed=seed) for seed in range(repeat)]  # new scene objects: nothing cached
+        start = time.perf_counter()
+        grid_scene(n)
+        built[n] = time.perf_counter() - start
+        first[n] = median_time(lambda i, scenes=scenes: place(scenes[i], "left", "box_0", ["box_1"], models,
+                                                               seed=0), repeat)  # fmt: skip
+    ratio = first[1999] / first[10]
+    print(f"fresh scene, first placement (median of {repeat} new scenes): 10 boxes "
+          f"{1000 * first[10]:.1f} ms, 1,999 boxes {1000 * first[1999]:.1f} ms ({ratio:.1f}x, aim <= 4x); "
+          f"validating the scene itself {1000 * built[10]:.1f} / {1000 * built[1999]:.0f} ms")  # fmt: skip
+    return {"fresh 1,999-box / 10-box first placement": (ratio, "<=", 4)}
+
+
+def bench_cold() -> dict:
     scene = str(REPO / "datasets" / "scenes" / "kitchen_01.json")
     typer_time = wall([sys.executable, "-c", "import typer"], 5)
     structured = wall([SCENEMAN, "place", scene, "-r", "left", "-t", "apple_tea", "--ref", "mint_tea"], 3)
     command = wall([SCENEMAN, "place", scene, "put the apple tea left of the mint tea"], 3)
     print(f"cold start: `import typer` {1000 * typer_time:.0f} ms; structured place "
-          f"{1000 * structured:.0f} ms ({structured / typer_time:.1f}x, aim <= 10x); "
+          f"{1000 * structured:.0f} ms ({structured / typer_time:.1f}x, aim <= 8x); "
           f"command place {1000 * command:.0f} ms "
           f"({command / typer_time:.1f}x)")  # fmt: skip
+    return {"cold structured place / import typer": (structured / typer_time, "<=", 8)}
 
 
-def structured_queries(n: int) -> list[dict]:
-    import random
-
+def batch_queries(models, n: int) -> tuple[list[dict], list[float]]:
+    """``n`` structured lines naming the shipped scene files (the in-process requests of every scene and
+    relation, in turn, each line its own seed), and each line's numpy floor (s)."""
     from sceneman_cli.scene import load_scene
 
-    rng = random.Random(0)
-    scenes = [(s, load_scene(s)) for s in SCENES]
-    queries = []
-    for i in range(n):
-        path, scene = scenes[i % len(scenes)]
-        relation = RELATIONS[i % len(RELATIONS)]
-        movable = [o.id for o in scene.objects if o.movable]
-        count = {"between": 2, "among": 3}.get(relation, 1)
-        chosen = rng.sample(movable, 1 + count)
-        queries.append({"scene": str(path), "relation": relation, "target": chosen[0],
-                        "references": chosen[1:], "seed": i})  # fmt: skip
-    return queries
+    requests = []
+    for path in SCENES:
+        scene = load_scene(path)
+        for relation in RELATIONS:
+            target, refs = request_for(scene, relation, models)
+            frame, dist = frame_for(scene, models, relation, target, refs), models.get(relation)
+            floor = median_time(lambda s, d=dist, f=frame: numpy_floor(d, f, 1000, s), 9)
+            requests.append(({"scene": str(path), "relation": relation, "target": target, "references": refs},
+                             floor))  # fmt: skip
+    picked = [requests[i % len(requests)] for i in range(n)]
+    return [{**query, "seed": i} for i, (query, _) in enumerate(picked)], [floor for _, floor in picked]
 
 
-def bench_batch(n: int = 1000, sample: int = 5) -> None:
-    queries = structured_queries(n)
+def bench_batch(models, n: int = 1000, sample: int = 5) -> dict:
+    from sceneman_cli.errors import JobFailed
+    from sceneman_cli.placement.placer import place
+    from sceneman_cli.scene import load_scene
+
+    queries, floors = batch_queries(models, n)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "queries.jsonl"
         path.write_text("".join(json.dumps(q) + "\n" for q in queries))
         start = time.perf_counter()
         subprocess.run([SCENEMAN, "place", "--batch", str(path)], capture_output=True)
         batched = time.perf_counter() - start
+    scenes = {str(p): load_scene(p) for p in SCENES}
+    for q in queries[: len(SCENES) * len(RELATIONS)]:  # warm, as the batch's first lines on each scene
+        with contextlib.suppress(JobFailed):
+            place(scenes[q["scene"]], q["relation"], q["target"], q["references"], models, seed=q["seed"])
+    start = time.perf_counter()
+    for q in queries:
+        with contextlib.suppress(JobFailed):
+            place(scenes[q["scene"]], q["relation"], q["target"], q["references"], models, seed=q["seed"])
+    in_process = time.perf_counter() - start
     start = time.perf_counter()
     for q in queries[:sample]:
         cmd = [
@@ -254,9 +299,42 @@ def bench_batch(n: int = 1000, sample: int = 5) -> None:
         ]
         subprocess.run(cmd + [a for r in q["references"] for a in ("--ref", r)], capture_output=True)
     separate = (time.perf_counter() - start) / sample * n
-    print(f"--batch of {n} structured queries (K = 1000): {batched:.1f} s; {n} separate calls "
-          f"(estimated from {sample}) {separate:.0f} s; ratio {separate / batched:.0f} "
-          "(aim >= 100)")  # fmt: skip
+    per_floor = batched / sum(floors)
+    print(f"--batch of {n} structured lines naming the {len(SCENES)} scene files (K = 1000): "
+          f"{batched:.1f} s, {per_floor:.1f}x the floor per query (aim <= 10x; the start-up included); "
+          f"the same queries in-process on loaded scenes {in_process:.1f} s ({batched / in_process:.2f}x); "
+          f"{n} separate calls (estimated from {sample}) {separate:.0f} s "
+          f"({separate / batched:.0f}x the batch)")  # fmt: skip
+    return {"--batch with scene paths, per query / floor": (per_floor, "<=", 10)}
+
+
+def bench_qsr() -> dict:
+    """One `sceneman qsr` process against QSRlib's in-process request, as `make bench-qsr` times them."""
+    import bench_qsr
+
+    if not bench_qsr.QSRLIB.exists():
+        print(f"sceneman qsr against QSRlib: skipped ({bench_qsr.QSRLIB} not found)")
+        return {}
+    sys.path.insert(0, str(bench_qsr.QSRLIB))
+    import warnings
+
+    from sceneman_cli.context.traces import trace_from_csv
+
+    warnings.simplefilter("ignore", SyntaxWarning)
+    text = bench_qsr.random_csv(20_000)
+    with tempfile.TemporaryDirectory() as tmp:
+        csv_path = Path(tmp) / "trace.csv"
+        csv_path.write_text(text)
+        cmd = [SCENEMAN, "qsr", str(csv_path), "-c", "tpcc", "-c", "rcc8", "-c", "cardir", "--format", "tsv",
+               "-o", str(Path(tmp) / "out.tsv")]  # fmt: skip
+        ours = wall(cmd, 3)
+    world = bench_qsr.qsrlib_world(trace_from_csv(text, "bench"))
+    start = time.perf_counter()
+    bench_qsr.qsrlib_request(world, ["tpcc", "rcc8", "cardir"])
+    theirs = time.perf_counter() - start
+    print(f"sceneman qsr, tpcc + rcc8 + cardir on 20,000 states, one process (median of 3): {ours:.2f} s; "
+          f"QSRlib in-process request {theirs:.2f} s; {theirs / ours:.1f}x (aim >= 15x)")  # fmt: skip
+    return {"QSRlib / sceneman qsr end to end": (theirs / ours, ">=", 15)}
 
 
 def bench_parse() -> None:
@@ -316,7 +394,9 @@ def bench_fit(sizes: tuple[int, ...]) -> None:
 def main() -> None:
     arg_parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     arg_parser.add_argument("--quick", action="store_true", help="fewer repeats; fit at 10k lines only")
-    arg_parser.add_argument("--only", choices=["relations", "scaling", "cold", "batch", "parse", "fit"])
+    arg_parser.add_argument(
+        "--only", choices=["relations", "scaling", "fresh", "cold", "batch", "qsr", "parse", "fit"]
+    )
     args = arg_parser.parse_args()
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
 
@@ -327,14 +407,22 @@ def main() -> None:
     parts = {
         "relations": lambda: bench_relations(models, 3 if args.quick else 5),
         "scaling": lambda: bench_scaling(models, 3),
+        "fresh": lambda: bench_fresh(models),
         "cold": bench_cold,
-        "batch": bench_batch,
+        "batch": lambda: bench_batch(models),
+        "qsr": bench_qsr,
         "parse": bench_parse,
         "fit": lambda: bench_fit((10_000,) if args.quick else (10_000, 100_000)),
     }
+    aims = {}
     for name, run in parts.items():
         if args.only in (None, name):
-            run()
+            aims.update(run() or {})
+    if aims:
+        print("aims, from the figures above:")
+        for what, (ratio, sense, aim) in aims.items():
+            met = ratio <= aim if sense == "<=" else ratio >= aim
+            print(f"  {what:<46} {ratio:6.1f}x  (aim {sense} {aim}x)  {'met' if met else 'NOT met'}")
     print(f"(benchmark wall time {time.perf_counter() - start:.0f} s)")
 
 

@@ -17,8 +17,12 @@ every other object (exact geometry via python-fcl).
 How it stays fast at any scene size (the verdicts are those of checking every candidate exactly, which
 the tests prove against an independent exact checker in ``tests/exact_feasibility.py``):
 
-* the scene's geometry (meshes, poses, boxes, fcl objects, upright prisms) is built once per scene and
-  shared by every query on it (:func:`scene_geometry`), and so is each target's checker;
+* the scene's geometry is built once per scene and shared by every query on it (:func:`scene_geometry`),
+  and so is each target's checker (for every orientation the placer turns it to); boxes and cylinders
+  are closed-form (their boxes, cross-sections and hulls need no mesh, nor a convexity test), all
+  objects' boxes are found at once, and the rest (cross-sections, hull vertices, fcl objects, ray
+  casters) only for the objects the broad phase finds near a candidate, so a fresh scene of 2,000 boxes
+  costs little more than one of 10;
 * a numpy broad phase over all objects' boxes at once lets a candidate meet only its neighbours;
 * support under boxes and cylinders standing upright (axis vertical, any rotation about it) is found
   exactly by a footprint test against their polygon; only other meshes are ray-cast, in one call each;
@@ -29,6 +33,7 @@ the tests prove against an independent exact checker in ``tests/exact_feasibilit
 
 from __future__ import annotations
 
+import functools
 from enum import Enum
 
 import numpy as np
@@ -101,34 +106,37 @@ def _ccw_hull(points: np.ndarray) -> np.ndarray | None:
                 chain.pop()
             chain.append(i)
         chain.pop()  # each half's last point starts the other half
-    corners = np.array(chain)
-    if len(corners) < 3:
+    if len(chain) < 3:
         return None
-    ring = points[corners]
-    scale = np.ptp(points, axis=0).max()
-    if _area(ring) <= FLAT_AREA * scale**2:  # collinear up to rounding
+    ring = [xy[i] for i in chain]
+    extent = max(max(c) - min(c) for c in zip(*xy, strict=True))
+    if _area(ring) <= FLAT_AREA * extent**2:  # collinear up to rounding
         return None
-    return corners
+    return np.array(chain)
 
 
 # a hull thinner than this share of its extent squared is a line to rounding (qhull rejects those too)
 FLAT_AREA = 1e-12
 
 
-def _area(ring: np.ndarray) -> float:
-    x, y = ring[:, 0], ring[:, 1]
-    return float(0.5 * (x @ np.roll(y, -1) - y @ np.roll(x, -1)))
+def _area(ring: list) -> float:
+    """The area of a counter-clockwise polygon (the shoelace formula on plain floats)."""
+    return 0.5 * sum(x0 * y1 - x1 * y0 for (x0, y0), (x1, y1) in zip(ring, ring[1:] + ring[:1], strict=True))
 
 
 class _Hull2D:
     """A 2D convex polygon: its area and its edges as half-planes a x + b y + c <= 0 (unit normals)."""
 
     def __init__(self, ring: np.ndarray):
-        edges = np.roll(ring, -1, axis=0) - ring
+        self.ring = ring
+        self.volume = _area(ring.tolist())  # named as scipy's: a 2D hull's "volume" is its area
+
+    @functools.cached_property
+    def equations(self) -> np.ndarray:
+        edges = np.roll(self.ring, -1, axis=0) - self.ring
         normals = np.column_stack([edges[:, 1], -edges[:, 0]])  # outward for a counter-clockwise ring
         normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-        self.equations = np.column_stack([normals, -np.sum(normals * ring, axis=1)])
-        self.volume = _area(ring)  # named as scipy's: a 2D hull's "volume" is its area
+        return np.column_stack([normals, -np.sum(normals * self.ring, axis=1)])
 
 
 def _hull(polygon: np.ndarray) -> _Hull2D | None:
