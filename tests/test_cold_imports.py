@@ -37,17 +37,12 @@ print(sorted({m.split(".")[0] for m in sys.modules} & {"scipy", "trimesh", "skle
 """
 
 
-def test_help_validate_qsr_and_structured_place_on_primitives_import_no_heavy_library(tmp_path):
-    """Boxes and cylinders need no mesh library, the density no scipy: none of them is imported."""
-    scene = json.loads(SHIPPED_SCENE.read_text())
-    for obj in scene["objects"]:
-        if obj["geometry"]["type"] == "mesh":  # a bowl or a mug as the cylinder around it
-            obj["geometry"] = {"type": "cylinder", "radius": 0.06, "height": 0.08}
-    path = tmp_path / "primitives.json"
-    path.write_text(json.dumps(scene))
+def test_help_validate_qsr_and_structured_place_import_no_heavy_library():
+    """Boxes and cylinders need no mesh library, nor do the plain OBJ meshes of the shipped scene (their
+    surfaces are not near the candidates), the density no scipy: none of them is imported."""
     trace = SHIPPED_SCENE.parents[2] / "examples" / "trace.csv"
     out = subprocess.run(
-        [sys.executable, "-c", LIGHT_PROBE, str(path), str(trace)], capture_output=True, text=True
+        [sys.executable, "-c", LIGHT_PROBE, str(SHIPPED_SCENE), str(trace)], capture_output=True, text=True
     )
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout.strip().replace("'", '"')) == []

@@ -55,3 +55,22 @@ def test_the_numpy_hull_is_qhulls():
             assert np.array_equal(ours_in, theirs_in)
     line = np.column_stack([np.linspace(0, 1, 5), 2 * np.linspace(0, 1, 5)])
     assert _hull(line) is None and _hull(line[:2]) is None  # a line contact tips, as qhull refuses it
+
+
+def test_plain_obj_files_give_the_vertices_trimesh_loads(tmp_path):
+    from sceneman_cli.scene.meshfile import _plain_obj_points, load_mesh_file, mesh_points
+
+    from .conftest import REPO
+
+    quads = (
+        tmp_path / "quads.obj"
+    )  # a polygon, negative indices, texture and normal indices, an unused vertex
+    quads.write_text("# a square and a triangle\nv 0 0 0 1 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 9 9 9\n"
+                     "vt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3//1 4\nf -2 -3 -4\n")  # fmt: skip
+    for path in [*sorted((REPO / "datasets" / "meshes").glob("*.obj")), quads]:
+        assert _plain_obj_points(str(path), path.stat().st_mtime_ns) is not None, path
+        assert same_points(mesh_points(path), np.asarray(load_mesh_file(path).vertices)), path
+    curve = tmp_path / "curve.obj"  # a statement the plain reader does not know: trimesh reads the file
+    curve.write_text(quads.read_text() + "l 1 2\n")
+    assert _plain_obj_points(str(curve), curve.stat().st_mtime_ns) is None
+    assert same_points(mesh_points(curve), np.asarray(load_mesh_file(curve).vertices))

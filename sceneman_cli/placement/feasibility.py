@@ -49,6 +49,7 @@ from sceneman_cli.scene.geometry import (
     rotation_matrix,
     shape_of,
 )
+from sceneman_cli.scene.meshfile import mesh_points
 from sceneman_cli.scene.model import Scene
 
 # fcl's distances between meshes are exact to well below this (m).
@@ -240,7 +241,7 @@ def _hull_at(shape: Shape, rotation: np.ndarray, offset: np.ndarray | float = 0.
     return vertices[pick.astype(int)]
 
 
-def _upright(rotation: np.ndarray) -> bool:
+def _stands_upright(rotation: np.ndarray) -> bool:
     return abs(abs(rotation[2, 2]) - 1.0) <= 1e-12
 
 
@@ -260,7 +261,7 @@ class SceneGeometry:
         self.centres = np.array([obj.position for obj in objects], dtype=float).reshape(-1, 3)
         n = len(objects)
         self.lower, self.upper = np.empty((n, 3)), np.empty((n, 3))
-        self.upright = np.abs(np.abs(self.rotations[:, 2, 2]) - 1.0) <= 1e-12
+        self._upright = np.abs(np.abs(self.rotations[:, 2, 2]) - 1.0) <= 1e-12
         self._shapes: dict[int, Shape] = {}
         self._planes: dict[int, np.ndarray] = {}
         kinds = [obj.geometry.type for obj in objects]
@@ -271,14 +272,14 @@ class SceneGeometry:
         cylinders = [j for j, kind in enumerate(kinds) if kind == "cylinder"]
         if cylinders:
             self._set_bounds(cylinders, np.stack([self.shape(j).hull_points for j in cylinders]))
+        # a mesh's box from the vertices its faces use (a plain OBJ file needs no trimesh for them); whether
+        # it is an upright prism is found when the broad phase first meets it
+        self._unsure_upright = set()
         for j in (j for j, kind in enumerate(kinds) if kind == "mesh"):
-            shape, rotation = self.shape(j), self.rotations[j]
-            corners = shape.vertices @ rotation.T + self.centres[j]
-            self.lower[j], self.upper[j] = corners.min(axis=0), corners.max(axis=0)
-            prism = self._upright_prism(shape, rotation)
-            self.upright[j] = prism is not None
-            if prism is not None:
-                self._planes[j] = prism
+            points = mesh_points(scene.mesh_path(objects[j])) @ self.rotations[j].T + self.centres[j]
+            self.lower[j], self.upper[j] = points.min(axis=0), points.max(axis=0)
+            if self._upright[j]:
+                self._unsure_upright.add(j)
         self._fcl: dict[int, object] = {}
         self._hull_vertices: dict[int, np.ndarray] = {}
         self._checkers: dict[tuple, FeasibilityChecker] = {}
@@ -297,7 +298,7 @@ class SceneGeometry:
     def _upright_prism(shape: Shape, rotation: np.ndarray) -> np.ndarray | None:
         """Half-planes of the cross-section of a box, a cylinder or a straight convex prism mesh when its
         axis stands vertical, else None."""
-        if not _upright(rotation):
+        if not _stands_upright(rotation):
             return None
         if shape.kind != "mesh":
             return shape.cross_section
@@ -314,6 +315,16 @@ class SceneGeometry:
                                                      np.unique(top.round(12), axis=0)):  # fmt: skip
             return None  # not a straight prism
         return hull.equations
+
+    def upright_of(self, rows: np.ndarray) -> np.ndarray:
+        """Whether objects ``rows`` are upright prisms (boxes, cylinders or meshes of that shape)."""
+        for j in self._unsure_upright.intersection(rows.tolist()):
+            self._unsure_upright.discard(j)
+            prism = self._upright_prism(self.shape(j), self.rotations[j])
+            self._upright[j] = prism is not None
+            if prism is not None:
+                self._planes[j] = prism
+        return self._upright[rows]
 
     def planes(self, j: int) -> np.ndarray:
         """Upright object ``j``'s cross-section as half-planes in its own xy."""
@@ -439,7 +450,9 @@ class FeasibilityChecker:
             & np.all(foot_upper[:, None, :] >= geo.lower[None, region, :2], axis=2)
             & (origin_z[:, None] >= geo.lower[None, region, 2])
         )
-        for column in np.flatnonzero(near.any(axis=0)):
+        met = np.flatnonzero(near.any(axis=0))
+        upright = geo.upright_of(region[met])
+        for column, is_upright in zip(met, upright, strict=True):
             j = region[column]
             candidates = np.flatnonzero(near[:, column])
             rays = (candidates[:, None] * n_probes + np.arange(n_probes)).ravel()
@@ -447,7 +460,7 @@ class FeasibilityChecker:
             origins[:, :2] = (positions[candidates, None, :2] + self.probes[None, :, :]).reshape(-1, 2)
             origins[:, 2] = np.repeat(origin_z[candidates], n_probes)
             lower, upper = geo.lower[j], geo.upper[j]
-            if geo.upright[j]:
+            if is_upright:
                 # an exact footprint test: the ray meets the top face, or from inside the bottom one
                 over = geo.inside_footprint(j, origins)
                 z = np.where(origins[over, 2] >= upper[2], upper[2], lower[2])
@@ -546,7 +559,8 @@ class FeasibilityChecker:
         )
         state = np.where(near.any(axis=1), EXACT, FREE)
         n_vertices = len(self.collision_vertices)
-        for column in np.flatnonzero(near.any(axis=0) & geo.upright[region]):
+        met = np.flatnonzero(near.any(axis=0))
+        for column in met[geo.upright_of(region[met])]:
             j = region[column]
             candidates = np.flatnonzero(near[:, column] & (state == EXACT))
             if len(candidates) == 0:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sceneman_cli.scene.meshfile import load_mesh_file
+from sceneman_cli.scene.meshfile import load_mesh_file, mesh_points
 from sceneman_cli.scene.model import BoxGeometry, CylinderGeometry, Scene, SceneObject
 
 # Cylinders become prisms with this many sides, circumscribing the true cylinder so that collision checks
@@ -222,7 +222,7 @@ def aabb_of(scene: Scene, obj: SceneObject, position: np.ndarray | None = None) 
             np.clip(1.0 - axis**2, 0.0, 1.0)
         )
         return AABB(centre - half, centre + half)
-    vertices = oriented_vertices(scene, obj) + centre
+    vertices = mesh_points(scene.mesh_path(obj)) @ rot.T + centre  # no trimesh needed for a plain OBJ
     return AABB(vertices.min(axis=0), vertices.max(axis=0))
 
 

@@ -304,13 +304,13 @@ def load_scene(path: str | Path, check_meshes: bool = True) -> Scene:
 
 
 def _mesh_problems(scene: Scene, source: str) -> list[str]:
-    from sceneman_cli.scene.meshfile import load_mesh_file
+    from sceneman_cli.scene.meshfile import mesh_points
 
     problems = []
     for i, obj in enumerate(scene.objects):
         if isinstance(obj.geometry, MeshGeometry):
             try:
-                load_mesh_file(scene.mesh_path(obj))
+                mesh_points(scene.mesh_path(obj))
             except InputError as exc:
                 problems.append(f"{source}: objects[{i}].geometry.path: {exc.problems[0]}")
     return problems
