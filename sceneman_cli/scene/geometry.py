@@ -81,7 +81,7 @@ class Shape:
 
     Boxes and cylinders are closed-form (a cylinder collides as the prism of ``CYLINDER_SECTIONS`` sides
     around it, so that collision checks stay conservative) and need no mesh library; a trimesh mesh is
-    made of them only where a ray caster needs one (:attr:`mesh`).
+    made of them only where a ray caster needs one (:attr:`mesh`, a tilted primitive's).
     """
 
     def __init__(self, kind: str, vertices: np.ndarray, faces: np.ndarray, mesh=None):
@@ -101,14 +101,13 @@ class Shape:
             self._mesh = trimesh.Trimesh(self.vertices.copy(), self.faces.copy(), process=False)
         return self._mesh
 
-    @functools.cached_property
-    def hull_points(self) -> np.ndarray:
-        """The vertices that lie on the convex hull (a primitive's all but a cylinder's cap centres)."""
-        if self.kind == "box":
-            return self.vertices
-        if self.kind == "cylinder":
-            return self.vertices[2:]
-        return hull3d_vertices(self.vertices)
+    @property
+    def hull_points(self) -> np.ndarray | None:
+        """A primitive's vertices on its convex hull (all but a cylinder's cap centres); None for a mesh,
+        whose hull :func:`hull3d_vertices` finds at its pose."""
+        if self.kind == "mesh":
+            return None
+        return self.vertices[2:] if self.kind == "cylinder" else self.vertices
 
     @functools.cached_property
     def cross_section(self) -> np.ndarray | None:
