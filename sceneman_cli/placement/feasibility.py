@@ -17,8 +17,12 @@ every other object (exact geometry via python-fcl).
 How it stays fast at any scene size (the verdicts are those of checking every candidate exactly, which
 the tests prove against an independent exact checker in ``tests/exact_feasibility.py``):
 
-* the scene's geometry (meshes, poses, boxes, fcl objects, upright prisms) is built once per scene and
-  shared by every query on it (:func:`scene_geometry`), and so is each target's checker;
+* the scene's geometry is built once per scene and shared by every query on it (:func:`scene_geometry`),
+  and so is each target's checker (for every orientation the placer turns it to); boxes and cylinders
+  are closed-form (their boxes, cross-sections and hulls need no mesh, nor a convexity test), all
+  objects' boxes are found at once, and the rest (cross-sections, hull vertices, fcl objects, ray
+  casters) only for the objects the broad phase finds near a candidate, so a fresh scene of 2,000 boxes
+  costs little more than one of 10;
 * a numpy broad phase over all objects' boxes at once lets a candidate meet only its neighbours;
 * support under boxes and cylinders standing upright (axis vertical, any rotation about it) is found
   exactly by a footprint test against their polygon; only other meshes are ray-cast, in one call each;
@@ -29,17 +33,23 @@ the tests prove against an independent exact checker in ``tests/exact_feasibilit
 
 from __future__ import annotations
 
+import functools
 from enum import Enum
 
 import numpy as np
 
 from sceneman_cli.placement.options import FeasibilityParams
 from sceneman_cli.scene.geometry import (
+    BOX_SIGNS,
+    CYLINDER_SECTIONS,
+    Shape,
     centre_of_mass_offset,
-    local_mesh,
-    oriented_vertices,
+    hull3d_vertices,
+    rotation_matrices,
     rotation_matrix,
+    shape_of,
 )
+from sceneman_cli.scene.meshfile import mesh_points
 from sceneman_cli.scene.model import Scene
 
 # fcl's distances between meshes are exact to well below this (m).
@@ -66,8 +76,8 @@ class Verdict(str, Enum):
 REJECTIONS = [v for v in Verdict if v is not Verdict.FEASIBLE]
 
 
-def _convex_hull_2d(points: np.ndarray) -> np.ndarray | None:
-    """Indices of the 2D convex hull, or None for fewer than 3 non-collinear points."""
+def _qhull_2d(points: np.ndarray) -> np.ndarray | None:
+    """Indices of the 2D convex hull in qhull's order, or None for fewer than 3 non-collinear points."""
     from scipy.spatial import ConvexHull, QhullError
 
     if len(points) < 3:
@@ -78,16 +88,62 @@ def _convex_hull_2d(points: np.ndarray) -> np.ndarray | None:
         return None
 
 
-def _hull(polygon: np.ndarray):
-    """The 2D convex hull of ``polygon``, or None for a point or line contact (it would tip)."""
-    from scipy.spatial import ConvexHull, QhullError
+def _ccw_hull(points: np.ndarray) -> np.ndarray | None:
+    """Indices of the 2D convex hull counter-clockwise (Andrew's monotone chain), or None when it has no
+    area (a point or line contact, which would tip)."""
+    if len(points) < 3:
+        return None
+    xy = points.tolist()  # plain floats: a Python loop over numpy scalars is ten times slower
+    order = sorted(range(len(xy)), key=xy.__getitem__)
+    chain: list[int] = []
+    for sweep in (order, order[::-1]):  # the lower hull, then the upper one
+        start = len(chain)
+        for i in sweep:
+            px, py = xy[i]
+            while len(chain) >= start + 2:
+                (ox, oy), (ax, ay) = xy[chain[-2]], xy[chain[-1]]
+                if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > 0:
+                    break
+                chain.pop()
+            chain.append(i)
+        chain.pop()  # each half's last point starts the other half
+    if len(chain) < 3:
+        return None
+    ring = [xy[i] for i in chain]
+    extent = max(max(c) - min(c) for c in zip(*xy, strict=True))
+    if _area(ring) <= FLAT_AREA * extent**2:  # collinear up to rounding
+        return None
+    return np.array(chain)
 
-    if len(polygon) < 3:
-        return None
-    try:
-        return ConvexHull(polygon)
-    except QhullError:
-        return None
+
+# a hull thinner than this share of its extent squared is a line to rounding (qhull rejects those too)
+FLAT_AREA = 1e-12
+
+
+def _area(ring: list) -> float:
+    """The area of a counter-clockwise polygon (the shoelace formula on plain floats)."""
+    return 0.5 * sum(x0 * y1 - x1 * y0 for (x0, y0), (x1, y1) in zip(ring, ring[1:] + ring[:1], strict=True))
+
+
+class _Hull2D:
+    """A 2D convex polygon: its area and its edges as half-planes a x + b y + c <= 0 (unit normals)."""
+
+    def __init__(self, ring: np.ndarray):
+        self.ring = ring
+        self.volume = _area(ring.tolist())  # named as scipy's: a 2D hull's "volume" is its area
+
+    @functools.cached_property
+    def equations(self) -> np.ndarray:
+        edges = np.roll(self.ring, -1, axis=0) - self.ring
+        normals = np.column_stack([edges[:, 1], -edges[:, 0]])  # outward for a counter-clockwise ring
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        return np.column_stack([normals, -np.sum(normals * self.ring, axis=1)])
+
+
+def _hull(polygon: np.ndarray) -> _Hull2D | None:
+    """The 2D convex hull of ``polygon``, or None for a point or line contact (it would tip)."""
+    corners = _ccw_hull(polygon)
+    return None if corners is None else _Hull2D(polygon[corners])
 
 
 def _inside_hull(point: np.ndarray, polygon: np.ndarray, margin: float) -> bool:
@@ -105,11 +161,15 @@ def _width(points: np.ndarray) -> float:
     return float(np.min(projections.max(axis=0) - projections.min(axis=0)))
 
 
-def footprint_probes(vertices: np.ndarray, band: float) -> np.ndarray:
-    """xy points over the target's underside (relative to its position) used to find what supports it."""
+def footprint_probes(vertices: np.ndarray, band: float, few_corners: bool = False) -> np.ndarray:
+    """xy points over the target's underside (relative to its position) used to find what supports it.
+
+    Which probes a ring of more than MAX_HULL_PROBES corners keeps depends on where qhull starts it;
+    ``few_corners`` says the underside has fewer (a box's four), whose probes are the same in any order.
+    """
     z_min = vertices[:, 2].min()
     bottom = np.unique(np.round(vertices[vertices[:, 2] <= z_min + band][:, :2], 9), axis=0)
-    hull = _convex_hull_2d(bottom)
+    hull = _ccw_hull(bottom) if few_corners else _qhull_2d(bottom)
     if hull is None:
         return bottom
     ring = bottom[hull]
@@ -124,42 +184,46 @@ def footprint_probes(vertices: np.ndarray, band: float) -> np.ndarray:
     return np.vstack([centre, *rings])
 
 
-_INTERSECTORS: dict[int, tuple[object, object]] = {}
+_INTERSECTORS: dict[int, tuple[Shape, object]] = {}
 
 
-def _intersector(mesh):
-    """A ray intersector per (cached, immutable) local mesh, so its spatial index is built once.
+def _intersector(shape: Shape):
+    """A ray intersector per (cached, immutable) shape, so its spatial index is built once.
 
     Intel Embree (embreex) is ~30x faster than trimesh's pure-numpy caster; where no embreex wheel exists
     the numpy one gives the same answers up to Embree's float32 precision (well below a micrometre here).
     """
-    key = id(mesh)
+    key = id(shape)
     if key not in _INTERSECTORS:
         try:
             from trimesh.ray.ray_pyembree import RayMeshIntersector
         except ImportError:
             from trimesh.ray.ray_triangle import RayMeshIntersector
-        _INTERSECTORS[key] = (mesh, RayMeshIntersector(mesh))
+        _INTERSECTORS[key] = (shape, RayMeshIntersector(shape.mesh))
     return _INTERSECTORS[key][1]
 
 
-_BVH: dict[int, tuple[object, object]] = {}
+_BVH: dict[int, tuple[Shape, object]] = {}
 
 
-def _bvh(mesh):
-    """fcl's BVH of a (cached, immutable) local mesh, built once."""
-    key = id(mesh)
+def _bvh(shape: Shape):
+    """fcl's BVH of a (cached, immutable) shape's triangles, built once."""
+    key = id(shape)
     if key not in _BVH:
-        from trimesh.collision import mesh_to_BVH
+        import fcl
 
-        _BVH[key] = (mesh, mesh_to_BVH(mesh))
+        bvh = fcl.BVHModel()
+        bvh.beginModel(num_tris_=len(shape.faces), num_vertices_=len(shape.vertices))
+        bvh.addSubModel(verts=shape.vertices, triangles=shape.faces)
+        bvh.endModel()
+        _BVH[key] = (shape, bvh)
     return _BVH[key][1]
 
 
-def _fcl_object(mesh, rotation: np.ndarray, translation: np.ndarray):
+def _fcl_object(shape: Shape, rotation: np.ndarray, translation: np.ndarray):
     import fcl
 
-    return fcl.CollisionObject(_bvh(mesh), fcl.Transform(np.array(rotation), np.array(translation)))
+    return fcl.CollisionObject(_bvh(shape), fcl.Transform(np.array(rotation), np.array(translation)))
 
 
 # Slack of the exact footprint and inside tests: far above float error, far below any tolerance.
@@ -167,51 +231,79 @@ INSIDE_SLACK = 1e-7
 MAX_COLLISION_VERTICES = 48
 
 
-def _hull3d_vertices(points: np.ndarray) -> np.ndarray:
-    from scipy.spatial import ConvexHull, QhullError
+def _hull_at(shape: Shape, rotation: np.ndarray, offset: np.ndarray | float = 0.0) -> np.ndarray:
+    """Up to MAX_COLLISION_VERTICES of the shape's hull vertices rotated and moved by ``offset``."""
+    if shape.kind == "mesh":
+        vertices = hull3d_vertices(shape.vertices @ rotation.T + offset)
+    else:  # a primitive's hull vertices are known: only their order (lexicographic) is left to find
+        vertices = np.unique((shape.hull_points @ rotation.T + offset).round(12), axis=0)
+    pick = np.linspace(0, len(vertices) - 1, min(len(vertices), MAX_COLLISION_VERTICES)).round()
+    return vertices[pick.astype(int)]
 
-    unique = np.unique(points.round(12), axis=0)
-    try:
-        return unique[ConvexHull(unique).vertices]
-    except (QhullError, ValueError):  # flat or too few points: all of them
-        return unique
+
+def _stands_upright(rotation: np.ndarray) -> bool:
+    return abs(abs(rotation[2, 2]) - 1.0) <= 1e-12
 
 
 class SceneGeometry:
-    """What feasibility needs of every object of one scene, built once (see :func:`scene_geometry`)."""
+    """What feasibility needs of every object of one scene (see :func:`scene_geometry`).
+
+    Built up front, in closed form for boxes and cylinders, only what the broad phase reads: every
+    object's box and whether it stands upright. The rest (cross-sections, hull vertices, fcl objects,
+    ray casters) is made on first use, for the objects the broad phase finds near a candidate.
+    """
 
     def __init__(self, scene: Scene):
         self.scene = scene
         objects = scene.objects
         self.index = {obj.id: j for j, obj in enumerate(objects)}
-        self.meshes = [local_mesh(scene, obj) for obj in objects]
-        self.rotations = np.array([rotation_matrix(obj.orientation) for obj in objects]).reshape(-1, 3, 3)
+        self.rotations = rotation_matrices([obj.orientation for obj in objects])
         self.centres = np.array([obj.position for obj in objects], dtype=float).reshape(-1, 3)
-        lower, upper, planes, upright = [], [], [], []
-        for mesh, rotation, centre in zip(self.meshes, self.rotations, self.centres, strict=True):
-            local = np.asarray(mesh.vertices).view(np.ndarray)
-            corners = local @ rotation.T + centre  # boxes of the collision meshes themselves
-            lower.append(corners.min(axis=0))
-            upper.append(corners.max(axis=0))
-            prism = self._upright_prism(mesh, local, rotation)
-            upright.append(prism is not None)
-            planes.append(prism)
-        self.lower = np.array(lower).reshape(-1, 3)
-        self.upper = np.array(upper).reshape(-1, 3)
-        self.upright = np.array(upright, dtype=bool)
-        self.planes = planes  # (E, 3) half-planes a x + b y + c <= 0 in the object's own xy, or None
+        n = len(objects)
+        self.lower, self.upper = np.empty((n, 3)), np.empty((n, 3))
+        self._upright = np.abs(np.abs(self.rotations[:, 2, 2]) - 1.0) <= 1e-12
+        self._shapes: dict[int, Shape] = {}
+        self._planes: dict[int, np.ndarray] = {}
+        kinds = [obj.geometry.type for obj in objects]
+        boxes = [j for j, kind in enumerate(kinds) if kind == "box"]
+        if boxes:  # a box's corners straight from its size: no shape needed to find its AABB
+            half = np.array([objects[j].geometry.size for j in boxes]) / 2.0
+            self._set_bounds(boxes, BOX_SIGNS[None] * half[:, None])
+        cylinders = [j for j, kind in enumerate(kinds) if kind == "cylinder"]
+        if cylinders:
+            self._set_bounds(cylinders, np.stack([self.shape(j).hull_points for j in cylinders]))
+        # a mesh's box from the vertices its faces use (a plain OBJ file needs no trimesh for them); whether
+        # it is an upright prism is found when the broad phase first meets it
+        self._unsure_upright = set()
+        for j in (j for j, kind in enumerate(kinds) if kind == "mesh"):
+            points = mesh_points(scene.mesh_path(objects[j])) @ self.rotations[j].T + self.centres[j]
+            self.lower[j], self.upper[j] = points.min(axis=0), points.max(axis=0)
+            if self._upright[j]:
+                self._unsure_upright.add(j)
         self._fcl: dict[int, object] = {}
         self._hull_vertices: dict[int, np.ndarray] = {}
         self._checkers: dict[tuple, FeasibilityChecker] = {}
 
-    @staticmethod
-    def _upright_prism(mesh, local: np.ndarray, rotation: np.ndarray) -> np.ndarray | None:
-        """Half-planes of a box's or cylinder's cross-section when its axis stands vertical, else None."""
-        from sceneman_cli.scene.geometry import CYLINDER_SECTIONS
+    def _set_bounds(self, rows: list[int], local_points: np.ndarray) -> None:
+        """The world AABBs of objects ``rows`` (the boxes of the collision shapes themselves) at once."""
+        world = np.matmul(local_points, self.rotations[rows].transpose(0, 2, 1)) + self.centres[rows, None]
+        self.lower[rows], self.upper[rows] = world.min(axis=1), world.max(axis=1)
 
-        if abs(abs(rotation[2, 2]) - 1.0) > 1e-12 or len(local) > 2 * CYLINDER_SECTIONS + 2:
+    def shape(self, j: int) -> Shape:
+        if j not in self._shapes:
+            self._shapes[j] = shape_of(self.scene, self.scene.objects[j])
+        return self._shapes[j]
+
+    @staticmethod
+    def _upright_prism(shape: Shape, rotation: np.ndarray) -> np.ndarray | None:
+        """Half-planes of the cross-section of a box, a cylinder or a straight convex prism mesh when its
+        axis stands vertical, else None."""
+        if not _stands_upright(rotation):
             return None
-        if not mesh.is_convex:
+        if shape.kind != "mesh":
+            return shape.cross_section
+        local = shape.vertices
+        if len(local) > 2 * CYLINDER_SECTIONS + 2 or not shape.mesh.is_convex:
             return None
         z = local[:, 2]
         on_caps = np.isclose(z, z.min(), atol=1e-12) | np.isclose(z, z.max(), atol=1e-12)
@@ -224,18 +316,31 @@ class SceneGeometry:
             return None  # not a straight prism
         return hull.equations
 
+    def upright_of(self, rows: np.ndarray) -> np.ndarray:
+        """Whether objects ``rows`` are upright prisms (boxes, cylinders or meshes of that shape)."""
+        for j in self._unsure_upright.intersection(rows.tolist()):
+            self._unsure_upright.discard(j)
+            prism = self._upright_prism(self.shape(j), self.rotations[j])
+            self._upright[j] = prism is not None
+            if prism is not None:
+                self._planes[j] = prism
+        return self._upright[rows]
+
+    def planes(self, j: int) -> np.ndarray:
+        """Upright object ``j``'s cross-section as half-planes in its own xy."""
+        if j not in self._planes:
+            self._planes[j] = self.shape(j).cross_section
+        return self._planes[j]
+
     def hull_vertices(self, j: int) -> np.ndarray:
         """Up to MAX_COLLISION_VERTICES vertices of object ``j``'s convex hull, in the world frame."""
         if j not in self._hull_vertices:
-            local = np.asarray(self.meshes[j].vertices).view(np.ndarray)
-            vertices = _hull3d_vertices(local @ self.rotations[j].T + self.centres[j])
-            pick = np.linspace(0, len(vertices) - 1, min(len(vertices), MAX_COLLISION_VERTICES)).round()
-            self._hull_vertices[j] = vertices[pick.astype(int)]
+            self._hull_vertices[j] = _hull_at(self.shape(j), self.rotations[j], self.centres[j])
         return self._hull_vertices[j]
 
     def fcl_object(self, j: int):
         if j not in self._fcl:
-            self._fcl[j] = _fcl_object(self.meshes[j], self.rotations[j], self.centres[j])
+            self._fcl[j] = _fcl_object(self.shape(j), self.rotations[j], self.centres[j])
         return self._fcl[j]
 
     def local_xy(self, j: int, points: np.ndarray) -> np.ndarray:
@@ -243,15 +348,21 @@ class SceneGeometry:
 
     def inside_footprint(self, j: int, points: np.ndarray, slack: float = 0.0) -> np.ndarray:
         """Whether points lie over (or under) upright prism ``j``'s cross-section, ``slack`` inside it."""
-        planes = self.planes[j]
+        planes = self.planes(j)
         return np.all(self.local_xy(j, points) @ planes[:, :2].T + planes[:, 2] <= -slack, axis=1)
 
-    def checker(self, target_id: str, params: FeasibilityParams | None = None) -> FeasibilityChecker:
-        """The target's checker on this scene, built once per (target, parameters)."""
+    def checker(
+        self, target_id: str, params: FeasibilityParams | None = None, orientation: tuple | None = None
+    ) -> FeasibilityChecker:
+        """The target's checker on this scene, built once per (target, parameters, orientation).
+
+        ``orientation`` turns the target (a quaternion): the rest of the scene, and this geometry of it,
+        stay as they are, since a target never meets itself.
+        """
         params = params or FeasibilityParams()
-        key = (target_id, params)
+        key = (target_id, params, orientation)
         if key not in self._checkers:
-            self._checkers[key] = FeasibilityChecker(self.scene, target_id, params, geometry=self)
+            self._checkers[key] = FeasibilityChecker(self.scene, target_id, params, self, orientation)
         return self._checkers[key]
 
 
@@ -263,11 +374,12 @@ def scene_geometry(scene: Scene) -> SceneGeometry:
     """The scene's :class:`SceneGeometry`, cached per scene object (scenes are never changed in place:
     ``Scene.moved`` returns a new one), so that every query of a batch on one scene shares it."""
     key = id(scene)
-    cached = _SCENE_GEOMETRY.get(key)
+    cached = _SCENE_GEOMETRY.pop(key, None)
     if cached is None or cached.scene is not scene:
         if len(_SCENE_GEOMETRY) >= MAX_CACHED_SCENES:
-            _SCENE_GEOMETRY.pop(next(iter(_SCENE_GEOMETRY)))
-        cached = _SCENE_GEOMETRY[key] = SceneGeometry(scene)
+            _SCENE_GEOMETRY.pop(next(iter(_SCENE_GEOMETRY)))  # the least recently used
+        cached = SceneGeometry(scene)
+    _SCENE_GEOMETRY[key] = cached
     return cached
 
 
@@ -283,27 +395,28 @@ class FeasibilityChecker:
         target_id: str,
         params: FeasibilityParams | None = None,
         geometry: SceneGeometry | None = None,
+        orientation: tuple | None = None,
     ):
         self.params = params or FeasibilityParams()
         self.geometry = geometry or scene_geometry(scene)
         target = scene.get(target_id)
+        if orientation is not None:
+            target = target.model_copy(update={"orientation": orientation})
         self.target_index = self.geometry.index[target_id]
-        self.target_mesh = local_mesh(scene, target)
+        self.target_shape = shape_of(scene, target)
         self.rotation = rotation_matrix(target.orientation)
-        vertices = oriented_vertices(scene, target)
+        vertices = self.target_shape.vertices @ self.rotation.T
         self.target_lower = vertices.min(axis=0)  # AABB relative to the position
         self.target_upper = vertices.max(axis=0)
         height = self.target_upper[2] - self.target_lower[2]
-        self.probes = footprint_probes(vertices, band=max(1e-3, 0.02 * height))
+        few_corners = self.target_shape.kind == "box"
+        self.probes = footprint_probes(vertices, band=max(1e-3, 0.02 * height), few_corners=few_corners)
         self.probe_lower = self.probes.min(axis=0) if len(self.probes) else np.zeros(2)
         self.probe_upper = self.probes.max(axis=0) if len(self.probes) else np.zeros(2)
         # points of the target for the sure-collision screen: its extreme vertices (those of its convex
         # hull), which are the first to enter an obstacle
-        hull_vertices = _hull3d_vertices(vertices)
-        pick = np.linspace(0, len(hull_vertices) - 1, min(len(hull_vertices), MAX_COLLISION_VERTICES))
-        self.collision_vertices = hull_vertices[pick.round().astype(int)]
-        local = np.asarray(self.target_mesh.vertices).view(np.ndarray)
-        self.target_planes = SceneGeometry._upright_prism(self.target_mesh, local, self.rotation)
+        self.collision_vertices = _hull_at(self.target_shape, self.rotation)
+        self.target_planes = SceneGeometry._upright_prism(self.target_shape, self.rotation)
         self.com_offset = centre_of_mass_offset(scene, target)
         full = _hull(self.probes)
         self.footprint_area = full.volume if full is not None else 0.0  # a 2D hull's "volume" is its area
@@ -337,7 +450,9 @@ class FeasibilityChecker:
             & np.all(foot_upper[:, None, :] >= geo.lower[None, region, :2], axis=2)
             & (origin_z[:, None] >= geo.lower[None, region, 2])
         )
-        for column in np.flatnonzero(near.any(axis=0)):
+        met = np.flatnonzero(near.any(axis=0))
+        upright = geo.upright_of(region[met])
+        for column, is_upright in zip(met, upright, strict=True):
             j = region[column]
             candidates = np.flatnonzero(near[:, column])
             rays = (candidates[:, None] * n_probes + np.arange(n_probes)).ravel()
@@ -345,7 +460,7 @@ class FeasibilityChecker:
             origins[:, :2] = (positions[candidates, None, :2] + self.probes[None, :, :]).reshape(-1, 2)
             origins[:, 2] = np.repeat(origin_z[candidates], n_probes)
             lower, upper = geo.lower[j], geo.upper[j]
-            if geo.upright[j]:
+            if is_upright:
                 # an exact footprint test: the ray meets the top face, or from inside the bottom one
                 over = geo.inside_footprint(j, origins)
                 z = np.where(origins[over, 2] >= upper[2], upper[2], lower[2])
@@ -358,7 +473,7 @@ class FeasibilityChecker:
             rotation, centre = geo.rotations[j], geo.centres[j]
             local_origins = (origins - centre) @ rotation
             local_down = np.tile(-rotation[2, :3], (len(rays), 1))  # world -z in the object's frame
-            locations, index, _ = _intersector(geo.meshes[j]).intersects_location(
+            locations, index, _ = _intersector(geo.shape(j)).intersects_location(
                 local_origins, local_down, multiple_hits=False
             )
             if len(index):
@@ -444,7 +559,8 @@ class FeasibilityChecker:
         )
         state = np.where(near.any(axis=1), EXACT, FREE)
         n_vertices = len(self.collision_vertices)
-        for column in np.flatnonzero(near.any(axis=0) & geo.upright[region]):
+        met = np.flatnonzero(near.any(axis=0))
+        for column in met[geo.upright_of(region[met])]:
             j = region[column]
             candidates = np.flatnonzero(near[:, column] & (state == EXACT))
             if len(candidates) == 0:
@@ -476,7 +592,7 @@ class FeasibilityChecker:
 
         reach = self._reach()
         lifted = np.asarray(position, dtype=float) + [0.0, 0.0, self.params.clearance]
-        target = _fcl_object(self.target_mesh, self.rotation, lifted)
+        target = _fcl_object(self.target_shape, self.rotation, lifted)
         for j in neighbours:
             other = self.geometry.fcl_object(int(j))
             if reach == 0:
