@@ -78,3 +78,65 @@ def test_inner_splits_hold_out_desks_or_blocks_of_one_desk_in_time_order():
     assert blocks == [[0, 1], [2, 3], [4, 5], [6]]
     assert [s.k for s in fusion.inner_splits(one)[1][0]] == [0, 1, 4, 5, 6]
     assert fusion.inner_splits([Scene("A", 0)]) == []
+
+
+def _draw_labels(scores, rng):
+    p = np.exp(scores - scores.max(axis=1, keepdims=True))
+    p /= p.sum(axis=1, keepdims=True)
+    return np.array([rng.choice(scores.shape[1], p=row) for row in p])
+
+
+def _mean_nll(scores, truth):
+    log_p = scores - fusion._logsumexp(scores, axis=1)[:, None]
+    return -np.mean(log_p[np.arange(len(truth)), truth])
+
+
+def test_fitted_temperature_lowers_the_held_out_nll_and_keeps_every_label():
+    rng = np.random.default_rng(3)
+    n, m = 3000, 6
+    fit_scores, test_scores = rng.normal(size=(n, m)), rng.normal(size=(n, m))
+    # The scores are three times too timid: the labels follow softmax(3 * scores).
+    fit_truth, test_truth = _draw_labels(3 * fit_scores, rng), _draw_labels(3 * test_scores, rng)
+    temperature = fusion.fit_temperature(fit_scores, fit_truth)
+    assert temperature == pytest.approx(3.0, rel=0.15)
+    assert _mean_nll(temperature * test_scores, test_truth) < _mean_nll(test_scores, test_truth) - 0.05
+    assert np.array_equal((temperature * test_scores).argmax(axis=1), test_scores.argmax(axis=1))
+
+
+def test_the_temperature_is_fitted_on_scores_of_weights_that_never_saw_them():
+    rng = np.random.default_rng(4)
+    m = 5
+    groups = []
+    for _ in range(4):  # 4 held-out groups of 15 objects; the 12 context features are pure noise
+        truth = rng.integers(m, size=15)
+        reported = np.where(rng.random(15) < 0.6, truth, rng.integers(m, size=15))  # a 68 % detector
+        detector = np.log(np.where(np.eye(m)[reported] > 0, 0.68, 0.08))
+        groups.append((rng.normal(size=(15, m, 12)), detector, truth))
+    weights, temperature = fusion.fit_calibrated(groups)
+    features, detector, truth = (np.concatenate(part) for part in zip(*groups, strict=True))
+    untempered = weights / temperature
+    assert np.allclose(untempered, fusion.fit_weights(features, detector, truth))
+    scores = np.concatenate([detector[:, :, None], features], axis=2) @ untempered
+    # In-sample, the fit's spurious noise weights look trustworthy; held out they do not, so the
+    # cross-fitted temperature is the cooler one.
+    assert temperature < fusion.fit_temperature(scores, truth) - 0.05
+    assert np.array_equal(fusion.fuse(features, detector, weights).argmax(axis=1), scores.argmax(axis=1))
+    assert fusion.fit_calibrated(groups[:1])[1] == 1.0  # one group: nothing held out of the weights
+
+
+def test_the_calibration_never_sees_the_test_desk(monkeypatch):
+    from sceneman_cli.context import experiment
+    from tests.desk_fixtures import LAYOUT, desk_scenes, desks_of
+
+    desks = desks_of(desk_scenes(per_person=3, seed=5))
+    train = [d for d in desks if d.person != "Carl"]
+    test = [d for d in desks if d.person == "Carl"]
+    seen, temperatures = [], []
+    inner_splits, fit_temperature = fusion.inner_splits, fusion.fit_temperature
+    monkeypatch.setattr(fusion, "inner_splits", lambda t: seen.extend(t) or inner_splits(t))
+    monkeypatch.setattr(fusion, "fit_temperature", lambda *a: temperatures.append(fit_temperature(*a)) or 1.0)
+    split = experiment.Split("0", train, test)
+    rows = experiment.evaluate("loof", split, 100, [50], sorted(LAYOUT), 0, "local", 0, ("calibrated",))
+    assert len(rows) == len(experiment.MODELS)
+    assert seen and all(any(d is t for t in train) for d in seen)
+    assert len(temperatures) == len(experiment.MODELS)  # one per model at the one PA

@@ -188,7 +188,7 @@ class Calibration:
     def __init__(self, train: list[Desk], classes: list[str], pas: list[float], seed: int, search: str):
         from sceneman_cli.context.fusion import (
             class_log_prior,
-            fit_weights,
+            fit_calibrated,
             inner_splits,
             learn_confusion,
         )
@@ -205,8 +205,11 @@ class Calibration:
             rng = np.random.default_rng(np.random.SeedSequence([seed, k, 11]))
             truth = np.tile(truth_all, CONFUSION_DRAWS)
             self.confusions.append(learn_confusion(truth, simulate(truth, m, pa / 100, rng)[0], m))
-        collected = {(model, k): ([], [], []) for model in MODELS for k in range(len(pas))}
+        # (model, PA) -> per held-out group: its objects' features, detector evidence and true labels.
+        collected = {(model, k): [] for model in MODELS for k in range(len(pas))}
         for g, (rest, held_out) in enumerate(inner_splits(train)):
+            for groups in collected.values():
+                groups.append(([], [], []))
             inner_seed = int(np.random.SeedSequence([seed, g, 13]).generate_state(1)[0])
             metric = MetricContextModel(random_state=inner_seed).fit(rest, classes)
             qualitative = QualitativeContextModel(search=search, random_state=inner_seed).fit(rest, classes)
@@ -219,15 +222,15 @@ class Calibration:
                     detectors.append(self.confusions[k][:, simulate(truth, m, pa / 100, rng)[0]].T)
                 for k, features in enumerate(self._features(metric, qualitative, prior, desk, detectors)):
                     for model, x in features.items():
-                        collected[model, k][0].append(x)
-                        collected[model, k][1].append(detectors[k])
-                        collected[model, k][2].append(truth)
-        self.weights = {}
-        for (model, k), (xs, detectors, truths) in collected.items():
-            if xs:
-                self.weights[model, k] = fit_weights(
-                    np.concatenate(xs), np.concatenate(detectors), np.concatenate(truths)
-                )
+                        xs, detectors_seen, truths = collected[model, k][g]
+                        xs.append(x)
+                        detectors_seen.append(detectors[k])
+                        truths.append(truth)
+        self.weights, self.temperatures = {}, {}
+        for key, groups in collected.items():
+            filled = [tuple(np.concatenate(part) for part in group) for group in groups if group[0]]
+            if filled:
+                self.weights[key], self.temperatures[key] = fit_calibrated(filled)
 
     @staticmethod
     def _features(metric, qualitative, log_prior, desk, detectors) -> list[dict[str, np.ndarray]]:

@@ -145,6 +145,50 @@ def fit_weights(features: np.ndarray, detector: np.ndarray, truth: np.ndarray) -
     return result.x
 
 
+# A fitted temperature stays within these bounds: beyond them one held-out group says little more.
+TEMPERATURE_RANGE = (0.05, 20.0)
+
+
+def fit_temperature(scores: np.ndarray, truth: np.ndarray) -> float:
+    """The scalar T that maximises the mean log-likelihood of ``truth`` (N,) under softmax(T * scores)
+    over the classes of ``scores`` (N, m): the fused log-posterior's final temperature."""
+    from scipy.optimize import minimize_scalar
+
+    rows = np.arange(len(truth))
+
+    def loss(log_t):
+        score = np.exp(log_t) * scores
+        return -np.mean(score[rows, truth] - _logsumexp(score, axis=1))
+
+    low, high = np.log(TEMPERATURE_RANGE)
+    return float(np.exp(minimize_scalar(loss, bounds=(low, high), method="bounded").x))
+
+
+def fit_calibrated(groups: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> tuple[np.ndarray, float]:
+    """Weights and final temperature from the held-out groups of an inner leave-desks-out, each
+    (features (N, m, F), detector (N, m), truth (N,)).
+
+    The weights are fitted on every group (:func:`fit_weights`). The temperature is fitted on scores
+    no weight has seen: each group scored with the weights fitted on the other groups (cross-fitting),
+    so it corrects what the L2 pull and the fit's own optimism do to the posterior's sharpness. The
+    weights returned include the temperature; argmax labels are those of the untempered weights.
+    """
+    whole = [np.concatenate(parts) for parts in zip(*groups, strict=True)]
+    weights = fit_weights(*whole)
+    if len(groups) < 2:
+        return weights, 1.0
+    scores, truths = [], []
+    for g, (features, detector, truth) in enumerate(groups):
+        rest = [
+            np.concatenate(parts) for parts in zip(*(x for h, x in enumerate(groups) if h != g), strict=True)
+        ]
+        held_out_weights = fit_weights(*rest)
+        scores.append(np.concatenate([detector[:, :, None], features], axis=2) @ held_out_weights)
+        truths.append(truth)
+    temperature = fit_temperature(np.concatenate(scores), np.concatenate(truths))
+    return weights * temperature, temperature
+
+
 def fuse(features: np.ndarray, detector: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """Fused posterior (n, m)."""
     score = np.concatenate([detector[:, :, None], features], axis=2) @ weights
