@@ -139,8 +139,9 @@ def fit_cli(
 ) -> None:
     """Fit the metric model (SM) and the qualitative model (QSR) on labelled desk scenes.
 
-    Also fits the calibrated fusion's weights: on groups of desks held out in turn (or blocks of scenes
-    of a single desk), for a detector of --detector-accuracy. --seed starts the mixtures and k-means.
+    Also fits the calibrated fusion's weights and final temperature: on groups of desks held out in turn
+    (or blocks of scenes of a single desk), for a detector of --detector-accuracy. --seed starts the
+    mixtures and k-means.
 
     \b
     Example:

@@ -183,7 +183,10 @@ def evaluate(
 
 class Calibration:
     """The calibrated fusion's weights for each PA and model, fitted on held-out groups of the training
-    scenes (:func:`fusion.inner_splits`), and the detector's confusion learned on the training scenes."""
+    scenes (:func:`fusion.inner_splits`), and the detector's confusion learned on the training scenes.
+
+    ``weights[model, k]`` include the final temperature (:func:`fusion.fit_calibrated`), which
+    ``temperatures[model, k]`` records."""
 
     def __init__(self, train: list[Desk], classes: list[str], pas: list[float], seed: int, search: str):
         from sceneman_cli.context.fusion import (

@@ -15,7 +15,9 @@ per class c, a few evidence features:
 The fused log posterior is a weighted sum of the features, softmax over classes: a conditional-logit
 model whose non-negative weights (a temperature per feature) maximise the log-likelihood of the true labels
 on training desks held out of the fit (an inner leave-desks-out over groups of the training desks, see
-:func:`inner_splits`).
+:func:`inner_splits`). A final temperature on the fused log posterior, fitted on the same held-out groups
+with weights that did not see them (:func:`fit_calibrated`), sets how sharp the posterior is; it does
+not change the labels.
 """
 
 from __future__ import annotations

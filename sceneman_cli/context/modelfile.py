@@ -35,7 +35,7 @@ def save_models(
     fusion: dict | None = None,
 ):  # fmt: skip
     """``fusion``: the calibrated fusion's ``detector_accuracy``, ``class_log_prior`` and per model
-    ``weights`` (detector first), as :func:`fusion_section` writes them."""
+    ``weights`` (detector first, the final temperature included), as :func:`fusion_section` writes them."""
     document = {
         "kind": MODEL_KIND,
         "version": MODEL_VERSION,
