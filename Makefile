@@ -167,7 +167,8 @@ context-experiment: $(STAMP)
 		--fusion paper --seed $(SEED) -o docs/figures/context_results_local_search.csv
 
 # Placement judged by geometry alone (see docs/placement.md, "Placements people accept"): structured requests on six
-# new layouts of the shipped objects, then the hand-written commands (structured and end to end).
+# new layouts of the shipped objects, then the hand-written commands (structured and end to end), the hard-geometry
+# and the compound sets last.
 .PHONY: placement-eval
 placement-eval: $(STAMP)
 	rm -rf .placement-eval && $(BIN)/sceneman gen-scenes -o .placement-eval --seed 1 --quiet
@@ -175,3 +176,5 @@ placement-eval: $(STAMP)
 	$(BIN)/sceneman eval-placement datasets/placement_eval/commands.jsonl > placement_eval_commands.json
 	$(BIN)/sceneman eval-placement datasets/placement_eval/holdout.jsonl > placement_eval_holdout.json
 	$(BIN)/sceneman eval-placement datasets/placement_eval/holdout2.jsonl > placement_eval_holdout2.json
+	$(BIN)/sceneman eval-placement datasets/placement_eval/hard.jsonl > placement_eval_hard.json
+	$(BIN)/sceneman eval-placement datasets/placement_eval/compound.jsonl > placement_eval_compound.json

@@ -86,3 +86,18 @@ def test_small_sample_kappa_is_bias_corrected():
         corrected.append(fitted.kappa_)
     assert abs(np.median(corrected) - 10) < abs(np.median(raw) - 10)
     assert best_fisher_correction(10.0, 5) == pytest.approx(64 * 10 / 130)
+
+
+def test_a_tempered_model_keeps_its_mode_and_widens_every_spread():
+    rng = np.random.default_rng(0)
+    coords = np.column_stack(
+        [rng.normal(1.4, 0.1, 300), rng.vonmises(-1.5, 40, 300), rng.normal(0.2, 0.05, 300)]
+    )
+    model = CylindricalDistribution().fit(coords)
+    wide = model.tempered(3.0)
+    assert wide.mu_phi_ == model.mu_phi_ and wide.mean_rh_ == pytest.approx(model.mean_rh_)
+    assert wide.cov_rh_ == pytest.approx(9 * model.cov_rh_) and wide.kappa_ == pytest.approx(model.kappa_ / 9)
+    drawn = wide.sample(4000, 1)
+    assert np.std(drawn[:, 0]) == pytest.approx(3 * np.sqrt(model.cov_rh_[0, 0]), rel=0.1)
+    mode = np.array([[*model.mean_rh_[:1], model.mu_phi_, model.mean_rh_[1]]])
+    assert wide.logpdf(mode)[0] < model.logpdf(mode)[0]  # the same mass spread wider

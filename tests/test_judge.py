@@ -138,6 +138,19 @@ def test_shipped_placement_cases_are_new_scenes_and_objects(name, cases_at_least
         assert not names & vocabulary, scene
 
 
+@pytest.mark.parametrize("name, compound", [("hard.jsonl", False), ("compound.jsonl", True)])
+def test_the_hard_geometry_and_compound_sets_are_what_they_say(name, compound):
+    from sceneman_cli.placement.judged_cases import read_placement_cases
+    from sceneman_cli.relation_catalog import RELATIONS, RelationType
+
+    cases = read_placement_cases(REPO / "datasets" / "placement_eval" / name)
+    assert len(cases) >= 30 and len({c.scene for c in cases}) >= 3 and all(c.command for c in cases)
+    assert all(bool(c.also) == compound for c in cases)
+    if compound:
+        relations = {r for c in cases for r, _ in c.relations()}
+        assert all(RELATIONS[r].type is RelationType.STATIC for r in relations)
+
+
 def test_only_relations_with_a_reading_are_judged(scene, tmp_path):
     from sceneman_cli.errors import InputError
     from sceneman_cli.placement.judged_cases import read_placement_cases

@@ -190,10 +190,16 @@ def test_a_turned_target_is_written_turned(cli, tmp_path):
 
 
 def test_a_compound_request_fulfils_every_relation(cli, tmp_path):
-    from sceneman_cli.placement.placer import density_floor
+    import numpy as np
+
+    from sceneman_cli.placement.placer import density_floor, loosened
+    from sceneman_cli.relations.frames import RelationFrame
+    from sceneman_cli.scene import load_scene
+    from sceneman_cli.scene.geometry import aabb_of, reference_aabb
 
     shipped = RelationModels.load(SHIPPED_MODEL)
     scene = REPO / "examples" / "scene.json"
+    scene_model = load_scene(scene)
     request = ("-r", "left", "-t", "apple_tea", "--ref", "mint_tea", "--also", "close_to:coffee_can")
     result = cli("place", scene, *request)
     assert result.exit_code == 0, result.stderr
@@ -202,7 +208,14 @@ def test_a_compound_request_fulfils_every_relation(cli, tmp_path):
     assert (left["relation"], left["references"], close["relation"], close["references"]) == (
         "left", ["mint_tea"], "close_to", ["coffee_can"])  # fmt: skip
     assert left["log_density"] >= density_floor(shipped.get("left"))
-    assert close["log_density"] >= density_floor(shipped.get("close_to"))
+    loose = loosened(shipped.get("close_to"))  # a further relation is held to its loosened model's floor
+    tea = scene_model.get("apple_tea")
+    box = aabb_of(scene_model, tea)
+    frame = RelationFrame.build(
+        shipped.frame("close_to"), reference_aabb(scene_model, ["coffee_can"]), box.bottom_centroid, box.size
+    )
+    bottom = np.asarray(out["position"]) + box.bottom_centroid - np.asarray(tea.position)
+    assert loose.logpdf(frame.to_cylindrical(bottom[None, :]))[0] >= density_floor(loose)
     assert out["log_density"] == pytest.approx(left["log_density"] + close["log_density"])
     x, _, _ = out["position"]
     assert x < 0.495 and abs(x - 0.257) < 0.2  # left of the mint tea, near the coffee can

@@ -479,11 +479,20 @@ def ground_in_scene(
     chosen: dict[str, list[str]] = {}
     ambiguous: dict[str, list[str]] = {}
     dropped: list[str] = []
+
+    def clause(key: str) -> str:  # "target", "references[0]" -> "", "also[1].references[0]" -> "also[1]"
+        return key.partition(".")[0] if key.startswith("also") else ""
+
     for key, mention, ids in sorted(slots, key=lambda s: (s[1].plural, len(s[2]))):
-        taken = {oid for picked in chosen.values() for oid in picked}
+        # distinct from the target and from the other references of the same relation; a further relation
+        # may name an object another one names ("among the jar, the tin and the cup, right against the tin")
+        taken = {
+            oid for k, picked in chosen.items() if k == "target" or clause(k) == clause(key) for oid in picked
+        }
         free = [oid for oid in ids if oid not in taken]
         if not free:
-            if key.startswith("references") and len(references) > 1:
+            named = sum(1 for k, _, _ in slots if k != "target" and clause(k) == clause(key))
+            if key != "target" and named > 1:
                 dropped.append(mention.text)
                 continue
             raise InputError(

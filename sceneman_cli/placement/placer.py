@@ -42,7 +42,13 @@ FLOOR_SAMPLES = 4096
 EXTRA_DRAWS = 3
 # Then turns of an upright target about the vertical, nearest first: 15, -15, 30, -30, ..., 180 degrees.
 TURNS = tuple(sign * step for step in range(15, 180, 15) for sign in (1, -1)) + (180,)
+# A compound request's further relations are read more loosely than its first: a candidate must lie above
+# the floor of each further model widened by this factor (CylindricalDistribution.tempered). Two relations'
+# likely regions seldom meet ("left of the plate" and "close to the bowl" each learned alone), while the
+# spots people accept for both do; candidates are still ranked by the product of the models' densities.
+FURTHER_TEMPERATURE = 3.0
 _floors: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_loosened: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def density_floor(distribution) -> float:
@@ -51,6 +57,13 @@ def density_floor(distribution) -> float:
         own = distribution.sample(FLOOR_SAMPLES, np.random.default_rng(0))
         _floors[distribution] = float(np.quantile(distribution.logpdf(own), FLOOR_QUANTILE))
     return _floors[distribution]
+
+
+def loosened(distribution):
+    """The model a further relation of a compound request is held to (FURTHER_TEMPERATURE)."""
+    if distribution not in _loosened:
+        _loosened[distribution] = distribution.tempered(FURTHER_TEMPERATURE)
+    return _loosened[distribution]
 
 
 class NoFeasiblePlacement(JobFailed):
@@ -164,8 +177,9 @@ def place(
     also: list[tuple[str, list[str]]] = (),
 ) -> Placement:
     """Find a feasible position for ``target`` fulfilling ``relation`` to ``references`` (and every
-    (relation, references) of ``also``: candidates are drawn from every relation, must lie above every
-    relation's density floor, and are ranked by the product of the densities).
+    (relation, references) of ``also``: candidates are drawn from every relation, must lie above the first
+    relation's density floor and above each further relation's loosened floor (:func:`loosened`), and are
+    ranked by the product of the densities).
 
     A candidate below the relation's density floor is never chosen. When no likely spot is free, more
     batches are drawn, then an upright target is turned about the vertical, then (``between``, ``among``)
@@ -210,9 +224,10 @@ def place(
         per = [log_density]
         inside = np.ones(len(log_density), bool) if below_floor_ok else log_density >= floor
         for (extra, _, _), extra_frame in zip(extras, extra_frames, strict=True):
-            density = extra.logpdf(extra_frame.to_cylindrical(bottoms))
-            per.append(density)
-            inside &= density >= density_floor(extra)
+            coords = extra_frame.to_cylindrical(bottoms)
+            per.append(extra.logpdf(coords))
+            loose = loosened(extra)
+            inside &= loose.logpdf(coords) >= density_floor(loose)
         per = np.array(per)
         return per.sum(axis=0), inside, per
 

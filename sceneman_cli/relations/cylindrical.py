@@ -158,6 +158,20 @@ class CylindricalDistribution(Estimator):
     def pdf(self, coords: Any) -> np.ndarray:
         return np.exp(self.logpdf(coords))
 
+    def tempered(self, temperature: float) -> CylindricalDistribution:
+        """The density raised to 1/temperature² and renormalised: the same mode, every spread widened by
+        ``temperature`` (covariance times its square, concentration divided by it)."""
+        self._check_fitted()
+        return type(self).from_parameters(
+            self.mean_rh_,
+            self.cov_rh_ * temperature**2,
+            self.mu_phi_,
+            self.kappa_ / temperature**2,
+            self.n_samples_,
+            self.regularisation_,
+            **self.get_params(),
+        )
+
     def sample(self, n: int, random_state: int | np.random.Generator | None = None) -> np.ndarray:
         """Draw ``n`` rows (r, phi, h) with a seeded generator (eq. 27).
 
