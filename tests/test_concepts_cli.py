@@ -229,14 +229,20 @@ def test_plot_over_a_ros_map(workspace, tmp_path):
 
 
 def test_experiment_tables_run_small():
-    from sceneman_cli.concepts.experiments import NEAREST, simulated_run
+    from sceneman_cli.concepts.experiments import KMEANS, NEAREST, simulated_run
 
     run = simulated_run(seed=1, n_steps=300, n_test=12, n_iter=5)
     assert 5 <= run["_sizes"]["test"] <= 12  # at most half the word steps are held out
+    clustering_only = {KMEANS, "words-only mixture"}
     for name, scores in run.items():
         if name.startswith("_"):
             continue
-        assert 0 <= scores["word_from_position_objects"] <= 1 and -1 <= scores["ari"] <= 1, name
+        assert -1 <= scores["ari"] <= 1, name
+        if name in clustering_only:
+            assert scores["word_from_position_objects"] is None, name
+        else:
+            assert 0 <= scores["word_from_position_objects"] <= 1, name
+    assert run[KMEANS]["clusters"] <= 9  # told the true number of places
     assert (
         run[NEAREST]["word_from_objects"] is None
         and run["paper, words + position only"]["top3_objects"] is None

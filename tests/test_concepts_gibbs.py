@@ -96,3 +96,66 @@ def test_switches_give_the_concept_the_tokens_the_background_rarely_says():
     said = state.concept_words.toarray()[0]
     # p(concept | token 0) = 0.25 / (0.25 + 0.4995) = 1/3; p(concept | token 1) = 0.25 / 0.2505
     assert 5 <= said[0] <= 30 and said[1] >= 47 and said.sum() <= 100
+
+
+def _priors(**kw):
+    values = {"alpha": 0.3, "beta": 0.1, "gamma": 1.0, "kappa0": 0.5, "nu0": 6.0,
+              "psi0": np.diag([1.0, 2.0, 0.5, 0.3]), "mu0": np.zeros(4)}  # fmt: skip
+    return gibbs.Priors(**{**values, **kw})
+
+
+def test_collapsed_marginal_likelihood_of_a_group_matches_the_closed_form():
+    from scipy.special import gammaln, multigammaln
+
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(7, 4))
+    counts = rng.poisson(1.0, size=(7, 5)).astype(float) * 0.7  # weighted (real) counts
+    priors = _priors()
+    data = gibbs.Data(position=x, missing=np.zeros(7, bool), objects=sp.csr_matrix(counts), words=None)
+    got = gibbs.SplitMerge(data, priors, n_labels=5, neighbours=3).log_ml(np.arange(7))
+    n, kappa, nu = 7, priors.kappa0 + 7, priors.nu0 + 7
+    mean = x.sum(axis=0) / kappa
+    psi_n = priors.psi0 + x.T @ x - kappa * np.outer(mean, mean)
+    position = (-n * 2 * np.log(np.pi) + multigammaln(nu / 2, 4) - multigammaln(priors.nu0 / 2, 4)
+                + priors.nu0 / 2 * np.linalg.slogdet(priors.psi0)[1] - nu / 2 * np.linalg.slogdet(psi_n)[1]
+                + 2 * (np.log(priors.kappa0) - np.log(kappa)))  # fmt: skip
+    totals, a = counts.sum(axis=0), priors.alpha
+    objects = gammaln(5 * a) - gammaln(5 * a + totals.sum()) + (gammaln(a + totals) - gammaln(a)).sum()
+    assert np.isclose(got, position + objects, rtol=1e-10)
+
+
+def test_partition_prior_is_the_stick_breaking_prior_with_the_sticks_integrated_out():
+    from scipy.integrate import quad
+
+    counts, gamma = np.array([4.0, 2.0, 0.0]), 1.5
+    # p(C) = prod_{l < L} E[V_l^n_l (1 - V_l)^(sum_{j>l} n_j)], V_l ~ Beta(1, gamma)
+    density = scipy.stats.beta(1, gamma).pdf
+    first = quad(lambda v: v**4 * (1 - v) ** 2 * density(v), 0, 1)[0]
+    second = quad(lambda v: v**2 * density(v), 0, 1)[0]
+    assert np.isclose(gibbs.log_partition_prior(counts, gamma), np.log(first * second), rtol=1e-8)
+
+
+def _blobs(centres, per_blob=15, seed=0):
+    rng = np.random.default_rng(seed)
+    x = np.vstack([rng.normal([cx, cy, 0.0, 1.0], [0.2, 0.2, 0.1, 0.1], size=(per_blob, 4))
+                   for cx, cy in centres])  # fmt: skip
+    return gibbs.Data(position=x, missing=np.zeros(len(x), bool), objects=None, words=None)
+
+
+def test_split_merge_parts_two_places_in_one_concept_and_joins_one_place_in_two():
+    priors = _priors(psi0=np.eye(4) * 0.05 * 10, nu0=15.0, kappa0=0.1)
+    rng = np.random.default_rng(3)
+    apart = _blobs([(0, 0), (4, 0)], per_blob=40)
+    moves = gibbs.SplitMerge(apart, priors, n_labels=6, neighbours=79)  # every step a possible partner
+    assign = np.zeros(apart.n, dtype=int)  # both places in concept 0
+    for _ in range(60):
+        moves.move(rng, assign, priors.gamma)
+    # (a stray step may sit alone: a one-step concept is cheap under the stick-breaking prior)
+    first, second = np.bincount(assign[:40]).argmax(), np.bincount(assign[40:]).argmax()
+    assert first != second and (assign[:40] == first).mean() > 0.9 and (assign[40:] == second).mean() > 0.9
+    one = _blobs([(0, 0)], per_blob=80)
+    moves = gibbs.SplitMerge(one, priors, n_labels=6, neighbours=79)
+    assign = np.repeat([2, 4], 40)  # one place cut in two
+    for _ in range(60):
+        moves.move(rng, assign, priors.gamma)
+    assert np.bincount(assign).max() > 0.9 * one.n

@@ -85,7 +85,8 @@ def test_unknown_words_and_labels(fitted):
 
 
 def test_hyperparameters_are_checked(home):
-    for bad in ({"n_concepts": 0}, {"alpha": -1.0}, {"nu0": 3.0}, {"modalities": ("smell",)}, {"n_iter": 0}):
+    for bad in ({"n_concepts": 0}, {"alpha": -1.0}, {"nu0": 3.0}, {"modalities": ("smell",)}, {"n_iter": 0},
+                {"heading_spread": -0.5}, {"split_merge": -1}, {"split_merge": 2.5}):  # fmt: skip
         with pytest.raises(InputError):
             SpatialConcepts(**bad).fit(home[0][:20])
     with pytest.raises(RuntimeError, match="not fitted"):
@@ -95,3 +96,29 @@ def test_hyperparameters_are_checked(home):
 def test_fewer_concepts_than_places_still_fits(home):
     model = SpatialConcepts(n_concepts=3, n_iter=10, random_state=0).fit(home[0][:300])
     assert len(model.weights_) <= 3
+
+
+def test_heading_spread_widens_the_heading_prior_with_the_headings_seen(home):
+    steps = home[0]
+    data = SpatialConcepts().arrays(steps)
+    plain = SpatialConcepts(heading_spread=0.0)._psi0(data)
+    wide = SpatialConcepts(heading_spread=1.0)._psi0(data)
+    assert np.allclose(plain[2:, 2:], np.eye(2) * 0.05) and np.allclose(wide[:2, :2], plain[:2, :2])
+    turns = np.mean(np.var(data.position[:, 2:], axis=0))
+    assert np.allclose(wide[2:, 2:], np.eye(2) * (15 - 5) * turns)  # E[Sigma] = the headings' own spread
+    facing_one_way = [s.model_copy(update={"theta": 0.3}) for s in steps]
+    floor = SpatialConcepts(heading_spread=1.0)._psi0(SpatialConcepts().arrays(facing_one_way))
+    assert np.allclose(floor[2:, 2:], np.eye(2) * 0.05)  # never below psi0
+
+
+def test_split_merge_moves_are_seeded_and_saved(tmp_path, home):
+    steps = home[0][:150]
+    options = {"n_iter": 5, "n_chains": 1, "split_merge": 3, "heading_spread": 0.5}
+    first = SpatialConcepts(random_state=4, **options).fit(steps)
+    again = SpatialConcepts(random_state=4, **options).fit(steps)
+    assert np.array_equal(first.assignments_, again.assignments_)
+    without = SpatialConcepts(random_state=4, **{**options, "split_merge": 0}).fit(steps)
+    assert not np.array_equal(without.log_joint_, first.log_joint_)  # the moves did run
+    first.save(tmp_path / "m.npz")
+    loaded = load_model(tmp_path / "m.npz")
+    assert (loaded.split_merge, loaded.heading_spread) == (3, 0.5)

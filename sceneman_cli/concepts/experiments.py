@@ -63,6 +63,7 @@ KMEANS = "k-means on positions, true K"
 LONGEST_WORD = "longest word"
 NEAREST = "nearest labelled step"
 CLUSTERING = ("ari", "nmi", "clusters")
+SIM_WORD_SCORES = ("word_from_objects", "word_from_position_objects", "top3_objects", "top3_predicted")
 
 
 def _nearest_accuracy(train_arrays, test_arrays) -> float:
@@ -72,6 +73,8 @@ def _nearest_accuracy(train_arrays, test_arrays) -> float:
 
 
 def simulated_run(seed: int, n_steps: int = 2000, n_test: int = 60, n_iter: int = 100) -> dict:
+    from sklearn.cluster import KMeans
+
     from sceneman_cli.concepts.simulate import simulate_home, true_objects
 
     records, facts = simulate_home(n_steps, seed)
@@ -112,6 +115,13 @@ def simulated_run(seed: int, n_steps: int = 2000, n_test: int = 60, n_iter: int 
         "top3_predicted": top3["predicted"],
         **{k: scores[k] for k in CLUSTERING},
     }
+    # the clustering baselines, on the same training steps (transit included, as the models see them)
+    xy = np.array([[s.x, s.y] for s in train])
+    kmeans = KMeans(n_clusters=len(set(places)), n_init=10, random_state=seed).fit(xy)
+    words_only = SpatialConcepts(random_state=seed, n_iter=n_iter, modalities=("words",)).fit(train)
+    for name, labels in ((KMEANS, kmeans.labels_), ("words-only mixture", words_only.assignments_)):
+        scores = clustering_scores(places, np.asarray(labels)[placed])
+        out[name] = {**dict.fromkeys(SIM_WORD_SCORES), **{k: scores[k] for k in CLUSTERING}}
     out["_truth"] = truth
     out["_sizes"] = {"train": len(train), "test": len(test), "train_word_steps": len(named) - len(test)}
     return out
@@ -326,7 +336,7 @@ def _tables(args) -> None:
             plot_log_scores(runs, [*SPCO_MODELS, LONGEST_WORD, KMEANS], args.png)
     elif args.which == "sim":
         runs = runs_of([delayed(simulated_run)(seed, n_iter=args.iterations) for seed in range(args.seeds)])
-        names = [*MODELS, NEAREST]
+        names = [*MODELS, NEAREST, KMEANS, "words-only mixture"]
         columns = [("word_from_objects", "place word from objects (Table 2)"),
                    ("word_from_position_objects", "place word from position + objects"),
                    ("top3_objects", "top-3 objects per word (Table 3)"), ("ari", "ARI"), ("nmi", "NMI"),

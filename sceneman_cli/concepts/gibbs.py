@@ -18,6 +18,7 @@ that prior treats the concepts exchangeably and shrinks the weights differently.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from math import lgamma, log, log1p, pi
 
 import numpy as np
 
@@ -295,8 +296,22 @@ def assignment_log_probs(data: Data, state: State) -> np.ndarray:
     return log_p
 
 
-def sweep(rng: np.random.Generator, data: Data, state: State, priors: Priors) -> float:
-    """One blocked Gibbs sweep; returns the log joint density of the new state and the data."""
+def sweep(
+    rng: np.random.Generator,
+    data: Data,
+    state: State,
+    priors: Priors,
+    moves: SplitMerge | None = None,
+    n_moves: int = 0,
+) -> float:
+    """One blocked Gibbs sweep, after ``n_moves`` split-merge proposals (from the second sweep on, when
+    the headings and token switches have been drawn); returns the log joint density of the new state."""
+    drawn = data.words is None or not priors.background or state.concept_words is not None
+    if moves is not None and n_moves and drawn:
+        if priors.background and data.words is not None:
+            moves.words = state.concept_words
+        for _ in range(n_moves):
+            moves.move(rng, state.assign, priors.gamma)
     sample_parameters(rng, data, state, priors)
     log_p = assignment_log_probs(data, state)
     state.assign = sample_categorical(rng, log_p)
@@ -336,3 +351,183 @@ def log_joint(data: Data, state: State, priors: Priors, chosen: np.ndarray) -> f
         k = log_probs.shape[1]
         total += float((gammaln(conc * k) - k * gammaln(conc) + (conc - 1.0) * log_probs.sum(axis=1)).sum())
     return total
+
+
+# ------------------------------------------------------------------ split-merge moves
+# Sequentially allocated merge-split moves (Dahl 2003, after Jain & Neal 2004): Metropolis-Hastings on the
+# assignments with every parameter integrated out (NIW for positions, Dirichlet-multinomial for objects and
+# the words the concepts said), so that a place that blocked Gibbs split in two (or two places it merged)
+# can be joined (or parted) in one move rather than step by step through states of low probability. The
+# parameters are then drawn from their posterior given the new assignments (the next sweep's step 1), so
+# the chain keeps the model's posterior. The headings and the token switches stay as last drawn.
+
+
+class _Group:
+    """A growing group of steps under the collapsed priors: the NIW posterior (kappa, nu, mean, psi with
+    its inverse and log determinant, updated by rank one as steps join) and the object and word counts."""
+
+    def __init__(self, priors: Priors, n_objects: int | None, n_words: int | None):
+        self.n, self.kappa, self.nu = 0, priors.kappa0, priors.nu0
+        self.mean = np.zeros(DIM)
+        self.psi_inv = np.linalg.inv(priors.psi0)
+        self.log_det = float(np.linalg.slogdet(priors.psi0)[1])
+        self.objects = None if n_objects is None else np.zeros(n_objects)
+        self.words = None if n_words is None else np.zeros(n_words)
+
+
+class SplitMerge:
+    """The moves for one chain: the data's per-step pieces are prepared once, the pair proposal too.
+
+    A move picks a step i uniformly and a partner j uniformly among i's ``neighbours`` nearest steps in
+    (x, y) (a choice that depends on the data only, so it cancels in the acceptance ratio): pieces of one
+    place lie side by side, and two random steps of a large map would almost never share a place.
+    """
+
+    def __init__(self, data: Data, priors: Priors, n_labels: int, neighbours: int = 30):
+        from scipy.spatial import cKDTree
+
+        self.data, self.priors, self.n_labels = data, priors, n_labels
+        self.objects = data.objects
+        self.words = data.words  # set to the concepts' own tokens before each move with background words
+        k = int(min(data.n - 1, neighbours))
+        self.partners = cKDTree(data.position[:, PLANE]).query(data.position[:, PLANE], k=k + 1)[1][:, 1:]
+
+    def _new_group(self) -> _Group:
+        size = lambda bags: None if bags is None else bags.shape[1]  # noqa: E731
+        return _Group(self.priors, size(self.objects), size(self.words))
+
+    def predictive(self, g: _Group, row: int) -> float:
+        """log p(step row | the group's steps), the parameters integrated out (multinomial coefficients
+        left out: they do not depend on the grouping). The position term is the NIW's Student-t:
+        log ML(S + x) - log ML(S) with |psi'| = |psi| (1 + c d^T psi^-1 d), c = kappa / (kappa + 1)."""
+        total = 0.0
+        if self.data.use_position:
+            offset = self.data.position[row] - g.mean
+            c = g.kappa / (g.kappa + 1.0)
+            q = float(offset @ g.psi_inv @ offset)
+            total += (lgamma((g.nu + 1) / 2) - lgamma((g.nu + 1 - DIM) / 2) - DIM / 2 * log(pi)
+                      - g.log_det / 2 - (g.nu + 1) / 2 * log1p(c * q) + DIM / 2 * log(c))  # fmt: skip
+        for counts, bags, conc in ((g.objects, self.objects, self.priors.alpha),
+                                   (g.words, self.words, self.priors.beta)):  # fmt: skip
+            if counts is not None:
+                total += _dirichlet_predictive(counts, bags, row, conc)
+        return total
+
+    def add(self, g: _Group, row: int) -> None:
+        if self.data.use_position:
+            x = self.data.position[row]
+            offset = x - g.mean
+            c = g.kappa / (g.kappa + 1.0)
+            u = g.psi_inv @ offset
+            q = float(offset @ u)
+            g.psi_inv = g.psi_inv - np.outer(u, u) * (c / (1.0 + c * q))  # Sherman-Morrison
+            g.log_det += log1p(c * q)
+            g.mean = (g.kappa * g.mean + x) / (g.kappa + 1.0)
+            g.kappa += 1.0
+            g.nu += 1.0
+        g.n += 1
+        for counts, bags in ((g.objects, self.objects), (g.words, self.words)):
+            if counts is not None:
+                start, end = bags.indptr[row], bags.indptr[row + 1]
+                counts[bags.indices[start:end]] += bags.data[start:end]
+
+    def allocate(self, rng, i: int, j: int, rest: np.ndarray, forced: np.ndarray | None = None):
+        """Sequential allocation of ``rest`` (in the order given) to i's group or j's, each step by the
+        groups' sizes times their predictive densities. Returns the two groups' log marginal likelihoods
+        (the sums of their steps' predictive terms), the log probability of the allocation and each
+        step's side (True: j's); ``forced`` sides are not drawn but scored (the reverse of a merge)."""
+        groups, log_ml = [self._new_group(), self._new_group()], [0.0, 0.0]
+        for side, row in ((0, i), (1, j)):
+            log_ml[side] += self.predictive(groups[side], row)
+            self.add(groups[side], row)
+        log_q, sides = 0.0, np.zeros(len(rest), dtype=bool)
+        for position, row in enumerate(rest):
+            terms = [self.predictive(g, row) for g in groups]
+            score = [np.log(groups[s].n) + terms[s] for s in (0, 1)]
+            log_p = np.array(score) - np.logaddexp(*score)
+            side = int(forced[position]) if forced is not None else int(rng.random() < np.exp(log_p[1]))
+            log_q += log_p[side]
+            sides[position] = side
+            log_ml[side] += terms[side]
+            self.add(groups[side], row)
+        return log_ml, log_q, sides
+
+    def log_ml(self, rows: np.ndarray) -> float:
+        """The log marginal likelihood of one group of steps (the chain rule over its predictive terms)."""
+        group, total = self._new_group(), 0.0
+        for row in rows:
+            total += self.predictive(group, row)
+            self.add(group, row)
+        return total
+
+    def move(self, rng: np.random.Generator, assign: np.ndarray, gamma: float) -> bool:
+        """One split or merge proposal, accepted by Metropolis-Hastings; ``assign`` changes in place."""
+        i = int(rng.integers(self.data.n))
+        j = int(self.partners[i, rng.integers(self.partners.shape[1])])
+        move = self._split if assign[i] == assign[j] else self._merge
+        return move(rng, assign, i, j, gamma)
+
+    def _split(self, rng, assign, i, j, gamma) -> bool:
+        counts = np.bincount(assign, minlength=self.n_labels)
+        empty = np.flatnonzero(counts == 0)
+        if len(empty) == 0:
+            return False
+        c = assign[i]
+        members = np.flatnonzero(assign == c)
+        rest = rng.permutation(members[(members != i) & (members != j)])
+        log_ml, log_q, sides = self.allocate(rng, i, j, rest)
+        new = int(empty[rng.integers(len(empty))])
+        proposed = counts.copy()
+        proposed[new] = 1 + sides.sum()
+        proposed[c] -= proposed[new]
+        log_accept = (
+            log_partition_prior(proposed, gamma) - log_partition_prior(counts, gamma)
+            + log_ml[0] + log_ml[1] - self.log_ml(members) - log_q + np.log(len(empty))
+        )  # fmt: skip
+        if np.log(rng.random()) < log_accept:
+            assign[j] = new
+            assign[rest[sides]] = new
+            return True
+        return False
+
+    def _merge(self, rng, assign, i, j, gamma) -> bool:
+        counts = np.bincount(assign, minlength=self.n_labels)
+        a, b = assign[i], assign[j]
+        members = np.flatnonzero((assign == a) | (assign == b))
+        rest = rng.permutation(members[(members != i) & (members != j)])
+        log_ml, log_q, _ = self.allocate(rng, i, j, rest, forced=assign[rest] == b)
+        proposed = counts.copy()
+        proposed[a], proposed[b] = counts[a] + counts[b], 0
+        empty_after = int((proposed == 0).sum())
+        log_accept = (
+            log_partition_prior(proposed, gamma) - log_partition_prior(counts, gamma)
+            + self.log_ml(members) - log_ml[0] - log_ml[1] + log_q - np.log(empty_after)
+        )  # fmt: skip
+        if np.log(rng.random()) < log_accept:
+            assign[members] = a
+            return True
+        return False
+
+
+def log_partition_prior(counts: np.ndarray, gamma: float) -> float:
+    """log p(C) under the truncated stick-breaking prior, the sticks integrated out:
+    sum_{l<L} log B(1 + n_l, gamma + sum_{j>l} n_j) - log B(1, gamma)."""
+    from scipy.special import betaln
+
+    counts = np.asarray(counts, dtype=float)
+    tail = counts[::-1].cumsum()[::-1] - counts
+    return float((betaln(1.0 + counts[:-1], gamma + tail[:-1]) - betaln(1.0, gamma)).sum())
+
+
+def _dirichlet_predictive(counts: np.ndarray, bags, row: int, conc: float) -> float:
+    """log p(bag of step row | a group's counts) under Dir(conc) integrated out; counts may be real."""
+    from scipy.special import gammaln
+
+    start, end = bags.indptr[row], bags.indptr[row + 1]
+    if start == end:
+        return 0.0
+    index, values = bags.indices[start:end], bags.data[start:end]
+    total, prior = float(counts.sum()), conc * len(counts)
+    before = counts[index] + conc
+    return (lgamma(prior + total) - lgamma(prior + total + float(values.sum()))
+            + float((gammaln(before + values) - gammaln(before)).sum()))  # fmt: skip

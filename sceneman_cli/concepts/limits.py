@@ -18,6 +18,7 @@ MAX_T = 2**63 - 1
 MAX_CONCEPTS = 1000  # the truncation level L
 MAX_ITERATIONS = 100_000
 MAX_CHAINS = 100  # chains of one fit (the highest log joint is kept)
+MAX_SPLIT_MERGE = 10_000  # split-merge proposals per sweep
 MAX_CELLS = 20_000_000  # steps x L (or L x labels, L x tokens) in one dense matrix: 160 MB of float64
 PRIOR_RANGE = (1e-6, 1e6)  # alpha, beta, gamma, kappa0, psi0
 MAX_NU0 = 1e6

@@ -20,6 +20,7 @@ from sceneman_cli.concepts.limits import (
     MAX_MODEL_ELEMENTS,
     MAX_NU0,
     MAX_OBJECT_WEIGHT,
+    MAX_SPLIT_MERGE,
     MAX_VARIANCE,
     MAX_WEIGHT,
     MIN_VARIANCE,
@@ -49,10 +50,19 @@ MODALITIES = ("position", "objects", "words")
 INITS = ("positions", "random")
 WORD_MODELS = ("background", "concept")
 # `--variant paper`: the paper's eq. 1-15 with its hyperparameters (sec. 3.1); other defaults are the same.
-PAPER = {"gamma": 10.0, "kappa0": 1.0, "word_model": "concept", "place_spread": 0.0, "n_chains": 1}
+PAPER = {
+    "gamma": 10.0,
+    "kappa0": 1.0,
+    "word_model": "concept",
+    "place_spread": 0.0,
+    "heading_spread": 0.0,
+    "n_chains": 1,
+    "split_merge": 0,
+}
 MAX_PLACE_SPREAD = 10.0
 _INTEGERS = (("n_concepts", "L, --concepts", 1, MAX_CONCEPTS), ("n_iter", "--iterations", 1, MAX_ITERATIONS),
-             ("n_chains", "--chains", 1, MAX_CHAINS))  # fmt: skip
+             ("n_chains", "--chains", 1, MAX_CHAINS),
+             ("split_merge", "--split-merge", 0, MAX_SPLIT_MERGE))  # fmt: skip
 _REALS = (*((name, f"--{name}", *PRIOR_RANGE) for name in ("alpha", "beta", "gamma", "kappa0", "psi0")),
           ("object_weight", "--object-weight", 0.0, MAX_OBJECT_WEIGHT))  # fmt: skip
 NUMERICAL_ADVICE = "try a larger --psi0 or --nu0, or positions in a closer frame"
@@ -126,7 +136,9 @@ class SpatialConcepts(Estimator):
         init: str = "positions",
         word_model: str = "background",
         place_spread: float = 0.25,
+        heading_spread: float = 0.0,
         n_chains: int = 4,
+        split_merge: int = 0,
         random_state: int | None = 0,
     ):
         self.n_concepts = n_concepts
@@ -146,7 +158,9 @@ class SpatialConcepts(Estimator):
         self.init = init
         self.word_model = word_model
         self.place_spread = place_spread
+        self.heading_spread = heading_spread
         self.n_chains = n_chains
+        self.split_merge = split_merge
         self.random_state = random_state
 
     # ------------------------------------------------------------------ fitting
@@ -169,6 +183,7 @@ class SpatialConcepts(Estimator):
             problems.append(f"modalities must be a non-empty subset of {MODALITIES} (got {self.modalities})")
         problems.append(choice_problem("word_model", self.word_model, WORD_MODELS))
         problems.append(number_problem("place_spread", self.place_spread, 0, MAX_PLACE_SPREAD))
+        problems.append(number_problem("heading_spread", self.heading_spread, 0, MAX_PLACE_SPREAD))
         problems.append(choice_problem("init", self.init, INITS))
         if self.mu0 is not None and not (
             isinstance(self.mu0, (list, tuple, np.ndarray)) and len(self.mu0) == gibbs.DIM
@@ -289,9 +304,10 @@ class SpatialConcepts(Estimator):
             log_phi=None,
             log_eta=None,
         )
+        moves = gibbs.SplitMerge(work, priors, n_concepts) if self.split_merge and work.n > 2 else None
         trace = []
         for sweep in range(self.n_iter):
-            trace.append(gibbs.sweep(rng, work, state, priors))
+            trace.append(gibbs.sweep(rng, work, state, priors, moves, self.split_merge))
             yield sweep + 1, trace[-1]
         self._learn_estimates(data, work, state, priors, mu0)
         self.log_joint_ = np.asarray(trace)
@@ -299,12 +315,19 @@ class SpatialConcepts(Estimator):
     def _psi0(self, data: StepArrays) -> np.ndarray:
         """The NIW scale: psi0 I (the paper's), or with ``place_spread`` > 0 a plane block that gives a
         concept a prior mean spread of ``place_spread`` times the steps' own spread in (x, y), so that the
-        prior suits a flat of 5 m and a building of 100 m alike (the heading block stays psi0 I)."""
+        prior suits a flat of 5 m and a building of 100 m alike; likewise ``heading_spread`` > 0 for the
+        (sin, cos) block against the observed headings' spread (never below psi0). With psi0 = 0.05 alone
+        a concept expects headings within about 4 degrees: a place visited facing a 20-degree fan then
+        splits into concepts by heading, its (sin, cos) lying on an arc that thin pieces fit better."""
         psi0 = np.eye(gibbs.DIM) * self.psi0
+        scale = max(self.nu0 - gibbs.DIM - 1, 1.0)
         if self.place_spread > 0 and data.n > 1:
             spread = float(np.mean(np.var(data.position[:, gibbs.PLANE], axis=0)))
-            scale = max(self.nu0 - gibbs.DIM - 1, 1.0)
             psi0[gibbs.PLANE, gibbs.PLANE] = np.eye(2) * max(scale * self.place_spread**2 * spread, 1e-6)
+        if self.heading_spread > 0 and data.has_heading.sum() > 1:
+            turns = float(np.mean(np.var(data.position[data.has_heading, gibbs.HEADING], axis=0)))
+            wide = scale * self.heading_spread**2 * turns
+            psi0[gibbs.HEADING, gibbs.HEADING] = np.eye(2) * max(wide, self.psi0)
         return psi0
 
     def _initial_assignments(self, rng: np.random.Generator, work: gibbs.Data, priors) -> np.ndarray:
@@ -489,7 +512,8 @@ class SpatialConcepts(Estimator):
                 "depth_weighting": self.depth_weighting, "depth_horizon": self.depth_horizon,
                 "depth_damping": self.depth_damping, "object_weight": self.object_weight,
                 "modalities": list(self.modalities), "init": self.init, "word_model": self.word_model,
-                "place_spread": self.place_spread, "n_chains": self.n_chains,
+                "place_spread": self.place_spread, "heading_spread": self.heading_spread,
+                "n_chains": self.n_chains, "split_merge": self.split_merge,
                 "random_state": self.random_state,
             },
             "labels": self.labels_,

@@ -16,6 +16,7 @@ from sceneman_cli.concepts.limits import (
     MAX_ITERATIONS,
     MAX_NU0,
     MAX_OBJECT_WEIGHT,
+    MAX_SPLIT_MERGE,
     PRIOR_RANGE,
 )
 
@@ -78,6 +79,17 @@ def fit_cli(
         None,
         help="Prior spread of a place as a share of the steps' spread (default 0.25; 0: psi0 everywhere).",
     ),
+    heading_spread: float | None = typer.Option(
+        None,
+        help="Prior heading spread of a place as a share of the steps' (default 0: psi0 alone).",
+    ),
+    split_merge: int | None = typer.Option(
+        None,
+        "--split-merge",
+        min=0,
+        max=MAX_SPLIT_MERGE,
+        help="Split-merge proposals per sweep (default 0).",
+    ),
     depth_weighting: bool = typer.Option(
         True, help="Weight detections by depth (eq. 11, D = 4, zeta = 0.7)."
     ),
@@ -137,7 +149,9 @@ def fit_cli(
         ("gamma", gamma),
         ("kappa0", kappa0),
         ("place_spread", place_spread),
+        ("heading_spread", heading_spread),
         ("n_chains", chains),
+        ("split_merge", split_merge),
     ):
         if value is not None:
             preset[key] = value
