@@ -42,6 +42,7 @@ from sceneman_cli.parallel import SCHEDULER_HELP, check_workers, run_tasks
 MODELS = {
     "default": {"depth_weighting": False},
     "default, words + position only": {"modalities": ("position", "words")},
+    "default, heading spread 1": {"depth_weighting": False, "heading_spread": 1.0},
     "paper, BoO": {**PAPER, "depth_weighting": False},
     "paper, weighted BoO": {**PAPER, "depth_weighting": True},
     "paper, words + position only": {**PAPER, "modalities": ("position", "words")},
