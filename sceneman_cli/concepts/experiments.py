@@ -12,7 +12,9 @@
 
 Models: the proposed one (plain and depth-weighted bag of objects), "words + position" (objects off),
 "objects + words" (positions off: a mixture of multinomials over both bags, the topic-model baseline's
-role), and the nearest labelled step in (x, y).
+role), the default with a heading prior scaled to the headings (``heading_spread=1``), and the nearest
+labelled step in (x, y); on the simulated home's clustering also k-means on (x, y) told the true number of
+places and the words-only mixture.
 """
 
 from __future__ import annotations

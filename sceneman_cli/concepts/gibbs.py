@@ -10,6 +10,9 @@ conditioned) and on sparse bags of objects and words. A sweep draws, in this ord
    for steps that have none; then those steps' headings given their concept (data augmentation), so that
    step 1 always sees complete 4-d positions.
 
+With ``n_moves`` > 0 a sweep starts with that many split-merge proposals on the assignments
+(:class:`SplitMerge`), the parameters integrated out.
+
 Truncated stick-breaking (GEM(gamma) cut at L): V_l ~ Beta(1 + n_l, gamma + sum_{j>l} n_j) for l < L,
 V_L = 1, pi_l = V_l prod_{j<l} (1 - V_j) (Ishwaran & James 2001). This is not a finite Dirichlet(gamma/L):
 that prior treats the concepts exchangeably and shrinks the weights differently.
@@ -376,7 +379,7 @@ class _Group:
 
 
 class SplitMerge:
-    """The moves for one chain: the data's per-step pieces are prepared once, the pair proposal too.
+    """The split-merge moves of one chain (the partners of every step are found once).
 
     A move picks a step i uniformly and a partner j uniformly among i's ``neighbours`` nearest steps in
     (x, y) (a choice that depends on the data only, so it cancels in the acceptance ratio): pieces of one
