@@ -122,3 +122,17 @@ def test_split_merge_moves_are_seeded_and_saved(tmp_path, home):
     first.save(tmp_path / "m.npz")
     loaded = load_model(tmp_path / "m.npz")
     assert (loaded.split_merge, loaded.heading_spread) == (3, 0.5)
+
+
+def test_several_chains_keep_the_one_with_the_highest_log_joint(home):
+    steps = home[0][:150]
+    kept = SpatialConcepts(n_iter=6, n_chains=3, random_state=2).fit(steps)
+    traces = []
+    for chain in range(3):
+        single = SpatialConcepts(n_iter=6, n_chains=1, random_state=2)
+        for _ in single._sample(single.arrays(steps), chain):
+            pass
+        traces.append(single.log_joint_)
+    assert len({float(t[-1]) for t in traces}) == 3  # the chains differ
+    best = max(traces, key=lambda t: t[-10:].mean())
+    assert np.array_equal(kept.log_joint_, best)
