@@ -95,7 +95,9 @@ class SpatialConcepts(Estimator):
     the map (not only near mu0, where it could never take over a far place) and the number of concepts
     stays near the number of places; and ``n_chains`` = 4 chains from seeds derived from
     ``random_state``, keeping the one with the highest log joint (a single chain can settle in a mode that
-    splits places by the phrasing of their utterances).
+    splits places by the phrasing of their utterances). Two options stay off by default (and in the
+    paper's model): ``heading_spread`` (the heading block of the NIW scale from the headings' spread, see
+    :meth:`_psi0`) and ``split_merge`` proposals per sweep (:class:`gibbs.SplitMerge`).
 
     ``__init__`` stores the hyperparameters (the paper's values by default); :meth:`fit` runs ``n_iter``
     blocked Gibbs sweeps (:mod:`sceneman_cli.concepts.gibbs`) and learns, for the concepts that hold at
