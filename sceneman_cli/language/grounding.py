@@ -437,12 +437,12 @@ def ground_in_scene(
             list_after(command, mentions, c.end, target, modifiers, end)
             for c, end in zip(clauses, ends, strict=True)
         ]
-        said = [
+        stated = [
             (c, refs) for c, refs in zip(clauses, listed, strict=True) if not names_support(refs, c, scene)
         ]
         # a compound command names its target first and objects after every relation phrase, before the next
-        if target is not None and target.end <= first[0] and all(listed) and said:
-            (match, _), further = said[0], said[1:]
+        if target is not None and target.end <= first[0] and all(listed) and stated:
+            (match, _), further = stated[0], stated[1:]
         else:
             mentions = None
     if mentions is None:
