@@ -33,13 +33,6 @@ def parse_at(text: str) -> tuple[float, ...]:
     return values
 
 
-def emit(data: dict) -> None:
-    """A query's JSON answer on stdout (see :func:`sceneman_cli.fileio.emit`)."""
-    from sceneman_cli.fileio import emit as write_answer
-
-    write_answer(data, "scene")
-
-
 def check_step_file(output: str | Path, inputs: tuple = ()) -> None:
     """A step file to write: JSONL, or '-' for stdout, and none of the command's inputs."""
     from sceneman_cli.fileio import check_output_format, check_output_path

@@ -7,8 +7,9 @@ from pathlib import Path
 import typer
 
 from sceneman_cli.cli._app import reports_errors, stderr_console
-from sceneman_cli.cli.concepts._app import ConceptsModel, concepts_app, emit
+from sceneman_cli.cli.concepts._app import ConceptsModel, concepts_app
 from sceneman_cli.cli.options import Quiet
+from sceneman_cli.fileio import emit
 
 
 @concepts_app.command("eval")
@@ -51,4 +52,4 @@ def eval_cli(
     if not details:
         for score in (report["word_accuracy"] or {}).values():
             score.pop("predictions", None)
-    emit(report)
+    emit(report, "scene")

@@ -5,7 +5,8 @@ from __future__ import annotations
 import typer
 
 from sceneman_cli.cli._app import reports_errors
-from sceneman_cli.cli.concepts._app import ConceptsModel, concepts_app, emit, parse_at
+from sceneman_cli.cli.concepts._app import ConceptsModel, concepts_app, parse_at
+from sceneman_cli.fileio import emit
 
 
 @concepts_app.command("name")
@@ -28,4 +29,4 @@ def name_cli(
     from sceneman_cli.concepts.queries import name_place
 
     where = parse_at(at) if at is not None else None
-    emit(name_place(load_model(model_file), where, objects or [], top))
+    emit(name_place(load_model(model_file), where, objects or [], top), "scene")

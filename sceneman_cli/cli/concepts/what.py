@@ -5,8 +5,9 @@ from __future__ import annotations
 import typer
 
 from sceneman_cli.cli._app import reports_errors, warn
-from sceneman_cli.cli.concepts._app import ConceptsModel, concepts_app, emit
+from sceneman_cli.cli.concepts._app import ConceptsModel, concepts_app
 from sceneman_cli.cli.options import Quiet
+from sceneman_cli.fileio import emit
 
 
 @concepts_app.command("what")
@@ -33,4 +34,4 @@ def what_cli(
     if result["ignored_words"]:
         ignored = ", ".join(result["ignored_words"])
         warn(f"not place words (never heard, or said everywhere), ignored: {ignored}", quiet)
-    emit(result)
+    emit(result, "scene")
