@@ -291,6 +291,19 @@ def _joins_list(command: str, previous, mention, modifiers: set[str]) -> bool:
     return all(w in LIST_GLUE or w in modifiers for w in words)
 
 
+def list_after(
+    command: str, mentions: list, start: int, stop, modifiers: set[str], until: int | None = None
+) -> list:
+    """The mentions listed right after ``start`` (joined by "and", commas or determiners), up to the
+    mention ``stop`` and before the position ``until``."""
+    listed: list = []
+    for mention in (m for m in mentions if m.start >= start and (until is None or m.end <= until)):
+        if mention is stop or (listed and not _joins_list(command, listed[-1], mention, modifiers)):
+            break
+        listed.append(mention)
+    return listed
+
+
 def assign_roles(
     command: str, mentions: list, relation_span: tuple[int, int], entities: list[Entity], modifiers
 ):
@@ -311,46 +324,12 @@ def assign_roles(
         target = labelled[0] if labelled else (after[-1] if len(after) > 1 else None)
     else:
         target = None
-    references = []
-    for mention in after:
-        if mention is target:
-            break
-        if references and not _joins_list(command, references[-1], mention, modifiers):
-            break
-        references.append(mention)
+    references = list_after(command, mentions, relation_span[1], target, modifiers)
     ignored = [m for m in mentions if m is not target and m not in references]
     return target, references, ignored
 
 
 MAX_CLAUSES = 4  # relations one command may combine ("left of the plate, close to the bowl and ...")
-
-
-def list_after(
-    command: str, mentions: list, start: int, stop, modifiers: set[str], until: int | None = None
-) -> list:
-    """The mentions listed right after ``start`` (joined by "and", commas or determiners), up to the
-    mention ``stop`` and before the position ``until``."""
-    listed: list = []
-    for mention in (m for m in mentions if m.start >= start and (until is None or m.end <= until)):
-        if mention is stop or (listed and not _joins_list(command, listed[-1], mention, modifiers)):
-            break
-        listed.append(mention)
-    return listed
-
-
-def compound_clauses(command: str, relations, first, masked: list[tuple[int, int]]) -> list:
-    """Every relation phrase of a command, in order, when it has more than one ("put the cup left of the
-    plate and close to the bowl"); just ``first`` otherwise. A further phrase that is unclear is not one."""
-    matches = [first]
-    while len(matches) < MAX_CLAUSES:
-        try:
-            found = relations.match(command, [*masked, *((m.start, m.end) for m in matches)])
-        except InputError:
-            break
-        if found is None:
-            break
-        matches.append(found)
-    return sorted(matches, key=lambda m: m.start)
 
 
 # Words that take back what was just said: "on top of the box? no wait, on top of the tin".
@@ -416,7 +395,8 @@ def ground_in_scene(
     # whole names mask relation words ("left" in "left shoe"); parts of names do not ("hand" of a hand
     # plane in "on the right-hand side of")
     exact_mentions = [m for m in finder.find(command, fuzzy=False) if m.kind != "partial"]
-    match = relations.match(command, [(m.start, m.end) for m in exact_mentions])
+    found = relations.matches(command, [(m.start, m.end) for m in exact_mentions], MAX_CLAUSES)
+    match = found[0] if found else None
     if match is None:
         named = [m.text for m in exact_mentions]
         between = command[exact_mentions[0].end : exact_mentions[1].start].strip() if len(named) > 1 else ""
@@ -425,7 +405,7 @@ def ground_in_scene(
             f"no known relation phrase in {command!r}{words}; known relations: {', '.join(RELATIONS)}"
         )
     further: list[tuple] = []  # a compound command's (relation match, reference mentions) after the first
-    clauses = compound_clauses(command, relations, match, [(m.start, m.end) for m in exact_mentions])
+    clauses = sorted(found, key=lambda m: m.start)
     mentions = None
     if len(clauses) > 1:
         mentions = finder.find(command, exclude=[(m.start, m.end) for m in clauses])

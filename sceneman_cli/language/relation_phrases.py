@@ -128,9 +128,13 @@ class RelationMatcher:
             found.append(RelationMatch(rid, phrase, command[start:end], start, end, kind, distance))
         return found
 
-    def match(self, command: str, masked: list[tuple[int, int]] = ()) -> RelationMatch | None:
-        """The best match (longest, then exact, then fewest edits); InputError when it is not clear."""
-        found = self.candidates(command, masked)
+    def match(
+        self, command: str, masked: list[tuple[int, int]] = (), found: list[RelationMatch] | None = None
+    ) -> RelationMatch | None:
+        """The best match (longest, then exact, then fewest edits); InputError when it is not clear.
+
+        ``found``: the :meth:`candidates` of ``command`` with ``masked``, when they are already known."""
+        found = self.candidates(command, masked) if found is None else found
         if not found:
             return None
 
@@ -147,6 +151,28 @@ class RelationMatcher:
             raise InputError(f"relation phrase {first.text!r} is unclear: {options}?")
         chosen = self._merged(command, first, found)
         self._check_tail(command, chosen, masked)
+        return chosen
+
+    def matches(
+        self, command: str, masked: list[tuple[int, int]] = (), limit: int = 1
+    ) -> list[RelationMatch]:
+        """Up to ``limit`` relation phrases of a command, best first: :meth:`match`, then the best match
+        outside it, and so on ("left of the plate and close to the bowl"). Only the first may raise; a
+        further phrase that is unclear is not one. The candidates are found once."""
+        found = self.candidates(command, masked)
+        chosen: list[RelationMatch] = []
+        while len(chosen) < limit:
+            spans = [(m.start, m.end) for m in chosen]
+            rest = [m for m in found if not any(m.start < end and start < m.end for start, end in spans)]
+            try:
+                best = self.match(command, [*masked, *spans], rest)
+            except InputError:
+                if not chosen:
+                    raise
+                break
+            if best is None:
+                break
+            chosen.append(best)
         return chosen
 
     @staticmethod
