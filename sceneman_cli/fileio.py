@@ -359,7 +359,7 @@ def emit(data: Any, fmt: str = "json", dest: str | Path | None = None) -> None:
         "json": lambda: json.dumps(data, indent=2, allow_nan=False) + "\n",
         "line": lambda: json.dumps(data, allow_nan=False) + "\n",
         "jsonl": lambda: "".join(json.dumps(record, allow_nan=False) + "\n" for record in data),
-        "scene": lambda: json.dumps(data, allow_nan=False) and pretty_json(data),
+        "scene": lambda: pretty_json(data, finite=True),
     }[fmt]
     try:
         text = data if isinstance(data, str) else encode()
@@ -371,8 +371,9 @@ def emit(data: Any, fmt: str = "json", dest: str | Path | None = None) -> None:
         write_atomic(dest, text)
 
 
-def pretty_json(data: Any) -> str:
-    """Indented JSON with lists of numbers kept on one line (readable scene files); strings are untouched."""
+def pretty_json(data: Any, finite: bool = False) -> str:
+    """Indented JSON with lists of numbers kept on one line (readable scene files); strings are untouched.
+    ``finite``: a NaN or infinity is a ValueError, as ``json.dumps(allow_nan=False)`` makes it."""
     import math
 
     def plain_number(value: Any) -> bool:
@@ -387,6 +388,6 @@ def pretty_json(data: Any) -> str:
             if all(plain_number(v) for v in value):
                 return "[" + ", ".join(json.dumps(v) for v in value) + "]"
             return "[\n" + ",\n".join(inner + encode(v, inner) for v in value) + "\n" + pad + "]"
-        return json.dumps(value)
+        return json.dumps(value, allow_nan=not finite)
 
     return encode(data, "") + "\n"
