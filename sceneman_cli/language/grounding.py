@@ -357,6 +357,15 @@ def names_support(references: list, clause, scene: Scene) -> bool:
     )
 
 
+def with_pronouns(command: str, mentions: list, pronouns: list, clauses: list, target, modifiers) -> list:
+    """The mentions, with every pronoun in a reference slot as a mention of the objects it refers to."""
+    from sceneman_cli.language.pronouns import reference_pronouns
+
+    glue = LIST_GLUE | modifiers
+    resolved = reference_pronouns(command, pronouns, mentions, clauses, target, glue)
+    return sorted([*mentions, *resolved], key=lambda m: m.start)
+
+
 def _relation_hypothesis(match) -> Hypothesis:
     relation = Hypothesis(
         match.relation, match.end - match.start, match.text, match.kind == "exact", match.kind
@@ -388,14 +397,17 @@ def ground_in_scene(
 ) -> tuple[Phrases, Grounding]:
     """Ground a command in a scene: relation phrase (closed class), object mentions, roles, distinct ids."""
     from sceneman_cli.language.mentions import check_count
+    from sceneman_cli.language.pronouns import PronounMention, find_pronouns
 
     if not command.strip():
         raise InputError("empty command")
     listing = ", ".join(f"{obj.name} ({obj.id})" for obj in scene.objects)
     # whole names mask relation words ("left" in "left shoe"); parts of names do not ("hand" of a hand
-    # plane in "on the right-hand side of")
+    # plane in "on the right-hand side of"); pronouns are never relation words ("keeping it close to")
     exact_mentions = [m for m in finder.find(command, fuzzy=False) if m.kind != "partial"]
-    found = relations.matches(command, [(m.start, m.end) for m in exact_mentions], MAX_CLAUSES)
+    pronouns = find_pronouns(command, exact_mentions)
+    masked = [(m.start, m.end) for m in [*exact_mentions, *pronouns]]
+    found = relations.matches(command, masked, MAX_CLAUSES)
     match = found[0] if found else None
     if match is None:
         named = [m.text for m in exact_mentions]
@@ -411,6 +423,7 @@ def ground_in_scene(
         mentions = finder.find(command, exclude=[(m.start, m.end) for m in clauses])
         first = (clauses[0].start, clauses[0].end)
         target = assign_roles(command, mentions, first, entities, modifiers)[0]
+        mentions = with_pronouns(command, mentions, pronouns, clauses, target, modifiers)
         clauses = clauses[corrected_from(command, clauses, mentions, modifiers) :]
         ends = [c.start for c in clauses[1:]] + [None]
         listed = [
@@ -427,6 +440,8 @@ def ground_in_scene(
             mentions = None
     if mentions is None:
         mentions = finder.find(command, exclude=[(match.start, match.end)])
+        target = assign_roles(command, mentions, (match.start, match.end), entities, modifiers)[0]
+        mentions = with_pronouns(command, mentions, pronouns, [match], target, modifiers)
     target, references, ignored = assign_roles(
         command, mentions, (match.start, match.end), entities, modifiers
     )
@@ -463,7 +478,15 @@ def ground_in_scene(
     def clause(key: str) -> str:  # "target", "references[0]" -> "", "also[1].references[0]" -> "also[1]"
         return key.partition(".")[0] if key.startswith("also") else ""
 
-    for key, mention, ids in sorted(slots, key=lambda s: (s[1].plural, len(s[2]))):
+    slot_of = {id(mention): key for key, mention, _ in slots}
+
+    def refers_back(slot) -> bool:
+        return isinstance(slot[1], PronounMention)
+
+    # a pronoun comes after what it refers to, and means the objects chosen for it ("the tea ... close to it")
+    for key, mention, ids in sorted(slots, key=lambda s: (refers_back(s), s[1].plural, len(s[2]))):
+        if isinstance(mention, PronounMention):
+            ids = [oid for m in mention.antecedents for oid in chosen.get(slot_of.get(id(m)), m.ids)]
         # distinct from the target and from the other references of the same relation; a further relation
         # may name an object another one names ("among the jar, the tin and the cup, right against the tin")
         taken = {

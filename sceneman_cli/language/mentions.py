@@ -43,6 +43,12 @@ def singular(word: str) -> str:
     return word[:-1]
 
 
+def head_ends(words: list[str]) -> set[int]:
+    """Where the runs of a name that end with a head noun end: after its last word and, in "X of Y",
+    after X as well (a "box of paper clips" is a box and the paper clips)."""
+    return {len(words), words.index("of")} if "of" in words[1:-1] else {len(words)}
+
+
 def fuzzy_bound(letters: int) -> int:
     """Edits allowed when matching a word of this length to a name's word."""
     return 0 if letters < FUZZY_MIN_LETTERS else 1 if letters <= 6 else 2
@@ -84,6 +90,7 @@ class MentionFinder:
             lemmas = [t.lemma_ for t in doc if not t.is_punct]
             self.name_words.update(w for w in lemmas if w.isalpha())
             n = len(doc)
+            ends_with_head = head_ends([t.lower_ for t in doc])
             for i in range(n):
                 for j in range(i + 1, n + 1):
                     run = [t.lemma_ for t in doc[i:j]]
@@ -92,7 +99,7 @@ class MentionFinder:
                         continue
                     if doc[i].is_punct or doc[j - 1].is_punct or run[0] in FUNCTION_WORDS:
                         continue
-                    self._add(" ".join(run), doc[i:j].as_doc(), (obj.id, j - i, j == n))
+                    self._add(" ".join(run), doc[i:j].as_doc(), (obj.id, j - i, j in ends_with_head))
             if len(lemmas) > 1:  # written as one word: "cheeseboard" for "cheese board"
                 joined = "".join(lemmas)
                 self._add(joined, self._lemmatised(joined), (obj.id, len(lemmas), True))
@@ -133,10 +140,18 @@ class MentionFinder:
             best = max(w for _, w, _ in entries)
             last = span[-1]
             plural = last.lower_ != last.lemma_ and last.i not in corrections and last.lower_.endswith("s")
+            heads = list(dict.fromkeys(oid for oid, _, head in entries if head))
+            if plural and not heads:
+                if best < 2:
+                    continue  # "the birds" are no bird feeder
+                plural = False  # several words of one name, though not its head: "the sticky notes" (pad)
             if plural:  # every object whose name ends with these words
-                ids = list(dict.fromkeys(oid for oid, _, head in entries if head))
+                ids = heads
             else:
                 ids = list(dict.fromkeys(oid for oid, w, _ in entries if w == best))
+                # a head noun names an object it heads before one it only qualifies: "the pencil" is the
+                # yellow pencil, not the pencil cup (as "the pencils" would be)
+                ids = [oid for oid in ids if oid in heads] or ids
             start = span.start
             # words just before a partial match that only some candidates' names hold narrow them down:
             # "the red block" is the red building block, "the blue tin" the blue paint tin
