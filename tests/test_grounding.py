@@ -206,3 +206,58 @@ def test_the_furniture_a_command_puts_the_target_on_is_no_further_relation(kitch
         assert (grounding.relation.id, [r.id for r in grounding.references], grounding.also) == (
             "left", ["mint_tea"], [])  # fmt: skip
     assert ground(parser, kitchen, "put the milk on the table").relation.id == "on_top"
+
+
+def clauses_of(grounding) -> list[tuple[str, list[str]]]:
+    return [(grounding.relation.id, [r.id for r in grounding.references])] + [
+        (c.id, [r.id for r in refs]) for c, refs in grounding.also
+    ]
+
+
+def test_a_pronoun_in_a_reference_slot_is_the_object_named_last(kitchen, parser):
+    grounding = ground(
+        parser, kitchen, "put the milk behind the apple tea, left of the orange juice and close to it"
+    )
+    assert clauses_of(grounding) == [("behind", ["apple_tea"]), ("left", ["orange_juice"]),
+                                     ("close_to", ["orange_juice"])]  # fmt: skip
+    pronoun = grounding.also[1][1][0]
+    assert (pronoun.matched, pronoun.kind) == ("it", "pronoun")
+    # never the target: "it" skips the milk; "them" and "both" take a list or a plural, not one object
+    assert clauses_of(ground(parser, kitchen, "put the milk left of the mint tea and close to it"))[1] == (
+        "close_to", ["mint_tea"])  # fmt: skip
+    listed = ground(
+        parser, kitchen, "put the milk between the apple tea and the mint tea and in front of them"
+    )
+    assert clauses_of(listed)[1] == ("in_front", ["apple_tea", "mint_tea"])
+    plural = ground(
+        parser, kitchen, "put the milk left of the juices, behind the apple tea and close to both"
+    )
+    assert sorted(clauses_of(plural)[2][1]) == ["apple_juice", "orange_juice"]
+
+
+def test_a_pronoun_means_the_object_chosen_for_what_it_refers_to(kitchen, parser):
+    for seed in range(4):  # "the juice" is either juice: "it" is whichever was picked
+        grounding = ground(parser, kitchen, "put the milk left of the juice and close to it", seed=seed)
+        (_, [chosen]), (_, [meant]) = clauses_of(grounding)
+        assert meant == chosen and grounding.ambiguous["references[0]"] == ["orange_juice", "apple_juice"]
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        "put the milk left of the mint tea, keeping it close to the orange juice",
+        "put the milk left of the mint tea and keep it close to the orange juice",
+        "put the milk left of the mint tea; it should also be close to the orange juice",
+        "put the milk left of the mint tea, it should also be close to the orange juice",
+    ],
+)
+def test_a_pronoun_outside_a_reference_slot_is_the_target_and_no_relation_word(kitchen, parser, command):
+    # "it close to" is two edits from "in closer to": a pronoun is never part of a relation phrase
+    grounding = ground(parser, kitchen, command)
+    assert grounding.target.id == "milk"
+    assert clauses_of(grounding) == [("left", ["mint_tea"]), ("close_to", ["orange_juice"])]
+
+
+def test_a_pronoun_with_nothing_to_refer_to_is_no_object(kitchen, parser):
+    with pytest.raises(InputError, match="no object matches 'it'"):
+        ground(parser, kitchen, "put the milk close to it")

@@ -150,3 +150,35 @@ def test_word_orders(parser, desk):
 def test_singular():
     words = ["cups", "glasses", "boxes", "berries", "knives", "tomatoes", "glass", "bus"]
     assert [singular(w) for w in words] == ["cup", "glass", "box", "berry", "knife", "tomato", "glass", "bus"]
+
+
+@pytest.fixture(scope="module")
+def craft_desk(tmp_path_factory):
+    names = [
+        "yellow pencil",
+        "pencil cup",
+        "sticky note pad",
+        "box of paper clips",
+        "cake box",
+        "bird feeder",
+    ]
+    objects = [table()] + [
+        box(name.replace(" ", "_"), -0.5 + 0.2 * i, 0.5, name=name) for i, name in enumerate(names)
+    ]
+    return load_scene(write_json(tmp_path_factory.mktemp("craft") / "craft.json", {"objects": objects}))
+
+
+def test_a_head_noun_names_the_objects_it_heads(parser, craft_desk):
+    for seed in range(3):  # "pencil" heads the yellow pencil and only qualifies the pencil cup
+        parsed = parser.parse("put the pencil left of the cake box", craft_desk, seed=seed)
+        assert parsed.grounding.target.id == "yellow_pencil" and "target" not in parsed.grounding.ambiguous
+    # in "X of Y" both X and Y are heads: a box of paper clips is one of the boxes
+    assert ground(parser, craft_desk, "put the pencil cup between the boxes")[2] == [
+        "box_of_paper_clips", "cake_box"]  # fmt: skip
+
+
+def test_a_plural_of_words_that_are_no_head_names_one_object_when_it_is_several_words(parser, craft_desk):
+    command = "move the sticky notes so they're left of the pencil cup"
+    assert ground(parser, craft_desk, command)[:3] == ("left", "sticky_note_pad", ["pencil_cup"])
+    with pytest.raises(InputError, match="no object matches 'birds'"):  # one word: birds, not a feeder
+        parser.parse("put the birds left of the pencil cup", craft_desk)

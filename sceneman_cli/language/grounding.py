@@ -84,7 +84,7 @@ class Hypothesis:
     score: int
     matched: str
     exact: bool = False
-    kind: str | None = None  # how it matched: exact, lemma, partial, plural, fuzzy (scene-aware grounding)
+    kind: str | None = None  # how it matched: exact, lemma, partial, plural, fuzzy, pronoun (with a scene)
     phrase: str | None = None  # relations: the known phrase matched
     distance: int | None = None  # fuzzy relations: edits from that phrase
     corrected: dict[str, str] | None = None  # fuzzy names: command word -> name word
@@ -479,12 +479,9 @@ def ground_in_scene(
         return key.partition(".")[0] if key.startswith("also") else ""
 
     slot_of = {id(mention): key for key, mention, _ in slots}
-
-    def refers_back(slot) -> bool:
-        return isinstance(slot[1], PronounMention)
-
     # a pronoun comes after what it refers to, and means the objects chosen for it ("the tea ... close to it")
-    for key, mention, ids in sorted(slots, key=lambda s: (refers_back(s), s[1].plural, len(s[2]))):
+    order = sorted(slots, key=lambda s: (isinstance(s[1], PronounMention), s[1].plural, len(s[2])))
+    for key, mention, ids in order:
         if isinstance(mention, PronounMention):
             ids = [oid for m in mention.antecedents for oid in chosen.get(slot_of.get(id(m)), m.ids)]
         # distinct from the target and from the other references of the same relation; a further relation

@@ -11,7 +11,11 @@ blank pipeline has no lemmatizer, and names need no more), instead of asking the
 * a match is ``exact`` (the words as written), ``lemma`` (a plural or other inflection), ``partial``
   (part of the name) or ``fuzzy`` (a word within a small edit distance of a name's word: "mustrad");
 * a plural head noun ("the cups", "among the jars") names every object with that head, and a count
-  ("the two candles", "both mugs") must match how many there are.
+  ("the two candles", "both mugs") must match how many there are; a name's head is its last word and,
+  in "X of Y", X too (a "box of paper clips" is a box and the paper clips);
+* a head noun names the objects it heads before those it only qualifies: "the pencil" is the yellow
+  pencil, not the pencil cup; a plural of several words of one name, not its head, names that object
+  ("the sticky notes": the sticky note pad), while one such word does not ("the birds": no bird feeder).
 """
 
 from __future__ import annotations
@@ -60,7 +64,7 @@ class Mention:
     start: int  # character span in the command
     end: int
     ids: list[str]  # every object this mention may name (best matches only)
-    kind: str  # exact, lemma, partial, fuzzy
+    kind: str  # exact, lemma, partial, plural, fuzzy (pronoun: see pronouns.py)
     score: int  # name words matched
     plural: bool = False
     count: int | None = None  # "the two candles" -> 2; "all the cups" -> -1 (every one)
@@ -145,7 +149,7 @@ class MentionFinder:
                 if best < 2:
                     continue  # "the birds" are no bird feeder
                 plural = False  # several words of one name, though not its head: "the sticky notes" (pad)
-            if plural:  # every object whose name ends with these words
+            if plural:  # every object these words are the head of
                 ids = heads
             else:
                 ids = list(dict.fromkeys(oid for oid, w, _ in entries if w == best))
@@ -242,7 +246,8 @@ def protected_words(templates) -> set[str]:
         ]
     )
     words = set(re.findall(r"[a-z]+", text.lower().replace("{target}", " ").replace("{refs}", " ")))
-    return words | {singular(w) for w in words} | {"it", "them", "this", "that", "there", "here"}
+    pronouns = {"it", "them", "they", "both", "those", "these", "this", "that", "one", "there", "here"}
+    return words | {singular(w) for w in words} | pronouns
 
 
 def check_count(mention: Mention) -> None:
