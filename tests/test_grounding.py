@@ -261,3 +261,12 @@ def test_a_pronoun_outside_a_reference_slot_is_the_target_and_no_relation_word(k
 def test_a_pronoun_with_nothing_to_refer_to_is_no_object(kitchen, parser):
     with pytest.raises(InputError, match="no object matches 'it'"):
         ground(parser, kitchen, "put the milk close to it")
+
+
+def test_a_pronoun_is_never_corrected_into_a_name(tmp_path, parser):
+    # "both" is one edit from "bath": it refers back to the soap and the towel, not to the bath mat
+    objects = [table(), box("bath_mat", -0.3, 0.4, name="bath mat"), box("soap", 0.0, 0.4)]
+    objects += [box("towel", 0.3, 0.4), box("sponge", 0.3, 0.7)]
+    scene = load_scene(write_json(tmp_path / "bath.json", {"objects": objects}))
+    grounding = ground(parser, scene, "put the sponge between the soap and the towel and close to both")
+    assert clauses_of(grounding) == [("between", ["soap", "towel"]), ("close_to", ["soap", "towel"])]
