@@ -123,8 +123,8 @@ concepts-tables: $(STAMP)
 		$(BIN)/sceneman concepts import-spco $$home -o $(CONCEPTS)/spco/$$(basename $$home).jsonl -q || exit 1; done
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m sceneman_cli.concepts.experiments spco $(CONCEPTS)/spco/*.jsonl \
 		--seeds 5 --json docs/concepts/spco_results.json --png docs/concepts/spco_ari.png
-	$(BIN)/python -m sceneman_cli.concepts.experiments sim --seeds 3 --json docs/concepts/sim_results.json
-	$(BIN)/python -m sceneman_cli.concepts.experiments emlab --steps $(EMLAB) --seeds 3 \
+	$(BIN)/python -m sceneman_cli.concepts.experiments sim --seeds 5 --json docs/concepts/sim_results.json
+	$(BIN)/python -m sceneman_cli.concepts.experiments emlab --steps $(EMLAB) --seeds 5 \
 		--json docs/concepts/emlab_results.json
 
 # One BLAS thread: on this shared 2-core machine OpenBLAS threads slow the (N, L) products down.

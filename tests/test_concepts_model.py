@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from sceneman_cli.concepts.model import SpatialConcepts, load_model
+from sceneman_cli.concepts.model import PAPER, SpatialConcepts, load_model
 from sceneman_cli.concepts.scores import evaluate, word_accuracy
 from sceneman_cli.concepts.simulate import simulate_home
 from sceneman_cli.concepts.steps import Step
@@ -98,17 +98,28 @@ def test_fewer_concepts_than_places_still_fits(home):
     assert len(model.weights_) <= 3
 
 
-def test_heading_spread_widens_the_heading_prior_with_the_headings_seen(home):
-    steps = home[0]
+def test_heading_prior_follows_the_spread_one_place_is_visited_with_not_all_headings():
+    # Four places 5 m apart, each visited facing its own way within a 40-degree fan.
+    rng = np.random.default_rng(0)
+    steps, within = [], []
+    for k in range(4):
+        theta = k * np.pi / 2 + rng.uniform(-0.35, 0.35, size=40)
+        xy = np.array([5.0 * k, 0.0]) + rng.normal(0, 0.2, size=(40, 2))
+        steps += [Step(t=40 * k + i, x=xy[i, 0], y=xy[i, 1], theta=theta[i]) for i in range(40)]
+        within.append(np.var(np.c_[np.sin(theta), np.cos(theta)], axis=0).mean())
     data = SpatialConcepts().arrays(steps)
+    everywhere = np.var(data.position[:, 2:], axis=0).mean()
     plain = SpatialConcepts(heading_spread=0.0)._psi0(data)
-    wide = SpatialConcepts(heading_spread=1.0)._psi0(data)
-    assert np.allclose(plain[2:, 2:], np.eye(2) * 0.05) and np.allclose(wide[:2, :2], plain[:2, :2])
-    turns = np.mean(np.var(data.position[:, 2:], axis=0))
-    assert np.allclose(wide[2:, 2:], np.eye(2) * (15 - 5) * turns)  # E[Sigma] = the headings' own spread
+    spread = SpatialConcepts(heading_spread=1.0)._psi0(data)
+    assert np.allclose(plain[2:, 2:], np.eye(2) * 0.05) and np.allclose(spread[:2, :2], plain[:2, :2])
+    expected = spread[2, 2] / (15 - 5)  # E[Sigma] of the heading block
+    assert 0.5 * np.mean(within) < expected < 2 * np.mean(within) and expected < everywhere / 10
+    wider = SpatialConcepts(heading_spread=2.0)._psi0(data)
+    assert np.isclose(wider[2, 2], 4 * spread[2, 2])
     facing_one_way = [s.model_copy(update={"theta": 0.3}) for s in steps]
     floor = SpatialConcepts(heading_spread=1.0)._psi0(SpatialConcepts().arrays(facing_one_way))
     assert np.allclose(floor[2:, 2:], np.eye(2) * 0.05)  # never below psi0
+    assert SpatialConcepts().heading_spread > 0 and SpatialConcepts(**PAPER).heading_spread == 0
 
 
 def test_split_merge_moves_are_seeded_and_saved(tmp_path, home):
@@ -136,3 +147,39 @@ def test_several_chains_keep_the_one_with_the_highest_log_joint(home):
     assert len({float(t[-1]) for t in traces}) == 3  # the chains differ
     best = max(traces, key=lambda t: t[-10:].mean())
     assert np.array_equal(kept.log_joint_, best)
+
+
+def test_a_frame_of_many_detections_counts_as_one_observation_unless_asked_otherwise(home):
+    steps = home[0][:200]
+    bags = np.array([sum(1 for _ in (s.objects or [])) for s in steps], dtype=float)
+    assert bags.max() > 3  # the simulated camera reports several detections a frame
+    options = {"n_iter": 3, "n_chains": 1, "depth_weighting": False, "random_state": 0}
+    capped = SpatialConcepts(**options).fit(steps)
+    assert np.isclose(capped.object_totals_.sum(), np.minimum(bags, 1.0).sum())
+    counted = SpatialConcepts(**options, max_bag_weight=0.0).fit(steps)
+    assert np.isclose(counted.object_totals_.sum(), bags.sum())
+    doubled = SpatialConcepts(**options, object_weight=2.0).fit(steps)
+    assert np.isclose(doubled.object_totals_.sum(), 2 * np.minimum(bags, 1.0).sum())
+    assert SpatialConcepts(**PAPER).max_bag_weight == 0  # the paper counts every detection
+
+
+def test_bags_of_class_probabilities_are_not_rescaled():
+    # A classifier's probabilities sum to 1 up to rounding (0.1 + 0.34 + 0.56 is a little above 1): capped or
+    # not, the fit is the same.
+    steps = [Step(t=t, x=float(t % 3), y=0.0, objects={"a": 0.1, "b": 0.34, "c": 0.56}) for t in range(30)]
+    steps += [Step(t=30 + t, x=float(t % 3), y=1.0, objects={"c": 0.2, "d": 0.8}) for t in range(30)]
+    assert SpatialConcepts().arrays(steps).objects.sum(axis=1).max() > 1.0
+    options = {"n_iter": 5, "n_chains": 1, "random_state": 0}
+    capped = SpatialConcepts(**options).fit(steps)
+    counted = SpatialConcepts(**options, max_bag_weight=0.0).fit(steps)
+    assert np.array_equal(capped.object_probs_, counted.object_probs_)
+    assert np.array_equal(capped.log_joint_, counted.log_joint_)
+
+
+def test_stray_concepts_of_a_few_steps_are_counted_apart_from_the_main_ones():
+    from sceneman_cli.concepts.scores import clustering_scores
+
+    truth = ["a"] * 100 + ["b"] * 100
+    found = [0] * 99 + [2] + [1] * 100  # one edge step taken by a third concept
+    scores = clustering_scores(truth, found)
+    assert (scores["clusters"], scores["main_clusters"], scores["places"]) == (3, 2, 2)

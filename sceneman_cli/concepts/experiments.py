@@ -12,7 +12,7 @@
 
 Models: the proposed one (plain and depth-weighted bag of objects), "words + position" (objects off),
 "objects + words" (positions off: a mixture of multinomials over both bags, the topic-model baseline's
-role), the default with a heading prior scaled to the headings (``heading_spread=1``), and the nearest
+role), the default with the paper's heading prior (``heading_spread=0``), and the nearest
 labelled step in (x, y); on the simulated home's clustering also k-means on (x, y) told the true number of
 places and the words-only mixture.
 """
@@ -44,7 +44,7 @@ from sceneman_cli.parallel import SCHEDULER_HELP, check_workers, run_tasks
 MODELS = {
     "default": {"depth_weighting": False},
     "default, words + position only": {"modalities": ("position", "words")},
-    "default, heading spread 1": {"depth_weighting": False, "heading_spread": 1.0},
+    "default, heading prior psi0": {"depth_weighting": False, "heading_spread": 0.0},
     "paper, BoO": {**PAPER, "depth_weighting": False},
     "paper, weighted BoO": {**PAPER, "depth_weighting": True},
     "paper, words + position only": {**PAPER, "modalities": ("position", "words")},
@@ -65,7 +65,7 @@ SPCO_MODELS = {
 KMEANS = "k-means on positions, true K"
 LONGEST_WORD = "longest word"
 NEAREST = "nearest labelled step"
-CLUSTERING = ("ari", "nmi", "clusters")
+CLUSTERING = ("ari", "nmi", "clusters", "main_clusters")
 SIM_WORD_SCORES = ("word_from_objects", "word_from_position_objects", "top3_objects", "top3_predicted")
 
 
@@ -343,7 +343,8 @@ def _tables(args) -> None:
         columns = [("word_from_objects", "place word from objects (Table 2)"),
                    ("word_from_position_objects", "place word from position + objects"),
                    ("top3_objects", "top-3 objects per word (Table 3)"), ("ari", "ARI"), ("nmi", "NMI"),
-                   ("clusters", "concepts")]  # fmt: skip
+                   ("clusters", "concepts"),
+                   ("main_clusters", "concepts with ≥ 1 % of the place steps")]  # fmt: skip
         print(f"| model ({args.seeds} seeds, mean ± sd) | " + " | ".join(c[1] for c in columns) + " |")
         print("|---" * (len(columns) + 1) + "|")
         for name in names:

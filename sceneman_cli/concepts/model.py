@@ -56,6 +56,7 @@ PAPER = {
     "word_model": "concept",
     "place_spread": 0.0,
     "heading_spread": 0.0,
+    "max_bag_weight": 0.0,
     "n_chains": 1,
     "split_merge": 0,
 }
@@ -64,7 +65,8 @@ _INTEGERS = (("n_concepts", "L, --concepts", 1, MAX_CONCEPTS), ("n_iter", "--ite
              ("n_chains", "--chains", 1, MAX_CHAINS),
              ("split_merge", "--split-merge", 0, MAX_SPLIT_MERGE))  # fmt: skip
 _REALS = (*((name, f"--{name}", *PRIOR_RANGE) for name in ("alpha", "beta", "gamma", "kappa0", "psi0")),
-          ("object_weight", "--object-weight", 0.0, MAX_OBJECT_WEIGHT))  # fmt: skip
+          ("object_weight", "--object-weight", 0.0, MAX_OBJECT_WEIGHT),
+          ("max_bag_weight", "--max-bag-weight", 0.0, MAX_WEIGHT))  # fmt: skip
 NUMERICAL_ADVICE = "try a larger --psi0 or --nu0, or positions in a closer frame"
 ARRAYS = ("weights", "means", "covariances", "object_probs", "word_probs", "counts", "concept_ids",
           "object_totals", "word_totals", "phrase_counts", "log_joint", "assignments", "steps_t",
@@ -83,21 +85,39 @@ def _is_real(value) -> bool:
     )
 
 
+HEADING_NEIGHBOURS = 5
+
+
+def local_heading_variance(position: np.ndarray) -> float:
+    """How much the heading varies where the robot stands: the median over the steps of the variance of
+    (sin, cos) (mean of the two) among the step and its HEADING_NEIGHBOURS nearest steps in (x, y).
+
+    Unlike the spread of all headings (a robot faces every way somewhere), this is the spread one place
+    is visited with, found without knowing the places: steps facing a 20-degree fan give about 0.05."""
+    from scipy.spatial import cKDTree
+
+    k = min(HEADING_NEIGHBOURS + 1, len(position))
+    _, nearest = cKDTree(position[:, gibbs.PLANE]).query(position[:, gibbs.PLANE], k=k)
+    headings = position[:, gibbs.HEADING][nearest.reshape(len(position), k)]
+    return float(np.median(np.var(headings, axis=1).mean(axis=1)))
+
+
 class SpatialConcepts(Estimator):
     """Spatial concepts tying positions, bags of objects and place words (the paper's eq. 1-15).
 
-    Three departures from the paper by default (``**PAPER`` restores it): each token of an utterance is said
+    Departures from the paper by default (``**PAPER`` restores it): each token of an utterance is said
     either by a background distribution shared by all concepts (probability lambda, Beta(1, 1) prior) or
     by its step's concept (``word_model="background"``), so that words said at every place ("ここ", "です")
     stop deciding the concept; and the NIW prior's plane scale follows the steps' spread
     (``place_spread``, see :meth:`_psi0`), with gamma = 1 rather than 10 and kappa0 = 0.1 rather than 1,
     so that a place is metres wide rather than centimetres, an empty concept's centre is drawn anywhere on
     the map (not only near mu0, where it could never take over a far place) and the number of concepts
-    stays near the number of places; and ``n_chains`` = 4 chains from seeds derived from
-    ``random_state``, keeping the one with the highest log joint (a single chain can settle in a mode that
-    splits places by the phrasing of their utterances). Two options stay off by default (and in the
-    paper's model): ``heading_spread`` (the heading block of the NIW scale from the headings' spread, see
-    :meth:`_psi0`) and ``split_merge`` proposals per sweep (:class:`gibbs.SplitMerge`).
+    stays near the number of places; the heading block of that scale follows the local heading spread
+    (``heading_spread``), so that a place visited facing a fan of headings is not cut by heading; and
+    ``n_chains`` = 4 chains from seeds derived from ``random_state``, keeping the one with the highest log
+    joint (a single chain can settle in a mode that splits places by the phrasing of their utterances).
+    ``split_merge`` proposals per sweep (:class:`gibbs.SplitMerge`) stay off by default (and in the
+    paper's model).
 
     ``__init__`` stores the hyperparameters (the paper's values by default); :meth:`fit` runs ``n_iter``
     blocked Gibbs sweeps (:mod:`sceneman_cli.concepts.gibbs`) and learns, for the concepts that hold at
@@ -134,11 +154,12 @@ class SpatialConcepts(Estimator):
         depth_horizon: float = DEPTH_HORIZON,
         depth_damping: float = DEPTH_DAMPING,
         object_weight: float = 1.0,
+        max_bag_weight: float = 1.0,
         modalities: Sequence[str] = MODALITIES,
         init: str = "positions",
         word_model: str = "background",
         place_spread: float = 0.25,
-        heading_spread: float = 0.0,
+        heading_spread: float = 1.4,
         n_chains: int = 4,
         split_merge: int = 0,
         random_state: int | None = 0,
@@ -156,6 +177,7 @@ class SpatialConcepts(Estimator):
         self.depth_horizon = depth_horizon
         self.depth_damping = depth_damping
         self.object_weight = object_weight
+        self.max_bag_weight = max_bag_weight
         self.modalities = modalities
         self.init = init
         self.word_model = word_model
@@ -228,6 +250,25 @@ class SpatialConcepts(Estimator):
             depth_damping=self.depth_damping,
         )
 
+    def _object_counts(self, data: StepArrays):
+        """The steps' object bags as the sampler counts them: a bag weighing more than ``max_bag_weight``
+        is scaled down to it, then every count is multiplied by ``object_weight``.
+
+        The detections of one camera frame are not independent draws from the place (they are one view:
+        turn a little and several change at once), so a frame of 20 detections is not 20 times the
+        evidence of a frame of one. Bags of class probabilities (a classifier's output, summing to 1) are
+        left as they are."""
+        import scipy.sparse as sparse
+
+        objects = data.objects
+        if self.max_bag_weight > 0 and objects.nnz:
+            totals = np.asarray(objects.sum(axis=1)).ravel()
+            over = totals > self.max_bag_weight * (1 + 1e-9)  # a probability vector's rounding is no excess
+            if over.any():
+                factor = np.where(over, self.max_bag_weight / np.where(over, totals, 1.0), 1.0)
+                objects = sparse.csr_matrix(sparse.diags(factor) @ objects)
+        return objects * self.object_weight
+
     def fit(self, steps: list[Step] | StepArrays, on_sweep: Callable[[int, float], None] | None = None):
         """Run the Gibbs sampler on ``steps``; ``on_sweep(sweep, log_joint)`` is called after each sweep."""
         self.check_params()
@@ -279,7 +320,7 @@ class SpatialConcepts(Estimator):
         mu0 = np.asarray(self.mu0, dtype=float) if self.mu0 is not None else data.position.mean(axis=0)
         if self.mu0 is None and (~data.has_heading).any() and data.has_heading.any():
             mu0[2:] = data.position[data.has_heading, 2:].mean(axis=0)
-        objects = data.objects * self.object_weight if "objects" in use and data.objects.nnz else None
+        objects = self._object_counts(data) if "objects" in use and data.objects.nnz else None
         words = data.words if "words" in use and data.words.nnz else None
         work = gibbs.Data(
             position=data.position - mu0,
@@ -318,17 +359,18 @@ class SpatialConcepts(Estimator):
         """The NIW scale: psi0 I (the paper's), or with ``place_spread`` > 0 a plane block that gives a
         concept a prior mean spread of ``place_spread`` times the steps' own spread in (x, y), so that the
         prior suits a flat of 5 m and a building of 100 m alike; likewise ``heading_spread`` > 0 for the
-        (sin, cos) block against the observed headings' spread (never below psi0). With psi0 = 0.05 alone
-        a concept expects headings within about 4 degrees: a place visited facing a 20-degree fan then
-        splits into concepts by heading, its (sin, cos) lying on an arc that thin pieces fit better."""
+        (sin, cos) block against the local heading spread (:func:`local_heading_variance`; never below
+        psi0). With psi0 = 0.05 alone a concept expects headings within about 4 degrees: a place visited
+        facing a 20-degree fan then splits into concepts by heading, its (sin, cos) lying on an arc that
+        thin pieces fit better."""
         psi0 = np.eye(gibbs.DIM) * self.psi0
         scale = max(self.nu0 - gibbs.DIM - 1, 1.0)
         if self.place_spread > 0 and data.n > 1:
             spread = float(np.mean(np.var(data.position[:, gibbs.PLANE], axis=0)))
             psi0[gibbs.PLANE, gibbs.PLANE] = np.eye(2) * max(scale * self.place_spread**2 * spread, 1e-6)
         if self.heading_spread > 0 and data.has_heading.sum() > 1:
-            turns = float(np.mean(np.var(data.position[data.has_heading, gibbs.HEADING], axis=0)))
-            wide = scale * self.heading_spread**2 * turns
+            local = local_heading_variance(data.position[data.has_heading])
+            wide = scale * self.heading_spread**2 * local
             psi0[gibbs.HEADING, gibbs.HEADING] = np.eye(2) * max(wide, self.psi0)
         return psi0
 
@@ -354,7 +396,7 @@ class SpatialConcepts(Estimator):
         stats_xx = (members @ gibbs.outer_features(work.position)).reshape(self.n_concepts, 4, 4)
         _, nu_n, mu_n, psi_n = gibbs.niw_posterior(counts, stats_x, stats_xx, priors)
         covariances = gibbs.inverse_wishart_point(psi_n, nu_n)
-        object_counts = (members @ (data.objects * self.object_weight)).toarray()
+        object_counts = (members @ self._object_counts(data)).toarray()
         word_counts = (members @ data.words).toarray()
         object_probs = (self.alpha + object_counts) / (self.alpha + object_counts).sum(axis=1, keepdims=True)
         if state.concept_words is not None:
@@ -397,7 +439,7 @@ class SpatialConcepts(Estimator):
             work = gibbs.Data(position=data.position, missing=~data.has_heading, objects=None, words=None)
             log_p += gibbs.position_log_density(work, self.means_, self.covariances_)
         if "objects" in use and "objects" in self.modalities and data.objects.shape[1]:
-            log_p += (data.objects * self.object_weight) @ np.log(self.object_probs_).T
+            log_p += self._object_counts(data) @ np.log(self.object_probs_).T
         if "words" in use and "words" in self.modalities and data.words.shape[1]:
             log_p += data.words @ np.log(self.word_probs_).T
         return log_p - logsumexp(log_p, axis=1, keepdims=True)
@@ -513,6 +555,7 @@ class SpatialConcepts(Estimator):
                 "mu0": None if self.mu0 is None else [float(v) for v in self.mu0], "n_iter": self.n_iter,
                 "depth_weighting": self.depth_weighting, "depth_horizon": self.depth_horizon,
                 "depth_damping": self.depth_damping, "object_weight": self.object_weight,
+                "max_bag_weight": self.max_bag_weight,
                 "modalities": list(self.modalities), "init": self.init, "word_model": self.word_model,
                 "place_spread": self.place_spread, "heading_spread": self.heading_spread,
                 "n_chains": self.n_chains, "split_merge": self.split_merge,
@@ -561,7 +604,8 @@ def load_model(path: str | Path) -> SpatialConcepts:
             f"(expected {MODEL_VERSION})"
         )
     try:
-        model = SpatialConcepts(**meta["hyperparameters"])
+        # Files written before bags were capped counted every detection.
+        model = SpatialConcepts(**{"max_bag_weight": 0.0, **meta["hyperparameters"]})
         labels, vocabulary, phrases = meta["labels"], meta["vocabulary"], meta["phrases"]
     except (TypeError, KeyError) as exc:
         raise InputError(f"{source}: model metadata is incomplete or unknown ({exc})") from None

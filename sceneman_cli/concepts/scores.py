@@ -42,14 +42,21 @@ def _subset(data: StepArrays, rows: list[int]) -> StepArrays:
     )  # fmt: skip
 
 
+# A concept holding fewer of the labelled steps than this share is a stray (a drive's concept taking the
+# odd edge step of a place), not a place of its own.
+MAIN_CLUSTER_SHARE = 0.01
+
+
 def clustering_scores(labels_true: list, labels_pred) -> dict:
     from sklearn.metrics import adjusted_rand_score, normalized_mutual_info_score
 
+    _, sizes = np.unique(np.asarray(labels_pred), return_counts=True)
     return {
         "n": len(labels_true),
         "ari": float(adjusted_rand_score(labels_true, labels_pred)),
         "nmi": float(normalized_mutual_info_score(labels_true, labels_pred)),
-        "clusters": len(set(np.asarray(labels_pred).tolist())),
+        "clusters": len(sizes),
+        "main_clusters": int((sizes >= MAIN_CLUSTER_SHARE * len(labels_true)).sum()),
         "places": len(set(labels_true)),
     }
 

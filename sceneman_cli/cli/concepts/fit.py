@@ -81,7 +81,7 @@ def fit_cli(
     ),
     heading_spread: float | None = typer.Option(
         None,
-        help="Prior heading spread of a place as a share of the steps' (default 0: psi0 alone).",
+        help="Prior heading spread of a place as a multiple of the local one (default 1.4; 0: psi0).",
     ),
     split_merge: int | None = typer.Option(
         None,
@@ -89,6 +89,10 @@ def fit_cli(
         min=0,
         max=MAX_SPLIT_MERGE,
         help="Split-merge proposals per sweep (default 0).",
+    ),
+    max_bag_weight: float | None = typer.Option(
+        None,
+        help="A step's objects count as at most this many observations (default 1; 0: no cap).",
     ),
     depth_weighting: bool = typer.Option(
         True, help="Weight detections by depth (eq. 11, D = 4, zeta = 0.7)."
@@ -150,6 +154,7 @@ def fit_cli(
         ("kappa0", kappa0),
         ("place_spread", place_spread),
         ("heading_spread", heading_spread),
+        ("max_bag_weight", max_bag_weight),
         ("n_chains", chains),
         ("split_merge", split_merge),
     ):
