@@ -42,13 +42,16 @@ FLOOR_SAMPLES = 4096
 EXTRA_DRAWS = 3
 # Then turns of an upright target about the vertical, nearest first: 15, -15, 30, -30, ..., 180 degrees.
 TURNS = tuple(sign * step for step in range(15, 180, 15) for sign in (1, -1)) + (180,)
-# A compound request's further relations are read more loosely than its first: a candidate must lie above
-# the floor of each further model widened by this factor (CylindricalDistribution.tempered). Two relations'
-# likely regions seldom meet ("left of the plate" and "close to the bowl" each learned alone), while the
-# spots people accept for both do; candidates are still ranked by the product of the models' densities.
-FURTHER_TEMPERATURE = 3.0
+# A compound request's relations, each learned alone, seldom share their likely regions ("left of the plate"
+# and "close to the bowl"), while the spots people accept for all of them do. Its candidates must lie above
+# every relation's density floor; when none of those is feasible (however drawn or turned), they are drawn
+# from the models widened by the next pair of factors here (CylindricalDistribution.tempered), the first
+# relation's and the further ones', and must lie above the widened models' floors: the further relations
+# (what the request adds to its first) are widened first, the first only when that is not enough.
+# Candidates are always ranked by the product of the models' own densities.
+COMPOUND_TEMPERATURES = ((1.0, 1.0), (1.0, 2.0), (1.0, 4.0), (1.0, 8.0), (2.0, 8.0), (4.0, 8.0), (8.0, 8.0))
 _floors: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_loosened: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_widened: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def density_floor(distribution) -> float:
@@ -59,11 +62,14 @@ def density_floor(distribution) -> float:
     return _floors[distribution]
 
 
-def loosened(distribution):
-    """The model a further relation of a compound request is held to (FURTHER_TEMPERATURE)."""
-    if distribution not in _loosened:
-        _loosened[distribution] = distribution.tempered(FURTHER_TEMPERATURE)
-    return _loosened[distribution]
+def widened_model(distribution, temperature: float):
+    """The model widened ``temperature`` times (the model itself at 1), cached with its floor."""
+    if temperature == 1:
+        return distribution
+    by_temperature = _widened.setdefault(distribution, {})
+    if temperature not in by_temperature:
+        by_temperature[temperature] = distribution.tempered(temperature)
+    return by_temperature[temperature]
 
 
 class NoFeasiblePlacement(JobFailed):
@@ -99,6 +105,8 @@ class Placement:
     yaw: float = 0  # degrees the target was turned about the vertical (0: as it stood)
     widened: bool = False  # found in the relation's region (RelationSpec.region) beyond the model's spots
     also: list[tuple[str, list[str]]] = field(default_factory=list)  # further relations it must fulfil
+    # a compound request's: how many times the first relation's and the further ones' models were widened
+    temperatures: tuple[float, float] = (1.0, 1.0)
 
     @property
     def log_density(self) -> float:
@@ -114,6 +122,7 @@ class Placement:
             "draws": self.draws,
             "yaw": self.yaw,
             "widened": self.widened,
+            **({"temperatures": list(self.temperatures)} if self.also else {}),
             "rejected": {v.value: int(np.sum(status == v.value)) for v in REJECTIONS},
         }
 
@@ -177,9 +186,10 @@ def place(
     also: list[tuple[str, list[str]]] = (),
 ) -> Placement:
     """Find a feasible position for ``target`` fulfilling ``relation`` to ``references`` (and every
-    (relation, references) of ``also``: candidates are drawn from every relation, must lie above the first
-    relation's density floor and above each further relation's loosened floor (:func:`loosened`), and are
-    ranked by the product of the densities).
+    (relation, references) of ``also``: candidates are drawn from every relation's model in its own frame,
+    must lie above every relation's density floor, and are ranked by the product of the densities; when no
+    such candidate is feasible, the models are widened by the next pair of COMPOUND_TEMPERATURES and the
+    search repeated. With an *on top* relation, the others are read in the plane of that top (:func:`_lift`)).
 
     A candidate below the relation's density floor is never chosen. When no likely spot is free, more
     batches are drawn, then an upright target is turned about the vertical, then (``between``, ``among``)
@@ -208,91 +218,110 @@ def place(
     frame = RelationFrame.build(
         models.frame(relation), reference_aabb(scene, references), bottom_now, target_box.size
     )
+    support = _support_top(scene, [(relation, references), *also])
+    lift = _lift(frame, relation, support)
 
     rng = np.random.default_rng(seed)
     checker = scene_geometry(scene).checker(target, params)
-    floor = density_floor(distribution)
-    level = _LevelCheck(frame, bottom_now - current, distribution)
+    level = _LevelCheck(frame, bottom_now - current - lift, distribution)
 
-    def frames_for(box) -> list[RelationFrame]:
-        """The further relations' frames for the target with bounding box ``box``."""
-        return [RelationFrame.build(models.frame(rid), reference_aabb(scene, refs), box.bottom_centroid,
-                                    box.size) for _, rid, refs in extras]  # fmt: skip
+    def frames_for(box) -> list[tuple[RelationFrame, np.ndarray]]:
+        """The further relations' frames, each with its lift, for the target with bounding box ``box``."""
+        built = [RelationFrame.build(models.frame(rid), reference_aabb(scene, refs), box.bottom_centroid,
+                                     box.size) for _, rid, refs in extras]  # fmt: skip
+        return [(f, _lift(f, rid, support)) for f, (_, rid, _) in zip(built, extras, strict=True)]
 
-    def scored(log_density, bottoms, extra_frames, below_floor_ok=False):
-        """(sum of the log densities, within every floor, per relation) of candidates at ``bottoms``."""
+    def scored(coordinates, log_density, bottoms, extra_frames, temperatures, below_floor_ok=False):
+        """(sum of the log densities, within every floor of the models widened by ``temperatures`` (the
+        first's, the further ones'), per relation) of candidates at ``bottoms`` (``coordinates`` and
+        ``log_density``: the first relation's)."""
         per = [log_density]
-        inside = np.ones(len(log_density), bool) if below_floor_ok else log_density >= floor
-        for (extra, _, _), extra_frame in zip(extras, extra_frames, strict=True):
-            coords = extra_frame.to_cylindrical(bottoms)
+        inside = (
+            np.ones(len(log_density), bool)
+            if below_floor_ok
+            else _within(distribution, temperatures[0], coordinates, log_density)
+        )
+        for (extra, _, _), (extra_frame, extra_lift) in zip(extras, extra_frames, strict=True):
+            coords = extra_frame.to_cylindrical(bottoms - extra_lift)
             per.append(extra.logpdf(coords))
-            loose = loosened(extra)
-            inside &= loose.logpdf(coords) >= density_floor(loose)
+            inside &= _within(extra, temperatures[1], coords, per[-1])
         per = np.array(per)
         return per.sum(axis=0), inside, per
 
-    batches = []
-    threshold = -np.inf
-    extra_frames = frames_for(target_box)
-    for _ in range(1 + EXTRA_DRAWS):
-        coordinates = distribution.sample(samples, rng)
-        if extras:  # a compound request draws from every relation, so that their overlap is found
-            drawn = [frame.to_cartesian(coordinates)]
-            drawn += [
-                f.to_cartesian(extra.sample(samples, rng))
-                for (extra, _, _), f in zip(extras, extra_frames, strict=True)
-            ]
-            coordinates = frame.to_cylindrical(np.vstack(drawn))
-        log_density = distribution.logpdf(coordinates)
-        bottoms = frame.to_cartesian(coordinates)
-        positions = bottoms - (bottom_now - current)  # bottom centroid -> position
-        scores = scored(log_density, bottoms, extra_frames)
-        batch, threshold = _check(checker, coordinates, *scores, positions, level, check_all)
-        batches.append(batch)
+    def search(temperatures: tuple[float, float]):
+        """Draws, then turns, then the relation's region, with the models widened by ``temperatures``:
+        (batches, threshold, orientation, yaw, found in the region)."""
+        proposal = widened_model(distribution, temperatures[0])
+        further = [widened_model(extra, temperatures[1]) for extra, _, _ in extras]
+        batches = []
+        threshold = -np.inf
+        extra_frames = frames_for(target_box)
+        for _ in range(1 + EXTRA_DRAWS):
+            coordinates = proposal.sample(samples, rng)
+            if extras:  # a compound request draws from every relation, so that their overlap is found
+                drawn = [frame.to_cartesian(coordinates) + lift]
+                drawn += [f.to_cartesian(model.sample(samples, rng)) + f_lift
+                          for model, (f, f_lift) in zip(further, extra_frames, strict=True)]  # fmt: skip
+                coordinates = frame.to_cylindrical(np.vstack(drawn) - lift)
+            log_density = distribution.logpdf(coordinates)
+            bottoms = frame.to_cartesian(coordinates) + lift
+            positions = bottoms - (bottom_now - current)  # bottom centroid -> position
+            scores = scored(coordinates, log_density, bottoms, extra_frames, temperatures)
+            batch, threshold = _check(checker, coordinates, *scores, positions, level, check_all)
+            batches.append(batch)
+            if threshold > -np.inf:
+                break
+        orientation, yaw = target_obj.orientation, 0
+        if threshold == -np.inf and _upright(target_obj.orientation):
+            # Every likely spot is taken for the target as it stands: turn it about the vertical (a fork that
+            # fits in front of a plate only crosswise), checking the first draw's candidates again.
+            first = batches[0]
+            for yaw in TURNS:
+                orientation = _turned(target_obj.orientation, yaw)
+                turned_box = aabb_of(scene, target_obj.model_copy(update={"orientation": orientation}))
+                offset = turned_box.bottom_centroid - current
+                # a size-aware frame measures the gap with the target's extent, which the turn changes
+                turned_frame = RelationFrame.build(
+                    models.frame(relation), reference_aabb(scene, references), turned_box.bottom_centroid,
+                    turned_box.size,
+                )  # fmt: skip
+                turned_level = _LevelCheck(turned_frame, offset - lift, distribution)
+                bottoms = turned_frame.to_cartesian(first.coordinates) + lift
+                turned_checker = scene_geometry(scene).checker(target, params, orientation)
+                primary = first.relation_log_density[0]  # the first relation's: the turn changes the others'
+                batch, threshold = _check(turned_checker, first.coordinates,
+                                          *scored(first.coordinates, primary, bottoms, frames_for(turned_box),
+                                                  temperatures),
+                                          bottoms - offset, turned_level, check_all)  # fmt: skip
+                if threshold > -np.inf:
+                    batches.append(batch)
+                    break
+            else:
+                orientation, yaw = target_obj.orientation, 0
+
+        in_region = False
+        if threshold == -np.inf and spec.region is not None:
+            # Every likely spot is taken, but the relation holds further out: anywhere in the middle of the
+            # line between two references, anywhere inside the hull of several. Draw spots there, ranked by
+            # the model's density (they lie below its floor, within the relation by construction).
+            centres = np.array([aabb_of(scene, scene.get(r)).bottom_centroid for r in references])
+            bottoms = region_spots(spec.region, centres, samples, rng) + lift
+            coordinates = frame.to_cylindrical(bottoms - lift)
+            log_density = distribution.logpdf(coordinates)
+            positions = bottoms - (bottom_now - current)
+            batch, threshold = _check(checker, coordinates,
+                                      *scored(coordinates, log_density, bottoms, extra_frames, temperatures,
+                                              below_floor_ok=True),
+                                      positions, level, check_all)  # fmt: skip
+            if threshold > -np.inf:
+                batches, yaw, orientation, in_region = [*batches, batch], 0, target_obj.orientation, True
+        return batches, threshold, orientation, yaw, in_region
+
+    # a single relation is searched once, in its own model's likely region
+    for temperatures in COMPOUND_TEMPERATURES if extras else ((1.0, 1.0),):
+        batches, threshold, orientation, yaw, widened = search(temperatures)
         if threshold > -np.inf:
             break
-    orientation, yaw = target_obj.orientation, 0
-    if threshold == -np.inf and _upright(target_obj.orientation):
-        # Every likely spot is taken for the target as it stands: turn it about the vertical (a fork that
-        # fits in front of a plate only crosswise), checking the first draw's candidates again.
-        first = batches[0]
-        for yaw in TURNS:
-            orientation = _turned(target_obj.orientation, yaw)
-            turned_box = aabb_of(scene, target_obj.model_copy(update={"orientation": orientation}))
-            offset = turned_box.bottom_centroid - current
-            # a size-aware frame measures the gap with the target's extent, which the turn changes
-            turned_frame = RelationFrame.build(
-                models.frame(relation), reference_aabb(scene, references), turned_box.bottom_centroid,
-                turned_box.size,
-            )  # fmt: skip
-            turned_level = _LevelCheck(turned_frame, offset, distribution)
-            bottoms = turned_frame.to_cartesian(first.coordinates)
-            turned_checker = scene_geometry(scene).checker(target, params, orientation)
-            primary = first.relation_log_density[0]  # the first relation's: the turn changes the others'
-            batch, threshold = _check(turned_checker, first.coordinates,
-                                      *scored(primary, bottoms, frames_for(turned_box)),
-                                      bottoms - offset, turned_level, check_all)  # fmt: skip
-            if threshold > -np.inf:
-                batches.append(batch)
-                break
-        else:
-            orientation, yaw = target_obj.orientation, 0
-
-    widened = False
-    if threshold == -np.inf and spec.region is not None:
-        # Every likely spot is taken, but the relation holds further out: anywhere in the middle of the
-        # line between two references, anywhere inside the hull of several. Draw spots there, ranked by
-        # the model's density (they lie below its floor, within the relation by construction).
-        centres = np.array([aabb_of(scene, scene.get(r)).bottom_centroid for r in references])
-        bottoms = region_spots(spec.region, centres, samples, rng)
-        coordinates = frame.to_cylindrical(bottoms)
-        log_density = distribution.logpdf(coordinates)
-        positions = bottoms - (bottom_now - current)
-        batch, threshold = _check(checker, coordinates,
-                                  *scored(log_density, bottoms, extra_frames, below_floor_ok=True),
-                                  positions, level, check_all)  # fmt: skip
-        if threshold > -np.inf:
-            batches, yaw, orientation, widened = [*batches, batch], 0, target_obj.orientation, True
 
     candidates = batches[-1] if yaw or widened else _joined(batches)
     draws = len(batches) - (1 if yaw or widened else 0)
@@ -300,8 +329,11 @@ def place(
     feasible = np.flatnonzero(candidates.status == Verdict.FEASIBLE.value)
     if len(feasible) == 0:
         message = _failure(candidates, draws, scene, target, params, references, spec)
+        if extras:
+            first, further = temperatures
+            message += f"; the first relation's model widened {first:g} times, the further ones' {further:g}"
         failed = Placement(relation, target, list(references), None, orientation, -1, candidates, draws=draws,
-                           also=also)  # fmt: skip
+                           also=also, temperatures=temperatures)  # fmt: skip
         raise NoFeasiblePlacement(message, failed)
     best = feasible[log_density[feasible] >= threshold]
     chosen = int(best[np.argmin(np.linalg.norm(settled[best] - current, axis=1))])  # eq. (30)
@@ -318,7 +350,35 @@ def place(
         yaw=yaw,
         widened=widened,
         also=also,
+        temperatures=temperatures,
     )
+
+
+def _support_top(scene: Scene, relations: list[tuple[str, list[str]]]) -> float | None:
+    """The height of the top a compound request puts the target on (its *on top* references'), if any."""
+    tops = [reference_aabb(scene, refs).upper[2] for rid, refs in relations if rid == "on_top"]
+    return float(tops[0]) if tops and len(relations) > 1 else None
+
+
+def _lift(frame: RelationFrame, relation: str, support: float | None) -> np.ndarray:
+    """How far up a relation beside its references is read when the target rests on ``support``.
+
+    Such a relation was demonstrated on the table its references stand on (height coordinate 0 there), so
+    on top of something else ("on the cake box, close to the pastry case") it is read in the plane of that
+    top: candidates are lowered by this much before its density is evaluated, and its draws raised by it.
+    """
+    if support is None or relation == "on_top":
+        return np.zeros(3)
+    demonstrated_level = frame.to_cartesian(np.zeros((1, 3)))[0, 2]
+    return np.array([0.0, 0.0, support - demonstrated_level])
+
+
+def _within(distribution, temperature: float, coordinates: np.ndarray, log_density: np.ndarray) -> np.ndarray:
+    """Whether each candidate lies above the floor of ``distribution`` widened ``temperature`` times
+    (``log_density``: its own model's, reused at 1)."""
+    model = widened_model(distribution, temperature)
+    own = log_density if model is distribution else model.logpdf(coordinates)
+    return own >= density_floor(model)
 
 
 class _LevelCheck:
