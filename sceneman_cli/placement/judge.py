@@ -16,6 +16,8 @@ the readings below (all distances between bottom-projected footprint centres unl
 * closer to / further from: at least 10 % nearer / farther from the references' centre than before;
 * on the other side of: across the references' centre from where the target was (the two offsets point
   away from each other);
+* in a request that also puts the target on top of something ("on the cake box, close to the pastry
+  case"), the level every other relation is read at is that top, one level above its references;
 * always: collision-free (1 mm clearance) and supported (centre of mass 5 mm inside the contact, half
   the footprint resting), checked by a fresh checker on the final position.
 """
@@ -82,9 +84,12 @@ def _angle_between(a: float, b: float) -> float:
     return float(abs((a - b + np.pi) % (2 * np.pi) - np.pi))
 
 
-def judge(scene: Scene, relation: str, target: str, references: list[str], position) -> Judgement:
-    """Judge the target at ``position`` (its object position) in ``scene`` (the scene before the move)."""
-    verdict = reading(scene, relation, target, references, position)
+def judge(
+    scene: Scene, relation: str, target: str, references: list[str], position, level: float | None = None
+) -> Judgement:
+    """Judge the target at ``position`` (its object position) in ``scene`` (the scene before the move);
+    ``level``: the height the references are read at (None: their lowest bottom)."""
+    verdict = reading(scene, relation, target, references, position, level)
     verdicts, _ = FeasibilityChecker(scene, target, JUDGE_PARAMS).check(np.asarray(position, float)[None, :])
     if verdicts[0] is not Verdict.FEASIBLE:
         verdict.problems.append(f"not a valid resting place ({verdicts[0].value})")
@@ -118,8 +123,11 @@ def has_room(scene: Scene, relation: str, target: str, references: list[str], sp
     return False
 
 
-def reading(scene: Scene, relation: str, target: str, references: list[str], position) -> Judgement:
-    """The relation's plain geometric reading alone (no support or collision check)."""
+def reading(
+    scene: Scene, relation: str, target: str, references: list[str], position, level: float | None = None
+) -> Judgement:
+    """The relation's plain geometric reading alone (no support or collision check); ``level`` as in
+    :func:`judge`."""
     if relation not in READABLE:
         raise InputError(
             f"no geometric reading for relation {relation!r}; readable: {', '.join(sorted(READABLE))}"
@@ -132,7 +140,7 @@ def reading(scene: Scene, relation: str, target: str, references: list[str], pos
     c_ref, c0, c1 = _centre(merged), _centre(before), _centre(after)
     offset = c1 - c_ref
     distance = float(np.linalg.norm(offset))
-    level = abs(after.lower[2] - min(b.lower[2] for b in boxes))
+    level = abs(after.lower[2] - (min(b.lower[2] for b in boxes) if level is None else level))
     problems: list[str] = []
     measures = {"distance": distance, "level": float(level)}
 

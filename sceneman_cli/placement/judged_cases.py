@@ -25,6 +25,7 @@ from sceneman_cli.placement.options import DEFAULT_SAMPLES
 from sceneman_cli.placement.placer import place
 from sceneman_cli.relation_catalog import RELATIONS
 from sceneman_cli.relations.tasks import eligible_task
+from sceneman_cli.scene.geometry import reference_aabb
 from sceneman_cli.scene.model import RelationId, Scene
 from sceneman_cli.validation import raise_for
 
@@ -110,7 +111,8 @@ class PlacementReport:
 def _run(scene, case: PlacementCase, models, samples: int, seed: int, parser=None) -> dict:
     """One placement judged against the intended reading; a dict with ok, problems and what was done.
 
-    Every relation of the request is judged at the chosen spot, with the target turned as it was placed."""
+    Every relation of the request is judged at the chosen spot, with the target turned as it was placed;
+    with an *on top* relation among several, the others are read at the level of that top."""
     asked = case.relations()
     said, target = asked, case.target
     done: dict = {}
@@ -142,10 +144,19 @@ def _run(scene, case: PlacementCase, models, samples: int, seed: int, parser=Non
         if got != want
     ]
     turned = scene.moved(case.target, scene.get(case.target).position, orientation=result.orientation)
+    tops = [reference_aabb(scene, refs).upper[2] for relation, refs in asked if relation == "on_top"]
+    support = float(tops[0]) if tops and len(asked) > 1 else None
     problems = wrong + [
         problem
         for relation, references in asked
-        for problem in judge(turned, relation, case.target, references, result.position).problems
+        for problem in judge(
+            turned,
+            relation,
+            case.target,
+            references,
+            result.position,
+            None if relation == "on_top" else support,
+        ).problems  # fmt: skip
     ]
     return {"ok": not problems, "problems": problems, **done, "position": [float(v) for v in result.position]}
 
