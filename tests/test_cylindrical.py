@@ -88,16 +88,18 @@ def test_small_sample_kappa_is_bias_corrected():
     assert best_fisher_correction(10.0, 5) == pytest.approx(64 * 10 / 130)
 
 
-def test_a_tempered_model_keeps_its_mode_and_widens_every_spread():
+def test_a_widened_model_keeps_its_mode_and_direction_and_widens_radius_and_height():
     rng = np.random.default_rng(0)
     coords = np.column_stack(
         [rng.normal(1.4, 0.1, 300), rng.vonmises(-1.5, 40, 300), rng.normal(0.2, 0.05, 300)]
     )
     model = CylindricalDistribution().fit(coords)
-    wide = model.tempered(3.0)
+    wide = model.widened(3.0)
     assert wide.mu_phi_ == model.mu_phi_ and wide.mean_rh_ == pytest.approx(model.mean_rh_)
-    assert wide.cov_rh_ == pytest.approx(9 * model.cov_rh_) and wide.kappa_ == pytest.approx(model.kappa_ / 9)
+    assert wide.cov_rh_ == pytest.approx(9 * model.cov_rh_) and wide.kappa_ == model.kappa_
     drawn = wide.sample(4000, 1)
     assert np.std(drawn[:, 0]) == pytest.approx(3 * np.sqrt(model.cov_rh_[0, 0]), rel=0.1)
+    assert np.std(drawn[:, 2]) == pytest.approx(3 * np.sqrt(model.cov_rh_[1, 1]), rel=0.1)
+    assert np.std(drawn[:, 1]) == pytest.approx(np.std(model.sample(4000, 1)[:, 1]), rel=0.1)
     mode = np.array([[*model.mean_rh_[:1], model.mu_phi_, model.mean_rh_[1]]])
-    assert wide.logpdf(mode)[0] < model.logpdf(mode)[0]  # the same mass spread wider
+    assert wide.logpdf(mode)[0] == pytest.approx(model.logpdf(mode)[0] - 2 * np.log(3))  # spread wider

@@ -192,7 +192,7 @@ def test_a_turned_target_is_written_turned(cli, tmp_path):
 def test_a_compound_request_fulfils_every_relation(cli, tmp_path):
     import numpy as np
 
-    from sceneman_cli.placement.placer import density_floor, widened_model
+    from sceneman_cli.placement.placer import density_floor, loosened
     from sceneman_cli.relations.frames import RelationFrame
     from sceneman_cli.scene import load_scene
     from sceneman_cli.scene.geometry import aabb_of, reference_aabb
@@ -208,9 +208,9 @@ def test_a_compound_request_fulfils_every_relation(cli, tmp_path):
     assert (left["relation"], left["references"], close["relation"], close["references"]) == (
         "left", ["mint_tea"], "close_to", ["coffee_can"])  # fmt: skip
     assert left["log_density"] >= density_floor(shipped.get("left"))
-    first, further = out["counts"]["temperatures"]  # every relation is held to its (widened) model's floor
+    first, further = out["counts"]["loosened"]  # every relation is held to its (loosened) model's floor
     assert first == 1
-    loose = widened_model(shipped.get("close_to"), further)
+    loose = loosened(shipped.get("close_to"), further)
     tea = scene_model.get("apple_tea")
     box = aabb_of(scene_model, tea)
     frame = RelationFrame.build(

@@ -45,13 +45,15 @@ TURNS = tuple(sign * step for step in range(15, 180, 15) for sign in (1, -1)) + 
 # A compound request's relations, each learned alone, seldom share their likely regions ("left of the plate"
 # and "close to the bowl"), while the spots people accept for all of them do. Its candidates must lie above
 # every relation's density floor; when none of those is feasible (however drawn or turned), they are drawn
-# from the models widened by the next pair of factors here (CylindricalDistribution.tempered), the first
-# relation's and the further ones', and must lie above the widened models' floors: the further relations
-# (what the request adds to its first) are widened first, the first only when that is not enough.
-# Candidates are always ranked by the product of the models' own densities.
-COMPOUND_TEMPERATURES = ((1.0, 1.0), (1.0, 2.0), (1.0, 4.0), (1.0, 8.0), (2.0, 8.0), (4.0, 8.0), (8.0, 8.0))
+# from the models loosened by the next pair of factors here, the first relation's and the further ones', and
+# must lie above the loosened models' floors: the further relations (what the request adds to its first)
+# are loosened first, the first only when that is not enough. Loosening widens a model's radius and height
+# spread but keeps its direction (CylindricalDistribution.widened): the demonstrations show how far from
+# its references a person puts a thing when nothing else is asked, while "left" stays left whatever else
+# is asked. Candidates are always ranked by the product of the models' own densities.
+COMPOUND_LOOSENING = ((1.0, 1.0), (1.0, 2.0), (1.0, 4.0), (1.0, 8.0), (2.0, 8.0), (4.0, 8.0), (8.0, 8.0))
 _floors: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_widened: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_loosened: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def density_floor(distribution) -> float:
@@ -62,14 +64,15 @@ def density_floor(distribution) -> float:
     return _floors[distribution]
 
 
-def widened_model(distribution, temperature: float):
-    """The model widened ``temperature`` times (the model itself at 1), cached with its floor."""
-    if temperature == 1:
+def loosened(distribution, factor: float):
+    """The model with its radius and height spread ``factor`` times wider (itself at 1), cached with its
+    floor."""
+    if factor == 1:
         return distribution
-    by_temperature = _widened.setdefault(distribution, {})
-    if temperature not in by_temperature:
-        by_temperature[temperature] = distribution.tempered(temperature)
-    return by_temperature[temperature]
+    by_factor = _loosened.setdefault(distribution, {})
+    if factor not in by_factor:
+        by_factor[factor] = distribution.widened(factor)
+    return by_factor[factor]
 
 
 class NoFeasiblePlacement(JobFailed):
@@ -105,8 +108,8 @@ class Placement:
     yaw: float = 0  # degrees the target was turned about the vertical (0: as it stood)
     widened: bool = False  # found in the relation's region (RelationSpec.region) beyond the model's spots
     also: list[tuple[str, list[str]]] = field(default_factory=list)  # further relations it must fulfil
-    # a compound request's: how many times the first relation's and the further ones' models were widened
-    temperatures: tuple[float, float] = (1.0, 1.0)
+    # a compound request's: how many times the first relation's and the further ones' models were loosened
+    loosened: tuple[float, float] = (1.0, 1.0)
 
     @property
     def log_density(self) -> float:
@@ -122,7 +125,7 @@ class Placement:
             "draws": self.draws,
             "yaw": self.yaw,
             "widened": self.widened,
-            **({"temperatures": list(self.temperatures)} if self.also else {}),
+            **({"loosened": list(self.loosened)} if self.also else {}),
             "rejected": {v.value: int(np.sum(status == v.value)) for v in REJECTIONS},
         }
 
@@ -188,7 +191,7 @@ def place(
     """Find a feasible position for ``target`` fulfilling ``relation`` to ``references`` (and every
     (relation, references) of ``also``: candidates are drawn from every relation's model in its own frame,
     must lie above every relation's density floor, and are ranked by the product of the densities; when no
-    such candidate is feasible, the models are widened by the next pair of COMPOUND_TEMPERATURES and the
+    such candidate is feasible, the models are loosened by the next pair of COMPOUND_LOOSENING and the
     search repeated. With an *on top* relation, the others are read in the plane of that top (:func:`_lift`)).
 
     A candidate below the relation's density floor is never chosen. When no likely spot is free, more
@@ -231,28 +234,28 @@ def place(
                                      box.size) for _, rid, refs in extras]  # fmt: skip
         return [(f, _lift(f, rid, support)) for f, (_, rid, _) in zip(built, extras, strict=True)]
 
-    def scored(coordinates, log_density, bottoms, extra_frames, temperatures, below_floor_ok=False):
-        """(sum of the log densities, within every floor of the models widened by ``temperatures`` (the
+    def scored(coordinates, log_density, bottoms, extra_frames, loosening, below_floor_ok=False):
+        """(sum of the log densities, within every floor of the models loosened by ``loosening`` (the
         first's, the further ones'), per relation) of candidates at ``bottoms`` (``coordinates`` and
         ``log_density``: the first relation's)."""
         per = [log_density]
         inside = (
             np.ones(len(log_density), bool)
             if below_floor_ok
-            else _within(distribution, temperatures[0], coordinates, log_density)
+            else _within(distribution, loosening[0], coordinates, log_density)
         )
         for (extra, _, _), (extra_frame, extra_lift) in zip(extras, extra_frames, strict=True):
             coords = extra_frame.to_cylindrical(bottoms - extra_lift)
             per.append(extra.logpdf(coords))
-            inside &= _within(extra, temperatures[1], coords, per[-1])
+            inside &= _within(extra, loosening[1], coords, per[-1])
         per = np.array(per)
         return per.sum(axis=0), inside, per
 
-    def search(temperatures: tuple[float, float]):
-        """Draws, then turns, then the relation's region, with the models widened by ``temperatures``:
+    def search(loosening: tuple[float, float]):
+        """Draws, then turns, then the relation's region, with the models loosened by ``loosening``:
         (batches, threshold, orientation, yaw, found in the region)."""
-        proposal = widened_model(distribution, temperatures[0])
-        further = [widened_model(extra, temperatures[1]) for extra, _, _ in extras]
+        proposal = loosened(distribution, loosening[0])
+        further = [loosened(extra, loosening[1]) for extra, _, _ in extras]
         batches = []
         threshold = -np.inf
         extra_frames = frames_for(target_box)
@@ -266,7 +269,7 @@ def place(
             log_density = distribution.logpdf(coordinates)
             bottoms = frame.to_cartesian(coordinates) + lift
             positions = bottoms - (bottom_now - current)  # bottom centroid -> position
-            scores = scored(coordinates, log_density, bottoms, extra_frames, temperatures)
+            scores = scored(coordinates, log_density, bottoms, extra_frames, loosening)
             batch, threshold = _check(checker, coordinates, *scores, positions, level, check_all)
             batches.append(batch)
             if threshold > -np.inf:
@@ -291,7 +294,7 @@ def place(
                 primary = first.relation_log_density[0]  # the first relation's: the turn changes the others'
                 batch, threshold = _check(turned_checker, first.coordinates,
                                           *scored(first.coordinates, primary, bottoms, frames_for(turned_box),
-                                                  temperatures),
+                                                  loosening),
                                           bottoms - offset, turned_level, check_all)  # fmt: skip
                 if threshold > -np.inf:
                     batches.append(batch)
@@ -310,7 +313,7 @@ def place(
             log_density = distribution.logpdf(coordinates)
             positions = bottoms - (bottom_now - current)
             batch, threshold = _check(checker, coordinates,
-                                      *scored(coordinates, log_density, bottoms, extra_frames, temperatures,
+                                      *scored(coordinates, log_density, bottoms, extra_frames, loosening,
                                               below_floor_ok=True),
                                       positions, level, check_all)  # fmt: skip
             if threshold > -np.inf:
@@ -318,8 +321,8 @@ def place(
         return batches, threshold, orientation, yaw, in_region
 
     # a single relation is searched once, in its own model's likely region
-    for temperatures in COMPOUND_TEMPERATURES if extras else ((1.0, 1.0),):
-        batches, threshold, orientation, yaw, widened = search(temperatures)
+    for loosening in COMPOUND_LOOSENING if extras else ((1.0, 1.0),):
+        batches, threshold, orientation, yaw, widened = search(loosening)
         if threshold > -np.inf:
             break
 
@@ -330,10 +333,10 @@ def place(
     if len(feasible) == 0:
         message = _failure(candidates, draws, scene, target, params, references, spec)
         if extras:
-            first, further = temperatures
-            message += f"; the first relation's model widened {first:g} times, the further ones' {further:g}"
+            first, further = loosening
+            message += f"; the first relation's model loosened {first:g} times, the further ones' {further:g}"
         failed = Placement(relation, target, list(references), None, orientation, -1, candidates, draws=draws,
-                           also=also, temperatures=temperatures)  # fmt: skip
+                           also=also, loosened=loosening)  # fmt: skip
         raise NoFeasiblePlacement(message, failed)
     best = feasible[log_density[feasible] >= threshold]
     chosen = int(best[np.argmin(np.linalg.norm(settled[best] - current, axis=1))])  # eq. (30)
@@ -350,7 +353,7 @@ def place(
         yaw=yaw,
         widened=widened,
         also=also,
-        temperatures=temperatures,
+        loosened=loosening,
     )
 
 
@@ -373,10 +376,10 @@ def _lift(frame: RelationFrame, relation: str, support: float | None) -> np.ndar
     return np.array([0.0, 0.0, support - demonstrated_level])
 
 
-def _within(distribution, temperature: float, coordinates: np.ndarray, log_density: np.ndarray) -> np.ndarray:
-    """Whether each candidate lies above the floor of ``distribution`` widened ``temperature`` times
+def _within(distribution, factor: float, coordinates: np.ndarray, log_density: np.ndarray) -> np.ndarray:
+    """Whether each candidate lies above the floor of ``distribution`` loosened ``factor`` times
     (``log_density``: its own model's, reused at 1)."""
-    model = widened_model(distribution, temperature)
+    model = loosened(distribution, factor)
     own = log_density if model is distribution else model.logpdf(coordinates)
     return own >= density_floor(model)
 

@@ -158,15 +158,16 @@ class CylindricalDistribution(Estimator):
     def pdf(self, coords: Any) -> np.ndarray:
         return np.exp(self.logpdf(coords))
 
-    def tempered(self, temperature: float) -> CylindricalDistribution:
-        """The density raised to 1/temperature² and renormalised: the same mode, every spread widened by
-        ``temperature`` (covariance times its square, concentration divided by it)."""
+    def widened(self, factor: float) -> CylindricalDistribution:
+        """The same relation with its radius and height spread ``factor`` times wider (covariance times its
+        square) and its direction kept: further from or nearer to the references than demonstrated, never
+        on another side of them."""
         self._check_fitted()
         return type(self).from_parameters(
             self.mean_rh_,
-            self.cov_rh_ * temperature**2,
+            self.cov_rh_ * factor**2,
             self.mu_phi_,
-            self.kappa_ / temperature**2,
+            self.kappa_,
             self.n_samples_,
             self.regularisation_,
             **self.get_params(),
