@@ -208,7 +208,9 @@ def test_a_compound_request_fulfils_every_relation(cli, tmp_path):
     assert (left["relation"], left["references"], close["relation"], close["references"]) == (
         "left", ["mint_tea"], "close_to", ["coffee_can"])  # fmt: skip
     assert left["log_density"] >= density_floor(shipped.get("left"))
-    loose = loosened(shipped.get("close_to"))  # a further relation is held to its loosened model's floor
+    first, further = out["counts"]["loosened"]  # every relation is held to its (loosened) model's floor
+    assert first == 1
+    loose = loosened(shipped.get("close_to"), further)
     tea = scene_model.get("apple_tea")
     box = aabb_of(scene_model, tea)
     frame = RelationFrame.build(
