@@ -178,3 +178,5 @@ placement-eval: $(STAMP)
 	$(BIN)/sceneman eval-placement datasets/placement_eval/holdout2.jsonl > placement_eval_holdout2.json
 	$(BIN)/sceneman eval-placement datasets/placement_eval/hard.jsonl > placement_eval_hard.json
 	$(BIN)/sceneman eval-placement datasets/placement_eval/compound.jsonl > placement_eval_compound.json
+	$(BIN)/sceneman eval-placement datasets/placement_eval/hard2.jsonl > placement_eval_hard2.json
+	$(BIN)/sceneman eval-placement datasets/placement_eval/compound2.jsonl > placement_eval_compound2.json
