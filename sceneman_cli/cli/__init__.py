@@ -1,30 +1,57 @@
-"""Command-line interface: one module per subcommand, registered on the shared typer app."""
+"""Command-line interface: one module per subcommand, registered on the shared typer app.
 
-from sceneman_cli.cli import (  # noqa: F401  (importing a module registers its command)
-    calibrate,
-    capture,
-    collect,
-    concepts,
-    context,
-    demos,
-    demos_info,
-    eval_language,
-    eval_placement,
-    fit,
-    gen_commands,
-    gen_scenes,
-    ingest,
-    markers,
-    parse,
-    place,
-    qsr,
-    show,
-    simulate_demos,
-    train_ner,
-    validate,
-)
-from sceneman_cli.cli._app import app
+Importing a command's module registers it. ``sceneman COMMAND ...`` imports only that command's modules, so
+a command does not pay for the imports of the others; the app with every command (``app`` here, for the
+group's help, completion and an unknown command) imports them all.
+"""
+
+import importlib
+import os
+import sys
+
+# The modules registering each command, in the order the group lists the commands.
+COMMAND_MODULES = {
+    "calibrate": ("calibrate",),
+    "capture": ("capture",),
+    "collect": ("collect",),
+    "concepts": ("concepts",),
+    "context": ("context",),
+    "demos": ("demos", "demos_info"),
+    "eval-language": ("eval_language",),
+    "eval-placement": ("eval_placement",),
+    "fit": ("fit",),
+    "gen-commands": ("gen_commands",),
+    "gen-scenes": ("gen_scenes",),
+    "ingest": ("ingest",),
+    "markers": ("markers",),
+    "parse": ("parse",),
+    "place": ("place",),
+    "qsr": ("qsr",),
+    "show": ("show",),
+    "simulate-demos": ("simulate_demos",),
+    "train-ner": ("train_ner",),
+    "validate": ("validate",),
+}
+
+
+def load_commands(names=None):
+    """Register the commands ``names`` (default: every command) and return the app."""
+    for name in COMMAND_MODULES if names is None else names:
+        for module in COMMAND_MODULES[name]:
+            importlib.import_module(f"{__name__}.{module}")
+    from sceneman_cli.cli._app import app
+
+    return app
+
+
+def __getattr__(name: str):
+    if name == "app":
+        return load_commands()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def main() -> None:
-    app()
+    command = sys.argv[1] if len(sys.argv) > 1 else None
+    completing = "_SCENEMAN_COMPLETE" in os.environ  # completion lists every command
+    only = [command] if command in COMMAND_MODULES and not completing else None
+    load_commands(only)()

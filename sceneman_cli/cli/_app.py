@@ -58,14 +58,18 @@ _USAGE_ERROR = typer.BadParameter.__mro__[1]
 
 
 class SceneManGroup(typer.core.TyperGroup):
-    """The command group, with conventional metavars on every subcommand's options, and usage errors of
-    every subcommand as one line, like every other bad input (click's form repeats the usage block)."""
+    """The command group, with conventional metavars on every subcommand's options, their plain values
+    converted without pydantic (``coercion``), and usage errors of every subcommand as one line, like every
+    other bad input (click's form repeats the usage block)."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         conventional_metavars(self)
 
     def parse_args(self, ctx: Any, args: list[str]) -> list[str]:
+        from sceneman_cli.cli.coercion import use_plain_coercion
+
+        use_plain_coercion(self, ctx)  # here, once typer has added its completion options too
         ctx.meta["sceneman.args"] = list(args)  # the whole command line, to name a refused value
         return super().parse_args(ctx, args)
 
