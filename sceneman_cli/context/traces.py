@@ -268,31 +268,39 @@ def _csv_header(line: str, number: int, source: str) -> tuple[list[str], list[in
 def _csv_states(rows: list[tuple[int, str]], header: list[str], width: int, source: str):
     """The objects' names (from the first state) and the value columns as a (T, columns) array, read
     ``_ROW_CHUNK`` rows at a time (so that only one chunk's cells are held): every row has the header's
-    fields and the same names, and every value is a finite number within ``MAX_COORDINATE``."""
+    fields and the first row's names, and every value is a finite number within ``MAX_COORDINATE``."""
     columns = len(header)
     n = columns // width
     value_columns = [k * width + c for k in range(n) for c in range(1, width)]
     names: tuple[str, ...] = ()
+    first: list[str] = []  # the first row's name cells as written
     blocks = []
     for start in range(0, len(rows), _ROW_CHUNK):
         chunk = rows[start : start + _ROW_CHUNK]
         texts = [line for _, line in chunk]
-        records = _csv_records(chunk, texts, source)
-        for (number, _), record in zip(chunk, records, strict=True):
-            if len(record) != columns:
-                raise InputError(
-                    f"{source}: line {number}: {len(record)} fields, the header has {columns} "
-                    "(every state of a trace must hold the same objects)"
-                )
+        # Rows of plain cells (most traces) are checked in a few numpy calls; any other chunk, and one that
+        # fails that check, goes through the csv module row by row, which finds the fault and words it.
+        records = None if _plain_rows(texts, columns, width) else _csv_records(chunk, texts, source)
+        if records is not None:
+            for (number, _), record in zip(chunk, records, strict=True):
+                if len(record) != columns:
+                    raise InputError(
+                        f"{source}: line {number}: {len(record)} fields, the header has {columns} "
+                        "(every state of a trace must hold the same objects)"
+                    )
         if start == 0:
-            names = tuple(cell.strip() for cell in records[0][::width])
+            first = (records[0] if records is not None else texts[0].split(","))[::width]
+            names = tuple(cell.strip() for cell in first)
             if len(set(names)) != n or not all(names):
                 raise InputError(
                     f"{source}: line {chunk[0][0]}: object names must be distinct and non-empty "
                     f"(got {list(names)[:8]})"
                 )
             _check_names(names, f"{source}: line {chunk[0][0]}")
-        _check_state_names(chunk, records, names, width, source)
+        if records is None and texts[0].split(",")[::width] != first:
+            records = [text.split(",") for text in texts]  # the same names, spelt otherwise: checked below
+        if records is not None:
+            _check_state_names(chunk, records, first, names, width, source)
         blocks.append(
             _chunk_values(chunk, texts, records, [header[c] for c in value_columns], value_columns, source)
         )
@@ -307,8 +315,36 @@ def _csv_states(rows: list[tuple[int, str]], header: list[str], width: int, sour
     return names, values
 
 
-def _check_state_names(chunk, records: list[list[str]], names: tuple[str, ...], width: int, source: str):
-    first = records[0][::width]
+def _plain_rows(texts: list[str], columns: int, width: int) -> bool:
+    """Whether every row is ``columns`` cells without quotes, carriage returns or NULs (which the csv
+    module splits at their commas, as ``str.split`` does) and holds the first row's object names (every
+    ``width``-th cell) spelt the same. Decided on the bytes of the chunk at once, not row by row."""
+    body = "\n".join(texts)
+    if '"' in body or "\r" in body or "\x00" in body:
+        return False
+    data = np.frombuffer(body.encode("utf-8", "surrogatepass"), dtype=np.uint8)
+    ends = np.flatnonzero((data == ord(",")) | (data == ord("\n")))  # where each cell but the last ends
+    if len(ends) != len(texts) * columns - 1:
+        return False
+    ends = np.append(ends, len(data)).reshape(len(texts), columns)
+    if not (data[ends[:-1, -1]] == ord("\n")).all():  # the newlines fall after every row's last cell
+        return False
+    starts = np.concatenate(([0], ends.ravel()[:-1] + 1)).reshape(ends.shape)
+    for column in range(0, columns, width):
+        begin, length = starts[:, column], ends[:, column] - starts[:, column]
+        if not (length == length[0]).all():
+            return False
+        if length[0]:
+            cells = data[begin[:, None] + np.arange(length[0])]
+            if not (cells == cells[0]).all():
+                return False
+    return True
+
+
+def _check_state_names(chunk, records: list[list[str]], first: list[str], names: tuple[str, ...], width: int,
+                       source: str):  # fmt: skip
+    """Every record holds the objects ``names``: its name cells are the first row's (``first``) or, spelt
+    otherwise (spaces around them), the same names."""
     for t, record in enumerate(records):
         got = record[::width]
         if got != first and tuple(cell.strip() for cell in got) != names:
@@ -334,7 +370,8 @@ def _chunk_values(
 ) -> np.ndarray:
     """A chunk's value cells as floats (numpy's reader, which splits quoted cells as the ``csv`` module
     does); where it fails, Python's float() cell by cell, the first cell that is not a finite number an
-    error naming its line and column (numpy refuses some that float() reads, such as ``1_0``)."""
+    error naming its line and column (numpy refuses some that float() reads, such as ``1_0``). ``records``
+    None: the rows are plain (:func:`_plain_rows`), their cells those of ``str.split``."""
     try:
         values = np.loadtxt(
             texts, delimiter=",", quotechar='"', usecols=value_columns, ndmin=2,
@@ -344,6 +381,8 @@ def _chunk_values(
         values = None
     if values is not None and np.isfinite(values).all():
         return values
+    if records is None:
+        records = [text.split(",") for text in texts]
     values = np.empty((len(records), len(value_columns)))
     for t, record in enumerate(records):
         for c, column in enumerate(value_columns):

@@ -1,0 +1,71 @@
+"""`sceneman qsr`'s fast paths give what the plain ones give: the CSV reader's check of plain rows the csv
+module's row-by-row reading (the same trace, or the same error), on awkward traces and across chunks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sceneman_cli.context import traces
+from sceneman_cli.errors import InputError
+
+HEADER = "o1,x1,y1,w1,l1,o2,x2,y2,w2,l2\n"
+AWKWARD = [
+    HEADER + "a,1,2,3,4,b,5,6,7,8\na,1.5,-2,0,4e0,b,5,6,.5,8.\n",
+    HEADER + "tasse_ß,1,2,3,4,杯,5,6,7,8\ntasse_ß,2,2,3,4,杯,5,6,7,8\n",  # names of several bytes
+    HEADER + "a,1,2,3,4,b,5,6,7,8\n a ,1,2,3,4,b ,5,6,7,8\n",  # the same names with spaces around
+    HEADER + "a,1,2,3,4,b,5,6,7,8\r\na,1,2,3,4,b,5,6,7,8\r\n",  # CRLF
+    HEADER + '"a",1,2,3,4,b,5,6,7,8\na,1,2,3,4,"b",5,6,7,8\n',  # quoted cells
+    HEADER + "a,1,2,3,4,b,5,6,7,8\na,1,2,3,4,c,5,6,7,8\n",  # an object renamed
+    HEADER + "a,1,2,3,4,b,5,6,7,8\na,1,2,3,4,bb,5,6,7,8\n",  # a name of another length
+    HEADER + "a,1,2,3,4,b,5,6,7,8\na,1,2,3,4,b,5,6,7\n",  # a field missing
+    HEADER + "a,1,2,3,4,b,5,6,7,8\na,1,2,3,4,b,5,6,7,8,9\n",  # a field too many
+    HEADER + "a,1,2,3,4,b,5,6,7,8\na,1,2,3,4\nb,5,6,7,8\n",  # a state over two lines
+    HEADER + "a,1_0,2,3,4,b,5,6,7,8\na, 1.5 ,2,3,4,b,5,6,7,8\n",  # cells numpy refuses and float() reads
+    HEADER + "a,1,2,3,4,b,5,nan,7,8\n",
+    HEADER + "a,1,2,3,4,b,5,6,-7,8\n",
+    HEADER + "a,1,2,3,4,a,5,6,7,8\n",  # names not distinct
+    HEADER + ",1,2,3,4,b,5,6,7,8\n,1,2,3,4,b,5,6,7,8\n",  # a name empty
+    HEADER + "a b,1,2,3,4,b,5,6,7,8\n",
+    HEADER + "a,1,2,3,4,b,5,6,7,8\n\n  \na,1,2,3,4,b,5,6,7,8\n",  # blank lines
+    HEADER + "a,1,2,3,4,b,5,6,7,8\na,1,2,3,4,b,5,6,7,8\x00\n",
+]
+
+
+def outcome(text: str):
+    try:
+        trace = traces.trace_from_csv(text, "x")
+    except InputError as exc:
+        return "error", exc.problems
+    arrays = [trace.x, trace.y, trace.xsize, trace.ysize]
+    return "trace", trace.names, [a.tolist() for a in arrays], [np.signbit(a).tolist() for a in arrays]
+
+
+def row_by_row(text: str, monkeypatch) -> tuple:
+    with monkeypatch.context() as patch:
+        patch.setattr(traces, "_plain_rows", lambda texts, columns, width: False)
+        return outcome(text)
+
+
+@pytest.mark.parametrize("text", AWKWARD)
+def test_plain_rows_are_read_as_the_csv_module_reads_them(text, monkeypatch):
+    assert outcome(text) == row_by_row(text, monkeypatch)
+
+
+def test_chunks_of_plain_and_quoted_rows(monkeypatch):
+    """Rows are read a chunk at a time; a chunk of plain rows after one with quotes (or before) reads the
+    same, and an object renamed in a later chunk is refused there (it was once taken for the chunk's own)."""
+    monkeypatch.setattr(traces, "_ROW_CHUNK", 2)
+    rows = ["a,1,2,3,4,b,5,6,7,8", '"a",2,2,3,4,b,5,6,7,8', "a,3,2,3,4,b,5,6,7,8", " a,4,2,3,4,b,5,6,7,8"]
+    text = HEADER + "\n".join(rows * 2) + "\n"
+    assert outcome(text) == row_by_row(text, monkeypatch)
+    assert outcome(text)[2][0] == [[x, 5.0] for x in (1.0, 2.0, 3.0, 4.0) * 2]
+    renamed = HEADER + "\n".join([rows[0], rows[0], "c,1,2,3,4,d,5,6,7,8", "c,1,2,3,4,d,5,6,7,8"]) + "\n"
+    assert (
+        outcome(renamed)
+        == row_by_row(renamed, monkeypatch)
+        == (
+            "error",
+            ["x: line 4: lacks object 'a'; every state must hold the same objects"],
+        )
+    )
