@@ -1,5 +1,6 @@
 """`sceneman qsr`'s fast paths give what the plain ones give: the CSV reader's check of plain rows the csv
-module's row-by-row reading (the same trace, or the same error), on awkward traces and across chunks."""
+module's row-by-row reading (the same trace, or the same error), on awkward traces and across chunks; its
+decimal cells read in numpy what float() reads."""
 
 from __future__ import annotations
 
@@ -43,7 +44,7 @@ def outcome(text: str):
 
 def row_by_row(text: str, monkeypatch) -> tuple:
     with monkeypatch.context() as patch:
-        patch.setattr(traces, "_plain_rows", lambda texts, columns, width: False)
+        patch.setattr(traces, "_plain_cells", lambda texts, columns, width: None)
         return outcome(text)
 
 
@@ -69,3 +70,39 @@ def test_chunks_of_plain_and_quoted_rows(monkeypatch):
             ["x: line 4: lacks object 'a'; every state must hold the same objects"],
         )
     )
+
+
+def cells_of(strings: list[str]):
+    """``strings`` as the cells of one row: the bytes, and each cell's start and end."""
+    lengths = np.array([len(text.encode()) for text in strings])
+    starts = np.concatenate(([0], np.cumsum(lengths + 1)[:-1]))
+    data = np.frombuffer(",".join(strings).encode(), dtype=np.uint8)
+    return data, starts[None, :], (starts + lengths)[None, :]
+
+
+def test_decimal_cells_are_read_as_float_reads_them():
+    rng = np.random.default_rng(7)
+    decimals = ["0", "-0", "-0.0", "00012", "5.", ".5", "-.5", "123456789012345", "0.00000000000001",
+                "999999999999999", "-99999999999.9999", "43.0", "1.1", "0.3", "2.675"]  # fmt: skip
+    for _ in range(3000):
+        whole, fraction = rng.integers(0, 16, 2)
+        if whole + fraction == 0 or whole + fraction > 15:
+            continue
+        text = "".join(rng.choice(list("0123456789"), whole)) + "." * bool(fraction)
+        text += "".join(rng.choice(list("0123456789"), fraction))
+        decimals.append(("-" if rng.random() < 0.3 else "") + text)
+    values = traces._decimal_values(*cells_of(decimals))
+    expected = np.array([float(text) for text in decimals])
+    assert values is not None and values.shape == (1, len(decimals))
+    assert values[0].tobytes() == expected.tobytes()  # bit for bit, the sign of zero too
+
+
+@pytest.mark.parametrize(
+    "cell",
+    ["", "-", ".", "-.", "1.2.3", "1e5", "+1", " 1", "1 ", "--1", "1-", "٣", "0x1", "inf", "nan", "1_0",
+     "1234567890123456", "0.000000000000001", "½", "1,5"],
+)  # fmt: skip
+def test_other_cells_are_left_to_the_general_reader(cell):
+    assert traces._decimal_values(*cells_of([cell])) is None
+    assert traces._decimal_values(*cells_of(["1.5", cell, "2"])) is None
+    assert traces._decimal_values(*cells_of(["1.5", cell])) is None

@@ -280,7 +280,8 @@ def _csv_states(rows: list[tuple[int, str]], header: list[str], width: int, sour
         texts = [line for _, line in chunk]
         # Rows of plain cells (most traces) are checked in a few numpy calls; any other chunk, and one that
         # fails that check, goes through the csv module row by row, which finds the fault and words it.
-        records = None if _plain_rows(texts, columns, width) else _csv_records(chunk, texts, source)
+        cells = _plain_cells(texts, columns, width)
+        records = None if cells is not None else _csv_records(chunk, texts, source)
         if records is not None:
             for (number, _), record in zip(chunk, records, strict=True):
                 if len(record) != columns:
@@ -302,7 +303,9 @@ def _csv_states(rows: list[tuple[int, str]], header: list[str], width: int, sour
         if records is not None:
             _check_state_names(chunk, records, first, names, width, source)
         blocks.append(
-            _chunk_values(chunk, texts, records, [header[c] for c in value_columns], value_columns, source)
+            _chunk_values(
+                chunk, texts, records, cells, [header[c] for c in value_columns], value_columns, source
+            )
         )
     values = np.concatenate(blocks)
     beyond = np.argwhere(np.abs(values) > MAX_COORDINATE)
@@ -315,30 +318,69 @@ def _csv_states(rows: list[tuple[int, str]], header: list[str], width: int, sour
     return names, values
 
 
-def _plain_rows(texts: list[str], columns: int, width: int) -> bool:
-    """Whether every row is ``columns`` cells without quotes, carriage returns or NULs (which the csv
-    module splits at their commas, as ``str.split`` does) and holds the first row's object names (every
-    ``width``-th cell) spelt the same. Decided on the bytes of the chunk at once, not row by row."""
+def _plain_cells(texts: list[str], columns: int, width: int):
+    """Where every row is ``columns`` cells without quotes, carriage returns or NULs (which the csv module
+    splits at their commas, as ``str.split`` does) and holds the first row's object names (every
+    ``width``-th cell) spelt the same: the chunk's UTF-8 bytes and the (rows, columns) start and end of
+    each cell in them; otherwise None. Decided on the bytes of the chunk at once, not row by row."""
     body = "\n".join(texts)
     if '"' in body or "\r" in body or "\x00" in body:
-        return False
+        return None
     data = np.frombuffer(body.encode("utf-8", "surrogatepass"), dtype=np.uint8)
     ends = np.flatnonzero((data == ord(",")) | (data == ord("\n")))  # where each cell but the last ends
     if len(ends) != len(texts) * columns - 1:
-        return False
+        return None
     ends = np.append(ends, len(data)).reshape(len(texts), columns)
     if not (data[ends[:-1, -1]] == ord("\n")).all():  # the newlines fall after every row's last cell
-        return False
+        return None
     starts = np.concatenate(([0], ends.ravel()[:-1] + 1)).reshape(ends.shape)
     for column in range(0, columns, width):
         begin, length = starts[:, column], ends[:, column] - starts[:, column]
         if not (length == length[0]).all():
-            return False
+            return None
         if length[0]:
-            cells = data[begin[:, None] + np.arange(length[0])]
-            if not (cells == cells[0]).all():
-                return False
-    return True
+            name = data[begin[:, None] + np.arange(length[0])]
+            if not (name == name[0]).all():
+                return None
+    return data, starts, ends
+
+
+_MAX_DECIMAL_DIGITS = 15  # an integer of 15 digits is exact in binary64, as are 10**0 ... 10**22
+_POWERS_OF_TEN = np.array([float(10**k) for k in range(_MAX_DECIMAL_DIGITS + 1)])
+
+
+def _decimal_values(data: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray | None:
+    """The cells (``starts``, ``ends`` into ``data``) as floats when each is a plain decimal (``-12``,
+    ``3.25``, ``.5``: an optional minus, digits, at most one point, at most 15 digits), else None.
+
+    The digits make an integer and the point a power of ten, both exact in binary64, so their quotient is
+    the correctly rounded value of the decimal: what float() gives. Every cell is read at once, a
+    character position at a time.
+    """
+    begin, lengths = starts.ravel().astype(np.int32), (ends - starts).ravel().astype(np.int32)  # < 64 MiB
+    most = int(lengths.max(initial=0))
+    if most == 0 or most > _MAX_DECIMAL_DIGITS + 2:
+        return None
+    mantissa = np.zeros(len(begin), dtype=np.int64)
+    digits, points, after_point = (np.zeros(len(begin), dtype=np.int8) for _ in range(3))
+    last = len(data) - 1  # an empty last cell starts beyond the data: what is read there is not used
+    minus = (data[np.minimum(begin, last)] == ord("-")) & (lengths > 0)
+    for k in range(most):
+        char = data[np.minimum(begin + k, last)]
+        inside = lengths > k
+        digit = char - np.uint8(ord("0"))  # wraps below "0": only digits are < 10
+        is_digit = (digit < 10) & inside
+        is_point = (char == ord(".")) & inside
+        if (inside & ~(is_digit | is_point | (minus if k == 0 else False))).any():
+            return None
+        mantissa = np.where(is_digit, mantissa * 10 + digit, mantissa)
+        digits += is_digit
+        points += is_point
+        after_point += is_digit & (points > 0)
+    if digits.min() < 1 or digits.max() > _MAX_DECIMAL_DIGITS or points.max() > 1:
+        return None
+    values = mantissa / _POWERS_OF_TEN[after_point]
+    return np.where(minus, -values, values).reshape(starts.shape)
 
 
 def _check_state_names(chunk, records: list[list[str]], first: list[str], names: tuple[str, ...], width: int,
@@ -366,12 +408,18 @@ def _check_names(names: tuple[str, ...], where: str) -> None:
 
 
 def _chunk_values(
-    chunk, texts: list[str], records, names: list[str], value_columns: list[int], source: str
+    chunk, texts: list[str], records, cells, names: list[str], value_columns: list[int], source: str
 ) -> np.ndarray:
     """A chunk's value cells as floats (numpy's reader, which splits quoted cells as the ``csv`` module
     does); where it fails, Python's float() cell by cell, the first cell that is not a finite number an
     error naming its line and column (numpy refuses some that float() reads, such as ``1_0``). ``records``
-    None: the rows are plain (:func:`_plain_rows`), their cells those of ``str.split``."""
+    None: the rows are plain, their cells those of ``str.split`` and ``cells`` where they are
+    (:func:`_plain_cells`); plain decimal cells are read from there."""
+    if cells is not None:
+        data, starts, ends = cells
+        values = _decimal_values(data, starts[:, value_columns], ends[:, value_columns])
+        if values is not None:
+            return values
     try:
         values = np.loadtxt(
             texts, delimiter=",", quotechar='"', usecols=value_columns, ndmin=2,
