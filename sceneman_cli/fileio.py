@@ -7,7 +7,7 @@ import os
 import stat
 import sys
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -278,6 +278,12 @@ def check_png_path(path: str | Path, inputs: tuple[str | Path, ...] = ()) -> Non
 
 def write_atomic_bytes(path: str | Path, data: bytes) -> None:
     """Binary version of :func:`write_atomic`; writing through a symlink replaces the file it points to."""
+    write_atomic_pieces(path, (data,))
+
+
+def write_atomic_pieces(path: str | Path, pieces: Iterable[bytes]) -> None:
+    """:func:`write_atomic_bytes` of the bytes ``pieces`` make, written as they come (a long output need
+    not be held whole)."""
     target = Path(os.path.realpath(path))
     check_output_path(target)
     try:
@@ -287,7 +293,8 @@ def write_atomic_bytes(path: str | Path, data: bytes) -> None:
         raise InputError(f"{target}: cannot write ({exc.strerror or exc})") from None
     try:
         with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
+            for piece in pieces:
+                handle.write(piece)
             handle.flush()
             os.fsync(handle.fileno())
         os.chmod(tmp, target.stat().st_mode & 0o777 if target.exists() else 0o644)
@@ -334,11 +341,31 @@ def append_lines(path: str | Path, lines: list[str]) -> None:
 def write_stdout(text: str) -> None:
     """Write ``text`` to standard output; a closed standard output (``>&-``) is an :class:`InputError`,
     never a silent success."""
+    _to_stdout(lambda stream: stream.write(text))
+
+
+def write_stdout_pieces(pieces: Iterable[bytes]) -> None:
+    """Write the UTF-8 ``pieces`` to standard output as they come, as :func:`write_stdout` writes text."""
+
+    def write(stream) -> None:
+        buffer = getattr(stream, "buffer", None)
+        if buffer is not None:
+            stream.flush()  # what was written as text goes first
+        for piece in pieces:
+            if buffer is not None:
+                buffer.write(piece)
+            else:
+                stream.write(piece.decode())
+
+    _to_stdout(write)
+
+
+def _to_stdout(write) -> None:
     stream = sys.stdout
     try:
         if stream is None:
             raise OSError(9, "Bad file descriptor")
-        stream.write(text)
+        write(stream)
         stream.flush()
     except BrokenPipeError:
         raise
@@ -369,6 +396,15 @@ def emit(data: Any, fmt: str = "json", dest: str | Path | None = None) -> None:
         write_stdout(text)
     else:
         write_atomic(dest, text)
+
+
+def emit_pieces(pieces: Iterable[bytes], dest: str | Path | None = None) -> None:
+    """An answer already encoded as UTF-8 pieces (a long TSV, say), written as they come: to standard
+    output for ``dest`` None or "-", as :func:`emit` writes it, anything else a file written atomically."""
+    if dest is None or str(dest) == "-":
+        write_stdout_pieces(pieces)
+    else:
+        write_atomic_pieces(dest, pieces)
 
 
 def pretty_json(data: Any, finite: bool = False) -> str:

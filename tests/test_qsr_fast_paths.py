@@ -1,14 +1,20 @@
 """`sceneman qsr`'s fast paths give what the plain ones give: the CSV reader's check of plain rows the csv
 module's row-by-row reading (the same trace, or the same error), on awkward traces and across chunks; its
-decimal cells read in numpy what float() reads."""
+decimal cells read in numpy what float() reads; the writer, a piece at a time, the bytes of the csv and
+json modules writing a row per relation."""
 
 from __future__ import annotations
+
+import csv
+import io
+import json
 
 import numpy as np
 import pytest
 
 from sceneman_cli.context import traces
 from sceneman_cli.errors import InputError
+from sceneman_cli.qsr import Trace, compute, get_calculus, output
 
 HEADER = "o1,x1,y1,w1,l1,o2,x2,y2,w2,l2\n"
 AWKWARD = [
@@ -106,3 +112,66 @@ def test_other_cells_are_left_to_the_general_reader(cell):
     assert traces._decimal_values(*cells_of([cell])) is None
     assert traces._decimal_values(*cells_of(["1.5", cell, "2"])) is None
     assert traces._decimal_values(*cells_of(["1.5", cell])) is None
+
+
+AWKWARD_NAMES = "o1,x1,y1,w1,l1,o2,x2,y2,w2,l2,o3,x3,y3,w3,l3\n" + "".join(
+    f'"cup,blue",{t},2,3,4,tasse_ß,{t % 3},5.5,1,1,"a""b",3,{-t},2,2\n' for t in range(9)
+)
+
+
+def csv_module_rows(results, with_calculus: bool) -> str:
+    """The TSV the plain way: the csv module writing one row per relation that exists."""
+    out = io.StringIO()
+    writer = csv.writer(out, delimiter="\t", lineterminator="\n", quoting=csv.QUOTE_NONE, quotechar=None)
+    writer.writerow(
+        ["t", "objects", "calculus", "relation"] if with_calculus else ["t", "objects", "relation"]
+    )
+    for t in range(results[0].codes.shape[0]):
+        for result in results:
+            labels = result.labels()[t]
+            for k, names in enumerate(result.tuple_names()):
+                if result.valid is None or result.valid[t, k]:
+                    cells = [t + 1, " ".join(names), result.calculus, labels[k]]
+                    writer.writerow(cells if with_calculus else cells[:2] + cells[3:])
+    return out.getvalue()
+
+
+def json_module_lines(results) -> str:
+    lines = []
+    for t in range(results[0].codes.shape[0]):
+        for result in results:
+            labels = result.labels()[t]
+            for k, names in enumerate(result.tuple_names()):
+                if result.valid is None or result.valid[t, k]:
+                    record = {
+                        "t": t + 1,
+                        "objects": list(names),
+                        "calculus": result.calculus,
+                        "relation": labels[k],
+                    }
+                    lines.append(json.dumps(record) + "\n")
+    return "".join(lines)
+
+
+def with_absences(trace: Trace) -> Trace:
+    present = np.ones(trace.x.shape, dtype=bool)
+    present[1, 0] = present[4, 1] = present[4, 2] = False
+    present[7] = False  # a step with no object at all
+    return Trace(trace.names, trace.x, trace.y, None, trace.xsize, trace.ysize, present)
+
+
+@pytest.mark.parametrize("lines_per_piece", [7, 20_000])
+@pytest.mark.parametrize("calculi", [["rcc8"], ["tpcc", "rcc8", "cardir", "ra", "argd"]])
+@pytest.mark.parametrize("absences", [False, True])
+def test_the_writer_gives_the_bytes_of_the_csv_and_json_modules(
+    monkeypatch, lines_per_piece, calculi, absences
+):
+    monkeypatch.setattr(output, "_LINES_PER_PIECE", lines_per_piece)  # pieces that end mid-step too
+    trace = traces.trace_from_csv(AWKWARD_NAMES, "x")
+    assert trace.names == ("cup,blue", "tasse_ß", 'a"b')
+    trace = with_absences(trace) if absences else trace
+    params = {"argd": {"thresholds": {"near": 2.0, "far": 5.0}}}
+    results = [compute(trace, get_calculus(name, **params.get(name, {}))) for name in calculi]
+    tsv = b"".join(output.tsv_pieces(results))
+    assert tsv == csv_module_rows(results, len(calculi) > 1).encode()
+    assert b"".join(output.jsonl_pieces(results)) == json_module_lines(results).encode()

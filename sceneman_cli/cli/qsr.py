@@ -75,9 +75,10 @@ def qsr_cli(
         check_output_path,
         display_name,
         emit,
+        emit_pieces,
     )
     from sceneman_cli.qsr import compute, get_calculus
-    from sceneman_cli.qsr.output import jsonl_text, relation_facts, tsv_text
+    from sceneman_cli.qsr.output import jsonl_pieces, relation_facts, tsv_pieces
 
     if not 1 <= max_relations <= MAX_RELATIONS_LIMIT:
         raise InputError(
@@ -104,7 +105,7 @@ def qsr_cli(
         scene["relations"] = kept + relation_facts(results)
         emit(scene, "scene", output)
     else:
-        emit(tsv_text(results) if output_format is Layout.tsv else jsonl_text(results), dest=output)
+        emit_pieces(tsv_pieces(results) if output_format is Layout.tsv else jsonl_pieces(results), output)
 
 
 def _relation_cap(engines: list, max_relations: int, source: str):

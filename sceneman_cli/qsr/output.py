@@ -8,29 +8,47 @@ import numpy as np
 
 from sceneman_cli.qsr.base import QSRResult
 
+_LINES_PER_PIECE = 20_000  # lines formatted at a time: the output is written in pieces of about 0.6 MB
 
-def _interleave(
-    n_steps: int, step_prefix: list[str], suffixes: list[np.ndarray], results: list[QSRResult]
-) -> str:
-    """Join ``step_prefix[t] + suffix`` for every step and every suffix of that step, in one pass.
 
-    ``suffixes`` holds, per calculus, a ``(T, P)`` object array of already formatted line ends; nothing is
-    concatenated per line: the pieces are laid out alternately and joined once.
+def _interleave(step_prefix: list[bytes], line_ends: list[tuple[list[bytes], np.ndarray]], results):
+    """``step_prefix[t] + end`` for every step t and every line end of that step, in pieces of about
+    ``_LINES_PER_PIECE`` lines.
+
+    ``line_ends`` holds, per calculus, a table of formatted line ends and the ``(T, P)`` indices into it;
+    nothing is concatenated per line: each piece's prefixes and ends are laid out alternately in an array
+    and joined once.
     """
-    ends = np.concatenate(suffixes, axis=1)
-    pieces = np.empty((n_steps, ends.shape[1], 2), dtype=object)
-    pieces[:, :, 0] = np.asarray(step_prefix, dtype=object)[:, None]
-    pieces[:, :, 1] = ends
+    tables, keys, offset = [], [], 0
+    for table, indices in line_ends:
+        tables += table
+        keys.append(indices + offset)
+        offset += len(table)
+    table = np.asarray(tables + [b""], dtype=object)
+    index = np.concatenate(keys, axis=1)
     if any(result.valid is not None for result in results):  # relations of absent objects are left out
         valid = np.concatenate(
             [r.valid if r.valid is not None else np.ones(r.codes.shape, dtype=bool) for r in results], axis=1
         )
-        pieces[~valid] = ""
-    return "".join(pieces.ravel().tolist())
+        index[~valid] = len(table) - 1
+    prefix = np.asarray(step_prefix, dtype=object)
+    steps = max(1, _LINES_PER_PIECE // index.shape[1])
+    pieces = np.empty((steps, index.shape[1], 2), dtype=object)  # reused: one piece's memory at a time
+    for start in range(0, len(index), steps):
+        block = index[start : start + steps]
+        laid = pieces[: len(block)]
+        laid[:, :, 0] = prefix[start : start + len(block), None]
+        laid[:, :, 1] = table[block]
+        if len(table) - 1 in block:  # an absent object's step: no line at all, its prefix neither
+            laid[block == len(table) - 1] = b""
+        yield b"".join(laid.ravel().tolist())
 
 
-def _line_ends(result: QSRResult, formatted_tuples: list[str], formatted_relations: list[str]) -> np.ndarray:
-    """``formatted_tuples[k] + formatted_relations[code]`` for every (t, k), gathered from a small table.
+def _line_ends(
+    result: QSRResult, formatted_tuples: list[str], formatted_relations: list[str]
+) -> tuple[list[bytes], np.ndarray]:
+    """A table of ``formatted_tuples[k] + formatted_relations[code]`` and the ``(T, P)`` index of every
+    (t, k) into it.
 
     The table holds every (tuple, relation) when that is smaller than the output (long traces); otherwise
     only the pairs that occur: a state of 1,000 objects under ra's 169 relations would be 169 million.
@@ -38,26 +56,27 @@ def _line_ends(result: QSRResult, formatted_tuples: list[str], formatted_relatio
     n_relations = len(result.relations)
     keys = np.arange(len(formatted_tuples)) * n_relations + result.codes
     if len(formatted_tuples) * n_relations <= keys.size:
-        table = np.asarray([m + r for m in formatted_tuples for r in formatted_relations], dtype=object)
-        return table[keys]
+        table = [(m + r).encode() for m in formatted_tuples for r in formatted_relations]
+        return table, keys
     used, where = np.unique(keys, return_inverse=True)
-    table = np.asarray(
-        [formatted_tuples[k // n_relations] + formatted_relations[k % n_relations] for k in used.tolist()],
-        dtype=object,
-    )
-    return table[where.reshape(keys.shape)]
+    table = [
+        (formatted_tuples[k // n_relations] + formatted_relations[k % n_relations]).encode()
+        for k in used.tolist()
+    ]
+    return table, where.reshape(keys.shape)
 
 
-def tsv_text(results: list[QSRResult]) -> str:
-    """Header and rows ``t<TAB>objects<TAB>relation`` (a ``calculus`` column after objects when several).
+def tsv_pieces(results: list[QSRResult]):
+    """The TSV as UTF-8 pieces: a header, then rows ``t<TAB>objects<TAB>relation`` (a ``calculus`` column
+    after objects when several).
 
     Rows go by time step, then calculus in the order given, then tuple in QSRlib's order; with one calculus
     the text is byte-for-byte QSRlib's conformance format.
     """
     several = len(results) > 1
-    header = "t\tobjects\tcalculus\trelation\n" if several else "t\tobjects\trelation\n"
+    yield b"t\tobjects\tcalculus\trelation\n" if several else b"t\tobjects\trelation\n"
     if not results or not sum(result.codes.size for result in results):
-        return header
+        return
     ends = []
     for result in results:
         middle = [
@@ -66,13 +85,14 @@ def tsv_text(results: list[QSRResult]) -> str:
         ]
         ends.append(_line_ends(result, middle, [r + "\n" for r in result.relations]))
     n_steps = results[0].codes.shape[0]
-    return header + _interleave(n_steps, [str(t) for t in range(1, n_steps + 1)], ends, results)
+    yield from _interleave([b"%d" % t for t in range(1, n_steps + 1)], ends, results)
 
 
-def jsonl_text(results: list[QSRResult]) -> str:
-    """One JSON object per relation: ``{"t", "objects", "calculus", "relation"}``, in the TSV's order."""
+def jsonl_pieces(results: list[QSRResult]):
+    """One JSON object per relation, ``{"t", "objects", "calculus", "relation"}`` in the TSV's order, as
+    UTF-8 pieces."""
     if not results or not sum(result.codes.size for result in results):
-        return ""
+        return
     ends = []
     for result in results:
         middle = [
@@ -81,7 +101,17 @@ def jsonl_text(results: list[QSRResult]) -> str:
         ]
         ends.append(_line_ends(result, middle, [json.dumps(r) + "}\n" for r in result.relations]))
     n_steps = results[0].codes.shape[0]
-    return _interleave(n_steps, [f'{{"t": {t}' for t in range(1, n_steps + 1)], ends, results)
+    yield from _interleave([b'{"t": %d' % t for t in range(1, n_steps + 1)], ends, results)
+
+
+def tsv_text(results: list[QSRResult]) -> str:
+    """The whole TSV (:func:`tsv_pieces`) as one string."""
+    return b"".join(tsv_pieces(results)).decode()
+
+
+def jsonl_text(results: list[QSRResult]) -> str:
+    """The whole JSONL (:func:`jsonl_pieces`) as one string."""
+    return b"".join(jsonl_pieces(results)).decode()
 
 
 def relation_facts(results: list[QSRResult]) -> list[dict]:
