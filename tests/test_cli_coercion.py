@@ -1,9 +1,10 @@
 """Command-line values: the plain conversion (`sceneman_cli/cli/coercion.py`) gives exactly what typer's
 pydantic adapters give, value or error, for every parameter of every command; a command imports only its
-own modules, and `sceneman qsr` neither pydantic nor another command's module."""
+own modules, and `sceneman qsr` neither pydantic nor another command's module (nor starts BLAS threads)."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -88,7 +89,7 @@ def test_each_command_is_registered_by_its_modules():
 
 
 QSR_PROBE = """
-import sys
+import os, sys
 sys.argv = ["sceneman", "qsr", sys.argv[1], "-c", "tpcc", "-c", "rcc8", "--format", "tsv", "-o", sys.argv[2]]
 from sceneman_cli.cli import main
 try:
@@ -96,20 +97,23 @@ try:
 except SystemExit as exc:
     assert not exc.code, exc.code
 commands = sorted(m for m in sys.modules if m.startswith("sceneman_cli.cli.") and m.count(".") == 2)
-print(" ".join(commands), "pydantic" in sys.modules)
+threads = len(os.listdir("/proc/self/task")) if os.path.isdir("/proc/self/task") else 1
+print(" ".join(commands), "pydantic" in sys.modules, threads)
 """
 
 
-def test_qsr_imports_neither_pydantic_nor_other_commands(tmp_path):
+def test_qsr_imports_neither_pydantic_nor_other_commands_and_starts_no_blas_thread(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
     out = subprocess.run(
         [sys.executable, "-c", QSR_PROBE, str(REPO / "examples" / "trace.csv"), str(tmp_path / "out.tsv")],
         capture_output=True,
         text=True,
+        env=env,
     )
     assert out.returncode == 0, out.stderr
-    *modules, pydantic_loaded = out.stdout.split()
+    *modules, pydantic_loaded, threads = out.stdout.split()
     assert [m.removeprefix("sceneman_cli.cli.") for m in modules] == ["_app", "coercion", "options", "qsr"]
-    assert pydantic_loaded == "False"
+    assert pydantic_loaded == "False" and threads == "1"
     assert (tmp_path / "out.tsv").read_text().startswith("t\tobjects\tcalculus\trelation\n1\t")
 
 

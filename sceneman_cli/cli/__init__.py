@@ -34,6 +34,11 @@ COMMAND_MODULES = {
 }
 
 
+# Commands that do no linear algebra: numpy's OpenBLAS need not start a thread per core as it is imported
+# (those threads spin for a while, which costs a short command on a busy machine more than its own work).
+SINGLE_THREADED = {"qsr"}
+
+
 def load_commands(names=None):
     """Register the commands ``names`` (default: every command) and return the app."""
     for name in COMMAND_MODULES if names is None else names:
@@ -54,4 +59,6 @@ def main() -> None:
     command = sys.argv[1] if len(sys.argv) > 1 else None
     completing = "_SCENEMAN_COMPLETE" in os.environ  # completion lists every command
     only = [command] if command in COMMAND_MODULES and not completing else None
+    if command in SINGLE_THREADED:
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # read once, when numpy is first imported
     load_commands(only)()
