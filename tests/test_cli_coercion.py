@@ -1,6 +1,7 @@
 """Command-line values: the plain conversion (`sceneman_cli/cli/coercion.py`) gives exactly what typer's
 pydantic adapters give, value or error, for every parameter of every command; a command imports only its
-own modules, and `sceneman qsr` neither pydantic nor another command's module (nor starts BLAS threads)."""
+own modules, and a plain `sceneman qsr` neither typer nor another command's module (nor starts BLAS
+threads)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import os
 import subprocess
 import sys
 
+import pytest
 import typer
 from typer._click import Context
 from typer._coercion import build_runtime_param
@@ -90,7 +92,7 @@ def test_each_command_is_registered_by_its_modules():
 
 QSR_PROBE = """
 import os, sys
-sys.argv = ["sceneman", "qsr", sys.argv[1], "-c", "tpcc", "-c", "rcc8", "--format", "tsv", "-o", sys.argv[2]]
+sys.argv = ["sceneman", "qsr", sys.argv[1], "-c", "tpcc", "-c", "rcc8", sys.argv[3], "-o", sys.argv[2]]
 from sceneman_cli.cli import main
 try:
     main()
@@ -98,22 +100,32 @@ except SystemExit as exc:
     assert not exc.code, exc.code
 commands = sorted(m for m in sys.modules if m.startswith("sceneman_cli.cli.") and m.count(".") == 2)
 threads = len(os.listdir("/proc/self/task")) if os.path.isdir("/proc/self/task") else 1
-print(" ".join(commands), "pydantic" in sys.modules, threads)
+print(" ".join(commands), "typer" in sys.modules, "pydantic" in sys.modules, threads)
 """
 
 
-def test_qsr_imports_neither_pydantic_nor_other_commands_and_starts_no_blas_thread(tmp_path):
+@pytest.mark.parametrize(
+    ("format_option", "modules", "through_typer"),
+    [
+        ("--format=tsv", ["qsr_plain", "reporting"], "False"),  # read plainly: no typer at all
+        ("-ftsv", ["_app", "coercion", "options", "qsr", "qsr_plain", "reporting"], "True"),
+    ],
+)
+def test_qsr_imports_no_other_command_nor_pydantic_and_starts_no_blas_thread(
+    tmp_path, format_option, modules, through_typer
+):
     env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    trace, output = str(REPO / "examples" / "trace.csv"), str(tmp_path / "out.tsv")
     out = subprocess.run(
-        [sys.executable, "-c", QSR_PROBE, str(REPO / "examples" / "trace.csv"), str(tmp_path / "out.tsv")],
+        [sys.executable, "-c", QSR_PROBE, trace, output, format_option],
         capture_output=True,
         text=True,
         env=env,
     )
     assert out.returncode == 0, out.stderr
-    *modules, pydantic_loaded, threads = out.stdout.split()
-    assert [m.removeprefix("sceneman_cli.cli.") for m in modules] == ["_app", "coercion", "options", "qsr"]
-    assert pydantic_loaded == "False" and threads == "1"
+    *loaded, typer_loaded, pydantic_loaded, threads = out.stdout.split()
+    assert [m.removeprefix("sceneman_cli.cli.") for m in loaded] == modules
+    assert (typer_loaded, pydantic_loaded, threads) == (through_typer, "False", "1")
     assert (tmp_path / "out.tsv").read_text().startswith("t\tobjects\tcalculus\trelation\n1\t")
 
 

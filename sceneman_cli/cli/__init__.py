@@ -2,7 +2,8 @@
 
 Importing a command's module registers it. ``sceneman COMMAND ...`` imports only that command's modules, so
 a command does not pay for the imports of the others; the app with every command (``app`` here, for the
-group's help, completion and an unknown command) imports them all.
+group's help, completion and an unknown command) imports them all. ``sceneman qsr`` written plainly runs
+without typer at all (``qsr_plain``).
 """
 
 import importlib
@@ -61,4 +62,10 @@ def main() -> None:
     only = [command] if command in COMMAND_MODULES and not completing else None
     if command in SINGLE_THREADED:
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # read once, when numpy is first imported
+    if command == "qsr" and not completing:
+        from sceneman_cli.cli.qsr_plain import run_plain_command_line
+
+        status = run_plain_command_line(sys.argv[2:])
+        if status is not None:
+            sys.exit(status)
     load_commands(only)()

@@ -1,9 +1,8 @@
-"""The shared typer app, error reporting and progress display used by every subcommand."""
+"""The shared typer app, error reporting (``reporting``) and progress display used by every subcommand."""
 
 from __future__ import annotations
 
 import functools
-import os
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -12,6 +11,7 @@ from typing import Any
 import typer
 
 from sceneman_cli import __version__
+from sceneman_cli.cli.reporting import error_line, info, printable, run_reporting_errors, warn  # noqa: F401
 
 _ID_OPTIONS = {"relation", "target", "refs", "ref"}
 
@@ -148,36 +148,6 @@ def _main(
     """sceneman: semantic scene manipulation from spatial relations learned from demonstrations."""
 
 
-def printable(text: str) -> str:
-    """``text`` with control and formatting characters escaped, so a message stays one honest line.
-
-    Object names and paths come from files: a raw newline would forge a second error line, an ANSI
-    escape or a bidirectional override would rewrite the terminal.
-    """
-
-    def shown(ch: str) -> str:
-        if ch.isprintable():
-            return ch
-        code = ord(ch)
-        return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
-
-    return "".join(shown(ch) for ch in str(text))
-
-
-def error_line(text: str) -> None:
-    sys.stderr.write(f"sceneman: error: {printable(text)}\n")
-
-
-def warn(text: str, quiet: bool = False) -> None:
-    if not quiet:
-        sys.stderr.write(f"sceneman: warning: {printable(text)}\n")
-
-
-def info(text: str, quiet: bool = False) -> None:
-    if not quiet:
-        sys.stderr.write(f"{printable(text)}\n")
-
-
 def report_ambiguity(output: dict, strict: bool = False, where: str = "", quiet: bool = False) -> None:
     """One line on stderr per ambiguous grounding (none when ``quiet``: the JSON names them too); with
     ``strict`` they are a failure (exit 1).
@@ -194,49 +164,16 @@ def report_ambiguity(output: dict, strict: bool = False, where: str = "", quiet:
         warn(f"{where}{ambiguity.describe()}", quiet)
 
 
-def _warning_line(message, category, filename, lineno, file=None, line=None, quiet=False) -> None:
-    """A library's warning (numpy, scikit-learn, OpenCV's Python layer) as one ``sceneman: warning:`` line,
-    without the source line Python's default format prints; nothing with ``--quiet``."""
-    warn(f"{category.__name__}: {message}", quiet)
-
-
 def reports_errors(command: Callable[..., Any]) -> Callable[..., Any]:
-    """Map expected failures to their exit status and one line per problem on stderr, no traceback."""
+    """Map expected failures to their exit status and one line per problem on stderr, no traceback
+    (:func:`reporting.run_reporting_errors`)."""
 
     @functools.wraps(command)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        import warnings
-
-        from sceneman_cli.errors import SceneManError
-
-        quiet = bool(kwargs.get("quiet"))
-        try:
-            with warnings.catch_warnings():
-                warnings.showwarning = functools.partial(_warning_line, quiet=quiet)
-                return command(*args, **kwargs)
-        except SceneManError as exc:
-            for problem in exc.problems:
-                error_line(problem)
-            raise typer.Exit(int(exc.status)) from None
-        except KeyboardInterrupt:
-            error_line("interrupted")
-            raise typer.Exit(130) from None
-        except BrokenPipeError:
-            sys.stderr.close()  # the reader went away (e.g. `| head`); nothing more to say
-            raise typer.Exit(1) from None
-        except (typer.Exit, typer.Abort):
-            raise
-        except OSError as exc:  # a path the user gave cannot be read or written
-            where = f"{exc.filename}: " if exc.filename else ""
-            error_line(f"{where}{exc.strerror or exc}")
-            raise typer.Exit(2) from None
-        except Exception as exc:
-            if os.environ.get("SCENEMAN_DEBUG"):
-                raise
-            error_line(
-                f"internal error: {type(exc).__name__}: {exc} (set SCENEMAN_DEBUG=1 for the traceback)"
-            )
-            raise typer.Exit(1) from None
+        result, status = run_reporting_errors(command, args, kwargs, passing=(typer.Exit, typer.Abort))
+        if status:
+            raise typer.Exit(status)
+        return result
 
     return wrapper
 
