@@ -15,33 +15,32 @@ def _interleave(step_prefix: list[bytes], line_ends: list[tuple[list[bytes], np.
     """``step_prefix[t] + end`` for every step t and every line end of that step, in pieces of about
     ``_LINES_PER_PIECE`` lines.
 
-    ``line_ends`` holds, per calculus, a table of formatted line ends and the ``(T, P)`` indices into it;
-    nothing is concatenated per line: each piece's prefixes and ends are laid out alternately in an array
-    and joined once.
+    ``line_ends`` holds, per calculus, a table of formatted line ends and the ``(T, P)`` indices into it.
+    Nothing is concatenated per line: a step's lines are its prefix joined between an empty first item and
+    its line ends (``prefix.join([b"", end, end, ...])``), gathered from the tables in one numpy call.
     """
-    tables, keys, offset = [], [], 0
+    tables, keys = [b""], []
     for table, indices in line_ends:
+        keys.append(indices + len(tables))
         tables += table
-        keys.append(indices + offset)
-        offset += len(table)
-    table = np.asarray(tables + [b""], dtype=object)
-    index = np.concatenate(keys, axis=1)
+    table = np.asarray(tables, dtype=object)
+    index = np.concatenate([np.zeros((len(keys[0]), 1), dtype=keys[0].dtype), *keys], axis=1)
+    absent = None
     if any(result.valid is not None for result in results):  # relations of absent objects are left out
-        valid = np.concatenate(
+        absent = ~np.concatenate(
             [r.valid if r.valid is not None else np.ones(r.codes.shape, dtype=bool) for r in results], axis=1
         )
-        index[~valid] = len(table) - 1
-    prefix = np.asarray(step_prefix, dtype=object)
     steps = max(1, _LINES_PER_PIECE // index.shape[1])
-    pieces = np.empty((steps, index.shape[1], 2), dtype=object)  # reused: one piece's memory at a time
     for start in range(0, len(index), steps):
-        block = index[start : start + steps]
-        laid = pieces[: len(block)]
-        laid[:, :, 0] = prefix[start : start + len(block), None]
-        laid[:, :, 1] = table[block]
-        if len(table) - 1 in block:  # an absent object's step: no line at all, its prefix neither
-            laid[block == len(table) - 1] = b""
-        yield b"".join(laid.ravel().tolist())
+        rows = table[index[start : start + steps]].tolist()
+        if absent is not None:
+            for k in np.flatnonzero(absent[start : start + steps].any(axis=1)).tolist():
+                gone = absent[start + k].tolist()
+                rows[k] = [b""] + [
+                    end for end, left_out in zip(rows[k][1:], gone, strict=True) if not left_out
+                ]
+        prefixes = step_prefix[start : start + steps]
+        yield b"".join([prefix.join(row) for prefix, row in zip(prefixes, rows, strict=True)])
 
 
 def _line_ends(
