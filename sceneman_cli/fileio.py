@@ -6,7 +6,6 @@ import json
 import os
 import stat
 import sys
-import tempfile
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -281,6 +280,18 @@ def write_atomic_bytes(path: str | Path, data: bytes) -> None:
     write_atomic_pieces(path, (data,))
 
 
+def _new_temporary_file(target: Path) -> tuple[int, Path]:
+    """A new, empty file beside ``target`` that only its owner may read, open for writing: what
+    ``tempfile.mkstemp`` makes, without importing ``tempfile`` (and ``random``) at every start."""
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
+    while True:
+        path = target.parent / f".{target.name}.{os.urandom(6).hex()}.tmp"
+        try:
+            return os.open(path, flags, 0o600), path
+        except FileExistsError:
+            continue
+
+
 def write_atomic_pieces(path: str | Path, pieces: Iterable[bytes]) -> None:
     """:func:`write_atomic_bytes` of the bytes ``pieces`` make, written as they come (a long output need
     not be held whole)."""
@@ -288,7 +299,7 @@ def write_atomic_pieces(path: str | Path, pieces: Iterable[bytes]) -> None:
     check_output_path(target)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+        fd, tmp = _new_temporary_file(target)
     except OSError as exc:
         raise InputError(f"{target}: cannot write ({exc.strerror or exc})") from None
     try:
