@@ -1,7 +1,7 @@
 """Command-line values: the plain conversion (`sceneman_cli/cli/coercion.py`) gives exactly what typer's
 pydantic adapters give, value or error, for every parameter of every command; a command imports only its
 own modules, and a plain `sceneman qsr` neither typer nor another command's module (nor starts BLAS
-threads)."""
+threads or the cycle collector)."""
 
 from __future__ import annotations
 
@@ -91,7 +91,7 @@ def test_each_command_is_registered_by_its_modules():
 
 
 QSR_PROBE = """
-import os, sys
+import gc, os, sys
 sys.argv = ["sceneman", "qsr", sys.argv[1], "-c", "tpcc", "-c", "rcc8", sys.argv[3], "-o", sys.argv[2]]
 from sceneman_cli.cli import main
 try:
@@ -100,7 +100,7 @@ except SystemExit as exc:
     assert not exc.code, exc.code
 commands = sorted(m for m in sys.modules if m.startswith("sceneman_cli.cli.") and m.count(".") == 2)
 threads = len(os.listdir("/proc/self/task")) if os.path.isdir("/proc/self/task") else 1
-print(" ".join(commands), "typer" in sys.modules, "pydantic" in sys.modules, threads)
+print(" ".join(commands), "typer" in sys.modules, "pydantic" in sys.modules, threads, gc.isenabled())
 """
 
 
@@ -111,7 +111,7 @@ print(" ".join(commands), "typer" in sys.modules, "pydantic" in sys.modules, thr
         ("-ftsv", ["_app", "coercion", "options", "qsr", "qsr_plain", "reporting"], "True"),
     ],
 )
-def test_qsr_imports_no_other_command_nor_pydantic_and_starts_no_blas_thread(
+def test_qsr_imports_no_other_command_nor_pydantic_nor_starts_blas_threads_or_the_collector(
     tmp_path, format_option, modules, through_typer
 ):
     env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
@@ -123,9 +123,9 @@ def test_qsr_imports_no_other_command_nor_pydantic_and_starts_no_blas_thread(
         env=env,
     )
     assert out.returncode == 0, out.stderr
-    *loaded, typer_loaded, pydantic_loaded, threads = out.stdout.split()
+    *loaded, typer_loaded, pydantic_loaded, threads, collecting = out.stdout.split()
     assert [m.removeprefix("sceneman_cli.cli.") for m in loaded] == modules
-    assert (typer_loaded, pydantic_loaded, threads) == (through_typer, "False", "1")
+    assert (typer_loaded, pydantic_loaded, threads, collecting) == (through_typer, "False", "1", "False")
     assert (tmp_path / "out.tsv").read_text().startswith("t\tobjects\tcalculus\trelation\n1\t")
 
 

@@ -6,6 +6,7 @@ group's help, completion and an unknown command) imports them all. ``sceneman qs
 without typer at all (``qsr_plain``).
 """
 
+import gc
 import importlib
 import os
 import sys
@@ -35,9 +36,11 @@ COMMAND_MODULES = {
 }
 
 
-# Commands that do no linear algebra: numpy's OpenBLAS need not start a thread per core as it is imported
-# (those threads spin for a while, which costs a short command on a busy machine more than its own work).
-SINGLE_THREADED = {"qsr"}
+# Short commands that do no linear algebra and make little cyclic garbage: numpy's OpenBLAS need not start
+# a thread per core as it is imported (those threads spin for a while, which costs a short command on a
+# busy machine more than its own work), and Python's cycle collector need not run (its passes over the
+# objects numpy's import and the command make cost about a tenth of a `sceneman qsr`).
+SHORT_COMMANDS = {"qsr"}
 
 
 def load_commands(names=None):
@@ -60,8 +63,9 @@ def main() -> None:
     command = sys.argv[1] if len(sys.argv) > 1 else None
     completing = "_SCENEMAN_COMPLETE" in os.environ  # completion lists every command
     only = [command] if command in COMMAND_MODULES and not completing else None
-    if command in SINGLE_THREADED:
+    if command in SHORT_COMMANDS:
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # read once, when numpy is first imported
+        gc.disable()
     if command == "qsr" and not completing:
         from sceneman_cli.cli.qsr_plain import run_plain_command_line
 

@@ -62,7 +62,10 @@ def numbered_lines(text: str, source: str) -> list[tuple[int, str]]:
         raise InputError(
             f"{source}: more than {MAX_STATES + 1:,} lines; a trace holds at most {MAX_STATES:,} states"
         )
-    return [(n, line) for n, line in enumerate(text.split("\n"), 1) if line.strip()]
+    lines = text.split("\n")
+    if lines[-1].strip() == "" and all(map(str.strip, lines[:-1])):  # blank lines at most at the end
+        return list(zip(range(1, len(lines)), lines[:-1], strict=True))
+    return [(n, line) for n, line in enumerate(lines, 1) if line.strip()]
 
 
 def parse_json_line(line: str, source: str, number: int) -> Any:
@@ -327,13 +330,15 @@ def _plain_cells(texts: list[str], columns: int, width: int):
     if '"' in body or "\r" in body or "\x00" in body:
         return None
     data = np.frombuffer(body.encode("utf-8", "surrogatepass"), dtype=np.uint8)
-    ends = np.flatnonzero((data == ord(",")) | (data == ord("\n")))  # where each cell but the last ends
-    if len(ends) != len(texts) * columns - 1:
+    delimiters = np.flatnonzero((data == ord(",")) | (data == ord("\n")))
+    if len(delimiters) != len(texts) * columns - 1:
         return None
-    ends = np.append(ends, len(data)).reshape(len(texts), columns)
+    bounds = np.empty(len(delimiters) + 2, dtype=np.intp)  # cell k lies between bounds k and k + 1
+    bounds[0], bounds[1:-1], bounds[-1] = -1, delimiters, len(data)
+    ends = bounds[1:].reshape(len(texts), columns)
     if not (data[ends[:-1, -1]] == ord("\n")).all():  # the newlines fall after every row's last cell
         return None
-    starts = np.concatenate(([0], ends.ravel()[:-1] + 1)).reshape(ends.shape)
+    starts = bounds[:-1].reshape(ends.shape) + 1
     for column in range(0, columns, width):
         begin, length = starts[:, column], ends[:, column] - starts[:, column]
         if not (length == length[0]).all():
