@@ -40,7 +40,7 @@ def qsr_cli(
     max_relations: int = typer.Option(
         MAX_RELATIONS,
         "--max-relations",
-        help="Refuse an input giving more relations than this (states x tuples x calculi, ~250 bytes each).",
+        help="Refuse an input giving more relations than this (states x tuples x calculi, ~60 bytes each).",
     ),
     output: Output(
         "File to write: .jsonl, .tsv, or .json with --into-scene (default or '-': stdout)."

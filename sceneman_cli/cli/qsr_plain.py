@@ -13,8 +13,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-# Relations computed and written in one run by default: each takes about 250 bytes of memory while the
-# output is formatted (2 million: about 0.5 GB). QSRlib's test traces give 60,000.
+# Relations computed and written in one run by default: each takes about 60 bytes of memory (the output is
+# written a piece at a time; 2 million: about 0.13 GB at the peak). QSRlib's test traces give 60,000.
 MAX_RELATIONS = 2_000_000
 MAX_RELATIONS_LIMIT = 10**9
 FORMATS = ("jsonl", "tsv")
