@@ -31,6 +31,17 @@ REQUESTS = [
 ]
 
 
+def compile_bytecode() -> None:
+    """Compile the package's modules to bytecode, as installing it does: the CLI timed here then starts as
+    an installed one (with PYTHONDONTWRITEBYTECODE set and no up-to-date cache, every run would compile
+    each module it imports from source, about 2 ms a module)."""
+    import compileall
+
+    import sceneman_cli
+
+    compileall.compile_dir(Path(sceneman_cli.__file__).parent, quiet=1)
+
+
 def median_time(fn, repeat: int) -> float:
     times = []
     for i in range(repeat):

@@ -86,6 +86,9 @@ def best_of(fn, repeat: int) -> float:
 
 
 def main() -> None:
+    from bench_core import compile_bytecode  # run as a script: benchmarks/ is on the path
+
+    compile_bytecode()
     sys.path.insert(0, str(QSRLIB))
     warnings.simplefilter("ignore", SyntaxWarning)
     from sceneman_cli.context.traces import trace_from_csv

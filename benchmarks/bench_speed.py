@@ -31,7 +31,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from bench_core import median_time, wall  # run as a script: benchmarks/ is on the path
+from bench_core import compile_bytecode, median_time, wall  # run as a script: benchmarks/ is on the path
 
 from sceneman_cli.relation_catalog import RELATIONS as BUILTIN_RELATIONS
 
@@ -401,6 +401,7 @@ def main() -> None:
     from sceneman_cli.relations.modelfile import RelationModels, default_model_path
 
     models = RelationModels.load(default_model_path())
+    compile_bytecode()
     load = Path("/proc/loadavg").read_text().split()[:3] if Path("/proc/loadavg").exists() else ["?"]
     print(f"machine load average at start: {' '.join(load)}")
     start = time.perf_counter()
