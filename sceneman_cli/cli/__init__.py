@@ -11,7 +11,7 @@ import importlib
 import os
 import sys
 
-# The modules registering each command, in the order the group lists the commands.
+# The modules registering each command, imported in this order (which the group's help keeps).
 COMMAND_MODULES = {
     "calibrate": ("calibrate",),
     "capture": ("capture",),

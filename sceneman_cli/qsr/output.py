@@ -108,11 +108,6 @@ def tsv_text(results: list[QSRResult]) -> str:
     return b"".join(tsv_pieces(results)).decode()
 
 
-def jsonl_text(results: list[QSRResult]) -> str:
-    """The whole JSONL (:func:`jsonl_pieces`) as one string."""
-    return b"".join(jsonl_pieces(results)).decode()
-
-
 def relation_facts(results: list[QSRResult]) -> list[dict]:
     """The relations of a one-state result as scene relation facts.
 
