@@ -59,6 +59,21 @@ def test_plain_rows_are_read_as_the_csv_module_reads_them(text, monkeypatch):
     assert outcome(text) == row_by_row(text, monkeypatch)
 
 
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (HEADER + "a,1,2,3,4,b,5,6,7,8\n\n  \na,1,2,3,4,b,5,6,7\n", "x: line 5: 9 fields, the header has 10"),
+        (
+            HEADER + "\n\na,1,2,3,4,b,5,6,7,8\n\na,1,2,3,4,b,5,6,7,x\n",
+            "x: line 6: l2 must be a finite number",
+        ),
+        (HEADER + "a,1,2,3,4,b,5,6,7,8\n\na,1,2,-3,4,b,5,6,7,8\n", "x: line 4: w1 must be >= 0 (got -3)"),
+    ],
+)
+def test_errors_name_the_line_of_the_file_past_blank_lines(text, message):
+    assert outcome(text)[0] == "error" and outcome(text)[1][0].startswith(message)
+
+
 def test_chunks_of_plain_and_quoted_rows(monkeypatch):
     """Rows are read a chunk at a time; a chunk of plain rows after one with quotes (or before) reads the
     same, and an object renamed in a later chunk is refused there (it was once taken for the chunk's own)."""

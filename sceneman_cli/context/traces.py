@@ -6,7 +6,7 @@ import csv
 import json
 import math
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -58,14 +58,21 @@ def numbered_lines(text: str, source: str) -> list[tuple[int, str]]:
 
     Lines end at newlines only: a JSON string may hold U+2028, which ``str.splitlines`` would break at.
     """
+    return list(zip(*_numbers_and_lines(text, source), strict=True))
+
+
+def _numbers_and_lines(text: str, source: str) -> tuple[Sequence[int], list[str]]:
+    """:func:`numbered_lines` as the line numbers (a range when no line but the last is blank) and the
+    lines, without a tuple per line."""
     if text.count("\n") > MAX_STATES + 1:
         raise InputError(
             f"{source}: more than {MAX_STATES + 1:,} lines; a trace holds at most {MAX_STATES:,} states"
         )
     lines = text.split("\n")
     if lines[-1].strip() == "" and all(map(str.strip, lines[:-1])):  # blank lines at most at the end
-        return list(zip(range(1, len(lines)), lines[:-1], strict=True))
-    return [(n, line) for n, line in enumerate(lines, 1) if line.strip()]
+        return range(1, len(lines)), lines[:-1]
+    kept = [(n, line) for n, line in enumerate(lines, 1) if line.strip()]
+    return [n for n, _ in kept], [line for _, line in kept]
 
 
 def parse_json_line(line: str, source: str, number: int) -> Any:
@@ -228,16 +235,16 @@ def _check_object_count(n_objects: int, where: str) -> None:
         )
 
 
-def _csv_records(lines: list[tuple[int, str]], texts: list[str], source: str) -> list[list[str]]:
-    """The cells of each line (``texts``: the lines without their numbers), as the ``csv`` module splits
+def _csv_records(numbers: Sequence[int], texts: list[str], source: str) -> list[list[str]]:
+    """The cells of each line (``texts``, at line ``numbers`` of the file), as the ``csv`` module splits
     them (a quoted cell may hold a comma); a line that is no CSV row, such as one whose quote is left open
     (a state is one line), is an error naming it."""
     try:
         records = list(csv.reader(texts, strict=True))
     except csv.Error:
         records = []
-    if len(records) != len(lines):  # find the line at fault, one at a time
-        for number, line in lines:
+    if len(records) != len(texts):  # find the line at fault, one at a time
+        for number, line in zip(numbers, texts, strict=True):
             try:
                 next(csv.reader([line], strict=True))
             except csv.Error as exc:
@@ -249,7 +256,7 @@ def _csv_header(line: str, number: int, source: str) -> tuple[list[str], list[in
     """The header's cells, the column of each object's ``oK`` and the columns per object (3 or 5)."""
     if line.count(",") >= 5 * MAX_OBJECTS:  # refused before splitting a huge header
         _check_object_count(line.count(",") // 5 + 1, f"{source}: line {number}")
-    header = [h.strip() for h in _csv_records([(number, line)], [line], source)[0]]
+    header = [h.strip() for h in _csv_records([number], [line], source)[0]]
     starts = [k for k, h in enumerate(header) if _OBJECT_COLUMN.match(h)]
     if not starts or starts[0] != 0:
         raise InputError(
@@ -268,10 +275,11 @@ def _csv_header(line: str, number: int, source: str) -> tuple[list[str], list[in
     return header, starts, width
 
 
-def _csv_states(rows: list[tuple[int, str]], header: list[str], width: int, source: str):
-    """The objects' names (from the first state) and the value columns as a (T, columns) array, read
-    ``_ROW_CHUNK`` rows at a time (so that only one chunk's cells are held): every row has the header's
-    fields and the first row's names, and every value is a finite number within ``MAX_COORDINATE``."""
+def _csv_states(numbers: Sequence[int], rows: list[str], header: list[str], width: int, source: str):
+    """The objects' names (from the first state) and the value columns as a (T, columns) array of the
+    ``rows`` (at line ``numbers`` of the file), read ``_ROW_CHUNK`` rows at a time (so that only one
+    chunk's cells are held): every row has the header's fields and the first row's names, and every value
+    is a finite number within ``MAX_COORDINATE``."""
     columns = len(header)
     n = columns // width
     value_columns = [k * width + c for k in range(n) for c in range(1, width)]
@@ -279,14 +287,13 @@ def _csv_states(rows: list[tuple[int, str]], header: list[str], width: int, sour
     first: list[str] = []  # the first row's name cells as written
     blocks = []
     for start in range(0, len(rows), _ROW_CHUNK):
-        chunk = rows[start : start + _ROW_CHUNK]
-        texts = [line for _, line in chunk]
+        line_numbers, texts = numbers[start : start + _ROW_CHUNK], rows[start : start + _ROW_CHUNK]
         # Rows of plain cells (most traces) are checked in a few numpy calls; any other chunk, and one that
         # fails that check, goes through the csv module row by row, which finds the fault and words it.
         cells = _plain_cells(texts, columns, width)
-        records = None if cells is not None else _csv_records(chunk, texts, source)
+        records = None if cells is not None else _csv_records(line_numbers, texts, source)
         if records is not None:
-            for (number, _), record in zip(chunk, records, strict=True):
+            for number, record in zip(line_numbers, records, strict=True):
                 if len(record) != columns:
                     raise InputError(
                         f"{source}: line {number}: {len(record)} fields, the header has {columns} "
@@ -297,17 +304,23 @@ def _csv_states(rows: list[tuple[int, str]], header: list[str], width: int, sour
             names = tuple(cell.strip() for cell in first)
             if len(set(names)) != n or not all(names):
                 raise InputError(
-                    f"{source}: line {chunk[0][0]}: object names must be distinct and non-empty "
+                    f"{source}: line {line_numbers[0]}: object names must be distinct and non-empty "
                     f"(got {list(names)[:8]})"
                 )
-            _check_names(names, f"{source}: line {chunk[0][0]}")
+            _check_names(names, f"{source}: line {line_numbers[0]}")
         if records is None and texts[0].split(",")[::width] != first:
             records = [text.split(",") for text in texts]  # the same names, spelt otherwise: checked below
         if records is not None:
-            _check_state_names(chunk, records, first, names, width, source)
+            _check_state_names(line_numbers, records, first, names, width, source)
         blocks.append(
             _chunk_values(
-                chunk, texts, records, cells, [header[c] for c in value_columns], value_columns, source
+                line_numbers,
+                texts,
+                records,
+                cells,
+                [header[c] for c in value_columns],
+                value_columns,
+                source,
             )
         )
     values = np.concatenate(blocks)
@@ -315,7 +328,7 @@ def _csv_states(rows: list[tuple[int, str]], header: list[str], width: int, sour
     if len(beyond):
         t, c = beyond[0]
         raise InputError(
-            f"{source}: line {rows[t][0]}: {header[value_columns[c]]} = {values[t, c]:g} is beyond "
+            f"{source}: line {numbers[t]}: {header[value_columns[c]]} = {values[t, c]:g} is beyond "
             f"±{MAX_COORDINATE:g}, where the calculi's arithmetic overflows"
         )
     return names, values
@@ -388,17 +401,19 @@ def _decimal_values(data: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> n
     return np.where(minus, -values, values).reshape(starts.shape)
 
 
-def _check_state_names(chunk, records: list[list[str]], first: list[str], names: tuple[str, ...], width: int,
-                       source: str):  # fmt: skip
-    """Every record holds the objects ``names``: its name cells are the first row's (``first``) or, spelt
-    otherwise (spaces around them), the same names."""
+def _check_state_names(
+    numbers: Sequence[int], records: list[list[str]], first: list[str], names: tuple[str, ...], width: int,
+    source: str,
+) -> None:  # fmt: skip
+    """Every record (at line ``numbers`` of the file) holds the objects ``names``: its name cells are the
+    first row's (``first``) or, spelt otherwise (spaces around them), the same names."""
     for t, record in enumerate(records):
         got = record[::width]
         if got != first and tuple(cell.strip() for cell in got) != names:
             got = [cell.strip() for cell in got]
             missing = [m for m in names if m not in got]
             what = f"lacks object {missing[0]!r}" if missing else f"holds objects {got}, not {list(names)}"
-            raise InputError(f"{source}: line {chunk[t][0]}: {what}; every state must hold the same objects")
+            raise InputError(f"{source}: line {numbers[t]}: {what}; every state must hold the same objects")
 
 
 def _check_names(names: tuple[str, ...], where: str) -> None:
@@ -413,9 +428,9 @@ def _check_names(names: tuple[str, ...], where: str) -> None:
 
 
 def _chunk_values(
-    chunk, texts: list[str], records, cells, names: list[str], value_columns: list[int], source: str
+    numbers, texts: list[str], records, cells, names: list[str], value_columns: list[int], source: str
 ) -> np.ndarray:
-    """A chunk's value cells as floats (numpy's reader, which splits quoted cells as the ``csv`` module
+    """A numbers's value cells as floats (numpy's reader, which splits quoted cells as the ``csv`` module
     does); where it fails, Python's float() cell by cell, the first cell that is not a finite number an
     error naming its line and column (numpy refuses some that float() reads, such as ``1_0``). ``records``
     None: the rows are plain, their cells those of ``str.split`` and ``cells`` where they are
@@ -446,7 +461,7 @@ def _chunk_values(
                 value = math.nan
             if not math.isfinite(value):
                 raise InputError(
-                    f"{source}: line {chunk[t][0]}: {names[c]} must be a finite number (got {cell!r})"
+                    f"{source}: line {numbers[t]}: {names[c]} must be a finite number (got {cell!r})"
                 )
             values[t, c] = value
     return values
@@ -458,17 +473,17 @@ def trace_from_csv(text: str, source: str, check_size: SizeCheck | None = None) 
 
     ``check_size(states, objects)`` runs once the header is read, before the states are.
     """
-    lines = numbered_lines(text, source)
+    numbers, lines = _numbers_and_lines(text, source)
     if not lines:
         raise InputError(f"{source}: empty input, expected a CSV header 'o1,x1,y1[,w1,l1],o2,...'")
-    header, starts, width = _csv_header(lines[0][1], lines[0][0], source)
-    rows = lines[1:]
+    header, starts, width = _csv_header(lines[0], numbers[0], source)
+    numbers, rows = numbers[1:], lines[1:]
     if not rows:
         raise InputError(f"{source}: the trace has a header but no states")
     n_rows, n = len(rows), len(starts)
     if check_size is not None:
         check_size(n_rows, n)
-    names, values = _csv_states(rows, header, width, source)
+    names, values = _csv_states(numbers, rows, header, width, source)
     values = values.reshape(n_rows, n, width - 1)
     if width == 5:
         negative = np.argwhere(values[..., 2:] < 0)
@@ -476,7 +491,7 @@ def trace_from_csv(text: str, source: str, check_size: SizeCheck | None = None) 
             t, k, c = negative[0]
             column = header[k * 5 + 3 + c]
             raise InputError(
-                f"{source}: line {rows[t][0]}: {column} must be >= 0 (got {values[t, k, 2 + c]:g})"
+                f"{source}: line {numbers[t]}: {column} must be >= 0 (got {values[t, k, 2 + c]:g})"
             )
         return Trace(names, values[..., 0], values[..., 1], None, values[..., 2], values[..., 3])
     return Trace(names, values[..., 0], values[..., 1])
