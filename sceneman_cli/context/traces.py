@@ -380,23 +380,25 @@ def _decimal_values(data: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> n
     if most == 0 or most > _MAX_DECIMAL_DIGITS + 2:
         return None
     mantissa = np.zeros(len(begin), dtype=np.int64)
-    digits, points, after_point = (np.zeros(len(begin), dtype=np.int8) for _ in range(3))
-    last = len(data) - 1  # an empty last cell starts beyond the data: what is read there is not used
-    minus = (data[np.minimum(begin, last)] == ord("-")) & (lengths > 0)
+    digits, points = np.zeros(len(begin), dtype=np.int8), np.zeros(len(begin), dtype=np.int8)
+    point_at = np.full(len(begin), -1, dtype=np.int8)
+    minus = (np.take(data, begin, mode="clip") == ord("-")) & (lengths > 0)  # an empty last cell: beyond
     for k in range(most):
-        char = data[np.minimum(begin + k, last)]
+        char = np.take(data, begin + k, mode="clip")  # beyond a cell's end: not counted below
         inside = lengths > k
         digit = char - np.uint8(ord("0"))  # wraps below "0": only digits are < 10
         is_digit = (digit < 10) & inside
         is_point = (char == ord(".")) & inside
-        if (inside & ~(is_digit | is_point | (minus if k == 0 else False))).any():
-            return None
         mantissa = np.where(is_digit, mantissa * 10 + digit, mantissa)
         digits += is_digit
         points += is_point
-        after_point += is_digit & (points > 0)
-    if digits.min() < 1 or digits.max() > _MAX_DECIMAL_DIGITS or points.max() > 1:
+        np.copyto(point_at, k, where=is_point)
+    # Every character a digit, a point or a leading minus; at most one point; 1 to 15 digits.
+    if (digits + points + minus != lengths).any() or points.max() > 1:
         return None
+    if digits.min() < 1 or digits.max() > _MAX_DECIMAL_DIGITS:
+        return None
+    after_point = np.where(point_at >= 0, lengths - 1 - point_at, 0)
     values = mantissa / _POWERS_OF_TEN[after_point]
     return np.where(minus, -values, values).reshape(starts.shape)
 
