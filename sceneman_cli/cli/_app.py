@@ -67,9 +67,12 @@ class SceneManGroup(typer.core.TyperGroup):
         conventional_metavars(self)
 
     def parse_args(self, ctx: Any, args: list[str]) -> list[str]:
-        from sceneman_cli.cli.coercion import use_plain_coercion
-
-        use_plain_coercion(self, ctx)  # here, once typer has added its completion options too
+        try:  # it builds on typer's own conversion modules, which a typer other than the tested one may lack
+            from sceneman_cli.cli.coercion import use_plain_coercion
+        except ImportError:
+            pass
+        else:
+            use_plain_coercion(self, ctx)  # here, once typer has added its completion options too
         ctx.meta["sceneman.args"] = list(args)  # the whole command line, to name a refused value
         return super().parse_args(ctx, args)
 
