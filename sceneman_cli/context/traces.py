@@ -6,7 +6,7 @@ import csv
 import json
 import math
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -58,11 +58,21 @@ def numbered_lines(text: str, source: str) -> list[tuple[int, str]]:
 
     Lines end at newlines only: a JSON string may hold U+2028, which ``str.splitlines`` would break at.
     """
+    return list(zip(*_numbers_and_lines(text, source), strict=True))
+
+
+def _numbers_and_lines(text: str, source: str) -> tuple[Sequence[int], list[str]]:
+    """:func:`numbered_lines` as the line numbers (a range when no line but the last is blank) and the
+    lines, without a tuple per line."""
     if text.count("\n") > MAX_STATES + 1:
         raise InputError(
             f"{source}: more than {MAX_STATES + 1:,} lines; a trace holds at most {MAX_STATES:,} states"
         )
-    return [(n, line) for n, line in enumerate(text.split("\n"), 1) if line.strip()]
+    lines = text.split("\n")
+    if lines[-1].strip() == "" and all(map(str.strip, lines[:-1])):  # blank lines at most at the end
+        return range(1, len(lines)), lines[:-1]
+    kept = [(n, line) for n, line in enumerate(lines, 1) if line.strip()]
+    return [n for n, _ in kept], [line for _, line in kept]
 
 
 def parse_json_line(line: str, source: str, number: int) -> Any:
@@ -225,16 +235,16 @@ def _check_object_count(n_objects: int, where: str) -> None:
         )
 
 
-def _csv_records(lines: list[tuple[int, str]], texts: list[str], source: str) -> list[list[str]]:
-    """The cells of each line (``texts``: the lines without their numbers), as the ``csv`` module splits
+def _csv_records(numbers: Sequence[int], texts: list[str], source: str) -> list[list[str]]:
+    """The cells of each line (``texts``, at line ``numbers`` of the file), as the ``csv`` module splits
     them (a quoted cell may hold a comma); a line that is no CSV row, such as one whose quote is left open
     (a state is one line), is an error naming it."""
     try:
         records = list(csv.reader(texts, strict=True))
     except csv.Error:
         records = []
-    if len(records) != len(lines):  # find the line at fault, one at a time
-        for number, line in lines:
+    if len(records) != len(texts):  # find the line at fault, one at a time
+        for number, line in zip(numbers, texts, strict=True):
             try:
                 next(csv.reader([line], strict=True))
             except csv.Error as exc:
@@ -246,7 +256,7 @@ def _csv_header(line: str, number: int, source: str) -> tuple[list[str], list[in
     """The header's cells, the column of each object's ``oK`` and the columns per object (3 or 5)."""
     if line.count(",") >= 5 * MAX_OBJECTS:  # refused before splitting a huge header
         _check_object_count(line.count(",") // 5 + 1, f"{source}: line {number}")
-    header = [h.strip() for h in _csv_records([(number, line)], [line], source)[0]]
+    header = [h.strip() for h in _csv_records([number], [line], source)[0]]
     starts = [k for k, h in enumerate(header) if _OBJECT_COLUMN.match(h)]
     if not starts or starts[0] != 0:
         raise InputError(
@@ -265,57 +275,147 @@ def _csv_header(line: str, number: int, source: str) -> tuple[list[str], list[in
     return header, starts, width
 
 
-def _csv_states(rows: list[tuple[int, str]], header: list[str], width: int, source: str):
-    """The objects' names (from the first state) and the value columns as a (T, columns) array, read
-    ``_ROW_CHUNK`` rows at a time (so that only one chunk's cells are held): every row has the header's
-    fields and the same names, and every value is a finite number within ``MAX_COORDINATE``."""
+def _csv_states(numbers: Sequence[int], rows: list[str], header: list[str], width: int, source: str):
+    """The objects' names (from the first state) and the value columns as a (T, columns) array of the
+    ``rows`` (at line ``numbers`` of the file), read ``_ROW_CHUNK`` rows at a time (so that only one
+    chunk's cells are held): every row has the header's fields and the first row's names, and every value
+    is a finite number within ``MAX_COORDINATE``."""
     columns = len(header)
     n = columns // width
     value_columns = [k * width + c for k in range(n) for c in range(1, width)]
     names: tuple[str, ...] = ()
+    first: list[str] = []  # the first row's name cells as written
     blocks = []
     for start in range(0, len(rows), _ROW_CHUNK):
-        chunk = rows[start : start + _ROW_CHUNK]
-        texts = [line for _, line in chunk]
-        records = _csv_records(chunk, texts, source)
-        for (number, _), record in zip(chunk, records, strict=True):
-            if len(record) != columns:
-                raise InputError(
-                    f"{source}: line {number}: {len(record)} fields, the header has {columns} "
-                    "(every state of a trace must hold the same objects)"
-                )
+        line_numbers, texts = numbers[start : start + _ROW_CHUNK], rows[start : start + _ROW_CHUNK]
+        # Rows of plain cells (most traces) are checked in a few numpy calls; any other chunk, and one that
+        # fails that check, goes through the csv module row by row, which finds the fault and words it.
+        cells = _plain_cells(texts, columns, width)
+        records = None if cells is not None else _csv_records(line_numbers, texts, source)
+        if records is not None:
+            for number, record in zip(line_numbers, records, strict=True):
+                if len(record) != columns:
+                    raise InputError(
+                        f"{source}: line {number}: {len(record)} fields, the header has {columns} "
+                        "(every state of a trace must hold the same objects)"
+                    )
         if start == 0:
-            names = tuple(cell.strip() for cell in records[0][::width])
+            first = (records[0] if records is not None else texts[0].split(","))[::width]
+            names = tuple(cell.strip() for cell in first)
             if len(set(names)) != n or not all(names):
                 raise InputError(
-                    f"{source}: line {chunk[0][0]}: object names must be distinct and non-empty "
+                    f"{source}: line {line_numbers[0]}: object names must be distinct and non-empty "
                     f"(got {list(names)[:8]})"
                 )
-            _check_names(names, f"{source}: line {chunk[0][0]}")
-        _check_state_names(chunk, records, names, width, source)
+            _check_names(names, f"{source}: line {line_numbers[0]}")
+        if records is None and texts[0].split(",")[::width] != first:
+            records = [text.split(",") for text in texts]  # the same names, spelt otherwise: checked below
+        if records is not None:
+            _check_state_names(line_numbers, records, first, names, width, source)
         blocks.append(
-            _chunk_values(chunk, texts, records, [header[c] for c in value_columns], value_columns, source)
+            _chunk_values(
+                line_numbers,
+                texts,
+                records,
+                cells,
+                [header[c] for c in value_columns],
+                value_columns,
+                source,
+            )
         )
     values = np.concatenate(blocks)
     beyond = np.argwhere(np.abs(values) > MAX_COORDINATE)
     if len(beyond):
         t, c = beyond[0]
         raise InputError(
-            f"{source}: line {rows[t][0]}: {header[value_columns[c]]} = {values[t, c]:g} is beyond "
+            f"{source}: line {numbers[t]}: {header[value_columns[c]]} = {values[t, c]:g} is beyond "
             f"±{MAX_COORDINATE:g}, where the calculi's arithmetic overflows"
         )
     return names, values
 
 
-def _check_state_names(chunk, records: list[list[str]], names: tuple[str, ...], width: int, source: str):
-    first = records[0][::width]
+def _plain_cells(texts: list[str], columns: int, width: int):
+    """Where every row is ``columns`` cells without quotes, carriage returns or NULs (which the csv module
+    splits at their commas, as ``str.split`` does) and holds the first row's object names (every
+    ``width``-th cell) spelt the same: the chunk's UTF-8 bytes and the (rows, columns) start and end of
+    each cell in them; otherwise None. Decided on the bytes of the chunk at once, not row by row."""
+    body = "\n".join(texts)
+    if '"' in body or "\r" in body or "\x00" in body:
+        return None
+    data = np.frombuffer(body.encode("utf-8", "surrogatepass"), dtype=np.uint8)
+    delimiters = np.flatnonzero((data == ord(",")) | (data == ord("\n")))
+    if len(delimiters) != len(texts) * columns - 1:
+        return None
+    bounds = np.empty(len(delimiters) + 2, dtype=np.intp)  # cell k lies between bounds k and k + 1
+    bounds[0], bounds[1:-1], bounds[-1] = -1, delimiters, len(data)
+    ends = bounds[1:].reshape(len(texts), columns)
+    if not (data[ends[:-1, -1]] == ord("\n")).all():  # the newlines fall after every row's last cell
+        return None
+    starts = bounds[:-1].reshape(ends.shape) + 1
+    for column in range(0, columns, width):
+        begin, length = starts[:, column], ends[:, column] - starts[:, column]
+        if not (length == length[0]).all():
+            return None
+        if length[0]:
+            name = data[begin[:, None] + np.arange(length[0])]
+            if not (name == name[0]).all():
+                return None
+    return data, starts, ends
+
+
+_MAX_DECIMAL_DIGITS = 15  # an integer of 15 digits is exact in binary64, as are 10**0 ... 10**22
+_POWERS_OF_TEN = np.array([float(10**k) for k in range(_MAX_DECIMAL_DIGITS + 1)])
+
+
+def _decimal_values(data: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray | None:
+    """The cells (``starts``, ``ends`` into ``data``) as floats when each is a plain decimal (``-12``,
+    ``3.25``, ``.5``: an optional minus, digits, at most one point, at most 15 digits), else None.
+
+    The digits make an integer and the point a power of ten, both exact in binary64, so their quotient is
+    the correctly rounded value of the decimal: what float() gives. Every cell is read at once, a
+    character position at a time.
+    """
+    begin, lengths = starts.ravel().astype(np.int32), (ends - starts).ravel().astype(np.int32)  # < 64 MiB
+    most = int(lengths.max(initial=0))
+    if most == 0 or most > _MAX_DECIMAL_DIGITS + 2:
+        return None
+    mantissa = np.zeros(len(begin), dtype=np.int64)
+    digits, points = np.zeros(len(begin), dtype=np.int8), np.zeros(len(begin), dtype=np.int8)
+    point_at = np.full(len(begin), -1, dtype=np.int8)
+    minus = (np.take(data, begin, mode="clip") == ord("-")) & (lengths > 0)  # an empty last cell: beyond
+    for k in range(most):
+        char = np.take(data, begin + k, mode="clip")  # beyond a cell's end: not counted below
+        inside = lengths > k
+        digit = char - np.uint8(ord("0"))  # wraps below "0": only digits are < 10
+        is_digit = (digit < 10) & inside
+        is_point = (char == ord(".")) & inside
+        mantissa = np.where(is_digit, mantissa * 10 + digit, mantissa)
+        digits += is_digit
+        points += is_point
+        np.copyto(point_at, k, where=is_point)
+    # Every character a digit, a point or a leading minus; at most one point; 1 to 15 digits.
+    if (digits + points + minus != lengths).any() or points.max() > 1:
+        return None
+    if digits.min() < 1 or digits.max() > _MAX_DECIMAL_DIGITS:
+        return None
+    after_point = np.where(point_at >= 0, lengths - 1 - point_at, 0)
+    values = mantissa / _POWERS_OF_TEN[after_point]
+    return np.where(minus, -values, values).reshape(starts.shape)
+
+
+def _check_state_names(
+    numbers: Sequence[int], records: list[list[str]], first: list[str], names: tuple[str, ...], width: int,
+    source: str,
+) -> None:  # fmt: skip
+    """Every record (at line ``numbers`` of the file) holds the objects ``names``: its name cells are the
+    first row's (``first``) or, spelt otherwise (spaces around them), the same names."""
     for t, record in enumerate(records):
         got = record[::width]
         if got != first and tuple(cell.strip() for cell in got) != names:
             got = [cell.strip() for cell in got]
             missing = [m for m in names if m not in got]
             what = f"lacks object {missing[0]!r}" if missing else f"holds objects {got}, not {list(names)}"
-            raise InputError(f"{source}: line {chunk[t][0]}: {what}; every state must hold the same objects")
+            raise InputError(f"{source}: line {numbers[t]}: {what}; every state must hold the same objects")
 
 
 def _check_names(names: tuple[str, ...], where: str) -> None:
@@ -330,11 +430,18 @@ def _check_names(names: tuple[str, ...], where: str) -> None:
 
 
 def _chunk_values(
-    chunk, texts: list[str], records, names: list[str], value_columns: list[int], source: str
+    numbers, texts: list[str], records, cells, names: list[str], value_columns: list[int], source: str
 ) -> np.ndarray:
-    """A chunk's value cells as floats (numpy's reader, which splits quoted cells as the ``csv`` module
+    """A numbers's value cells as floats (numpy's reader, which splits quoted cells as the ``csv`` module
     does); where it fails, Python's float() cell by cell, the first cell that is not a finite number an
-    error naming its line and column (numpy refuses some that float() reads, such as ``1_0``)."""
+    error naming its line and column (numpy refuses some that float() reads, such as ``1_0``). ``records``
+    None: the rows are plain, their cells those of ``str.split`` and ``cells`` where they are
+    (:func:`_plain_cells`); plain decimal cells are read from there."""
+    if cells is not None:
+        data, starts, ends = cells
+        values = _decimal_values(data, starts[:, value_columns], ends[:, value_columns])
+        if values is not None:
+            return values
     try:
         values = np.loadtxt(
             texts, delimiter=",", quotechar='"', usecols=value_columns, ndmin=2,
@@ -344,6 +451,8 @@ def _chunk_values(
         values = None
     if values is not None and np.isfinite(values).all():
         return values
+    if records is None:
+        records = [text.split(",") for text in texts]
     values = np.empty((len(records), len(value_columns)))
     for t, record in enumerate(records):
         for c, column in enumerate(value_columns):
@@ -354,7 +463,7 @@ def _chunk_values(
                 value = math.nan
             if not math.isfinite(value):
                 raise InputError(
-                    f"{source}: line {chunk[t][0]}: {names[c]} must be a finite number (got {cell!r})"
+                    f"{source}: line {numbers[t]}: {names[c]} must be a finite number (got {cell!r})"
                 )
             values[t, c] = value
     return values
@@ -366,17 +475,17 @@ def trace_from_csv(text: str, source: str, check_size: SizeCheck | None = None) 
 
     ``check_size(states, objects)`` runs once the header is read, before the states are.
     """
-    lines = numbered_lines(text, source)
+    numbers, lines = _numbers_and_lines(text, source)
     if not lines:
         raise InputError(f"{source}: empty input, expected a CSV header 'o1,x1,y1[,w1,l1],o2,...'")
-    header, starts, width = _csv_header(lines[0][1], lines[0][0], source)
-    rows = lines[1:]
+    header, starts, width = _csv_header(lines[0], numbers[0], source)
+    numbers, rows = numbers[1:], lines[1:]
     if not rows:
         raise InputError(f"{source}: the trace has a header but no states")
     n_rows, n = len(rows), len(starts)
     if check_size is not None:
         check_size(n_rows, n)
-    names, values = _csv_states(rows, header, width, source)
+    names, values = _csv_states(numbers, rows, header, width, source)
     values = values.reshape(n_rows, n, width - 1)
     if width == 5:
         negative = np.argwhere(values[..., 2:] < 0)
@@ -384,7 +493,7 @@ def trace_from_csv(text: str, source: str, check_size: SizeCheck | None = None) 
             t, k, c = negative[0]
             column = header[k * 5 + 3 + c]
             raise InputError(
-                f"{source}: line {rows[t][0]}: {column} must be >= 0 (got {values[t, k, 2 + c]:g})"
+                f"{source}: line {numbers[t]}: {column} must be >= 0 (got {values[t, k, 2 + c]:g})"
             )
         return Trace(names, values[..., 0], values[..., 1], None, values[..., 2], values[..., 3])
     return Trace(names, values[..., 0], values[..., 1])
