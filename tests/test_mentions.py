@@ -182,3 +182,19 @@ def test_a_plural_of_words_that_are_no_head_names_one_object_when_it_is_several_
     assert ground(parser, craft_desk, command)[:3] == ("left", "sticky_note_pad", ["pencil_cup"])
     with pytest.raises(InputError, match="no object matches 'birds'"):  # one word: birds, not a feeder
         parser.parse("put the birds left of the pencil cup", craft_desk)
+
+
+def test_a_name_word_that_ends_in_s_as_the_name_spells_it_is_no_plural(parser, tmp_path):
+    names = ["lens hood", "canvas tote", "pencil cup", "cake box"]
+    objects = [table()] + [
+        box(name.replace(" ", "_"), -0.5 + 0.3 * i, 0.5, name=name) for i, name in enumerate(names)
+    ]
+    scene = load_scene(write_json(tmp_path / "studio.json", {"objects": objects}))
+    command = "set the pencil cup among the lens, the canvas and the cake box"
+    assert ground(parser, scene, command)[:3] == (
+        "among",
+        "pencil_cup",
+        ["cake_box", "canvas_tote", "lens_hood"],
+    )
+    assert ground(parser, scene, "put the cake box between the canvas and the lens")[2] == [
+        "canvas_tote", "lens_hood"]  # fmt: skip

@@ -144,6 +144,8 @@ class MentionFinder:
             best = max(w for _, w, _ in entries)
             last = span[-1]
             plural = last.lower_ != last.lemma_ and last.i not in corrections and last.lower_.endswith("s")
+            # a word spelled as a name spells it is no plural ("the thermos" of the thermos flask)
+            plural = plural and not any(last.lower_ in self._spelled(oid) for oid, _, _ in entries)
             heads = list(dict.fromkeys(oid for oid, _, head in entries if head))
             if plural and not heads:
                 if best < 2:
@@ -187,6 +189,10 @@ class MentionFinder:
                         self._count(doc, start), fixed)
             )  # fmt: skip
         return mentions
+
+    def _spelled(self, oid: str) -> set[str]:
+        """The words of an object's name as written, in lower case."""
+        return {t.lower_ for t in self.nlp.make_doc(self.scene.get(oid).name)}
 
     def _words_of(self, oid: str) -> set[str]:
         return {singular(t.lower_) for t in self.nlp.make_doc(self.scene.get(oid).name)}
