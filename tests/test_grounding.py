@@ -270,3 +270,30 @@ def test_a_pronoun_is_never_corrected_into_a_name(tmp_path, parser):
     scene = load_scene(write_json(tmp_path / "bath.json", {"objects": objects}))
     grounding = ground(parser, scene, "put the sponge between the soap and the towel and close to both")
     assert clauses_of(grounding) == [("between", ["soap", "towel"]), ("close_to", ["soap", "towel"])]
+
+
+def relations_of(grounding) -> list[tuple[str, list[str]]]:
+    clauses = [(grounding.relation, grounding.references), *grounding.also]
+    return [(relation.id, [r.id for r in refs]) for relation, refs in clauses]
+
+
+@pytest.mark.parametrize(
+    "command, relations",
+    [
+        ("put the milk on the mint tea's left", [("left", ["mint_tea"])]),
+        ("set the milk to the apple juice's right-hand side", [("right", ["apple_juice"])]),
+        ("place the milk at the orange juice's front, near the apple tea",
+         [("in_front", ["orange_juice"]), ("close_to", ["apple_tea"])]),
+        ("put the milk behind the apple tea and at the mint tea's back",
+         [("behind", ["apple_tea"]), ("behind", ["mint_tea"])]),
+    ],
+)  # fmt: skip
+def test_a_side_said_with_a_possessive_is_that_side_of_its_owner(kitchen, parser, command, relations):
+    grounding = ground(parser, kitchen, command)
+    assert grounding.target.id == "milk" and relations_of(grounding) == relations
+
+
+def test_a_possessive_that_rephrases_no_known_phrase_is_no_relation(kitchen, parser):
+    for command in ["put the milk on the mint tea's back", "put the milk on the mint tea's lid"]:
+        with pytest.raises(InputError, match="no object matches"):  # no "on the back of"; a lid is no side
+            ground(parser, kitchen, command)

@@ -329,6 +329,43 @@ def assign_roles(
     return target, references, ignored
 
 
+# "on the box's left" says "on the left of the box": a possessive and a side, after a preposition
+POSSESSIVE_SIDE = re.compile(
+    r"(?:'s|’s|'|’)\s+((?:left|right)(?:[- ]hand)?|front|back|rear)(\s+side)?\b", re.IGNORECASE
+)
+PREPOSITION_BEFORE = re.compile(
+    r"\b(on|to|at|in)\s+(?:(?:the|a|an|my|your|our|this|that)\s+)?$", re.IGNORECASE
+)
+
+
+def possessive_sides(command: str, finder, relations) -> list[tuple]:
+    """Relation phrases said with a possessive ("on the camera body's left", "to the tin's right-hand side").
+
+    Each is read as the known phrase it rephrases ("on the left of") and returned as (a relation match over
+    the preposition and determiner, so that the owner is its reference; the span of the possessive and the
+    side words). A rephrasing that is no known phrase ("on the box's back") is no relation phrase.
+    """
+    from sceneman_cli.language.relation_phrases import RelationMatch
+
+    sides = [(m.start(), m.end(), m) for m in POSSESSIVE_SIDE.finditer(command)]
+    if not sides:
+        return []
+    mentions = finder.find(command, exclude=[(start, end) for start, end, _ in sides])
+    found = []
+    for start, end, side in sides:
+        owner = next((m for m in mentions if m.end == start), None)
+        before = PREPOSITION_BEFORE.search(command[: owner.start]) if owner else None
+        if before is None:
+            continue
+        side_words = re.findall(r"[a-z]+", side.group(1).lower()) + (["side"] if side.group(2) else [])
+        known = relations.relation_of((before.group(1).lower(), "the", *side_words, "of"))
+        if known is not None:
+            text = command[before.start() : end]
+            match = RelationMatch(*known, text, before.start(), owner.start, "exact", 0)
+            found.append((match, (start, end)))
+    return found
+
+
 MAX_CLAUSES = 4  # relations one command may combine ("left of the plate, close to the bowl and ...")
 
 
@@ -404,10 +441,14 @@ def ground_in_scene(
     listing = ", ".join(f"{obj.name} ({obj.id})" for obj in scene.objects)
     # whole names mask relation words ("left" in "left shoe"); parts of names do not ("hand" of a hand
     # plane in "on the right-hand side of"); pronouns are never relation words ("keeping it close to")
-    exact_mentions = [m for m in finder.find(command, fuzzy=False) if m.kind != "partial"]
+    possessive = possessive_sides(command, finder, relations)
+    sides = [side for _, side in possessive]  # kept out of mentions and relation phrases alike
+    exact_mentions = [m for m in finder.find(command, sides, fuzzy=False) if m.kind != "partial"]
     pronouns = find_pronouns(command, exact_mentions)
     masked = [(m.start, m.end) for m in [*exact_mentions, *pronouns]]
-    found = relations.matches(command, masked, MAX_CLAUSES)
+    masked += [(match.start, side[1]) for match, side in possessive]
+    found = [match for match, _ in possessive] + relations.matches(command, masked, MAX_CLAUSES)
+    found = found[:MAX_CLAUSES]
     match = found[0] if found else None
     if match is None:
         named = [m.text for m in exact_mentions]
@@ -420,7 +461,7 @@ def ground_in_scene(
     clauses = sorted(found, key=lambda m: m.start)
     mentions = None
     if len(clauses) > 1:
-        mentions = finder.find(command, exclude=[(m.start, m.end) for m in clauses])
+        mentions = finder.find(command, exclude=[*((m.start, m.end) for m in clauses), *sides])
         first = (clauses[0].start, clauses[0].end)
         target = assign_roles(command, mentions, first, entities, modifiers)[0]
         mentions = with_pronouns(command, mentions, pronouns, clauses, target, modifiers)
@@ -439,7 +480,7 @@ def ground_in_scene(
         else:
             mentions = None
     if mentions is None:
-        mentions = finder.find(command, exclude=[(match.start, match.end)])
+        mentions = finder.find(command, exclude=[(match.start, match.end), *sides])
         target = assign_roles(command, mentions, (match.start, match.end), entities, modifiers)[0]
         mentions = with_pronouns(command, mentions, pronouns, [match], target, modifiers)
     target, references, ignored = assign_roles(

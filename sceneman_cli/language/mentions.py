@@ -123,7 +123,9 @@ class MentionFinder:
         return doc
 
     def find(self, command: str, exclude: list[tuple[int, int]] = (), fuzzy: bool = True) -> list[Mention]:
-        """Mentions in ``command`` outside the ``exclude`` spans (e.g. the relation phrase)."""
+        """Mentions in ``command`` outside the ``exclude`` spans (e.g. the relation phrase).
+
+        A possessive is a mention only when its "'s" is excluded (a relation's side: "the box's left")."""
         from spacy.util import filter_spans
 
         doc = self._lemmatised(command)
@@ -136,9 +138,10 @@ class MentionFinder:
         spans = [s for s in spans if not any(s.start_char < e and b < s.end_char for b, e in exclude)]
         mentions = []
         for span in sorted(filter_spans(spans), key=lambda s: s.start):
-            following = doc[span.end].text if span.end < len(doc) else ""
-            if following in ("'", "'s", "’s", "’"):
-                continue  # a possessive ("the tumblers' friend") qualifies another noun
+            following = doc[span.end] if span.end < len(doc) else None
+            possessive = following is not None and following.text in ("'", "'s", "’s", "’")
+            if possessive and not any(b <= following.idx < e for b, e in exclude):
+                continue  # a possessive ("the tumblers' friend") qualifies another noun, not a side of it
             key = " ".join(t.lemma_ for t in span)
             entries = self.patterns[key]
             best = max(w for _, w, _ in entries)

@@ -83,6 +83,10 @@ class RelationMatcher:
         self._sizes = sorted(set().union(*lengths)) if lengths else []
         self._uses = {size: np.array([size in ls for ls in lengths]) for size in self._sizes}
 
+    def relation_of(self, words: tuple[str, ...]) -> tuple[str, str] | None:
+        """The (relation id, phrase) of a known phrase, given its words exactly."""
+        return next(((rid, phrase) for rid, phrase, known in self.phrases if known == words), None)
+
     def candidates(self, command: str, masked: list[tuple[int, int]] = ()) -> list[RelationMatch]:
         """Every exact or fuzzy match of a known phrase over words outside the ``masked`` spans.
 
