@@ -123,7 +123,9 @@ class MentionFinder:
         return doc
 
     def find(self, command: str, exclude: list[tuple[int, int]] = (), fuzzy: bool = True) -> list[Mention]:
-        """Mentions in ``command`` outside the ``exclude`` spans (e.g. the relation phrase)."""
+        """Mentions in ``command`` outside the ``exclude`` spans (e.g. the relation phrase).
+
+        A possessive is a mention only when its "'s" is excluded (a relation's side: "the box's left")."""
         from spacy.util import filter_spans
 
         doc = self._lemmatised(command)
@@ -136,14 +138,17 @@ class MentionFinder:
         spans = [s for s in spans if not any(s.start_char < e and b < s.end_char for b, e in exclude)]
         mentions = []
         for span in sorted(filter_spans(spans), key=lambda s: s.start):
-            following = doc[span.end].text if span.end < len(doc) else ""
-            if following in ("'", "'s", "’s", "’"):
-                continue  # a possessive ("the tumblers' friend") qualifies another noun
+            following = doc[span.end] if span.end < len(doc) else None
+            possessive = following is not None and following.text in ("'", "'s", "’s", "’")
+            if possessive and not any(b <= following.idx < e for b, e in exclude):
+                continue  # a possessive ("the tumblers' friend") qualifies another noun, not a side of it
             key = " ".join(t.lemma_ for t in span)
             entries = self.patterns[key]
             best = max(w for _, w, _ in entries)
             last = span[-1]
             plural = last.lower_ != last.lemma_ and last.i not in corrections and last.lower_.endswith("s")
+            # a word spelled as a name spells it is no plural ("the thermos" of the thermos flask)
+            plural = plural and not any(last.lower_ in self._spelled(oid) for oid, _, _ in entries)
             heads = list(dict.fromkeys(oid for oid, _, head in entries if head))
             if plural and not heads:
                 if best < 2:
@@ -187,6 +192,10 @@ class MentionFinder:
                         self._count(doc, start), fixed)
             )  # fmt: skip
         return mentions
+
+    def _spelled(self, oid: str) -> set[str]:
+        """The words of an object's name as written, in lower case."""
+        return {t.lower_ for t in self.nlp.make_doc(self.scene.get(oid).name)}
 
     def _words_of(self, oid: str) -> set[str]:
         return {singular(t.lower_) for t in self.nlp.make_doc(self.scene.get(oid).name)}
