@@ -113,7 +113,9 @@ class SpatialConcepts(Estimator):
     so that a place is metres wide rather than centimetres, an empty concept's centre is drawn anywhere on
     the map (not only near mu0, where it could never take over a far place) and the number of concepts
     stays near the number of places; the heading block of that scale follows the local heading spread
-    (``heading_spread``), so that a place visited facing a fan of headings is not cut by heading; and
+    (``heading_spread``), so that a place visited facing a fan of headings is not cut by heading; a
+    step's bag of objects counts as at most one observation (``max_bag_weight``, see
+    :meth:`_object_counts`), so that a frame of many detections does not outweigh its position; and
     ``n_chains`` = 4 chains from seeds derived from ``random_state``, keeping the one with the highest log
     joint (a single chain can settle in a mode that splits places by the phrasing of their utterances).
     ``split_merge`` proposals per sweep (:class:`gibbs.SplitMerge`) stay off by default (and in the
