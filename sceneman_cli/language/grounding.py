@@ -481,8 +481,9 @@ def ground_in_scene(
             mentions = None
     if mentions is None:
         mentions = finder.find(command, exclude=[(match.start, match.end), *sides])
-        target = assign_roles(command, mentions, (match.start, match.end), entities, modifiers)[0]
-        mentions = with_pronouns(command, mentions, pronouns, [match], target, modifiers)
+        if pronouns:  # which object a pronoun stands for depends on which one is the target
+            target = assign_roles(command, mentions, (match.start, match.end), entities, modifiers)[0]
+            mentions = with_pronouns(command, mentions, pronouns, [match], target, modifiers)
     target, references, ignored = assign_roles(
         command, mentions, (match.start, match.end), entities, modifiers
     )
