@@ -510,7 +510,10 @@ def test_a_state_of_many_objects_formats_only_the_relations_it_has():
     lines built from the relations that occur are the ones the full table gives."""
     from sceneman_cli.context.traces import trace_from_csv
     from sceneman_cli.qsr import compute, get_calculus
-    from sceneman_cli.qsr.output import tsv_text
+    from sceneman_cli.qsr.output import tsv_pieces
+
+    def tsv_text(results) -> str:
+        return b"".join(tsv_pieces(results)).decode()
 
     n = 12
     header = ",".join(f"o{k},x{k},y{k},w{k},l{k}" for k in range(1, n + 1))

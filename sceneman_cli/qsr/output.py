@@ -103,11 +103,6 @@ def jsonl_pieces(results: list[QSRResult]):
     yield from _interleave([b'{"t": %d' % t for t in range(1, n_steps + 1)], ends, results)
 
 
-def tsv_text(results: list[QSRResult]) -> str:
-    """The whole TSV (:func:`tsv_pieces`) as one string."""
-    return b"".join(tsv_pieces(results)).decode()
-
-
 def relation_facts(results: list[QSRResult]) -> list[dict]:
     """The relations of a one-state result as scene relation facts.
 
