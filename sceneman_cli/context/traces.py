@@ -432,7 +432,7 @@ def _check_names(names: tuple[str, ...], where: str) -> None:
 def _chunk_values(
     numbers, texts: list[str], records, cells, names: list[str], value_columns: list[int], source: str
 ) -> np.ndarray:
-    """A numbers's value cells as floats (numpy's reader, which splits quoted cells as the ``csv`` module
+    """A chunk's value cells as floats (numpy's reader, which splits quoted cells as the ``csv`` module
     does); where it fails, Python's float() cell by cell, the first cell that is not a finite number an
     error naming its line and column (numpy refuses some that float() reads, such as ``1_0``). ``records``
     None: the rows are plain, their cells those of ``str.split`` and ``cells`` where they are
