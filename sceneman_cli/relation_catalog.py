@@ -44,6 +44,10 @@ class RelationSpec:
     # Where the relation holds beyond its model's likely spots, searched when those are all taken:
     # "segment" (the middle of the line between two references), "hull" (inside the references' hull).
     region: str | None = None
+    # Whether a spot nearer or further than demonstrated still fulfils it, its direction deciding ("in
+    # front", "on the other side of"): searched with its model loosened in distance when every likely spot
+    # is taken.
+    loosens: bool = False
 
     def declaration(self) -> dict:
         """What a dataset line or a model file records to declare this relation again elsewhere."""
@@ -75,15 +79,26 @@ _S, _D = RelationType.STATIC, RelationType.DYNAMIC
 # relations, the references' box for on top / between / among, metres for far from.
 _GAP, _BOX, _METRES, _DYN = "size_aware", "reference", "metric", "dynamic"
 FAR_DISTANCE = 0.35  # m: nobody calls nearer than this "far"
+# A direction holds within this angle of it (the cone-based cardinal directions: beyond 45 deg, "left"
+# is more "behind" than left), whatever spread the demonstrations gave its model.
+DIRECTION_CONE = math.pi / 4
 HALF_PI = math.pi / 2
 
 RELATIONS: dict[str, RelationSpec] = {
     spec.id: spec
     for spec in [
-        RelationSpec("left", _S, "left of", default_frame=_GAP, direction=math.pi, paper_count=9),
-        RelationSpec("right", _S, "right of", default_frame=_GAP, direction=0.0, paper_count=10),
-        RelationSpec("in_front", _S, "in front of", default_frame=_GAP, direction=-HALF_PI, paper_count=9),
-        RelationSpec("behind", _S, "behind", default_frame=_GAP, direction=HALF_PI, paper_count=9),
+        RelationSpec(
+            "left", _S, "left of", default_frame=_GAP, direction=math.pi, paper_count=9, loosens=True
+        ),
+        RelationSpec(
+            "right", _S, "right of", default_frame=_GAP, direction=0.0, paper_count=10, loosens=True
+        ),
+        RelationSpec(
+            "in_front", _S, "in front of", default_frame=_GAP, direction=-HALF_PI, paper_count=9, loosens=True
+        ),
+        RelationSpec(
+            "behind", _S, "behind", default_frame=_GAP, direction=HALF_PI, paper_count=9, loosens=True
+        ),
         RelationSpec("on_top", _S, "on top of", default_frame=_BOX, paper_count=13),
         RelationSpec("close_to", _S, "close to", default_frame=_GAP, paper_count=3),
         RelationSpec(
@@ -93,7 +108,9 @@ RELATIONS: dict[str, RelationSpec] = {
         RelationSpec("among", _S, "among", 2, default_frame=_BOX, paper_count=8, region="hull"),
         RelationSpec("closer_to", _D, "closer to", default_frame=_DYN, paper_count=19),
         RelationSpec("further_from", _D, "further from", default_frame=_DYN, paper_count=10),
-        RelationSpec("other_side", _D, "on the other side of", default_frame=_DYN, paper_count=15),
+        RelationSpec(
+            "other_side", _D, "on the other side of", default_frame=_DYN, paper_count=15, loosens=True
+        ),
     ]
 }
 

@@ -198,3 +198,41 @@ def test_a_name_word_that_ends_in_s_as_the_name_spells_it_is_no_plural(parser, t
     )
     assert ground(parser, scene, "put the cake box between the canvas and the lens")[2] == [
         "canvas_tote", "lens_hood"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def spools(tmp_path_factory):
+    objects = [table(), cylinder("spool_red", -0.2, 0.6), cylinder("spool_blue", 0.0, 0.6),
+               cylinder("spool_white", 0.2, 0.6), box("thimble", 0.3, 0.3, size=(0.02, 0.02, 0.025)),
+               box("button_tin", -0.3, 0.3, size=(0.1, 0.1, 0.04), name="button tin")]  # fmt: skip
+    for obj in objects[1:4]:
+        obj["name"] = f"{obj['id'].split('_')[1]} spool"  # the colour words alone name no object
+    return load_scene(write_json(tmp_path_factory.mktemp("spools") / "spools.json", {"objects": objects}))
+
+
+@pytest.mark.parametrize(
+    "command, relation, refs",
+    [
+        ("put the thimble between the red and the blue spool", "between", ["spool_blue", "spool_red"]),
+        ("set the thimble among the red, the white and the blue spool", "among",
+         ["spool_blue", "spool_red", "spool_white"]),
+        ("put the thimble between two of the spools, the blue one and the white one", "between",
+         ["spool_blue", "spool_white"]),
+        ("place the button tin left of both spools, the red and the blue one", "left",
+         ["spool_blue", "spool_red"]),
+    ],
+)  # fmt: skip
+def test_a_head_noun_said_once_or_as_one_is_shared(parser, spools, command, relation, refs):
+    got_relation, target, got_refs, out = ground(parser, spools, command)
+    assert (got_relation, got_refs) == (relation, refs) and target in ("thimble", "button_tin")
+    assert "elided" in [r["kind"] for r in out["grounding"]["references"]]
+
+
+def test_one_without_words_that_narrow_it_is_no_mention(parser, spools):
+    # "that one" stays a pronoun (the spool named before), "the one" names nothing of its own
+    relation, target, refs, _ = ground(
+        parser, spools, "take the red spool and put that one near the button tin"
+    )
+    assert (relation, target, refs) == ("close_to", "spool_red", ["button_tin"])
+    with pytest.raises(InputError):
+        ground(parser, spools, "put the thimble beside the one")

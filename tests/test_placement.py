@@ -12,7 +12,7 @@ from sceneman_cli.placement.placer import place
 from sceneman_cli.relations.cylindrical import CylindricalDistribution
 from sceneman_cli.relations.modelfile import RelationModels
 from sceneman_cli.scene import load_scene
-from sceneman_cli.scene.geometry import aabb_of, local_mesh, pose_matrix
+from sceneman_cli.scene.geometry import AABB, aabb_of, local_mesh, pose_matrix
 
 from .conftest import SHIPPED_MODEL, SHIPPED_SCENE, TABLE_TOP, box, cylinder, table, write_json
 
@@ -159,24 +159,40 @@ def test_placement_on_a_mesh_reference(tmp_path, mesh_file):
 
 
 def test_a_free_spot_outside_the_relation_is_never_returned(tmp_path, shipped):
-    # A wall of mug right of the knife; the table is free on its left, where "right" does not hold.
+    # A wall of mug right of the knife, as far as the table's edge; the table is free on its left, where
+    # "right" does not hold.
     data = {"objects": [table(), box("knife", 0.1, 0.6, size=(0.02, 0.18, 0.01)),
                         box("plate", -0.4, 0.5, size=(0.2, 0.2, 0.02)),
-                        box("mug", 0.29, 0.6, size=(0.25, 0.5, 0.1))]}  # fmt: skip
+                        box("mug", 0.4, 0.6, size=(0.45, 0.7, 0.1))]}  # fmt: skip
     scene = load_scene(write_json(tmp_path / "s.json", data))
     with pytest.raises(
-        JobFailed, match=r"in 4 draws .*; the space right of the knife is taken by the mug \(mug\)$"
+        JobFailed,
+        match=r"in 4 draws .*; the space right of the knife is taken by the mug \(mug\); its model loosened "
+        r"8 times in distance and height$",
     ):
         place(scene, "right", "plate", ["knife"], shipped, samples=500, seed=0)
 
+    # a narrower mug: the plate goes right of the knife beyond it, further than any demonstration
+    data["objects"][3] = box("mug", 0.29, 0.6, size=(0.25, 0.5, 0.1))
+    scene = load_scene(write_json(tmp_path / "t.json", data))
+    result = place(scene, "right", "plate", ["knife"], shipped, samples=500, seed=0)
+    assert aabb_of(scene, scene.get("plate"), result.position).lower[0] > 0.29 + 0.125
+    assert result.counts()["loosened"][0] in placer.SINGLE_LOOSENING
+    assert result.log_density < placer.density_floor(shipped.get("right"))
+    assert judge(scene, "right", "plate", ["knife"], result.position).ok
+
     data["objects"][3]["position"][0] = 0.45  # the mug moved away: a spot right of the knife, in one draw
     result = place(
-        load_scene(write_json(tmp_path / "t.json", data)), "right", "plate", ["knife"], shipped, seed=0
+        load_scene(write_json(tmp_path / "u.json", data)), "right", "plate", ["knife"], shipped, seed=0
     )
     assert result.draws == 1 and result.counts()["draws"] == 1 and result.position[0] > 0.1
-    assert result.log_density >= placer.density_floor(shipped.get("right"))
-    improbable = result.candidates.status == "improbable"
-    assert improbable.any() and np.all(result.candidates.log_density[improbable] < result.log_density)
+    assert result.counts()["loosened"] == [1.0, 1.0]
+    floor = placer.density_floor(shipped.get("right"))
+    assert result.log_density >= floor
+    # improbable: below the model's floor, or more than 45 deg off "right" (phi: the azimuth from the knife)
+    candidates = result.candidates
+    outside = (candidates.log_density < floor) | (np.abs(candidates.coordinates[:, 1]) > np.pi / 4)
+    assert outside.any() and np.array_equal(candidates.status == "improbable", outside)
 
 
 def test_an_upright_target_is_turned_when_every_spot_is_taken_as_it_stands(tmp_path, shipped, monkeypatch):
@@ -197,6 +213,71 @@ def test_an_upright_target_is_turned_when_every_spot_is_taken_as_it_stands(tmp_p
     monkeypatch.setattr(placer, "TURNS", ())  # as it stands, no draw finds room
     with pytest.raises(JobFailed, match="in 4 draws"):
         place(scene, "right", "stick", ["knife"], shipped, samples=500, seed=0)
+
+
+def _angle_off(scene, relation, target, references, position) -> float:
+    """Degrees between the target's footprint centre, seen from the references' box centre, and the
+    relation's direction (computed here from the boxes, not from the placer's frames)."""
+    ref = AABB.union([aabb_of(scene, scene.get(r)) for r in references])
+    at = aabb_of(scene, scene.get(target), np.asarray(position))
+    dx, dy = ((at.lower + at.upper) / 2 - (ref.lower + ref.upper) / 2)[:2]
+    want = {"left": 180.0, "right": 0.0, "in_front": -90.0, "behind": 90.0}[relation]
+    return abs((np.degrees(np.arctan2(dy, dx)) - want + 180) % 360 - 180)
+
+
+def test_a_fork_is_turned_and_set_nearer_than_demonstrated_when_3_cm_are_left_before_the_edge(
+    tmp_path, shipped, monkeypatch
+):
+    # The plate's front is 3 cm from the table's edge: the fork fits there only crosswise, 1 cm from the
+    # plate, nearer than any demonstration of "in front" put anything.
+    data = {"objects": [table(), box("plate", 0.0, 0.35, size=(0.24, 0.24, 0.02)),
+                        box("fork", -0.4, 0.7, size=(0.02, 0.18, 0.01))]}  # fmt: skip
+    scene = load_scene(write_json(tmp_path / "s.json", data))
+    result = place(scene, "in_front", "fork", ["plate"], shipped, seed=0)
+    assert abs(result.yaw) >= 60 and result.counts()["yaw"] == result.yaw
+    first, further = result.counts()["loosened"]
+    assert first in placer.SINGLE_LOOSENING and further == 1
+    assert result.log_density < placer.density_floor(shipped.get("in_front"))  # nearer than demonstrated
+    assert result.log_density >= placer.density_floor(placer.loosened(shipped.get("in_front"), first))
+    assert 0.2 < result.position[1] < 0.23 and _angle_off(scene, "in_front", "fork", ["plate"],
+                                                          result.position) <= 45  # fmt: skip
+    turned = scene.moved("fork", scene.get("fork").position, orientation=result.orientation)
+    verdict = judge(turned, "in_front", "fork", ["plate"], result.position)
+    assert verdict.ok, verdict.problems
+
+    monkeypatch.setattr(placer, "SINGLE_LOOSENING", ())
+    with pytest.raises(JobFailed, match="in 4 draws"):
+        place(scene, "in_front", "fork", ["plate"], shipped, seed=0)
+
+
+def test_the_other_side_is_loosened_too_when_the_table_ends_sooner_than_the_demonstrations_went(
+    tmp_path, shipped, monkeypatch
+):
+    # The book is 15 cm from the table's right edge and the cup 35 cm left of it: its mirror spot is off
+    # the table, a nearer one across the book is not.
+    data = {"objects": [table(), box("book", 0.45, 0.6, size=(0.1, 0.15, 0.03)), cylinder("cup", 0.1, 0.6)]}
+    scene = load_scene(write_json(tmp_path / "s.json", data))
+    result = place(scene, "other_side", "cup", ["book"], shipped, seed=0)
+    assert result.counts()["loosened"][0] in placer.SINGLE_LOOSENING
+    assert result.position[0] > 0.5 and judge(scene, "other_side", "cup", ["book"], result.position).ok
+
+    monkeypatch.setattr(placer, "SINGLE_LOOSENING", ())
+    with pytest.raises(JobFailed, match="off furniture"):
+        place(scene, "other_side", "cup", ["book"], shipped, seed=0)
+
+
+def test_a_direction_is_never_more_than_45_degrees_off(tmp_path, shipped, monkeypatch):
+    # The plate stands at the table's left edge: left of it a knife fits only turned and beside the edge,
+    # where the model's spread in direction alone would accept a spot 50 deg round towards "behind".
+    data = {"objects": [table(), box("plate", -0.45, 0.6, size=(0.24, 0.24, 0.02)),
+                        box("knife", 0.3, 0.5, size=(0.18, 0.02, 0.01))]}  # fmt: skip
+    scene = load_scene(write_json(tmp_path / "s.json", data))
+    result = place(scene, "left", "knife", ["plate"], shipped, seed=0)
+    assert _angle_off(scene, "left", "knife", ["plate"], result.position) <= 45
+
+    monkeypatch.setattr(placer, "DIRECTION_CONE", np.pi)  # the model's floor alone
+    unbounded = place(scene, "left", "knife", ["plate"], shipped, seed=0)
+    assert _angle_off(scene, "left", "knife", ["plate"], unbounded.position) > 45
 
 
 @pytest.mark.parametrize("relation", ["between", "among"])

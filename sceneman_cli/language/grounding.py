@@ -84,7 +84,7 @@ class Hypothesis:
     score: int
     matched: str
     exact: bool = False
-    kind: str | None = None  # how it matched: exact, lemma, partial, plural, fuzzy, pronoun (with a scene)
+    kind: str | None = None  # how it matched: exact, lemma, partial, plural, fuzzy, elided, pronoun
     phrase: str | None = None  # relations: the known phrase matched
     distance: int | None = None  # fuzzy relations: edits from that phrase
     corrected: dict[str, str] | None = None  # fuzzy names: command word -> name word

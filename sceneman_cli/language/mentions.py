@@ -15,7 +15,9 @@ blank pipeline has no lemmatizer, and names need no more), instead of asking the
   in "X of Y", X too (a "box of paper clips" is a box and the paper clips);
 * a head noun names the objects it heads before those it only qualifies: "the pencil" is the yellow
   pencil, not the pencil cup; a plural of several words of one name, not its head, names that object
-  ("the sticky notes": the sticky note pad), while one such word does not ("the birds": no bird feeder).
+  ("the sticky notes": the sticky note pad), while one such word does not ("the birds": no bird feeder);
+* a head noun said once is shared (``elided``): "the red and the blue spool", "the blue one" (of the
+  spools named before), and "both spools, the red and the blue one" names the two spelled out.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from dataclasses import dataclass, field
 from sceneman_cli.errors import InputError
 from sceneman_cli.scene.model import Scene
 
+DETERMINERS = frozenset(["the", "a", "an"])
 FUNCTION_WORDS = frozenset(["of", "the", "a", "an", "and", "with", "for", "in", "on", "to", "de"])
 COUNTS = {"two": 2, "three": 3, "four": 4, "five": 5, "both": 2, "pair": 2, "2": 2, "3": 3, "4": 4, "5": 5}
 EVERY = frozenset(["all", "every", "each"])
@@ -64,11 +67,12 @@ class Mention:
     start: int  # character span in the command
     end: int
     ids: list[str]  # every object this mention may name (best matches only)
-    kind: str  # exact, lemma, partial, plural, fuzzy (pronoun: see pronouns.py)
+    kind: str  # exact, lemma, partial, plural, fuzzy, elided (pronoun: see pronouns.py)
     score: int  # name words matched
     plural: bool = False
     count: int | None = None  # "the two candles" -> 2; "all the cups" -> -1 (every one)
     corrected: dict[str, str] = field(default_factory=dict)  # fuzzy: command word -> name word
+    heads: list[str] = field(default_factory=list)  # every object its head noun heads ("spool": all spools)
 
     def overlaps(self, start: int, end: int) -> bool:
         return self.start < end and start < self.end
@@ -189,9 +193,79 @@ class MentionFinder:
             text_span = doc[start : span.end]
             mentions.append(
                 Mention(text_span.text, text_span.start_char, text_span.end_char, ids, kind, best, plural,
-                        self._count(doc, start), fixed)
+                        self._count(doc, start), fixed, heads=self._headed_by(last.lemma_))
             )  # fmt: skip
-        return mentions
+        return self._specified(doc, self._shared_heads(doc, self._ones(doc, mentions)))
+
+    def _headed_by(self, word: str) -> list[str]:
+        """Every object whose name ``word`` (a lemma) is the head noun of."""
+        return list(dict.fromkeys(oid for oid, _, head in self.patterns.get(word, []) if head))
+
+    def _narrowed(self, doc, end: int, ids: list[str]) -> tuple[int, list[str]]:
+        """(first token, ids) of the words just before token ``end`` that narrow ``ids`` down to fewer
+        objects whose names hold them ("blue" of the spools: the blue spool); (end, ids) when none do."""
+        start = end
+        while start > 0:
+            narrowed = [oid for oid in ids if doc[start - 1].lemma_ in self._words_of(oid)]
+            if not narrowed or len(narrowed) == len(ids):
+                break
+            ids, start = narrowed, start - 1
+        return start, ids
+
+    def _ones(self, doc, mentions: list[Mention]) -> list[Mention]:
+        """Mentions whose head noun is "one": "the blue one" is the blue one of the objects the mention
+        before it names or heads ("the two spools on the right, the blue one and the white one")."""
+        out = list(mentions)
+        for token in doc:
+            if token.lower_ not in ("one", "ones") or any(m.overlaps(token.idx, token.idx + 1) for m in out):
+                continue
+            before = [m for m in out if m.end <= token.idx]
+            if not before:
+                continue
+            heads = before[-1].heads or before[-1].ids
+            start, ids = self._narrowed(doc, token.i, heads)
+            if start == token.i:
+                continue  # "that one" is a pronoun, "the one" names nothing
+            span = doc[start : token.i + 1]
+            out.append(Mention(span.text, span.start_char, span.end_char, ids, "elided", len(span) - 1,
+                               token.lower_ == "ones", self._count(doc, start), heads=heads))  # fmt: skip
+        return sorted(out, key=lambda m: m.start)
+
+    def _shared_heads(self, doc, mentions: list[Mention]) -> list[Mention]:
+        """Mentions of modifiers that share the head noun said after them: "the red and the blue spool"
+        names the red spool and the blue spool."""
+        out = list(mentions)
+        for mention in mentions:
+            anchor = mention
+            while anchor.heads:
+                i = doc.char_span(anchor.start, anchor.end, alignment_mode="expand").start
+                i -= 1 if i > 0 and doc[i - 1].lower_ in DETERMINERS else 0
+                if i == 0 or doc[i - 1].lower_ not in ("and", "or", ","):
+                    break
+                i -= 1
+                i -= 1 if i > 0 and doc[i - 1].lower_ in DETERMINERS else 0
+                start, ids = self._narrowed(doc, i, anchor.heads)
+                if start == i or any(m.overlaps(doc[start].idx, doc[i - 1].idx + 1) for m in out):
+                    break
+                span = doc[start:i]
+                anchor = Mention(span.text, span.start_char, span.end_char, ids, "elided", len(span),
+                                 count=self._count(doc, start), heads=anchor.heads)  # fmt: skip
+                out.append(anchor)
+        return sorted(out, key=lambda m: m.start)
+
+    @staticmethod
+    def _specified(doc, mentions: list[Mention]) -> list[Mention]:
+        """Without a plural that the mentions after a comma spell out: in "both spools, the red and the
+        blue one" the spools named are the red one and the blue one."""
+        out = []
+        for k, mention in enumerate(mentions):
+            rest = mentions[k + 1 :]
+            spelled = [m for m in rest if set(m.ids) < set(mention.ids)]
+            comma = spelled and "," in doc.text[mention.end : spelled[0].start]
+            if mention.plural and comma and len(spelled) >= 2 and rest[: len(spelled)] == spelled:
+                continue
+            out.append(mention)
+        return out
 
     def _spelled(self, oid: str) -> set[str]:
         """The words of an object's name as written, in lower case."""

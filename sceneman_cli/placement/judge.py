@@ -31,7 +31,7 @@ import numpy as np
 from sceneman_cli.errors import InputError
 from sceneman_cli.placement.feasibility import FeasibilityChecker, Verdict
 from sceneman_cli.placement.options import FeasibilityParams
-from sceneman_cli.relation_catalog import FAR_DISTANCE, directions
+from sceneman_cli.relation_catalog import DIRECTION_CONE, FAR_DISTANCE, directions
 from sceneman_cli.scene.geometry import AABB, aabb_of
 from sceneman_cli.scene.model import Scene
 
@@ -50,7 +50,6 @@ READABLE = frozenset(
         "other_side",
     ]
 )
-MAX_ANGLE = np.deg2rad(45)
 SAME_LEVEL = 0.02
 NEAR, NEAR_SIZES = 0.40, 3.0
 CLOSE_GAP = 0.10
@@ -150,9 +149,13 @@ def reading(
 
     if relation in DIRECTIONS:
         angle = _angle_between(np.arctan2(offset[1], offset[0]), DIRECTIONS[relation])
+        cone = np.degrees(DIRECTION_CONE)
         near = max(NEAR, NEAR_SIZES * float(max(merged.size[:2])))
         measures["angle_deg"] = float(np.degrees(angle))
-        need(angle <= MAX_ANGLE, f"{np.degrees(angle):.0f} deg off the {relation} direction (at most 45)")
+        need(
+            angle <= DIRECTION_CONE,
+            f"{np.degrees(angle):.0f} deg off the {relation} direction (at most {cone:.0f})",
+        )
         need(level <= SAME_LEVEL, f"not at the references' level ({level * 100:.1f} cm off)")
         need(distance <= near, f"{distance * 100:.0f} cm away (near is at most {near * 100:.0f} cm)")
     elif relation == "close_to":

@@ -20,7 +20,7 @@ from sceneman_cli.placement.feasibility import (
     scene_geometry,
 )
 from sceneman_cli.placement.options import DEFAULT_SAMPLES, check_samples
-from sceneman_cli.relation_catalog import RelationSpec, get_relation
+from sceneman_cli.relation_catalog import DIRECTION_CONE, RelationSpec, get_relation
 from sceneman_cli.relations.frames import RelationFrame
 from sceneman_cli.relations.modelfile import RelationModels
 from sceneman_cli.scene.geometry import aabb_of, reference_aabb
@@ -52,6 +52,11 @@ TURNS = tuple(sign * step for step in range(15, 180, 15) for sign in (1, -1)) + 
 # its references a person puts a thing when nothing else is asked, while "left" stays left whatever else
 # is asked. Candidates are always ranked by the product of the models' own densities.
 COMPOUND_LOOSENING = ((1.0, 1.0), (1.0, 2.0), (1.0, 4.0), (1.0, 8.0), (2.0, 8.0), (4.0, 8.0), (8.0, 8.0))
+# A single relation that holds at other distances than demonstrated (RelationSpec.loosens: a fork in front
+# of a plate that leaves 3 cm before the table's edge is still in front) is loosened the same way, by these
+# factors in turn, when its likely spots are all taken however drawn or turned. Every candidate of a
+# directional relation also lies within DIRECTION_CONE of its direction, loosened or not.
+SINGLE_LOOSENING = (2.0, 4.0, 8.0)
 _floors: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _loosened: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
@@ -108,7 +113,7 @@ class Placement:
     yaw: float = 0  # degrees the target was turned about the vertical (0: as it stood)
     widened: bool = False  # found in the relation's region (RelationSpec.region) beyond the model's spots
     also: list[tuple[str, list[str]]] = field(default_factory=list)  # further relations it must fulfil
-    # a compound request's: how many times the first relation's and the further ones' models were loosened
+    # how many times the first relation's and the further ones' models were loosened (1: not at all)
     loosened: tuple[float, float] = (1.0, 1.0)
 
     @property
@@ -125,7 +130,7 @@ class Placement:
             "draws": self.draws,
             "yaw": self.yaw,
             "widened": self.widened,
-            **({"loosened": list(self.loosened)} if self.also else {}),
+            "loosened": list(self.loosened),
             "rejected": {v.value: int(np.sum(status == v.value)) for v in REJECTIONS},
         }
 
@@ -194,9 +199,11 @@ def place(
     such candidate is feasible, the models are loosened by the next pair of COMPOUND_LOOSENING and the
     search repeated. With an *on top* relation, the others are read in the plane of that top (:func:`_lift`)).
 
-    A candidate below the relation's density floor is never chosen. When no likely spot is free, more
-    batches are drawn, then an upright target is turned about the vertical, then (``between``, ``among``)
-    spots are drawn over the whole region where the relation holds.
+    A candidate below the relation's density floor, or (left, right, in front, behind) more than
+    DIRECTION_CONE off its direction, is never chosen. When no likely spot is free, more batches are
+    drawn, then an upright target is turned about the vertical, then (``between``, ``among``) spots are
+    drawn over the whole region where the relation holds, or (a relation that ``loosens``) the search is
+    repeated with the model loosened by SINGLE_LOOSENING.
 
     Candidates are checked in decreasing density; once the first feasible one fixes the maximum feasible
     density, checking stops at the first candidate below 0.9 of it. This selects exactly what checking
@@ -244,10 +251,12 @@ def place(
             if below_floor_ok
             else _within(distribution, loosening[0], coordinates, log_density)
         )
-        for (extra, _, _), (extra_frame, extra_lift) in zip(extras, extra_frames, strict=True):
+        inside &= _in_direction(spec, bottoms, frame.origin)
+        for (extra, rid, _), (extra_frame, extra_lift) in zip(extras, extra_frames, strict=True):
             coords = extra_frame.to_cylindrical(bottoms - extra_lift)
             per.append(extra.logpdf(coords))
             inside &= _within(extra, loosening[1], coords, per[-1])
+            inside &= _in_direction(get_relation(rid), bottoms, extra_frame.origin)
         per = np.array(per)
         return per.sum(axis=0), inside, per
 
@@ -320,8 +329,10 @@ def place(
                 batches, yaw, orientation, in_region = [*batches, batch], 0, target_obj.orientation, True
         return batches, threshold, orientation, yaw, in_region
 
-    # a single relation is searched once, in its own model's likely region
-    for loosening in COMPOUND_LOOSENING if extras else ((1.0, 1.0),):
+    steps = COMPOUND_LOOSENING if extras else ((1.0, 1.0),)
+    if not extras and spec.loosens:
+        steps += tuple((factor, 1.0) for factor in SINGLE_LOOSENING)
+    for loosening in steps:
         batches, threshold, orientation, yaw, widened = search(loosening)
         if threshold > -np.inf:
             break
@@ -332,9 +343,11 @@ def place(
     feasible = np.flatnonzero(candidates.status == Verdict.FEASIBLE.value)
     if len(feasible) == 0:
         message = _failure(candidates, draws, scene, target, params, references, spec)
+        first, further = loosening
         if extras:
-            first, further = loosening
             message += f"; the first relation's model loosened {first:g} times, the further ones' {further:g}"
+        elif first > 1:
+            message += f"; its model loosened {first:g} times in distance and height"
         failed = Placement(relation, target, list(references), None, orientation, -1, candidates, draws=draws,
                            also=also, loosened=loosening)  # fmt: skip
         raise NoFeasiblePlacement(message, failed)
@@ -382,6 +395,16 @@ def _within(distribution, factor: float, coordinates: np.ndarray, log_density: n
     model = loosened(distribution, factor)
     own = log_density if model is distribution else model.logpdf(coordinates)
     return own >= density_floor(model)
+
+
+def _in_direction(spec: RelationSpec, bottoms: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    """Whether each candidate lies within DIRECTION_CONE of a directional relation's direction, seen from
+    the references' centre ``origin`` (all, for a relation without a direction)."""
+    if spec.direction is None:
+        return np.ones(len(bottoms), bool)
+    offset = bottoms[:, :2] - origin[:2]
+    off = np.abs((np.arctan2(offset[:, 1], offset[:, 0]) - spec.direction + np.pi) % (2 * np.pi) - np.pi)
+    return off <= DIRECTION_CONE
 
 
 class _LevelCheck:
