@@ -140,7 +140,14 @@ def test_shipped_placement_cases_are_new_scenes_and_objects(name, cases_at_least
 
 @pytest.mark.parametrize(
     "name, compound",
-    [("hard.jsonl", False), ("compound.jsonl", True), ("hard2.jsonl", False), ("compound2.jsonl", True)],
+    [
+        ("hard.jsonl", False),
+        ("compound.jsonl", True),
+        ("hard2.jsonl", False),
+        ("compound2.jsonl", True),
+        ("hard3.jsonl", False),
+        ("compound3.jsonl", True),
+    ],
 )
 def test_the_hard_geometry_and_compound_sets_are_what_they_say(name, compound):
     from sceneman_cli.placement.judged_cases import read_placement_cases

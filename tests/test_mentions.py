@@ -236,3 +236,51 @@ def test_one_without_words_that_narrow_it_is_no_mention(parser, spools):
     assert (relation, target, refs) == ("close_to", "spool_red", ["button_tin"])
     with pytest.raises(InputError):
         ground(parser, spools, "put the thimble beside the one")
+
+
+@pytest.fixture(scope="module")
+def railway(tmp_path_factory):
+    objects = [
+        table(),
+        box("track_board", -0.3, 0.7, size=(0.4, 0.3, 0.02), name="track layout board"),
+        box("track_box", 0.3, 0.8, size=(0.2, 0.12, 0.06), name="box of track pieces"),
+        box("coffee_mug", 0.0, 0.35, size=(0.08, 0.08, 0.1), name="blue coffee mug"),
+        box("goods_wagon", 0.2, 0.5, size=(0.12, 0.04, 0.05), name="red goods wagon"),
+        box("tweezers", 0.4, 0.4, size=(0.01, 0.12, 0.01), name="pair of tweezers"),
+        box("ruler", 0.45, 0.6, size=(0.03, 0.3, 0.002), name="steel ruler"),
+        box("locomotive", -0.1, 0.6, size=(0.15, 0.04, 0.06), name="green steam locomotive"),
+    ]
+    return load_scene(write_json(tmp_path_factory.mktemp("railway") / "railway.json", {"objects": objects}))
+
+
+def test_a_head_noun_is_never_read_as_part_of_a_relation_phrase(parser, railway):
+    # "mug in front of" is two edits from "up in front of"; the mug is the head of "blue coffee mug"
+    parsed = parser.parse("move the blue mug in front of the goods wagon and next to the tweezers", railway)
+    g = parsed.grounding
+    assert (g.relation.id, g.target.id, [r.id for r in g.references]) == (
+        "in_front",
+        "coffee_mug",
+        ["goods_wagon"],
+    )
+    assert [(c.id, [r.id for r in refs]) for c, refs in g.also] == [("close_to", ["tweezers"])]
+
+
+def test_words_of_one_name_said_in_another_order_name_it(parser, railway):
+    relation, target, refs, out = ground(parser, railway, "the tweezers far from the track box")
+    assert (relation, target, refs) == ("far_from", "tweezers", ["track_box"])
+    assert out["grounding"]["references"][0]["matched"] == "track box"
+
+
+def test_the_rest_of_a_noun_phrase_named_by_part_of_it_does_not_end_a_list(parser, railway):
+    relation, target, refs, _ = ground(
+        parser, railway, "set the ruler between the steam engine and the goods wagon"
+    )
+    assert (relation, target, refs) == ("between", "ruler", ["goods_wagon", "locomotive"])
+
+
+def test_a_clipped_word_after_a_determiner_names_the_one_name_word_it_starts(parser, railway):
+    relation, target, refs, out = ground(parser, railway, "put the ruler behind the loco")
+    assert (relation, target, refs) == ("behind", "ruler", ["locomotive"])
+    assert out["grounding"]["references"][0]["corrected"] == {"loco": "locomotive"}
+    with pytest.raises(InputError, match="no object matches 'loco'"):
+        ground(parser, railway, "put the ruler behind loco")

@@ -285,9 +285,19 @@ def _label_of(mention, entities: list[Entity]) -> str | None:
     return None
 
 
+# the rest of a noun phrase that a mention named by part of it ("the steam engine and the wagon"): up to
+# two words before the "and", "or" or comma that lists the next object
+PHRASE_REST = re.compile(r"^\s*((?:[a-z]+\s+)?[a-z]+)\s*(?:,|\band\b|\bor\b)", re.IGNORECASE)
+
+
 def _joins_list(command: str, previous, mention, modifiers: set[str]) -> bool:
-    """Whether only list glue ("and", commas, determiners, modifiers) lies between two mentions."""
-    words = re.findall(r"[a-z0-9']+", command[previous.end : mention.start].lower())
+    """Whether only list glue ("and", commas, determiners, modifiers) lies between two mentions, after the
+    rest of a noun phrase that the first named by part of it."""
+    between = command[previous.end : mention.start]
+    rest = PHRASE_REST.match(between) if previous.kind == "partial" else None
+    if rest:
+        between = between[rest.end(1) :]
+    words = re.findall(r"[a-z0-9']+", between.lower())
     return all(w in LIST_GLUE or w in modifiers for w in words)
 
 
@@ -439,11 +449,16 @@ def ground_in_scene(
     if not command.strip():
         raise InputError("empty command")
     listing = ", ".join(f"{obj.name} ({obj.id})" for obj in scene.objects)
-    # whole names mask relation words ("left" in "left shoe"); parts of names do not ("hand" of a hand
-    # plane in "on the right-hand side of"); pronouns are never relation words ("keeping it close to")
+    # whole names and head nouns mask relation words ("left" in "left shoe", "mug" in "the blue mug in
+    # front of", two edits from "up in front of"); other parts of names do not ("hand" of a hand plane in
+    # "on the right-hand side of"); pronouns are never relation words ("keeping it close to")
     possessive = possessive_sides(command, finder, relations)
     sides = [side for _, side in possessive]  # kept out of mentions and relation phrases alike
-    exact_mentions = [m for m in finder.find(command, sides, fuzzy=False) if m.kind != "partial"]
+    exact_mentions = [
+        m
+        for m in finder.find(command, sides, fuzzy=False)
+        if m.kind != "partial" or set(m.ids) & set(m.heads)
+    ]
     pronouns = find_pronouns(command, exact_mentions)
     masked = [(m.start, m.end) for m in [*exact_mentions, *pronouns]]
     masked += [(match.start, side[1]) for match, side in possessive]

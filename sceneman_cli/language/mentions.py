@@ -9,13 +9,16 @@ blank pipeline has no lemmatizer, and names need no more), instead of asking the
   noun ("glass" of "wine glass" is one); where matches overlap the
   longest wins (spaCy's ``filter_spans``), so "table lamp" beats "table";
 * a match is ``exact`` (the words as written), ``lemma`` (a plural or other inflection), ``partial``
-  (part of the name) or ``fuzzy`` (a word within a small edit distance of a name's word: "mustrad");
+  (part of the name) or ``fuzzy`` (a word within a small edit distance of a name's word: "mustrad", or
+  after a determiner the start of exactly one: "the loco");
 * a plural head noun ("the cups", "among the jars") names every object with that head, and a count
   ("the two candles", "both mugs") must match how many there are; a name's head is its last word and,
   in "X of Y", X too (a "box of paper clips" is a box and the paper clips);
 * a head noun names the objects it heads before those it only qualifies: "the pencil" is the yellow
   pencil, not the pencil cup; a plural of several words of one name, not its head, names that object
   ("the sticky notes": the sticky note pad), while one such word does not ("the birds": no bird feeder);
+* words of one name said side by side in another order name it ("the track box": the box of track
+  pieces);
 * a head noun said once is shared (``elided``): "the red and the blue spool", "the blue one" (of the
   spools named before), and "both spools, the red and the blue one" names the two spelled out.
 """
@@ -195,7 +198,24 @@ class MentionFinder:
                 Mention(text_span.text, text_span.start_char, text_span.end_char, ids, kind, best, plural,
                         self._count(doc, start), fixed, heads=self._headed_by(last.lemma_))
             )  # fmt: skip
+        mentions = self._reordered(command, mentions)
         return self._specified(doc, self._shared_heads(doc, self._ones(doc, mentions)))
+
+    @staticmethod
+    def _reordered(command: str, mentions: list[Mention]) -> list[Mention]:
+        """One mention for words of one name said side by side in another order: "the track box" is the
+        box of track pieces, not the track layout board beside a box."""
+        out: list[Mention] = []
+        for mention in mentions:
+            before = out[-1] if out else None
+            common = [oid for oid in before.ids if oid in mention.ids] if before else []
+            if common and not command[before.end : mention.start].strip():
+                out[-1] = Mention(command[before.start : mention.end], before.start, mention.end, common,
+                                  "partial", before.score + mention.score, mention.plural, before.count,
+                                  {**before.corrected, **mention.corrected}, heads=mention.heads)  # fmt: skip
+            else:
+                out.append(mention)
+        return out
 
     def _headed_by(self, word: str) -> list[str]:
         """Every object whose name ``word`` (a lemma) is the head noun of."""
@@ -315,6 +335,12 @@ class MentionFinder:
             scored = [(d, n) for d, n in scored if d <= bound]
             if scored and (len(scored) == 1 or scored[0][0] < scored[1][0]):
                 out[token.i] = (word, scored[0][1])
+                continue
+            # a clipped word after a determiner ("the loco"): the start of exactly one name word
+            clipped = [name for name in self.name_words if name.startswith(lemma) and name != lemma]
+            after_determiner = token.i > 0 and doc[token.i - 1].lower_ in DETERMINERS
+            if after_determiner and len(clipped) == 1 and len(clipped[0]) >= len(lemma) + 2:
+                out[token.i] = (word, clipped[0])
         return out
 
 
