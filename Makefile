@@ -182,3 +182,5 @@ placement-eval: $(STAMP)
 	$(BIN)/sceneman eval-placement datasets/placement_eval/compound2.jsonl > placement_eval_compound2.json
 	$(BIN)/sceneman eval-placement datasets/placement_eval/hard3.jsonl > placement_eval_hard3.json
 	$(BIN)/sceneman eval-placement datasets/placement_eval/compound3.jsonl > placement_eval_compound3.json
+	$(BIN)/sceneman eval-placement datasets/placement_eval/hard4.jsonl > placement_eval_hard4.json
+	$(BIN)/sceneman eval-placement datasets/placement_eval/compound4.jsonl > placement_eval_compound4.json

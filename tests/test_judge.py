@@ -147,6 +147,8 @@ def test_shipped_placement_cases_are_new_scenes_and_objects(name, cases_at_least
         ("compound2.jsonl", True),
         ("hard3.jsonl", False),
         ("compound3.jsonl", True),
+        ("hard4.jsonl", False),
+        ("compound4.jsonl", True),
     ],
 )
 def test_the_hard_geometry_and_compound_sets_are_what_they_say(name, compound):
