@@ -307,3 +307,16 @@ def test_between_and_among_find_room_beside_what_fills_their_middle(tmp_path, sh
     assert verdict.ok, verdict.problems
     x, y, _ = result.position
     assert (abs(x) < 0.25 and abs(y - 0.6) < 0.05) if relation == "between" else 0.45 < y < 0.95
+
+
+def test_a_target_never_ends_up_on_top_of_what_it_should_stand_beside(tmp_path, shipped, monkeypatch):
+    # The tray reaches the table's back edge: behind it there is no table, only the tray's own top.
+    data = {"objects": [table(), box("tray", 0.0, 0.85, size=(0.3, 0.3, 0.02)), cylinder("cup", -0.4, 0.4)]}
+    scene = load_scene(write_json(tmp_path / "s.json", data))
+    with pytest.raises(JobFailed, match=r"[1-9]\d* off level\b") as failed:
+        place(scene, "behind", "cup", ["tray"], shipped, seed=0)
+    assert "taken by the tray" not in str(failed.value)  # a reference is what the space is beside
+
+    monkeypatch.setattr(placer, "ON_TOP_TOLERANCE", -1.0)  # 2 cm up is within the level slack
+    on_the_tray = place(scene, "behind", "cup", ["tray"], shipped, seed=0)
+    assert aabb_of(scene, scene.get("cup"), on_the_tray.position).lower[2] == pytest.approx(TABLE_TOP + 0.02)

@@ -33,6 +33,7 @@ UNCHECKED = "unchecked"
 # model's mean height is not where the relation was demonstrated (settling lifted it onto something).
 LEVEL_SIGMAS = 4.0
 LEVEL_SLACK = 0.025  # m: settling onto something thinner (a plate, a mat, a book) is never off level
+ON_TOP_TOLERANCE = 0.005  # m: a bottom this close to a reference's top rests on it
 # A candidate less likely than this share of the model's own samples lies outside the relation: "right of
 # the knife" never returns a free spot on the knife's left. The floor is a property of the model, so it is
 # estimated from a fixed number of the model's own samples with a fixed seed.
@@ -233,7 +234,10 @@ def place(
 
     rng = np.random.default_rng(seed)
     checker = scene_geometry(scene).checker(target, params)
-    level = _LevelCheck(frame, bottom_now - current - lift, distribution)
+    # the tops a relation beside its references must not end up on ("behind the cold pack" is not on it)
+    beside = [aabb_of(scene, scene.get(r)) for rid, refs in [(relation, references), *also] if rid != "on_top"
+              for r in refs]  # fmt: skip
+    level = _LevelCheck(frame, bottom_now - current - lift, distribution, beside, lift)
 
     def frames_for(box) -> list[tuple[RelationFrame, np.ndarray]]:
         """The further relations' frames, each with its lift, for the target with bounding box ``box``."""
@@ -297,7 +301,7 @@ def place(
                     models.frame(relation), reference_aabb(scene, references), turned_box.bottom_centroid,
                     turned_box.size,
                 )  # fmt: skip
-                turned_level = _LevelCheck(turned_frame, offset - lift, distribution)
+                turned_level = _LevelCheck(turned_frame, offset - lift, distribution, beside, lift)
                 bottoms = turned_frame.to_cartesian(first.coordinates) + lift
                 turned_checker = scene_geometry(scene).checker(target, params, orientation)
                 primary = first.relation_log_density[0]  # the first relation's: the turn changes the others'
@@ -409,10 +413,11 @@ def _in_direction(spec: RelationSpec, bottoms: np.ndarray, origin: np.ndarray) -
 
 class _LevelCheck:
     """Off level: a settled candidate whose height coordinate lies further than LEVEL_SIGMAS from the
-    model's mean height and more than LEVEL_SLACK above or below where that height puts it."""
+    model's mean height and more than LEVEL_SLACK above or below where that height puts it, or that rests
+    on the top of a reference it should stand beside (``beside``: their boxes)."""
 
-    def __init__(self, frame: RelationFrame, bottom_offset: np.ndarray, distribution):
-        self.frame, self.offset = frame, bottom_offset
+    def __init__(self, frame: RelationFrame, bottom_offset: np.ndarray, distribution, beside, lift):
+        self.frame, self.offset, self.beside, self.lift = frame, bottom_offset, beside, lift
         self.mean_h, self.sd_h = distribution.mean_rh_[1], math.sqrt(distribution.cov_rh_[1, 1])
 
     def __call__(self, settled_positions: np.ndarray) -> np.ndarray:
@@ -421,7 +426,13 @@ class _LevelCheck:
         zeros = np.zeros(len(h))
         expected = self.frame.to_cartesian(np.column_stack([zeros, zeros, np.full(len(h), self.mean_h)]))
         lifted = np.abs(bottoms[:, 2] - expected[:, 2]) > LEVEL_SLACK
-        return (np.abs(h - self.mean_h) > LEVEL_SIGMAS * self.sd_h) & lifted
+        off = (np.abs(h - self.mean_h) > LEVEL_SIGMAS * self.sd_h) & lifted
+        resting = bottoms + self.lift  # where the bottoms really are
+        for box in self.beside:
+            off |= np.all((resting[:, :2] >= box.lower[:2]) & (resting[:, :2] <= box.upper[:2]), axis=1) & (
+                np.abs(resting[:, 2] - box.upper[2]) <= ON_TOP_TOLERANCE
+            )
+        return off
 
 
 def _check(checker, coordinates, log_density, inside, per_relation, positions, off_level, check_all):
@@ -551,6 +562,8 @@ def _failure(
             for i, near in zip(colliding, neighbours, strict=True)
         )
         found.pop(None, None)
+        for reference in references:  # a reference is what the space is beside, not what takes it
+            found.pop(ids.index(reference), None)
         if found:
             blocker = scene.get(ids[found.most_common(1)[0][0]])
             where = f"{spec.phrase} the {' and the '.join(scene.get(r).name for r in references)}"
