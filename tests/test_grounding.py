@@ -173,6 +173,15 @@ def test_a_compound_command_grounds_every_relation_with_its_own_references(kitch
     assert two.relation.id == "left" and [r.id for r in two.also[0][1]] == ["apple_tea", "mint_tea"]
 
 
+def test_a_compound_command_may_say_its_relations_first_and_its_target_last(kitchen, parser):
+    grounding = ground(
+        parser, kitchen, "left of the mint tea and close to the orange juice: that's where the milk goes"
+    )
+    assert (grounding.relation.id, grounding.target.id, [r.id for r in grounding.references]) == (
+        "left", "milk", ["mint_tea"])  # fmt: skip
+    assert [(c.id, [r.id for r in refs]) for c, refs in grounding.also] == [("close_to", ["orange_juice"])]
+
+
 def test_one_relation_with_a_list_of_references_is_not_a_compound_command(kitchen, parser):
     grounding = ground(parser, kitchen, "put the milk between the apple tea and the mint tea")
     assert grounding.relation.id == "between" and grounding.also == []

@@ -218,6 +218,9 @@ def spools(tmp_path_factory):
          ["spool_blue", "spool_red", "spool_white"]),
         ("put the thimble between two of the spools, the blue one and the white one", "between",
          ["spool_blue", "spool_white"]),
+        # "on the right," says which spools, not where the thimble goes
+        ("thimble bewteen the two spools on the right, the blue one and the white one", "between",
+         ["spool_blue", "spool_white"]),
         ("place the button tin left of both spools, the red and the blue one", "left",
          ["spool_blue", "spool_red"]),
     ],

@@ -396,6 +396,17 @@ def corrected_from(command: str, clauses: list, mentions: list, modifiers: set[s
     return 0
 
 
+def qualifying_side(command: str, match) -> bool:
+    """Whether a relation match is a side said without its "of" and ended by punctuation ("the spools on
+    the right, the blue one and the white one"): it says which objects are meant, not where to put one."""
+    return (
+        match.kind == "fuzzy"
+        and match.phrase.endswith(" of")
+        and not re.search(r"\bof\b", match.text)
+        and re.match(r"\s*(?:[,;:.!?]|$)", command[match.end :]) is not None
+    )
+
+
 def names_support(references: list, clause, scene: Scene) -> bool:
     """Whether a clause only says what the target stands on ("... on the table"): furniture the placer finds
     the target's support on anyway, not a further relation to fulfil."""
@@ -463,6 +474,8 @@ def ground_in_scene(
     masked = [(m.start, m.end) for m in [*exact_mentions, *pronouns]]
     masked += [(match.start, side[1]) for match, side in possessive]
     found = [match for match, _ in possessive] + relations.matches(command, masked, MAX_CLAUSES)
+    if len(found) > 1:  # "the two spools on the right, the blue one ...": a side that qualifies a name
+        found = [m for m in found if not qualifying_side(command, m)] or found
     found = found[:MAX_CLAUSES]
     match = found[0] if found else None
     if match is None:
@@ -489,8 +502,11 @@ def ground_in_scene(
         stated = [
             (c, refs) for c, refs in zip(clauses, listed, strict=True) if not names_support(refs, c, scene)
         ]
-        # a compound command names its target first and objects after every relation phrase, before the next
-        if target is not None and target.end <= first[0] and all(listed) and stated:
+        # a compound command names its target first (or last, after every relation phrase: "behind the cold
+        # pack and left of the gauze box: that's where the pill bottle goes") and objects after every
+        # relation phrase, before the next
+        said_around = target is not None and (target.end <= first[0] or target.start >= clauses[-1].end)
+        if said_around and all(listed) and stated:
             (match, _), further = stated[0], stated[1:]
         else:
             mentions = None
