@@ -45,8 +45,8 @@ class RelationSpec:
     # "segment" (the middle of the line between two references), "hull" (inside the references' hull).
     region: str | None = None
     # Whether a spot nearer or further than demonstrated still fulfils it, its direction deciding ("in
-    # front", "on the other side of"): searched with its model loosened in distance when every likely spot
-    # is taken.
+    # front", "on the other side of"): searched with its model loosened in distance and height when every
+    # likely spot is taken.
     loosens: bool = False
 
     def declaration(self) -> dict:

@@ -287,3 +287,38 @@ def test_a_clipped_word_after_a_determiner_names_the_one_name_word_it_starts(par
     assert out["grounding"]["references"][0]["corrected"] == {"loco": "locomotive"}
     with pytest.raises(InputError, match="no object matches 'loco'"):
         ground(parser, railway, "put the ruler behind loco")
+
+
+@pytest.mark.parametrize(
+    "command, relation, target, refs",
+    [
+        ("put the thimble in front of the spool, the white one", "in_front", "thimble", ["spool_white"]),
+        ("place the button tin left of the spools: the red and the blue one", "left", "button_tin",
+         ["spool_blue", "spool_red"]),
+        ("put the red spool next to the thimble and the white one", "close_to", "spool_red",
+         ["spool_white", "thimble"]),
+    ],
+)  # fmt: skip
+def test_what_a_comma_or_colon_spells_out_and_one_of_an_earlier_name(
+    parser, spools, command, relation, target, refs
+):
+    assert ground(parser, spools, command)[:3] == (relation, target, refs)
+
+
+def test_a_head_noun_inside_a_phrase_said_exactly_stays_a_relation_word(parser, tmp_path):
+    objects = [
+        table(),
+        box("spinning_top", 0.3, 0.4, size=(0.06, 0.06, 0.06), name="spinning top"),
+        box("rattle", -0.3, 0.4),
+        box("picture_book", 0.0, 0.7, size=(0.24, 0.22, 0.02), name="picture book"),
+    ]
+    scene = load_scene(write_json(tmp_path / "s.json", {"objects": objects}))
+    assert ground(parser, scene, "put the rattle on top of the picture book")[:3] == (
+        "on_top", "rattle", ["picture_book"])  # fmt: skip
+
+
+def test_a_whole_word_is_no_clipped_name_word(parser, tmp_path):
+    objects = [table(), box("bookend", 0.3, 0.4, name="bookend"), box("mug", -0.3, 0.4)]
+    scene = load_scene(write_json(tmp_path / "s.json", {"objects": objects}))
+    with pytest.raises(InputError, match="no object matches 'book'"):
+        ground(parser, scene, "put the mug next to the book")

@@ -460,19 +460,25 @@ def ground_in_scene(
     if not command.strip():
         raise InputError("empty command")
     listing = ", ".join(f"{obj.name} ({obj.id})" for obj in scene.objects)
-    # whole names and head nouns mask relation words ("left" in "left shoe", "mug" in "the blue mug in
-    # front of", two edits from "up in front of"); other parts of names do not ("hand" of a hand plane in
-    # "on the right-hand side of"); pronouns are never relation words ("keeping it close to")
+    # whole names mask relation words ("left" in "left shoe"); parts of names do not ("hand" of a hand
+    # plane in "on the right-hand side of"), except a head noun outside every phrase said exactly ("mug"
+    # in "the blue mug in front of" is two edits from "up in front of"; "top" in "on top of" stays a
+    # relation word beside a spinning top); pronouns are never relation words ("keeping it close to")
     possessive = possessive_sides(command, finder, relations)
     sides = [side for _, side in possessive]  # kept out of mentions and relation phrases alike
-    exact_mentions = [
-        m
-        for m in finder.find(command, sides, fuzzy=False)
-        if m.kind != "partial" or set(m.ids) & set(m.heads)
-    ]
+    found_mentions = finder.find(command, sides, fuzzy=False)
+    exact_mentions = [m for m in found_mentions if m.kind != "partial"]
     pronouns = find_pronouns(command, exact_mentions)
     masked = [(m.start, m.end) for m in [*exact_mentions, *pronouns]]
     masked += [(match.start, side[1]) for match, side in possessive]
+    said_exactly = [c for c in relations.candidates(command, masked) if c.kind == "exact"]
+    masked += [
+        (m.start, m.end)
+        for m in found_mentions
+        if m.kind == "partial"
+        and set(m.ids) & set(m.heads)
+        and not any(m.overlaps(c.start, c.end) for c in said_exactly)
+    ]
     found = [match for match, _ in possessive] + relations.matches(command, masked, MAX_CLAUSES)
     if len(found) > 1:  # "the two spools on the right, the blue one ...": a side that qualifies a name
         found = [m for m in found if not qualifying_side(command, m)] or found

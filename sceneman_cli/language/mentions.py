@@ -10,7 +10,7 @@ blank pipeline has no lemmatizer, and names need no more), instead of asking the
   longest wins (spaCy's ``filter_spans``), so "table lamp" beats "table";
 * a match is ``exact`` (the words as written), ``lemma`` (a plural or other inflection), ``partial``
   (part of the name) or ``fuzzy`` (a word within a small edit distance of a name's word: "mustrad", or
-  after a determiner the start of exactly one: "the loco");
+  after a determiner at most the first half of exactly one: "the loco");
 * a plural head noun ("the cups", "among the jars") names every object with that head, and a count
   ("the two candles", "both mugs") must match how many there are; a name's head is its last word and,
   in "X of Y", X too (a "box of paper clips" is a box and the paper clips);
@@ -199,7 +199,7 @@ class MentionFinder:
                         self._count(doc, start), fixed, heads=self._headed_by(last.lemma_))
             )  # fmt: skip
         mentions = self._reordered(command, mentions)
-        return self._specified(doc, self._shared_heads(doc, self._ones(doc, mentions)))
+        return self._without_spelled_out(doc, self._shared_heads(doc, self._elided_ones(doc, mentions)))
 
     @staticmethod
     def _reordered(command: str, mentions: list[Mention]) -> list[Mention]:
@@ -232,18 +232,20 @@ class MentionFinder:
             ids, start = narrowed, start - 1
         return start, ids
 
-    def _ones(self, doc, mentions: list[Mention]) -> list[Mention]:
-        """Mentions whose head noun is "one": "the blue one" is the blue one of the objects the mention
-        before it names or heads ("the two spools on the right, the blue one and the white one")."""
+    def _elided_ones(self, doc, mentions: list[Mention]) -> list[Mention]:
+        """Mentions whose head noun is "one": "the blue one" is the blue one of the objects the nearest
+        mention before it that the words narrow names or heads ("the two spools on the right, the blue one
+        and the white one"; "the red spool next to the thimble and the white one")."""
         out = list(mentions)
         for token in doc:
             if token.lower_ not in ("one", "ones") or any(m.overlaps(token.idx, token.idx + 1) for m in out):
                 continue
-            before = [m for m in out if m.end <= token.idx]
-            if not before:
-                continue
-            heads = before[-1].heads or before[-1].ids
-            start, ids = self._narrowed(doc, token.i, heads)
+            start = token.i
+            for before in reversed([m for m in out if m.end <= token.idx]):
+                heads = before.heads or before.ids
+                start, ids = self._narrowed(doc, token.i, heads)
+                if start < token.i:
+                    break
             if start == token.i:
                 continue  # "that one" is a pronoun, "the one" names nothing
             span = doc[start : token.i + 1]
@@ -274,15 +276,21 @@ class MentionFinder:
         return sorted(out, key=lambda m: m.start)
 
     @staticmethod
-    def _specified(doc, mentions: list[Mention]) -> list[Mention]:
-        """Without a plural that the mentions after a comma spell out: in "both spools, the red and the
-        blue one" the spools named are the red one and the blue one."""
+    def _without_spelled_out(doc, mentions: list[Mention]) -> list[Mention]:
+        """Without a mention that the mentions after a comma (or colon) spell out: in "both spools, the red
+        and the blue one" the spools named are the red one and the blue one, in "the spool, the white one"
+        the white one."""
         out = []
         for k, mention in enumerate(mentions):
-            rest = mentions[k + 1 :]
-            spelled = [m for m in rest if set(m.ids) < set(mention.ids)]
-            comma = spelled and "," in doc.text[mention.end : spelled[0].start]
-            if mention.plural and comma and len(spelled) >= 2 and rest[: len(spelled)] == spelled:
+            spelled = []
+            for later in mentions[k + 1 :]:  # the mentions right after it, each naming some of its objects
+                if not set(later.ids) < set(mention.ids):
+                    break
+                spelled.append(later)
+            said_after = spelled and re.search(r"[,:;]", doc.text[mention.end : spelled[0].start])
+            several = mention.plural and len(spelled) >= 2
+            one = not mention.plural and len(spelled) == 1 and spelled[0].kind == "elided"
+            if said_after and (several or one):
                 continue
             out.append(mention)
         return out
@@ -337,9 +345,12 @@ class MentionFinder:
                 out[token.i] = (word, scored[0][1])
                 continue
             # a clipped word after a determiner ("the loco"): the start of exactly one name word
-            clipped = [name for name in self.name_words if name.startswith(lemma) and name != lemma]
+            # (at most its first half: "the book" is no bookend, "the pepper" no peppermint tea)
+            clipped = [
+                name for name in self.name_words if name.startswith(lemma) and 2 * len(lemma) <= len(name)
+            ]
             after_determiner = token.i > 0 and doc[token.i - 1].lower_ in DETERMINERS
-            if after_determiner and len(clipped) == 1 and len(clipped[0]) >= len(lemma) + 2:
+            if after_determiner and len(clipped) == 1:
                 out[token.i] = (word, clipped[0])
         return out
 
