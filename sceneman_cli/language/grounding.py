@@ -471,15 +471,19 @@ def ground_in_scene(
     pronouns = find_pronouns(command, exact_mentions)
     masked = [(m.start, m.end) for m in [*exact_mentions, *pronouns]]
     masked += [(match.start, side[1]) for match, side in possessive]
-    said_exactly = [c for c in relations.candidates(command, masked) if c.kind == "exact"]
-    masked += [
+    candidates = relations.candidates(command, masked)
+    said_exactly = [c for c in candidates if c.kind == "exact"]
+    heads = [
         (m.start, m.end)
         for m in found_mentions
         if m.kind == "partial"
         and set(m.ids) & set(m.heads)
         and not any(m.overlaps(c.start, c.end) for c in said_exactly)
     ]
-    found = [match for match, _ in possessive] + relations.matches(command, masked, MAX_CLAUSES)
+    # a candidate is a window of unmasked words, so masking the head nouns too only drops those over them
+    candidates = [c for c in candidates if not any(c.start < end and start < c.end for start, end in heads)]
+    masked += heads
+    found = [match for match, _ in possessive] + relations.matches(command, masked, MAX_CLAUSES, candidates)
     if len(found) > 1:  # "the two spools on the right, the blue one ...": a side that qualifies a name
         found = [m for m in found if not qualifying_side(command, m)] or found
     found = found[:MAX_CLAUSES]

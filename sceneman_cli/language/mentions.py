@@ -93,6 +93,7 @@ class MentionFinder:
         self.matcher = PhraseMatcher(nlp.vocab, attr="LEMMA")
         self.patterns: dict[str, list[tuple[str, int, bool]]] = {}  # key -> (id, words, is head)
         self.name_words: set[str] = set()
+        self._name_words: dict[str, set[str]] = {}  # object id -> its name's words (see _words_of)
         self.joined: set[str] = set()
         self.modifiers = modifiers
         for obj in scene.objects:
@@ -168,15 +169,9 @@ class MentionFinder:
                 # a head noun names an object it heads before one it only qualifies: "the pencil" is the
                 # yellow pencil, not the pencil cup (as "the pencils" would be)
                 ids = [oid for oid in ids if oid in heads] or ids
-            start = span.start
             # words just before a partial match that only some candidates' names hold narrow them down:
             # "the red block" is the red building block, "the blue tin" the blue paint tin
-            while start > 0 and len(ids) > 1:
-                word = doc[start - 1].lemma_
-                narrowed = [oid for oid in ids if word in self._words_of(oid)]
-                if not narrowed or len(narrowed) == len(ids):
-                    break
-                ids, start = narrowed, start - 1
+            start, ids = self._narrowed(doc, span.start, ids)
             if not ids:
                 continue
             fixed = {doc[i].text: w for i, (_, w) in corrections.items() if start <= i < span.end}
@@ -300,7 +295,10 @@ class MentionFinder:
         return {t.lower_ for t in self.nlp.make_doc(self.scene.get(oid).name)}
 
     def _words_of(self, oid: str) -> set[str]:
-        return {singular(t.lower_) for t in self.nlp.make_doc(self.scene.get(oid).name)}
+        """The singular words of an object's name (tokenised once per object: narrowing asks often)."""
+        if oid not in self._name_words:
+            self._name_words[oid] = {singular(t.lower_) for t in self.nlp.make_doc(self.scene.get(oid).name)}
+        return self._name_words[oid]
 
     def _full_name_words(self, oid: str) -> int:
         return len(self.nlp.make_doc(self.scene.get(oid).name))

@@ -158,12 +158,17 @@ class RelationMatcher:
         return chosen
 
     def matches(
-        self, command: str, masked: list[tuple[int, int]] = (), limit: int = 1
+        self,
+        command: str,
+        masked: list[tuple[int, int]] = (),
+        limit: int = 1,
+        found: list[RelationMatch] | None = None,
     ) -> list[RelationMatch]:
         """Up to ``limit`` relation phrases of a command, best first: :meth:`match`, then the best match
         outside it, and so on ("left of the plate and close to the bowl"). Only the first may raise; a
-        further phrase that is unclear is not one. The candidates are found once."""
-        found = self.candidates(command, masked)
+        further phrase that is unclear is not one. The candidates are found once (``found``: the
+        :meth:`candidates` of ``command`` with ``masked``, when they are already known)."""
+        found = self.candidates(command, masked) if found is None else found
         chosen: list[RelationMatch] = []
         while len(chosen) < limit:
             spans = [(m.start, m.end) for m in chosen]

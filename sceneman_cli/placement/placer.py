@@ -21,7 +21,7 @@ from sceneman_cli.placement.feasibility import (
 )
 from sceneman_cli.placement.options import DEFAULT_SAMPLES, check_samples
 from sceneman_cli.relation_catalog import DIRECTION_CONE, RelationSpec, get_relation
-from sceneman_cli.relations.frames import RelationFrame
+from sceneman_cli.relations.frames import RelationFrame, wrap_angle
 from sceneman_cli.relations.modelfile import RelationModels
 from sceneman_cli.scene.geometry import aabb_of, reference_aabb
 from sceneman_cli.scene.model import Scene
@@ -407,8 +407,7 @@ def _in_direction(spec: RelationSpec, bottoms: np.ndarray, origin: np.ndarray) -
     if spec.direction is None:
         return np.ones(len(bottoms), bool)
     offset = bottoms[:, :2] - origin[:2]
-    off = np.abs((np.arctan2(offset[:, 1], offset[:, 0]) - spec.direction + np.pi) % (2 * np.pi) - np.pi)
-    return off <= DIRECTION_CONE
+    return np.abs(wrap_angle(np.arctan2(offset[:, 1], offset[:, 0]) - spec.direction)) <= DIRECTION_CONE
 
 
 class _LevelCheck:
@@ -563,7 +562,7 @@ def _failure(
         )
         found.pop(None, None)
         for reference in references:  # a reference is what the space is beside, not what takes it
-            found.pop(ids.index(reference), None)
+            found.pop(checker.geometry.index[reference], None)
         if found:
             blocker = scene.get(ids[found.most_common(1)[0][0]])
             where = f"{spec.phrase} the {' and the '.join(scene.get(r).name for r in references)}"
